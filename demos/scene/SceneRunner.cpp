@@ -160,6 +160,15 @@ private:
 			femSeconds += world.getLastFemSolveSeconds();
 			contactSeconds += world.getContactStats().m_seconds;
 			maxContacts = std::max(maxContacts, world.getContactStats().m_numContacts);
+			if (std::getenv("BULLETFEM_TRACE_CONTACT"))
+			{
+				const btFemContactStats& cs = world.getContactStats();
+				std::fprintf(stderr, "step %ld contacts %d vf %d ee %d outer %d rollbacks %d impacts %d fallback %d init %.3g resid %.3g cg", steps, cs.m_numContacts,
+							 cs.m_numVertexFace, cs.m_numEdgeEdge, cs.m_outerIterations, cs.m_numRollbacks, cs.m_numImpacts, cs.m_numFallbackNodes,
+							 cs.m_maxInitialViolation, cs.m_maxResidual);
+				for (int i = 0; i < numBodies; ++i) std::fprintf(stderr, " %d", m_world.body(i).getLastStepStats().m_cgIterations);
+				std::fprintf(stderr, "\n");
+			}
 			const double t = double(steps + 1) * h;
 			for (int i = 0; i < numBodies; ++i)
 			{

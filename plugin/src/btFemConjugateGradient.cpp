@@ -97,7 +97,8 @@ btFemCgResult btFemSolveCg(const btFemBlockMatrix& A, const Eigen::VectorXd& b, 
 	p = z;
 	double rz = btFemParallel::dot(threads, r, z);
 	double rNorm = std::sqrt(btFemParallel::dot(threads, r, r));
-	while (rNorm > options.m_tolerance * bNorm && result.m_iterations < options.m_maxIterations)
+	const double stopNorm = std::max(options.m_tolerance * bNorm, options.m_absoluteTolerance);
+	while (rNorm > stopNorm && result.m_iterations < options.m_maxIterations)
 	{
 		A.multiply(p, q, threads);
 		filter(q, fixed);
@@ -117,7 +118,7 @@ btFemCgResult btFemSolveCg(const btFemBlockMatrix& A, const Eigen::VectorXd& b, 
 		++result.m_iterations;
 	}
 	result.m_residual = rNorm / bNorm;
-	result.m_converged = rNorm <= options.m_tolerance * bNorm;
+	result.m_converged = rNorm <= stopNorm;
 	if (!x.allFinite())
 	{
 		x.setZero();

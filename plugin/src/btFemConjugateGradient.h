@@ -25,6 +25,9 @@ struct btFemCgOptions
 	/// The residual is measured against max(|b|, referenceNorm): near equilibrium b itself tends
 	/// to 0 and a purely relative test would chase round-off.
 	double m_referenceNorm = 0;
+	/// Absolute floor of the residual norm: a body at rest has forces of round-off size, and
+	/// chasing a relative tolerance of those costs the iteration cap for nothing.
+	double m_absoluteTolerance = 0;
 	/// Target nodes per aggregate of the two-level preconditioner; <= 1: block Jacobi only.
 	int m_aggregateSize = 0;
 	/// Node positions for the rotation modes of the coarse level (required when m_aggregateSize > 1).

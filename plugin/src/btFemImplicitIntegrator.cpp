@@ -1,3 +1,4 @@
+#include <limits>
 #include "btFemImplicitIntegrator.h"
 
 #include "btFemRotation.h"
@@ -176,6 +177,7 @@ void btFemImplicitIntegrator::step(btFemBodyStateView state, double h, const Eig
 	options.m_maxIterations = settings.m_maxCgIterations;
 	options.m_tolerance = settings.m_cgTolerance;
 	options.m_referenceNorm = forceScale;
+	options.m_absoluteTolerance = minStepMass(h) * std::max(0.0, settings.m_cgVelocityFloor);
 	options.m_aggregateSize = settings.m_coarseAggregateSize;
 	options.m_positions = &x;
 	options.m_threads = threads;
@@ -191,6 +193,13 @@ void btFemImplicitIntegrator::step(btFemBodyStateView state, double h, const Eig
 		x.segment<3>(3 * i) += h * v.segment<3>(3 * i);  // fixed nodes follow their prescribed velocity
 	}
 	stats.m_solveSeconds = secondsSince(start);
+}
+
+double btFemImplicitIntegrator::minStepMass(double h) const
+{
+	double lowest = std::numeric_limits<double>::infinity();
+	for (size_t i = 0; i < m_shared.m_nodeMass.size(); ++i) lowest = std::min(lowest, m_shared.m_nodeMass[i] + h * m_shared.m_nodeMassDamping[i]);
+	return std::isfinite(lowest) ? lowest : 0.0;
 }
 
 double btFemImplicitIntegrator::elasticEnergy(const Eigen::VectorXd& x, const std::vector<Eigen::Matrix3d>& rotations) const

@@ -44,6 +44,8 @@ public:
 	size_t memoryBytes() const;
 
 private:
+	/// Smallest diagonal mass entry of the step matrix, min_i m_i (1 + h alpha_i): bounds A from below.
+	double minStepMass(double h) const;
 	/// A = massCoeff * M + massDampingCoeff * alpha M + sum_t (stiffCoeff + dampCoeff beta_t) K'_t; also
 	/// accumulates kv = sum_t (dampCoeffRhs beta_t + h) K'_t v when v is given.
 	void assemble(const std::vector<Eigen::Matrix3d>& rotations, double massCoeff, double massDampingCoeff, double stiffCoeff,

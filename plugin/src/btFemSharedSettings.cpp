@@ -81,6 +81,8 @@ std::shared_ptr<const btFemSharedSettings> btFemSharedSettings::create(const btF
 	for (int i = 0; i < numNodes; ++i) s->m_restPositions[size_t(i)] = toEigen(mesh.getNode(i));
 	s->m_nodeMass.assign(size_t(numNodes), 0.0);
 	s->m_nodeMassDamping.assign(size_t(numNodes), 0.0);
+	s->m_nodeStiffness.assign(size_t(numNodes), 0.0);
+	s->m_nodeStiffnessDamping.assign(size_t(numNodes), 0.0);
 	s->m_tets.resize(size_t(mesh.getNumTets()));
 	for (int e = 0; e < mesh.getNumTets(); ++e)
 	{
@@ -96,10 +98,15 @@ std::shared_ptr<const btFemSharedSettings> btFemSharedSettings::create(const btF
 		t.m_mu = mat.lameMu();
 		t.m_stiffnessDamping = mat.m_stiffnessDamping;
 		const double quarterMass = mat.m_density * t.m_volume / 4;
-		for (int n : t.m_nodes)
+		for (int a = 0; a < 4; ++a)
 		{
-			s->m_nodeMass[size_t(n)] += quarterMass;
-			s->m_nodeMassDamping[size_t(n)] += mat.m_massDamping * quarterMass;
+			const size_t n = size_t(t.m_nodes[size_t(a)]);
+			s->m_nodeMass[n] += quarterMass;
+			s->m_nodeMassDamping[n] += mat.m_massDamping * quarterMass;
+			// trace(K_aa) = V |b_a|^2 (lambda + 4 mu): the block is rotation-invariant in trace.
+			const double stiffness = t.m_volume * t.m_gradients.col(a).squaredNorm() * (t.m_lambda + 4 * t.m_mu) / 3;
+			s->m_nodeStiffness[n] += stiffness;
+			s->m_nodeStiffnessDamping[n] += t.m_stiffnessDamping * stiffness;
 		}
 		s->m_restVolume += t.m_volume;
 	}

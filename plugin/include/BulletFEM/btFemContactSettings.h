@@ -36,6 +36,13 @@ struct btFemContactSettings
 	/// Contact impulses of touching contacts are fed back as node forces into the next substep's
 	/// implicit solve, so that resting reactions spread through the body (factor in [0, 1]).
 	double m_warmStartFactor = 1.0;
+	/// Contact corrections move each node by 1 / diag of the implicit step's matrix
+	/// (M (1 + h alpha) + (h^2 + h beta) K) instead of 1 / m: a stiff obstacle yields little to a
+	/// soft body, as it would in a coupled solve. false: plain inverse-mass weighting.
+	bool m_stiffnessWeighted = true;
+	/// The last-resort revert of still-violated contacts acts only where the gap is violated by
+	/// more than this fraction of the contact thickness (the surfaces are then close to touching).
+	double m_fallbackViolation = 0.5;
 };
 
 /// What the contact stage did in the last substep.

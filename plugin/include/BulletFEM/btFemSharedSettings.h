@@ -42,6 +42,8 @@ struct btFemSharedSettings
 	std::vector<btFemTetRestData> m_tets;         ///< per-tet rest data
 	std::vector<double> m_nodeMass;               ///< lumped mass of each node (kg)
 	std::vector<double> m_nodeMassDamping;        ///< lumped alpha * m of each node (kg/s)
+	std::vector<double> m_nodeStiffness;          ///< trace / 3 of each node's diagonal rest stiffness block (N/m)
+	std::vector<double> m_nodeStiffnessDamping;   ///< the same weighted by the tets' Rayleigh beta (N s/m)
 	btFemSparsityPattern m_pattern;               ///< assembled matrix layout
 	double m_restVolume = 0;                      ///< sum of tet rest volumes (m^3)
 	double m_totalMass = 0;                       ///< sum of node masses (kg)

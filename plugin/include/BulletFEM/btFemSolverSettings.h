@@ -9,6 +9,10 @@ struct btFemSolverSettings
 	int m_maxCgIterations = 400;        ///< cap on CG iterations per substep
 	double m_cgTolerance = 1e-6;        ///< stop when |r| <= tol * max(|b|, h (|f_el| + |f_total|)): relative to the forces' size
 	bool m_warmStart = true;            ///< start CG from the previous substep's velocity change
+	/// Absolute floor of CG's stop test, as a velocity (m/s): the residual r of A dv = b is small
+	/// enough once |r| <= m_min (1 + h alpha) * this, which bounds the velocity error |A^-1 r| by it.
+	/// Keeps a body at rest (forces of round-off size) from running to the iteration cap.
+	double m_cgVelocityFloor = 1e-9;
 	/// Preconditioner: target nodes per aggregate of the two-level preconditioner (block Jacobi
 	/// plus an exact solve on the 6 rigid modes of each aggregate; see docs/benchmarks.md). Keeps
 	/// the CG iteration count nearly independent of mesh size on long, stiff bodies. <= 1: block

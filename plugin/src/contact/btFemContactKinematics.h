@@ -59,20 +59,26 @@ inline Eigen::Vector3d relativeVelocity(const std::vector<btFemContactBody>& bod
 	return v;
 }
 
+/// Which per-node weight a stage uses: impulses move nodes by 1 / m (momentum is exchanged
+/// exactly, and the impulses fed into the next implicit solve match what they did), position
+/// corrections by the step compliance m_weight (a stiff body yields little).
+using btFemNodeWeights = std::vector<double> btFemContactBody::*;
+
 /// Inverse effective mass of the contact along unit direction d.
-inline double inverseMass(const std::vector<btFemContactBody>& bodies, const btFemContact& c, const Eigen::Vector3d& d)
+inline double inverseMass(const std::vector<btFemContactBody>& bodies, const btFemContact& c, const Eigen::Vector3d& d,
+						  btFemNodeWeights weights = &btFemContactBody::m_invMass)
 {
 	const btFemContactBody& a = bodies[size_t(c.m_bodyA)];
 	const btFemContactBody& b = bodies[size_t(c.m_bodyB)];
 	double w = 0;
-	for (int k = 0; k < c.m_countA; ++k) w += c.m_wA[size_t(k)] * c.m_wA[size_t(k)] * a.m_invMass[size_t(c.m_nodeA[size_t(k)])];
+	for (int k = 0; k < c.m_countA; ++k) w += c.m_wA[size_t(k)] * c.m_wA[size_t(k)] * (a.*weights)[size_t(c.m_nodeA[size_t(k)])];
 	if (b.isFem())
 	{
 		for (int k = 0; k < c.m_countB; ++k)
 		{
 			const double wk = c.m_wB[size_t(k)];
 			// The same node on both sides (self-contact sharing a node) must not be counted twice as free.
-			w += wk * wk * b.m_invMass[size_t(c.m_nodeB[size_t(k)])];
+			w += wk * wk * (b.*weights)[size_t(c.m_nodeB[size_t(k)])];
 		}
 	}
 	else if (b.rigidInvMass() > 0)
@@ -110,7 +116,7 @@ inline void applyImpulse(std::vector<btFemContactBody>& bodies, const btFemConta
 }
 
 /// Moves side A by +lambda d and side B by -lambda d, each weighted by its inverse mass
-/// (a position-level impulse: mass-weighted separation, fixed nodes and static objects immovable).
+/// (a position-level impulse: weighted separation, fixed nodes and static objects immovable).
 inline void applyPositionImpulse(std::vector<btFemContactBody>& bodies, const btFemContact& c, const Eigen::Vector3d& d, double lambda)
 {
 	btFemContactBody& a = bodies[size_t(c.m_bodyA)];
@@ -118,14 +124,14 @@ inline void applyPositionImpulse(std::vector<btFemContactBody>& bodies, const bt
 	for (int k = 0; k < c.m_countA; ++k)
 	{
 		const int n = c.m_nodeA[size_t(k)];
-		a.m_x.segment<3>(3 * n) += (lambda * c.m_wA[size_t(k)] * a.m_invMass[size_t(n)]) * d;
+		a.m_x.segment<3>(3 * n) += (lambda * c.m_wA[size_t(k)] * a.m_weight[size_t(n)]) * d;
 	}
 	if (b.isFem())
 	{
 		for (int k = 0; k < c.m_countB; ++k)
 		{
 			const int n = c.m_nodeB[size_t(k)];
-			b.m_x.segment<3>(3 * n) -= (lambda * c.m_wB[size_t(k)] * b.m_invMass[size_t(n)]) * d;
+			b.m_x.segment<3>(3 * n) -= (lambda * c.m_wB[size_t(k)] * b.m_weight[size_t(n)]) * d;
 		}
 	}
 	else if (b.rigidInvMass() > 0)

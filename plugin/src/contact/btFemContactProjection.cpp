@@ -20,7 +20,7 @@ btFemProjectionResult btFemProjectContacts(std::vector<btFemContactBody>& bodies
 			if (g >= 0) continue;
 			worst = std::max(worst, -g);
 			if (-g > relativeTolerance * c.m_thickness) converged = false;
-			const double w = inverseMass(bodies, c, c.m_normal);
+			const double w = inverseMass(bodies, c, c.m_normal, &btFemContactBody::m_weight);
 			if (!(w > 0)) continue;
 			applyPositionImpulse(bodies, c, c.m_normal, -g / w);
 		}

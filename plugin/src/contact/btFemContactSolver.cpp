@@ -58,7 +58,7 @@ struct btFemContactSolver::Impl
 		return c;
 	}
 
-	void buildBodies(const std::vector<btFemBody*>& bodies);
+	void buildBodies(const std::vector<btFemBody*>& bodies, const btFemContactSettings& s, double h);
 	double bodyReach(const btFemContactSettings& s, const btFemContactBody& b) const;
 	int detect(const btFemContactSettings& s, btFemContactStats& stats);
 	int revertViolated(double tolerance);
@@ -71,7 +71,7 @@ double btFemContactSolver::Impl::bodyReach(const btFemContactSettings& s, const 
 	return thickness + (s.m_slack > 0 ? s.m_slack : thickness);
 }
 
-void btFemContactSolver::Impl::buildBodies(const std::vector<btFemBody*>& bodies)
+void btFemContactSolver::Impl::buildBodies(const std::vector<btFemBody*>& bodies, const btFemContactSettings& s, double h)
 {
 	m_bodies.clear();
 	m_bodies.reserve(bodies.size() * 2);
@@ -85,12 +85,16 @@ void btFemContactSolver::Impl::buildBodies(const std::vector<btFemBody*>& bodies
 		b.m_x = body->getPositions();
 		b.m_x0 = cache.m_hasStart && cache.m_x0.size() == b.m_x.size() ? cache.m_x0 : b.m_x;
 		b.m_v = body->getVelocities();
-		const std::vector<double>& mass = body->getSharedSettings().m_nodeMass;
+		const btFemSharedSettings& shared = body->getSharedSettings();
+		const std::vector<double>& mass = shared.m_nodeMass;
 		const std::vector<unsigned char>& fixed = body->getFixedFlags();
 		b.m_invMass.resize(mass.size());
+		b.m_weight.resize(mass.size());
 		for (size_t i = 0; i < mass.size(); ++i)
 		{
 			b.m_invMass[i] = fixed[i] || !(mass[i] > 0) ? 0.0 : 1 / mass[i];
+			const double stepMass = mass[i] + h * shared.m_nodeMassDamping[i] + h * (h * shared.m_nodeStiffness[i] + shared.m_nodeStiffnessDamping[i]);
+			b.m_weight[i] = b.m_invMass[i] == 0 ? 0.0 : (s.m_stiffnessWeighted ? 1 / stepMass : b.m_invMass[i]);
 			b.m_anchored = b.m_anchored || fixed[i];
 		}
 		b.m_totalMass = body->getSharedSettings().m_totalMass;
@@ -202,7 +206,7 @@ void btFemContactSolver::solve(btDiscreteDynamicsWorld& world, const std::vector
 	Impl& impl = *m_impl;
 	const auto start = Clock::now();
 
-	impl.buildBodies(bodies);
+	impl.buildBodies(bodies, s, double(timeStep));
 	impl.m_rolledBack.clear();
 	double reach = 0;
 	for (const btFemContactBody& b : impl.m_bodies) reach = std::max(reach, impl.bodyReach(s, b));
@@ -245,7 +249,7 @@ void btFemContactSolver::solve(btDiscreteDynamicsWorld& world, const std::vector
 		}
 		if (!clean)
 		{
-			m_stats.m_numFallbackNodes = impl.revertViolated(10 * s.m_positionTolerance);
+			m_stats.m_numFallbackNodes = impl.revertViolated(s.m_fallbackViolation);
 			const auto detectStart = Clock::now();
 			impl.detect(s, m_stats);
 			detectSeconds += secondsSince(detectStart);

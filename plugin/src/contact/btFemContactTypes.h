@@ -24,6 +24,10 @@ struct btFemContactBody
 	btFemSurface* m_surface = nullptr;       ///< FEM only
 	Eigen::VectorXd m_x0, m_x, m_v;          ///< FEM: start and current positions, velocities (3n)
 	std::vector<double> m_invMass;           ///< FEM: 1 / m per node, 0 for fixed nodes
+	/// FEM: how far a unit impulse moves each node within one implicit step, 1 / diag(A) with
+	/// A = M (1 + h alpha) + (h^2 + h beta) K (the backward Euler matrix), 0 for fixed nodes.
+	/// A stiff body's nodes are held by their neighbours, so contact moves them less than mass alone says.
+	std::vector<double> m_weight;
 	double m_totalMass = 0;                  ///< FEM: sum of node masses
 	bool m_anchored = false;                 ///< FEM with fixed nodes: no rigid mode (infinite body mass)
 	double m_meanEdge = 0;                   ///< FEM: contact length scale
