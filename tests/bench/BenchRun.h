@@ -10,6 +10,7 @@
 struct BenchStepSample
 {
 	double m_seconds = 0;          ///< wall time of stepSimulation
+	double m_cpuSeconds = 0;       ///< CPU time of the process during stepSimulation (all threads; on a shared machine, the time without the waits)
 	int m_cgIterations = 0;
 	double m_cgResidual = 0;       ///< the solver's own relative residual at exit
 	// BulletFEM only (0 for Bullet):

@@ -53,6 +53,7 @@ std::string toJson(const BenchScene& scene, const BenchRunResult& run)
 		<< ",\"tip_deflection\":" << number(run.m_tipDeflection) << ",\"lowest_node_above_ground\":" << number(run.m_lowestNodeY)
 		<< ",\"memory_bytes\":" << number(run.m_memoryBytes) << ",\"setup_seconds\":" << number(run.m_setupSeconds) << ",\"note\":\"" << run.m_note << "\"";
 	array(out, "step_seconds", run.m_steps, [](const BenchStepSample& s) { return s.m_seconds; });
+	array(out, "step_cpu_seconds", run.m_steps, [](const BenchStepSample& s) { return s.m_cpuSeconds; });
 	array(out, "cg_iterations", run.m_steps, [](const BenchStepSample& s) { return s.m_cgIterations; });
 	array(out, "cg_residual", run.m_steps, [](const BenchStepSample& s) { return s.m_cgResidual; });
 	if (run.m_world == "bulletfem")

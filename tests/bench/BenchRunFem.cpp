@@ -6,11 +6,19 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <memory>
 
 namespace
 {
 using Clock = std::chrono::steady_clock;
+
+double processCpuSeconds()
+{
+	timespec t{};
+	clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+	return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
 
 struct FemWorld
 {
@@ -64,9 +72,11 @@ BenchRunResult runBulletFem(const BenchScene& scene, const BenchRunOptions& opti
 	for (int s = 0; s < options.m_steps; ++s)
 	{
 		start = Clock::now();
+		const double cpuStart = processCpuSeconds();
 		w.m_world.stepSimulation(h, 1, h);
 		BenchStepSample sample;
 		sample.m_seconds = std::chrono::duration<double>(Clock::now() - start).count();
+		sample.m_cpuSeconds = processCpuSeconds() - cpuStart;
 		const btFemStepStats& st = w.m_body->getLastStepStats();
 		sample.m_cgIterations = st.m_cgIterations;
 		sample.m_cgResidual = st.m_cgResidual;
