@@ -49,7 +49,7 @@ void colourTets(const btFemSharedSettings& shared, std::vector<int>& colourStart
 }
 }  // namespace
 
-btFemImplicitIntegrator::btFemImplicitIntegrator(const btFemSharedSettings& shared) : m_shared(shared)
+btFemImplicitIntegrator::btFemImplicitIntegrator(const btFemSharedSettings& shared) : m_shared(shared), m_elements(shared)
 {
 	m_matrix.reset(shared.m_pattern);
 	colourTets(shared, m_colourStart, m_colourTets);
@@ -80,7 +80,8 @@ void btFemImplicitIntegrator::forEachTetColoured(int threads, const Body& body) 
 size_t btFemImplicitIntegrator::memoryBytes() const
 {
 	const size_t vectors = size_t(m_rhs.size() + m_forces.size() + m_dampingForce.size() + m_deltaV.size());
-	return m_matrix.memoryBytes() + vectors * sizeof(double) + m_cg.memoryBytes() + (m_colourStart.size() + m_colourTets.size()) * sizeof(int);
+	return m_matrix.memoryBytes() + vectors * sizeof(double) + m_cg.memoryBytes() + (m_colourStart.size() + m_colourTets.size()) * sizeof(int) +
+		   m_elements.memoryBytes();
 }
 
 int btFemImplicitIntegrator::updateRotations(const Eigen::VectorXd& x, std::vector<Eigen::Matrix3d>& rotations, int threads) const
@@ -111,37 +112,13 @@ void btFemImplicitIntegrator::elasticForces(const Eigen::VectorXd& x, const std:
 	});
 }
 
-void btFemImplicitIntegrator::assemble(const std::vector<Eigen::Matrix3d>& rotations, double massCoeff, double massDampingCoeff,
-									   double stiffCoeff, double stiffDampingCoeff, const Eigen::VectorXd* velocities, double h,
-									   Eigen::VectorXd* dampingForce, int threads)
+void btFemImplicitIntegrator::assemble(std::vector<Eigen::Matrix3d>& rotations, double massCoeff, double massDampingCoeff, double stiffCoeff,
+									   double stiffDampingCoeff, const Eigen::VectorXd* velocities, double h, Eigen::VectorXd* dampingForce,
+									   int threads)
 {
-	m_matrix.setZero();
-	const btFemSparsityPattern& pattern = m_shared.m_pattern;
-	for (size_t i = 0; i < m_shared.m_nodeMass.size(); ++i)
-	{
-		const double diagonal = massCoeff * m_shared.m_nodeMass[i] + massDampingCoeff * m_shared.m_nodeMassDamping[i];
-		m_matrix.block(pattern.m_diagonal[i]).diagonal().array() += diagonal;
-	}
-	if (dampingForce) dampingForce->setZero(3 * Eigen::Index(m_shared.m_nodeMass.size()));
-	forEachTetColoured(threads, [&](int e) {
-		Eigen::Matrix3d blocks[16];
-		const btFemTetRestData& t = m_shared.m_tets[size_t(e)];
-		btFemTetKernels::warpedStiffness(t, rotations[size_t(e)], blocks);
-		const double c = stiffCoeff + stiffDampingCoeff * t.m_stiffnessDamping;
-		const std::array<int, 16>& slots = pattern.m_tetSlots[size_t(e)];
-		for (int k = 0; k < 16; ++k) m_matrix.block(slots[size_t(k)]).noalias() += c * blocks[k];
-		if (velocities && dampingForce)
-		{
-			// (beta + h) K'_t v_t: the damping force and the h K' v term of the right-hand side.
-			const double d = t.m_stiffnessDamping + h;
-			for (int a = 0; a < 4; ++a)
-			{
-				Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-				for (int b = 0; b < 4; ++b) sum.noalias() += blocks[a * 4 + b] * velocities->segment<3>(3 * t.m_nodes[size_t(b)]);
-				dampingForce->segment<3>(3 * t.m_nodes[size_t(a)]) += d * sum;
-			}
-		}
-	});
+	const Eigen::VectorXd* v = dampingForce ? velocities : nullptr;
+	m_elements.elementPass(nullptr, v, rotations, false, stiffCoeff, stiffDampingCoeff, h, threads);
+	m_elements.gatherRows(massCoeff, massDampingCoeff, &m_matrix, nullptr, v ? dampingForce : nullptr, threads);
 }
 
 void btFemImplicitIntegrator::step(btFemBodyStateView state, double h, const Eigen::Vector3d& gravity, const btFemSolverSettings& settings,
@@ -152,9 +129,14 @@ void btFemImplicitIntegrator::step(btFemBodyStateView state, double h, const Eig
 	Eigen::VectorXd& v = state.m_velocities;
 	const int threads = settings.m_numThreads;
 
+	// One pass over the tets (rotations, corner forces and damping forces, rotated gradients),
+	// then one over the nodes (matrix rows, summed forces). A = (M + h alpha M) + (h^2 + h beta) K'.
 	auto start = Clock::now();
-	stats.m_numInvertedTets = updateRotations(x, state.m_rotations, threads);
-	elasticForces(x, state.m_rotations, m_forces, threads);
+	stats.m_numInvertedTets = m_elements.elementPass(&x, &v, state.m_rotations, true, h * h, h, h, threads);
+	stats.m_rotationSeconds = secondsSince(start);
+
+	start = Clock::now();
+	m_elements.gatherRows(1.0, h, &m_matrix, &m_forces, &m_dampingForce, threads);
 	const double elasticNorm = m_forces.norm();
 	for (Eigen::Index i = 0; i < numNodes; ++i)
 	{
@@ -163,11 +145,6 @@ void btFemImplicitIntegrator::step(btFemBodyStateView state, double h, const Eig
 	}
 	m_forces += state.m_externalForces;
 	const double forceScale = h * (elasticNorm + m_forces.norm());  // size of the forces, not of their (vanishing) sum
-	stats.m_rotationSeconds = secondsSince(start);
-
-	start = Clock::now();
-	// A = (M + h alpha M) + (h^2 + h beta) K'
-	assemble(state.m_rotations, 1.0, h, h * h, h, &v, h, &m_dampingForce, threads);
 	m_rhs = h * (m_forces - m_dampingForce);
 	stats.m_assemblySeconds = secondsSince(start);
 

@@ -5,6 +5,7 @@
 #include "BulletFEM/btFemSolverSettings.h"
 #include "btFemBlockMatrix.h"
 #include "btFemConjugateGradient.h"
+#include "btFemElementAssembly.h"
 
 #include <Eigen/Core>
 #include <vector>
@@ -48,7 +49,7 @@ private:
 	double minStepMass(double h) const;
 	/// A = massCoeff * M + massDampingCoeff * alpha M + sum_t (stiffCoeff + dampCoeff beta_t) K'_t; also
 	/// accumulates kv = sum_t (dampCoeffRhs beta_t + h) K'_t v when v is given.
-	void assemble(const std::vector<Eigen::Matrix3d>& rotations, double massCoeff, double massDampingCoeff, double stiffCoeff,
+	void assemble(std::vector<Eigen::Matrix3d>& rotations, double massCoeff, double massDampingCoeff, double stiffCoeff,
 				  double stiffDampingCoeff, const Eigen::VectorXd* velocities, double h, Eigen::VectorXd* dampingForce, int threads);
 	/// Calls body(tet) for every tet, colour by colour: tets of one colour share no node, so they
 	/// scatter to nodes and matrix blocks in parallel without races, and every node receives its
@@ -60,6 +61,7 @@ private:
 	std::vector<int> m_colourTets;        ///< tet indices grouped by colour, ascending within a colour
 
 	const btFemSharedSettings& m_shared;  ///< rest data
+	btFemElementAssembly m_elements;      ///< element pass and row gather of forces and matrix
 	btFemBlockMatrix m_matrix;            ///< system matrix of the current substep
 	btFemCgWorkspace m_cg;                ///< CG scratch
 	Eigen::VectorXd m_rhs;                ///< right-hand side

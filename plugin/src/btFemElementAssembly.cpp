@@ -1,0 +1,117 @@
+#include "btFemElementAssembly.h"
+
+#include "btFemParallel.h"
+#include "btFemRotation.h"
+#include "btFemTetKernels.h"
+
+#include <atomic>
+
+btFemElementAssembly::btFemElementAssembly(const btFemSharedSettings& shared) : m_shared(shared)
+{
+	const size_t numNodes = shared.m_nodeMass.size();
+	m_nodeTetStart.assign(numNodes + 1, 0);
+	for (const btFemTetRestData& t : shared.m_tets)
+		for (int n : t.m_nodes) ++m_nodeTetStart[size_t(n) + 1];
+	for (size_t i = 0; i < numNodes; ++i) m_nodeTetStart[i + 1] += m_nodeTetStart[i];
+	m_nodeTets.resize(size_t(m_nodeTetStart.back()));
+	std::vector<int> fill(m_nodeTetStart.begin(), m_nodeTetStart.end() - 1);
+	for (size_t e = 0; e < shared.m_tets.size(); ++e)
+		for (int a = 0; a < 4; ++a) m_nodeTets[size_t(fill[size_t(shared.m_tets[e].m_nodes[size_t(a)])]++)] = int(4 * e) + a;
+	m_records.resize(shared.m_tets.size());
+}
+
+size_t btFemElementAssembly::memoryBytes() const
+{
+	return m_records.size() * sizeof(TetRecord) + (m_nodeTetStart.size() + m_nodeTets.size()) * sizeof(int);
+}
+
+int btFemElementAssembly::elementPass(const Eigen::VectorXd* x, const Eigen::VectorXd* v, std::vector<Eigen::Matrix3d>& rotations,
+									  bool updateRotations, double stiffCoeff, double stiffDampingCoeff, double h, int threads)
+{
+	const Eigen::Index numTets = Eigen::Index(m_shared.m_tets.size());
+	std::atomic<int> inverted{0};  // an integer count: the order of the additions does not matter
+	const int numThreads = btFemParallel::threadsFor(threads, Eigen::Index(m_shared.m_nodeMass.size()));
+	btFemParallel::forRange(numThreads, numTets, [&](Eigen::Index first, Eigen::Index last) {
+		int count = 0;
+		for (Eigen::Index e = first; e < last; ++e)
+		{
+			const btFemTetRestData& t = m_shared.m_tets[size_t(e)];
+			TetRecord& w = m_records[size_t(e)];
+			Eigen::Matrix3d& R = rotations[size_t(e)];
+			const Eigen::Matrix<double, 3, 4>& g = t.m_gradients;
+			if (x)
+			{
+				const Eigen::Matrix3d F = btFemTetKernels::deformationGradient(t, *x);
+				if (updateRotations)
+				{
+					if (F.determinant() <= 0) ++count;
+					R = btFemPolarRotation(F, R);
+				}
+				const Eigen::Matrix3d P = t.m_volume * (R * btFemTetKernels::stress(t, btFemTetKernels::corotatedStrain(R, F)));
+				w.m_elasticForce.noalias() = -P * g;
+			}
+			if (v)
+			{
+				// sum_b K_ab v_b = V R (lambda tr(E) I + mu (E + E^T)) b_a with E = R^T L,
+				// L = sum_b v_b b_b^T: the blocks' product for the cost of one force evaluation.
+				Eigen::Matrix3d L = Eigen::Matrix3d::Zero();
+				for (int k = 0; k < 4; ++k) L.noalias() += v->segment<3>(3 * t.m_nodes[size_t(k)]) * g.col(k).transpose();
+				const Eigen::Matrix3d E = R.transpose() * L;
+				Eigen::Matrix3d S = t.m_mu * (E + E.transpose());
+				S.diagonal().array() += t.m_lambda * E.trace();
+				const Eigen::Matrix3d P = ((t.m_stiffnessDamping + h) * t.m_volume) * (R * S);
+				w.m_dampingForce.noalias() = P * g;
+			}
+			w.m_rotatedGradients.noalias() = R * g;
+			const double c = (stiffCoeff + stiffDampingCoeff * t.m_stiffnessDamping) * t.m_volume;
+			w.m_lambdaScale = c * t.m_lambda;
+			w.m_muScale = c * t.m_mu;
+		}
+		inverted += count;
+	});
+	return inverted;
+}
+
+void btFemElementAssembly::gatherRows(double massCoeff, double massDampingCoeff, btFemBlockMatrix* matrix, Eigen::VectorXd* elasticForces,
+									  Eigen::VectorXd* dampingForce, int threads) const
+{
+	const Eigen::Index numNodes = Eigen::Index(m_shared.m_nodeMass.size());
+	const btFemSparsityPattern& pattern = m_shared.m_pattern;
+	if (elasticForces) elasticForces->resize(3 * numNodes);
+	if (dampingForce) dampingForce->resize(3 * numNodes);
+	Eigen::Matrix3d* blocks = matrix && numNodes > 0 ? &matrix->block(0) : nullptr;
+	btFemParallel::forRange(btFemParallel::threadsFor(threads, numNodes), numNodes, [&](Eigen::Index first, Eigen::Index last) {
+		for (Eigen::Index i = first; i < last; ++i)
+		{
+			if (blocks)
+			{
+				for (int k = pattern.m_rowStart[size_t(i)]; k < pattern.m_rowStart[size_t(i) + 1]; ++k) blocks[k].setZero();
+				const double diagonal = massCoeff * m_shared.m_nodeMass[size_t(i)] + massDampingCoeff * m_shared.m_nodeMassDamping[size_t(i)];
+				blocks[pattern.m_diagonal[size_t(i)]].diagonal().array() += diagonal;
+			}
+			Eigen::Vector3d f = Eigen::Vector3d::Zero(), d = Eigen::Vector3d::Zero();
+			for (int p = m_nodeTetStart[size_t(i)]; p < m_nodeTetStart[size_t(i) + 1]; ++p)
+			{
+				const int e = m_nodeTets[size_t(p)] >> 2, a = m_nodeTets[size_t(p)] & 3;
+				const TetRecord& w = m_records[size_t(e)];
+				if (blocks)
+				{
+					const int* slots = pattern.m_tetSlots[size_t(e)].data() + 4 * a;
+					const Eigen::Vector3d ra = w.m_rotatedGradients.col(a);
+					const Eigen::Vector3d la = w.m_lambdaScale * ra, ma = w.m_muScale * ra;
+					for (int b = 0; b < 4; ++b)
+					{
+						const Eigen::Vector3d rb = w.m_rotatedGradients.col(b);
+						Eigen::Matrix3d& B = blocks[slots[b]];
+						for (int col = 0; col < 3; ++col) B.col(col) += la * rb[col] + rb * ma[col];
+						B.diagonal().array() += ma.dot(rb);
+					}
+				}
+				if (elasticForces) f += w.m_elasticForce.col(a);
+				if (dampingForce) d += w.m_dampingForce.col(a);
+			}
+			if (elasticForces) elasticForces->segment<3>(3 * i) = f;
+			if (dampingForce) dampingForce->segment<3>(3 * i) = d;
+		}
+	});
+}
