@@ -166,7 +166,11 @@ private:
 				std::fprintf(stderr, "step %ld contacts %d vf %d ee %d outer %d rollbacks %d impacts %d fallback %d init %.3g resid %.3g cg", steps, cs.m_numContacts,
 							 cs.m_numVertexFace, cs.m_numEdgeEdge, cs.m_outerIterations, cs.m_numRollbacks, cs.m_numImpacts, cs.m_numFallbackNodes,
 							 cs.m_maxInitialViolation, cs.m_maxResidual);
-				for (int i = 0; i < numBodies; ++i) std::fprintf(stderr, " %d", m_world.body(i).getLastStepStats().m_cgIterations);
+				for (int i = 0; i < numBodies; ++i)
+				{
+					const btFemStepStats& bs = m_world.body(i).getLastStepStats();
+					std::fprintf(stderr, " %d [springs %d active %d released %d]", bs.m_cgIterations, bs.m_springs.m_numSprings, bs.m_springs.m_numActive, bs.m_springs.m_numReleased);
+				}
 				std::fprintf(stderr, "\n");
 			}
 			const double t = double(steps + 1) * h;

@@ -238,6 +238,21 @@ void btFemBody::addAccelerationForSubstep(const btVector3& acceleration)
 	for (int i = 0; i < getNumNodes(); ++i) m_substepForces.segment<3>(3 * i) += m_shared->m_nodeMass[size_t(i)] * a;
 }
 
+void btFemBody::addContactSpringForSubstep(const btFemContactSpring& spring)
+{
+	if (spring.m_count < 1 || spring.m_count > 3) throw btFemError("btFemBody::addContactSpringForSubstep: body '" + m_name + "': " + std::to_string(spring.m_count) + " nodes (1 to 3)");
+	for (int k = 0; k < spring.m_count; ++k)
+	{
+		checkNode(spring.m_nodes[size_t(k)], "addContactSpringForSubstep");
+		if (!std::isfinite(spring.m_weights[size_t(k)])) throw btFemError("btFemBody::addContactSpringForSubstep: body '" + m_name + "': weight is not finite");
+	}
+	if (!spring.m_normal.allFinite() || std::abs(spring.m_normal.norm() - 1) > 1e-6)
+		throw btFemError("btFemBody::addContactSpringForSubstep: body '" + m_name + "': normal must be a finite unit vector");
+	if (!std::isfinite(spring.m_offset) || !(spring.m_stiffness > 0) || !std::isfinite(spring.m_stiffness))
+		throw btFemError("btFemBody::addContactSpringForSubstep: body '" + m_name + "': offset must be finite and stiffness finite and > 0");
+	m_substepSprings.push_back(spring);
+}
+
 void btFemBody::clearForces()
 {
 	m_persistentForces.setZero();
@@ -351,9 +366,10 @@ void btFemBody::solveDynamics(double h, const btVector3& gravity)
 {
 	if (!(h > 0) || !std::isfinite(h)) throw btFemError("btFemBody::stepDynamics: time step " + std::to_string(h) + " must be finite and > 0");
 	const Eigen::VectorXd external = m_persistentForces + m_substepForces;
-	btFemBodyStateView state{m_positions, m_velocities, external, m_fixed, m_rotations};
+	btFemBodyStateView state{m_positions, m_velocities, external, m_fixed, m_rotations, &m_substepSprings};
 	m_integrator->step(state, h, toEigen(gravity), m_solverSettings, m_stats);
 	m_substepForces.setZero();
+	m_substepSprings.clear();
 	updateAabb();
 }
 
@@ -419,5 +435,6 @@ void btFemBody::restoreSavedState()
 	// The integrator keeps the last velocity change as CG's warm start: a fresh one forgets it.
 	m_integrator.reset(new btFemImplicitIntegrator(*m_shared));
 	m_substepForces.setZero();
+	m_substepSprings.clear();
 	updateAabb();
 }

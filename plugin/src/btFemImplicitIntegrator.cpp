@@ -1,5 +1,6 @@
 #include <limits>
 #include "btFemImplicitIntegrator.h"
+#include "btFemContactSprings.h"
 
 #include "btFemRotation.h"
 #include "btFemTetKernels.h"
@@ -146,6 +147,13 @@ void btFemImplicitIntegrator::step(btFemBodyStateView state, double h, const Eig
 	m_forces += state.m_externalForces;
 	const double forceScale = h * (elasticNorm + m_forces.norm());  // size of the forces, not of their (vanishing) sum
 	m_rhs = h * (m_forces - m_dampingForce);
+	stats.m_springs = btFemContactSpringStats();
+	if (state.m_springs && !state.m_springs->empty())
+	{
+		stats.m_springs.m_numSprings = int(state.m_springs->size());
+		stats.m_springs.m_numActive = btFemActivateSprings(*state.m_springs, x, v, h, m_activeSprings);
+		btFemAddSpringTerms(*state.m_springs, m_activeSprings, x, v, h, 1.0, m_matrix, m_rhs);
+	}
 	stats.m_assemblySeconds = secondsSince(start);
 
 	start = Clock::now();
@@ -158,7 +166,8 @@ void btFemImplicitIntegrator::step(btFemBodyStateView state, double h, const Eig
 	options.m_aggregateSize = settings.m_coarseAggregateSize;
 	options.m_positions = &x;
 	options.m_threads = threads;
-	const btFemCgResult cg = btFemSolveCg(m_matrix, m_rhs, m_deltaV, state.m_fixed, options, m_cg);
+	btFemCgResult cg = btFemSolveCg(m_matrix, m_rhs, m_deltaV, state.m_fixed, options, m_cg);
+	if (state.m_springs && !state.m_springs->empty()) cg = solveWithSprings(*state.m_springs, x, v, h, state.m_fixed, options, cg, stats.m_springs);
 	stats.m_cgIterations = cg.m_iterations;
 	stats.m_cgResidual = cg.m_residual;
 	stats.m_cgConverged = cg.m_converged;
@@ -170,6 +179,28 @@ void btFemImplicitIntegrator::step(btFemBodyStateView state, double h, const Eig
 		x.segment<3>(3 * i) += h * v.segment<3>(3 * i);  // fixed nodes follow their prescribed velocity
 	}
 	stats.m_solveSeconds = secondsSince(start);
+}
+
+btFemCgResult btFemImplicitIntegrator::solveWithSprings(const std::vector<btFemContactSpring>& springs, const Eigen::VectorXd& x,
+														 const Eigen::VectorXd& v, double h, const std::vector<unsigned char>& fixed,
+														 const btFemCgOptions& options, btFemCgResult cg, btFemContactSpringStats& stats)
+{
+	// Active set: a spring that would pull at the end of the step leaves, and the rest solve again.
+	const int kMaxResolves = 3;
+	for (int round = 0; round < kMaxResolves; ++round)
+	{
+		const int released = btFemReleasePullingSprings(springs, x, v, m_deltaV, h, m_activeSprings, m_releasedSprings);
+		if (released == 0) break;
+		stats.m_numReleased += released;
+		stats.m_numActive -= released;
+		btFemAddSpringTerms(springs, m_releasedSprings, x, v, h, -1.0, m_matrix, m_rhs);
+		const btFemCgResult again = btFemSolveCg(m_matrix, m_rhs, m_deltaV, fixed, options, m_cg);
+		cg.m_iterations += again.m_iterations;
+		cg.m_residual = again.m_residual;
+		cg.m_converged = again.m_converged;
+		++stats.m_numResolves;
+	}
+	return cg;
 }
 
 double btFemImplicitIntegrator::minStepMass(double h) const

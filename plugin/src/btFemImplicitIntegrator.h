@@ -6,6 +6,7 @@
 #include "btFemBlockMatrix.h"
 #include "btFemConjugateGradient.h"
 #include "btFemElementAssembly.h"
+#include "BulletFEM/btFemContactSpring.h"
 
 #include <Eigen/Core>
 #include <vector>
@@ -18,6 +19,7 @@ struct btFemBodyStateView
 	const Eigen::VectorXd& m_externalForces;    ///< user + controller forces of this substep (3n)
 	const std::vector<unsigned char>& m_fixed;  ///< kinematic nodes
 	std::vector<Eigen::Matrix3d>& m_rotations;  ///< per-tet R, warm start in and result out
+	const std::vector<btFemContactSpring>* m_springs = nullptr; ///< contact springs of this substep (may be null)
 };
 
 /// Linearised backward Euler for stiffness-warped tets (Mueller et al. 2002):
@@ -45,6 +47,10 @@ public:
 	size_t memoryBytes() const;
 
 private:
+	/// After the first solve with the active springs: releases pulling springs and solves again.
+	btFemCgResult solveWithSprings(const std::vector<btFemContactSpring>& springs, const Eigen::VectorXd& x, const Eigen::VectorXd& v, double h,
+								   const std::vector<unsigned char>& fixed, const btFemCgOptions& options, btFemCgResult cg,
+								   btFemContactSpringStats& stats);
 	/// Smallest diagonal mass entry of the step matrix, min_i m_i (1 + h alpha_i): bounds A from below.
 	double minStepMass(double h) const;
 	/// A = massCoeff * M + massDampingCoeff * alpha M + sum_t (stiffCoeff + dampCoeff beta_t) K'_t; also
@@ -68,6 +74,8 @@ private:
 	Eigen::VectorXd m_forces;             ///< total force
 	Eigen::VectorXd m_dampingForce;       ///< (beta + h) K' v
 	Eigen::VectorXd m_deltaV;             ///< solution, kept as the next warm start
+	std::vector<char> m_activeSprings;    ///< per contact spring: in the current system
+	std::vector<char> m_releasedSprings;  ///< per contact spring: released in the last active-set round
 };
 
 #endif

@@ -3,6 +3,7 @@
 
 #include "btFemMaterial.h"
 #include "btFemSharedSettings.h"
+#include "btFemContactSpring.h"
 #include "btFemSolverSettings.h"
 #include "btFemTetMesh.h"
 
@@ -85,6 +86,10 @@ public:
 	void addNodeForceForSubstep(int node, const btVector3& force);
 	/// Adds m_i * a to every node for the next substep (a uniform acceleration).
 	void addAccelerationForSubstep(const btVector3& acceleration);
+	/// Adds a one-sided contact constraint to the next substep's implicit solve (see
+	/// btFemContactSpring). btFemError on bad nodes, weights, normal or stiffness.
+	void addContactSpringForSubstep(const btFemContactSpring& spring);
+	const std::vector<btFemContactSpring>& getContactSpringsForSubstep() const { return m_substepSprings; }
 	void clearForces();
 
 	// ---- measures ----
@@ -155,6 +160,7 @@ private:
 	Eigen::VectorXd m_velocities;         ///< current node velocities (3n)
 	Eigen::VectorXd m_persistentForces;   ///< forces until clearForces (3n)
 	Eigen::VectorXd m_substepForces;      ///< forces of the next substep only (3n)
+	std::vector<btFemContactSpring> m_substepSprings; ///< contact springs of the next substep only
 	std::vector<unsigned char> m_fixed;   ///< 1 for kinematic nodes
 	std::vector<Eigen::Matrix3d> m_rotations; ///< per-tet rotation of the last substep
 	Eigen::VectorXd m_savedPositions, m_savedVelocities;   ///< saveState(): state before the substep

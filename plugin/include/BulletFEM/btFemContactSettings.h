@@ -43,6 +43,13 @@ struct btFemContactSettings
 	/// The last-resort revert of still-violated contacts acts only where the gap is violated by
 	/// more than this fraction of the contact thickness (the surfaces are then close to touching).
 	double m_fallbackViolation = 0.5;
+	/// Experimental (docs/contact.md): load-carrying vertex-face and node-rigid contacts of a
+	/// substep enter the next substep's implicit solve as contact springs on their softer side
+	/// (btFemContactSpring), so that body deforms around them as a whole; false (default): their
+	/// impulses are fed back as plain node forces.
+	bool m_implicitContact = false;
+	/// Spring stiffness of implicit contact: h^2 k = this x the contact point's step mass.
+	double m_springRatio = 20;
 };
 
 /// What the contact stage did in the last substep.

@@ -195,7 +195,7 @@ void btFemContactSolver::prepareFemSolve(const std::vector<btFemBody*>& bodies, 
 		cache.m_hasStart = true;
 	}
 	const double factor = std::clamp(m_settings.m_warmStartFactor, 0.0, 1.0);
-	if (factor > 0) m_impl->m_warm.applyForces(bodies, double(timeStep));
+	if (factor > 0) m_impl->m_warm.applyForces(bodies, double(timeStep), m_settings.m_implicitContact ? m_settings.m_springRatio : 0.0);
 }
 
 void btFemContactSolver::solve(btDiscreteDynamicsWorld& world, const std::vector<btFemBody*>& bodies, btScalar timeStep)

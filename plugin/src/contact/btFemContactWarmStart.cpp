@@ -3,7 +3,65 @@
 
 using namespace btFemContactKinematics;
 
-void btFemContactWarmStart::applyForces(const std::vector<btFemBody*>& bodies, double timeStep)
+namespace
+{
+/// 1 / diag of a node's implicit-step matrix, M (1 + h alpha) + (h^2 + h beta) K (0 for fixed nodes).
+double stepCompliance(const btFemBody& body, int node, double h)
+{
+	if (body.isNodeFixed(node)) return 0;
+	const btFemSharedSettings& s = body.getSharedSettings();
+	const size_t i = size_t(node);
+	return 1 / (s.m_nodeMass[i] + h * s.m_nodeMassDamping[i] + h * (h * s.m_nodeStiffness[i] + s.m_nodeStiffnessDamping[i]));
+}
+
+/// How far a unit impulse at the weighted point moves it within one step.
+double sideCompliance(const btFemBody& body, const std::array<int, 3>& nodes, const std::array<double, 3>& w, int count, double h)
+{
+	double sum = 0;
+	for (int k = 0; k < count; ++k) sum += w[size_t(k)] * w[size_t(k)] * stepCompliance(body, nodes[size_t(k)], h);
+	return sum;
+}
+
+Eigen::Vector3d femPointOf(const Eigen::VectorXd& x, const std::array<int, 3>& nodes, const std::array<double, 3>& w, int count)
+{
+	Eigen::Vector3d p = Eigen::Vector3d::Zero();
+	for (int k = 0; k < count; ++k) p += w[size_t(k)] * x.segment<3>(3 * nodes[size_t(k)]);
+	return p;
+}
+
+void addForces(btFemBody& body, const std::array<int, 3>& nodes, const std::array<double, 3>& w, int count, const Eigen::Vector3d& f)
+{
+	for (int k = 0; k < count; ++k)
+		if (!body.isNodeFixed(nodes[size_t(k)])) body.addNodeForceForSubstep(nodes[size_t(k)], toBullet(w[size_t(k)] * f));
+}
+
+/// A spring holding the weighted point on the `normal` side of the other surface, `plane` now
+/// and moving at `planeSpeed` along the normal during the step (the other body's predicted
+/// motion, so a body pushed by a moving one makes room for it). It never pushes the point out
+/// of a penetration it already has: that is the position projection's job, done without velocity.
+/// Returns whether the spring is predicted to push (the other side then receives the reaction).
+bool addSpring(btFemBody& body, const std::array<int, 3>& nodes, const std::array<double, 3>& w, int count, const Eigen::Vector3d& normal,
+			   double plane, double planeSpeed, double ratio, double h, const Eigen::Vector3d& force)
+{
+	const double compliance = sideCompliance(body, nodes, w, count, h);
+	if (!(compliance > 0)) return false;
+	btFemContactSpring spring;
+	spring.m_nodes = nodes;
+	spring.m_weights = w;
+	spring.m_count = count;
+	spring.m_normal = normal;
+	spring.m_offset = std::min(plane, normal.dot(femPointOf(body.getPositions(), nodes, w, count))) + h * planeSpeed;
+	spring.m_stiffness = ratio / (compliance * h * h);  // h^2 k = ratio x the point's step mass
+	spring.m_preload = std::max(0.0, normal.dot(force));
+	body.addContactSpringForSubstep(spring);
+	// Friction is not part of the spring: it stays a plain force.
+	addForces(body, nodes, w, count, force - normal.dot(force) * normal);
+	const Eigen::Vector3d p = femPointOf(body.getPositions(), nodes, w, count) + h * femPointOf(body.getVelocities(), nodes, w, count);
+	return normal.dot(p) - spring.m_offset < spring.m_preload / spring.m_stiffness;
+}
+}  // namespace
+
+void btFemContactWarmStart::applyForces(const std::vector<btFemBody*>& bodies, double timeStep, double springRatio)
 {
 	if (m_entries.empty() || !(timeStep > 0)) return;
 	std::unordered_map<const btCollisionObject*, btFemBody*> alive;
@@ -14,13 +72,47 @@ void btFemContactWarmStart::applyForces(const std::vector<btFemBody*>& bodies, d
 		if (a == alive.end()) continue;
 		const btFemContact& c = e.m_contact;
 		auto b = alive.find(e.m_b);
-		if (c.m_type != btFemContactType::NodeRigid && b == alive.end()) continue;
+		const bool rigid = c.m_type == btFemContactType::NodeRigid;
+		if (!rigid && b == alive.end()) continue;
 		const Eigen::Vector3d f = e.m_impulse / timeStep;
-		for (int k = 0; k < c.m_countA; ++k)
-			if (!a->second->isNodeFixed(c.m_nodeA[size_t(k)])) a->second->addNodeForceForSubstep(c.m_nodeA[size_t(k)], toBullet(c.m_wA[size_t(k)] * f));
-		if (c.m_type == btFemContactType::NodeRigid) continue;
-		for (int k = 0; k < c.m_countB; ++k)
-			if (!b->second->isNodeFixed(c.m_nodeB[size_t(k)])) b->second->addNodeForceForSubstep(c.m_nodeB[size_t(k)], toBullet(-c.m_wB[size_t(k)] * f));
+		btFemBody& A = *a->second;
+		// Edge-edge normals follow the edges' directions, which turn as the bodies deform: a spring on
+		// them would push the wrong way. They stay plain forces.
+		if (springRatio > 0 && c.m_type != btFemContactType::EdgeEdge)
+		{
+			// The softer side carries the contact as a spring in its own solve (it deforms around
+			// it); the stiffer side, and a rigid object, receive the last substep's reaction.
+			const double h = timeStep;
+			const double cA = sideCompliance(A, c.m_nodeA, c.m_wA, c.m_countA, h);
+			if (rigid)
+			{
+				const btCollisionObject* object = static_cast<const btCollisionObject*>(e.m_b);
+				const Eigen::Vector3d pB = toEigen(object->getWorldTransform() * toBullet(c.m_rigidLocal));
+				const btRigidBody* body = btRigidBody::upcast(object);
+				const double speed = body ? c.m_normal.dot(toEigen(body->getVelocityInLocalPoint(toBullet(pB) - object->getWorldTransform().getOrigin()))) : 0.0;
+				addSpring(A, c.m_nodeA, c.m_wA, c.m_countA, c.m_normal, c.m_normal.dot(pB) + c.m_thickness, speed, springRatio, h, f);
+				continue;
+			}
+			btFemBody& B = *b->second;
+			const double cB = sideCompliance(B, c.m_nodeB, c.m_wB, c.m_countB, h);
+			const Eigen::Vector3d pA = femPointOf(A.getPositions(), c.m_nodeA, c.m_wA, c.m_countA);
+			const Eigen::Vector3d pB = femPointOf(B.getPositions(), c.m_nodeB, c.m_wB, c.m_countB);
+			if (cA >= cB)
+			{
+				const double speed = c.m_normal.dot(femPointOf(B.getVelocities(), c.m_nodeB, c.m_wB, c.m_countB));
+				if (addSpring(A, c.m_nodeA, c.m_wA, c.m_countA, c.m_normal, c.m_normal.dot(pB) + c.m_thickness, speed, springRatio, h, f))
+					addForces(B, c.m_nodeB, c.m_wB, c.m_countB, -f);
+			}
+			else
+			{
+				const double speed = -c.m_normal.dot(femPointOf(A.getVelocities(), c.m_nodeA, c.m_wA, c.m_countA));
+				if (addSpring(B, c.m_nodeB, c.m_wB, c.m_countB, -c.m_normal, -c.m_normal.dot(pA) + c.m_thickness, speed, springRatio, h, -f))
+					addForces(A, c.m_nodeA, c.m_wA, c.m_countA, f);
+			}
+			continue;
+		}
+		addForces(A, c.m_nodeA, c.m_wA, c.m_countA, f);
+		if (!rigid) addForces(*b->second, c.m_nodeB, c.m_wB, c.m_countB, -f);
 	}
 }
 

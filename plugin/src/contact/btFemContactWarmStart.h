@@ -15,8 +15,10 @@
 class btFemContactWarmStart
 {
 public:
-	/// Adds the stored impulses as substep forces to the FEM bodies that still exist.
-	void applyForces(const std::vector<btFemBody*>& bodies, double timeStep);
+	/// Adds the stored impulses as substep forces to the FEM bodies that still exist. With
+	/// springRatio > 0 the softer side of each contact gets a contact spring instead (stiffness
+	/// springRatio x its step mass / h^2), so its implicit solve deforms the body around the contact.
+	void applyForces(const std::vector<btFemBody*>& bodies, double timeStep, double springRatio);
 	/// Gives detected contacts their stored impulse; stored contacts not found again are appended
 	/// as take-back-only contacts (their rigid side gets its share of the impulse now). Returns
 	/// the number of warm-started contacts.
