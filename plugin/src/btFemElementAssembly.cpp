@@ -6,6 +6,20 @@
 
 #include <atomic>
 
+namespace
+{
+const int kPrefetchAhead = 4;  ///< incidences ahead whose tet record the gather prefetches
+
+inline void prefetchLine(const char* address)
+{
+#if defined(__GNUC__) || defined(__clang__)
+	__builtin_prefetch(address);
+#else
+	(void)address;
+#endif
+}
+}  // namespace
+
 btFemElementAssembly::btFemElementAssembly(const btFemSharedSettings& shared) : m_shared(shared)
 {
 	const size_t numNodes = shared.m_nodeMass.size();
@@ -80,6 +94,7 @@ void btFemElementAssembly::gatherRows(double massCoeff, double massDampingCoeff,
 	if (elasticForces) elasticForces->resize(3 * numNodes);
 	if (dampingForce) dampingForce->resize(3 * numNodes);
 	Eigen::Matrix3d* blocks = matrix && numNodes > 0 ? &matrix->block(0) : nullptr;
+	const int numIncidences = int(m_nodeTets.size());
 	btFemParallel::forRange(btFemParallel::threadsFor(threads, numNodes), numNodes, [&](Eigen::Index first, Eigen::Index last) {
 		for (Eigen::Index i = first; i < last; ++i)
 		{
@@ -92,6 +107,12 @@ void btFemElementAssembly::gatherRows(double massCoeff, double massDampingCoeff,
 			Eigen::Vector3d f = Eigen::Vector3d::Zero(), d = Eigen::Vector3d::Zero();
 			for (int p = m_nodeTetStart[size_t(i)]; p < m_nodeTetStart[size_t(i) + 1]; ++p)
 			{
+				if (p + kPrefetchAhead < numIncidences)
+				{
+					// The records of a node's tets lie up to a few MB apart: fetch ahead, all of it.
+					const char* ahead = reinterpret_cast<const char*>(&m_records[size_t(m_nodeTets[size_t(p + kPrefetchAhead)] >> 2)]);
+					for (size_t line = 0; line < sizeof(TetRecord); line += 64) prefetchLine(ahead + line);
+				}
 				const int e = m_nodeTets[size_t(p)] >> 2, a = m_nodeTets[size_t(p)] & 3;
 				const TetRecord& w = m_records[size_t(e)];
 				if (blocks)
