@@ -79,8 +79,23 @@ btFemCgResult btFemSolveCg(const btFemBlockMatrix& A, const Eigen::VectorXd& b, 
 	buildJacobi(A, fixed, work.m_inverseDiagonal, threads);
 	// A body of fewer than two aggregates gets only its 6 global rigid modes as coarse space, which
 	// block Jacobi resolves in a few iterations anyway: keep such small bodies on plain Jacobi.
-	const bool twoLevel = options.m_aggregateSize > 1 && options.m_positions && A.numRows() >= 2 * options.m_aggregateSize &&
-						  work.m_twoLevel.update(A, *options.m_positions, fixed, options.m_aggregateSize, threads);
+	const bool wantTwoLevel = options.m_aggregateSize > 1 && options.m_positions && A.numRows() >= 2 * options.m_aggregateSize;
+	const bool reuse = wantTwoLevel && work.m_coarseReusable && work.m_coarseAge < options.m_coarseReuse &&
+					   work.m_lastIterations <= work.m_coarseFirstIterations * 5 / 4 + 2 &&
+					   work.m_twoLevel.builtFor(A.pattern(), fixed, options.m_aggregateSize);
+	bool twoLevel = false;
+	if (reuse)
+	{
+		++work.m_coarseAge;
+		twoLevel = true;
+	}
+	else
+	{
+		twoLevel = wantTwoLevel && work.m_twoLevel.update(A, *options.m_positions, fixed, options.m_aggregateSize, threads);
+		work.m_coarseReusable = twoLevel && options.m_coarseReuse > 0;  // a level built without reuse (solveStatic) stays private
+		work.m_coarseAge = 0;
+		work.m_coarseFirstIterations = -1;
+	}
 	if (twoLevel) result.m_coarseDofs = work.m_twoLevel.numCoarseDofs();
 	result.m_setupSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - setupStart).count();
 	auto precondition = [&](const Eigen::VectorXd& in, Eigen::VectorXd& out) {
@@ -119,6 +134,8 @@ btFemCgResult btFemSolveCg(const btFemBlockMatrix& A, const Eigen::VectorXd& b, 
 	}
 	result.m_residual = rNorm / bNorm;
 	result.m_converged = rNorm <= stopNorm;
+	if (twoLevel && work.m_coarseFirstIterations < 0) work.m_coarseFirstIterations = result.m_iterations;
+	work.m_lastIterations = result.m_iterations;
 	if (!x.allFinite())
 	{
 		x.setZero();

@@ -33,6 +33,11 @@ struct btFemCgOptions
 	/// Node positions for the rotation modes of the coarse level (required when m_aggregateSize > 1).
 	const Eigen::VectorXd* m_positions = nullptr;
 	int m_threads = 1;          ///< 0: all hardware threads
+	/// Solves after the one that built it for which the coarse level (P^T A P, its factorisation
+	/// and the rotation modes) may be kept instead of rebuilt from A: it stays a valid SPD
+	/// preconditioner when A drifts, only a weaker one, so it is rebuilt earlier as soon as a solve
+	/// needs clearly more iterations (> 5/4 + 2) than the first one with it. 0: rebuild every solve.
+	int m_coarseReuse = 0;
 };
 
 /// Scratch of the CG solver, kept between solves to avoid allocation (and the coarse level's
@@ -42,6 +47,10 @@ struct btFemCgWorkspace
 	Eigen::VectorXd m_b, m_r, m_z, m_p, m_q;        ///< filtered rhs, residual, preconditioned residual, direction, A p
 	std::vector<Eigen::Matrix3d> m_inverseDiagonal; ///< block-Jacobi part
 	btFemTwoLevelPreconditioner m_twoLevel;         ///< coarse level
+	bool m_coarseReusable = false;                  ///< m_twoLevel holds a coarse level a later solve may keep
+	int m_coarseAge = 0;                            ///< solves it served since it was built
+	int m_coarseFirstIterations = -1;               ///< iterations of the first solve with it
+	int m_lastIterations = 0;                       ///< iterations of the last solve
 
 	size_t memoryBytes() const;
 };

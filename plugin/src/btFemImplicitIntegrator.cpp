@@ -17,6 +17,10 @@ namespace
 using Clock = std::chrono::steady_clock;
 double secondsSince(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
 
+/// Steps after the one that built it for which the implicit step keeps CG's coarse level (its
+/// rotations change little from one step to the next; see btFemCgOptions::m_coarseReuse).
+const int kCoarseReuse = 3;
+
 /// Greedy tet colouring: each tet takes the lowest colour none of its nodes has seen yet.
 void colourTets(const btFemSharedSettings& shared, std::vector<int>& colourStart, std::vector<int>& colourTets)
 {
@@ -166,6 +170,7 @@ void btFemImplicitIntegrator::step(btFemBodyStateView state, double h, const Eig
 	options.m_aggregateSize = settings.m_coarseAggregateSize;
 	options.m_positions = &x;
 	options.m_threads = threads;
+	options.m_coarseReuse = kCoarseReuse;
 	btFemCgResult cg = btFemSolveCg(m_matrix, m_rhs, m_deltaV, state.m_fixed, options, m_cg);
 	if (state.m_springs && !state.m_springs->empty()) cg = solveWithSprings(*state.m_springs, x, v, h, state.m_fixed, options, cg, stats.m_springs);
 	stats.m_cgIterations = cg.m_iterations;

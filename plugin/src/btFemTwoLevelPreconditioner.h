@@ -31,6 +31,11 @@ public:
 	/// z = M^-1 r; `inverseDiagonal` is the block-Jacobi part D^-1 (zero at fixed nodes).
 	void apply(const std::vector<Eigen::Matrix3d>& inverseDiagonal, const Eigen::VectorXd& r, Eigen::VectorXd& z, int threads);
 
+	/// True when the aggregates were built for this pattern, fixed set and aggregate size.
+	bool builtFor(const btFemSparsityPattern& pattern, const std::vector<unsigned char>& fixed, int aggregateSize) const
+	{
+		return m_pattern == &pattern && m_aggregateSize == aggregateSize && m_fixed == fixed;
+	}
 	int numAggregates() const { return int(m_numModes.size()); }
 	int numCoarseDofs() const { return m_numCoarseDofs; }
 	size_t memoryBytes() const;
