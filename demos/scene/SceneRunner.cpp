@@ -169,7 +169,9 @@ private:
 				for (int i = 0; i < numBodies; ++i)
 				{
 					const btFemStepStats& bs = m_world.body(i).getLastStepStats();
-					std::fprintf(stderr, " %d [springs %d active %d released %d]", bs.m_cgIterations, bs.m_springs.m_numSprings, bs.m_springs.m_numActive, bs.m_springs.m_numReleased);
+					double vmax = 0;
+					for (int n = 0; n < m_world.body(i).getNumNodes(); ++n) vmax = std::max(vmax, double(m_world.body(i).getNodeVelocity(n).length()));
+					std::fprintf(stderr, " %d [springs %d active %d released %d vmax %.3g]", bs.m_cgIterations, bs.m_springs.m_numSprings, bs.m_springs.m_numActive, bs.m_springs.m_numReleased, vmax);
 				}
 				std::fprintf(stderr, "\n");
 			}

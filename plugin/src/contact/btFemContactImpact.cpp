@@ -155,7 +155,14 @@ int btFemRollbackDeepContacts(std::vector<btFemContactBody>& bodies, const std::
 		btFemContactBody& b = bodies[i];
 		const Eigen::Index n = b.m_x.size() / 3;
 		for (Eigen::Index k = 0; k < n; ++k)
-			if (b.m_invMass[size_t(k)] > 0) b.m_x.segment<3>(3 * k) = b.m_x0.segment<3>(3 * k) + rollTo[i] * (b.m_x.segment<3>(3 * k) - b.m_x0.segment<3>(3 * k));
+			if (b.m_invMass[size_t(k)] > 0)
+			{
+				// The substep now ends at t: positions and velocities both at t. Keeping the end
+				// velocities would let forces accumulate in nodes that never move (the same motion
+				// then rolls back every substep and the body freezes with ever faster nodes).
+				b.m_x.segment<3>(3 * k) = b.m_x0.segment<3>(3 * k) + rollTo[i] * (b.m_x.segment<3>(3 * k) - b.m_x0.segment<3>(3 * k));
+				if (b.m_v0.size() == b.m_v.size()) b.m_v.segment<3>(3 * k) = b.m_v0.segment<3>(3 * k) + rollTo[i] * (b.m_v.segment<3>(3 * k) - b.m_v0.segment<3>(3 * k));
+			}
 		++moved;
 	}
 	return moved;

@@ -36,6 +36,7 @@ struct btFemContactSolver::Impl
 		std::unique_ptr<btFemSurface> m_surface;
 		const btFemSharedSettings* m_shared = nullptr;
 		Eigen::VectorXd m_x0;     ///< positions at the start of the current substep
+		Eigen::VectorXd m_v0;     ///< velocities at the start of the current substep
 		bool m_hasStart = false;
 	};
 	std::unordered_map<const btFemBody*, BodyCache> m_cache;
@@ -85,6 +86,7 @@ void btFemContactSolver::Impl::buildBodies(const std::vector<btFemBody*>& bodies
 		b.m_x = body->getPositions();
 		b.m_x0 = cache.m_hasStart && cache.m_x0.size() == b.m_x.size() ? cache.m_x0 : b.m_x;
 		b.m_v = body->getVelocities();
+		b.m_v0 = cache.m_hasStart && cache.m_v0.size() == b.m_v.size() ? cache.m_v0 : b.m_v;
 		const btFemSharedSettings& shared = body->getSharedSettings();
 		const std::vector<double>& mass = shared.m_nodeMass;
 		const std::vector<unsigned char>& fixed = body->getFixedFlags();
@@ -192,6 +194,7 @@ void btFemContactSolver::prepareFemSolve(const std::vector<btFemBody*>& bodies, 
 	{
 		Impl::BodyCache& cache = m_impl->cacheOf(body);
 		cache.m_x0 = body->getPositions();
+		cache.m_v0 = body->getVelocities();
 		cache.m_hasStart = true;
 	}
 	const double factor = std::clamp(m_settings.m_warmStartFactor, 0.0, 1.0);

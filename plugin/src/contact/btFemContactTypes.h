@@ -23,6 +23,7 @@ struct btFemContactBody
 	btRigidBody* m_rigid = nullptr;          ///< when the object is a btRigidBody
 	btFemSurface* m_surface = nullptr;       ///< FEM only
 	Eigen::VectorXd m_x0, m_x, m_v;          ///< FEM: start and current positions, velocities (3n)
+	Eigen::VectorXd m_v0;                    ///< FEM: velocities at the start of the substep (3n)
 	std::vector<double> m_invMass;           ///< FEM: 1 / m per node, 0 for fixed nodes
 	/// FEM: how far a unit impulse moves each node within one implicit step, 1 / diag(A) with
 	/// A = M (1 + h alpha) + (h^2 + h beta) K (the backward Euler matrix), 0 for fixed nodes.
