@@ -29,3 +29,29 @@ void btFemBlockMatrix::multiply(const Eigen::VectorXd& x, Eigen::VectorXd& y, in
 		}
 	});
 }
+
+double btFemBlockMatrix::multiplyDot(const Eigen::VectorXd& x, Eigen::VectorXd& y, const std::vector<unsigned char>& zeroRows, int threads) const
+{
+	const int n = numRows();
+	const int* rowStart = m_pattern->m_rowStart.data();
+	const int* column = m_pattern->m_column.data();
+	const Eigen::Matrix3d* blocks = m_blocks.data();
+	const unsigned char* zero = zeroRows.data();
+	y.resize(3 * n);
+	return btFemParallel::sumOverNodeChunks(btFemParallel::threadsFor(threads, n), n, [&](Eigen::Index first, Eigen::Index last) {
+		double dot = 0;
+		for (Eigen::Index i = first; i < last; ++i)
+		{
+			if (zero[i])
+			{
+				y.segment<3>(3 * i).setZero();
+				continue;
+			}
+			Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+			for (int k = rowStart[i]; k < rowStart[i + 1]; ++k) sum.noalias() += blocks[k] * x.segment<3>(3 * column[k]);
+			y.segment<3>(3 * i) = sum;
+			dot += x.segment<3>(3 * i).dot(sum);
+		}
+		return dot;
+	});
+}

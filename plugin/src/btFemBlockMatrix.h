@@ -20,6 +20,9 @@ public:
 	/// y = A x (rows split over `threads`; each row is summed in pattern order, so the result does
 	/// not depend on the thread count).
 	void multiply(const Eigen::VectorXd& x, Eigen::VectorXd& y, int threads = 1) const;
+	/// y = A x with the rows where zeroRows[i] != 0 set to 0 (not computed); returns x . y, summed
+	/// over fixed node chunks (btFemParallel::sumOverNodeChunks), in the same pass.
+	double multiplyDot(const Eigen::VectorXd& x, Eigen::VectorXd& y, const std::vector<unsigned char>& zeroRows, int threads = 1) const;
 	size_t memoryBytes() const { return m_blocks.size() * sizeof(Eigen::Matrix3d); }
 
 private:

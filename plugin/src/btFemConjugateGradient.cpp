@@ -34,18 +34,38 @@ void buildJacobi(const btFemBlockMatrix& A, const std::vector<unsigned char>& fi
 	});
 }
 
-void applyJacobi(const std::vector<Eigen::Matrix3d>& inverse, const Eigen::VectorXd& r, Eigen::VectorXd& z, int threads)
+/// z = D^-1 r; returns r . z (summed over fixed node chunks).
+double applyJacobiDot(const std::vector<Eigen::Matrix3d>& inverse, const Eigen::VectorXd& r, Eigen::VectorXd& z, int threads)
 {
+	const Eigen::Index n = Eigen::Index(inverse.size());
 	z.resize(r.size());
-	btFemParallel::forRange(threads, Eigen::Index(inverse.size()), [&](Eigen::Index first, Eigen::Index last) {
-		for (Eigen::Index i = first; i < last; ++i) z.segment<3>(3 * i).noalias() = inverse[size_t(i)] * r.segment<3>(3 * i);
+	return btFemParallel::sumOverNodeChunks(threads, n, [&](Eigen::Index first, Eigen::Index last) {
+		double dot = 0;
+		for (Eigen::Index i = first; i < last; ++i)
+		{
+			const Eigen::Vector3d zi = inverse[size_t(i)] * r.segment<3>(3 * i);
+			z.segment<3>(3 * i) = zi;
+			dot += r.segment<3>(3 * i).dot(zi);
+		}
+		return dot;
 	});
 }
 
-/// y = a x + y over [0, n) in parallel (element-wise, so thread-count independent).
-void axpy(int threads, double a, const Eigen::VectorXd& x, Eigen::VectorXd& y)
+/// x += alpha p, r -= alpha q in one pass; returns r . r (summed over fixed node chunks).
+double updateSolutionAndResidual(int threads, double alpha, const Eigen::VectorXd& p, const Eigen::VectorXd& q, Eigen::VectorXd& x,
+								 Eigen::VectorXd& r)
 {
-	btFemParallel::forRange(threads, y.size(), [&](Eigen::Index first, Eigen::Index last) { y.segment(first, last - first) += a * x.segment(first, last - first); });
+	return btFemParallel::sumOverNodeChunks(threads, r.size() / 3, [&](Eigen::Index first, Eigen::Index last) {
+		double dot = 0;
+		for (Eigen::Index i = first; i < last; ++i)
+		{
+			x.segment<3>(3 * i) += alpha * p.segment<3>(3 * i);
+			const Eigen::Vector3d ri = r.segment<3>(3 * i) - alpha * q.segment<3>(3 * i);
+			r.segment<3>(3 * i) = ri;
+			dot += ri.squaredNorm();
+		}
+		return dot;
+	});
 }
 }  // namespace
 
@@ -98,39 +118,33 @@ btFemCgResult btFemSolveCg(const btFemBlockMatrix& A, const Eigen::VectorXd& b, 
 	}
 	if (twoLevel) result.m_coarseDofs = work.m_twoLevel.numCoarseDofs();
 	result.m_setupSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - setupStart).count();
+	// z = M^-1 r, returning r . z.
 	auto precondition = [&](const Eigen::VectorXd& in, Eigen::VectorXd& out) {
-		if (twoLevel)
-			work.m_twoLevel.apply(work.m_inverseDiagonal, in, out, threads);
-		else
-			applyJacobi(work.m_inverseDiagonal, in, out, threads);
+		return twoLevel ? work.m_twoLevel.applyDot(work.m_inverseDiagonal, in, out, threads) : applyJacobiDot(work.m_inverseDiagonal, in, out, threads);
 	};
 
-	A.multiply(x, q, threads);
-	r = work.m_b - q;
-	filter(r, fixed);
-	precondition(r, z);
+	// Fused passes: q = A p with its fixed rows zeroed and p . q; x and r updated with r . r; the
+	// preconditioner with r . z. Converged residuals stop before the preconditioner runs again.
+	A.multiplyDot(x, q, fixed, threads);
+	r = work.m_b - q;  // zero at fixed nodes: b is filtered and q's fixed rows are 0
+	double rz = precondition(r, z);
 	p = z;
-	double rz = btFemParallel::dot(threads, r, z);
 	double rNorm = std::sqrt(btFemParallel::dot(threads, r, r));
 	const double stopNorm = std::max(options.m_tolerance * bNorm, options.m_absoluteTolerance);
 	while (rNorm > stopNorm && result.m_iterations < options.m_maxIterations)
 	{
-		A.multiply(p, q, threads);
-		filter(q, fixed);
-		const double pq = btFemParallel::dot(threads, p, q);
+		const double pq = A.multiplyDot(p, q, fixed, threads);
 		if (!(pq > 0)) break;  // lost positive definiteness (or round-off at convergence)
 		const double alpha = rz / pq;
-		axpy(threads, alpha, p, x);
-		axpy(threads, -alpha, q, r);
-		precondition(r, z);
-		const double rzNew = btFemParallel::dot(threads, r, z);
+		rNorm = std::sqrt(updateSolutionAndResidual(threads, alpha, p, q, x, r));
+		++result.m_iterations;
+		if (rNorm <= stopNorm || result.m_iterations >= options.m_maxIterations) break;
+		const double rzNew = precondition(r, z);
 		const double beta = rzNew / rz;
 		btFemParallel::forRange(threads, p.size(), [&](Eigen::Index first, Eigen::Index last) {
 			p.segment(first, last - first) = z.segment(first, last - first) + beta * p.segment(first, last - first);
 		});
 		rz = rzNew;
-		rNorm = std::sqrt(btFemParallel::dot(threads, r, r));
-		++result.m_iterations;
 	}
 	result.m_residual = rNorm / bNorm;
 	result.m_converged = rNorm <= stopNorm;

@@ -53,6 +53,33 @@ void forRange(int threads, Eigen::Index count, const Body& body)
 	body(Eigen::Index(0), count);
 }
 
+/// Nodes per partial sum of the fused node loops (fixed, so the summation order never changes).
+const Eigen::Index kNodeChunk = 2048;
+
+/// Sum of body(firstNode, lastNode) over fixed chunks of kNodeChunk nodes covering [0, numNodes):
+/// chunks split over threads, partial sums added in chunk order, so a loop that updates nodes
+/// and reduces over them in one pass gives the same sum for any thread count.
+template <class Body>
+double sumOverNodeChunks(int threads, Eigen::Index numNodes, const Body& body)
+{
+	const Eigen::Index chunks = (numNodes + kNodeChunk - 1) / kNodeChunk;
+	if (chunks <= 1) return body(Eigen::Index(0), numNodes);
+	double partial[256];
+	std::vector<double> heap;
+	double* sums = partial;
+	if (chunks > 256)
+	{
+		heap.resize(size_t(chunks));
+		sums = heap.data();
+	}
+	forRange(threads, chunks, [&](Eigen::Index begin, Eigen::Index end) {
+		for (Eigen::Index c = begin; c < end; ++c) sums[c] = body(c * kNodeChunk, std::min(numNodes, (c + 1) * kNodeChunk));
+	});
+	double total = 0;
+	for (Eigen::Index c = 0; c < chunks; ++c) total += sums[c];
+	return total;
+}
+
 /// a . b summed chunk by chunk in a fixed order.
 inline double dot(int threads, const Eigen::VectorXd& a, const Eigen::VectorXd& b)
 {

@@ -371,3 +371,30 @@ void btFemTwoLevelPreconditioner::apply(const std::vector<Eigen::Matrix3d>& inve
 			z.segment<3>(3 * i).noalias() = inverseDiagonal[size_t(i)] * r.segment<3>(3 * i) + m_c.segment<3>(3 * i);
 	});
 }
+
+double btFemTwoLevelPreconditioner::applyDot(const std::vector<Eigen::Matrix3d>& inverseDiagonal, const Eigen::VectorXd& r, Eigen::VectorXd& z,
+											 int threads)
+{
+	restrictVector(r, m_rc, threads);
+	m_ec = m_factor.solve(m_rc);
+	const Eigen::Index n = Eigen::Index(inverseDiagonal.size());
+	z.resize(r.size());
+	return btFemParallel::sumOverNodeChunks(btFemParallel::threadsFor(threads, n), n, [&](Eigen::Index first, Eigen::Index last) {
+		double dot = 0;
+		for (Eigen::Index i = first; i < last; ++i)
+		{
+			Eigen::Vector3d zi = inverseDiagonal[size_t(i)] * r.segment<3>(3 * i);
+			const int a = m_nodeAggregate[size_t(i)];
+			if (a >= 0)
+			{
+				// + P e_c: the aggregate's translation, plus its rotation about the centroid.
+				const int offset = m_coarseOffset[size_t(a)];
+				zi += m_ec.segment<3>(offset);
+				if (m_numModes[size_t(a)] == 6) zi += m_ec.segment<3>(offset + 3).cross(m_arm[size_t(i)]);
+			}
+			z.segment<3>(3 * i) = zi;
+			dot += r.segment<3>(3 * i).dot(zi);
+		}
+		return dot;
+	});
+}

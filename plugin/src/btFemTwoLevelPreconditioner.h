@@ -30,6 +30,9 @@ public:
 				int threads);
 	/// z = M^-1 r; `inverseDiagonal` is the block-Jacobi part D^-1 (zero at fixed nodes).
 	void apply(const std::vector<Eigen::Matrix3d>& inverseDiagonal, const Eigen::VectorXd& r, Eigen::VectorXd& z, int threads);
+	/// apply() with the prolongation fused into the block-Jacobi pass; returns r . z (summed over
+	/// fixed node chunks).
+	double applyDot(const std::vector<Eigen::Matrix3d>& inverseDiagonal, const Eigen::VectorXd& r, Eigen::VectorXd& z, int threads);
 
 	/// True when the aggregates were built for this pattern, fixed set and aggregate size.
 	bool builtFor(const btFemSparsityPattern& pattern, const std::vector<unsigned char>& fixed, int aggregateSize) const
