@@ -48,10 +48,9 @@ TEST(SceneRuns, ParallelPlatesSoftRobotSqueezes)
 	EXPECT_GT(strain(m, "robot"), 2 * strain(m, "right_plate"));
 }
 
-// Known limitation (docs/results.md): the soft robot squeezes into the gap but the contact stage
-// holds it there (overlapping nodes are reverted every substep), so it does not reach the goal and
-// penetrates by ~1 cm. Enable with --gtest_also_run_disabled_tests.
-TEST(SceneRuns, DISABLED_ParallelPlatesSoftRobotReachesTheGoal) { expectAccepted(run("parallel_plates_soft_robot")); }
+// The soft robot squeezes through a gap 10 % narrower than itself (docs/results.md says which
+// narrower gaps and stronger pushes still stall).
+TEST(SceneRuns, ParallelPlatesSoftRobotReachesTheGoal) { expectAccepted(run("parallel_plates_soft_robot")); }
 
 TEST(SceneRuns, OffsetPlates)
 {
