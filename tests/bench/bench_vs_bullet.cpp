@@ -210,6 +210,9 @@ json summarise(const std::string& name, std::map<std::string, json>& c, const st
 	s["bulletfem_ms"] = 1e3 * medianOf(a, "step_seconds");
 	s["bulletfem_ms_mean"] = 1e3 * meanOf(a, "step_seconds");
 	s["bulletfem_ms_threads"] = 1e3 * medianOf(b, "step_seconds");
+	s["bulletfem_cpu_ms"] = 1e3 * medianOf(a, "step_cpu_seconds");          // process CPU time of a step
+	s["bulletfem_cpu_ms_threads"] = 1e3 * medianOf(b, "step_cpu_seconds");  // (all threads together)
+	s["bulletfem_cg_setup_ms_mean"] = 1e3 * meanOf(a, "cg_setup_seconds");  // the coarse level is rebuilt every few steps
 	s["bulletfem_cg_iterations"] = medianOf(a, "cg_iterations");
 	const std::vector<double> iterations = values(a, "cg_iterations", 0);
 	s["bulletfem_cg_iterations_max"] = iterations.empty() ? 0.0 : *std::max_element(iterations.begin(), iterations.end());
