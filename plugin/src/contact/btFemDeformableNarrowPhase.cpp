@@ -1,7 +1,9 @@
 #include "btFemDeformableNarrowPhase.h"
 #include "btFemContactGeometry.h"
+#include "BulletFEM/btFemError.h"
 
 #include <algorithm>
+#include <string>
 
 namespace
 {
@@ -12,6 +14,22 @@ struct LeafPairCollector : btDbvt::ICollide
 	void Process(const btDbvtNode* a, const btDbvtNode* b) override { m_out->emplace_back(btFemSurface::leafIndex(a), btFemSurface::leafIndex(b)); }
 };
 
+// Issue 8: the SEGV reported in collectPairs (build-planner-asan, TestPlannerFollower, 05:12 UTC
+// 2026-12-13, a robot sphere created around a second ball) read address 0x3f800000: the floats
+// (1.0f, 0.0f), the first row of an identity btTransform, taken as a pointer, i.e. the m_surface
+// of a btFemContactBody read where another body's m_T0 lay. The traversal cannot produce that:
+// collideTT keeps its own heap stack, the leaves are inserted once and only moved by
+// btDbvt::update (leaf nodes, primitive indices and trees live as long as the surface), and
+// non-finite or huge swept bounds only make Intersect false. The binary was built from an
+// uncommitted tree (its stack has btFemDetectDeformablePair called from btFemContactSolver.cpp:134;
+// the committed file had the call at line 115) while btFemContactBody was being changed (m_weight,
+// commit 2a1871e): most likely objects compiled against two layouts of btFemContactBody in one
+// binary. Not reproduced on HEAD: tests/TestFemContactOverlap.cpp (deep overlap, fully inside,
+// identical, that test's concentric spheres; 60 substeps each) runs clean under ASan/UBSan. What a
+// consistent build can still get wrong fails with a btFemError instead of a wild read: a pair whose
+// sides are not both FEM bodies with a surface (btFemDetectDeformablePair), and a refit with
+// positions of another mesh (btFemSurface::refit: e.g. a surface cached for a body that was replaced
+// by a body of another mesh at the same address).
 void collectPairs(btDbvt& t0, btDbvt& t1, std::vector<std::pair<int, int>>& out)
 {
 	out.clear();
@@ -138,6 +156,10 @@ int edgeEdge(const std::vector<btFemContactBody>& bodies, const btFemBodyPair& p
 int btFemDetectDeformablePair(const std::vector<btFemContactBody>& bodies, const btFemBodyPair& pair, const btFemContactSettings& settings,
 							  btFemNarrowPhaseScratch& scratch, std::vector<btFemContact>& out)
 {
+	const auto isFemWithSurface = [&](int i) { return i >= 0 && size_t(i) < bodies.size() && bodies[size_t(i)].isFem() && bodies[size_t(i)].m_surface; };
+	if (!isFemWithSurface(pair.m_a) || !isFemWithSurface(pair.m_b))
+		throw btFemError("btFemDetectDeformablePair: pair (" + std::to_string(pair.m_a) + ", " + std::to_string(pair.m_b) + ") of " +
+						 std::to_string(bodies.size()) + " bodies is not a pair of FEM bodies with contact surfaces");
 	int candidates = vertexFace(bodies, pair.m_a, pair.m_b, pair, scratch, out);
 	if (pair.m_a != pair.m_b) candidates += vertexFace(bodies, pair.m_b, pair.m_a, pair, scratch, out);
 	if (settings.m_edgeEdge) candidates += edgeEdge(bodies, pair, scratch, out);

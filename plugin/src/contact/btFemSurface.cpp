@@ -1,6 +1,8 @@
 #include "btFemSurface.h"
+#include "BulletFEM/btFemError.h"
 
 #include <algorithm>
+#include <string>
 
 namespace
 {
@@ -42,7 +44,7 @@ void refitTree(btDbvt& tree, std::vector<btDbvtNode*>& leaves, const std::vector
 }  // namespace
 
 btFemSurface::btFemSurface(const btFemTetMesh& mesh)
-	: m_triangles(mesh.getBoundaryTriangles()), m_nodeTree(new btDbvt), m_triangleTree(new btDbvt), m_edgeTree(new btDbvt)
+	: m_triangles(mesh.getBoundaryTriangles()), m_numMeshNodes(mesh.getNumNodes()), m_nodeTree(new btDbvt), m_triangleTree(new btDbvt), m_edgeTree(new btDbvt)
 {
 	for (const btFemTetMesh::Triangle& t : m_triangles)
 		for (int k = 0; k < 3; ++k)
@@ -65,6 +67,12 @@ btFemSurface::~btFemSurface() = default;
 
 void btFemSurface::refit(const Eigen::VectorXd& x0, const Eigen::VectorXd& x, double reach, double fatMargin)
 {
+	// The leaves index nodes of the mesh this surface was built from; positions of any other node
+	// count would be read out of range (see the note in btFemDeformableNarrowPhase.cpp).
+	const Eigen::Index n = 3 * Eigen::Index(m_numMeshNodes);
+	if (x0.size() != n || x.size() != n)
+		throw btFemError("btFemSurface::refit: positions of " + std::to_string(x.size() / 3) + " and " + std::to_string(x0.size() / 3) +
+						 " nodes for a contact surface built for a mesh of " + std::to_string(m_numMeshNodes) + " nodes");
 	refitTree(*m_nodeTree, m_nodeLeaves, m_nodePrims, x0, x, reach, fatMargin);
 	refitTree(*m_triangleTree, m_triangleLeaves, m_triangles, x0, x, reach, fatMargin);
 	refitTree(*m_edgeTree, m_edgeLeaves, m_edges, x0, x, reach, fatMargin);

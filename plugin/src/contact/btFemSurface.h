@@ -25,9 +25,12 @@ public:
 	const std::vector<std::array<int, 2>>& getEdges() const { return m_edges; }
 	/// Mean boundary edge length at rest (the body's contact length scale).
 	double getMeanEdgeLength() const { return m_meanEdge; }
+	/// Nodes of the mesh the surface was built from: refit() takes positions of exactly this many.
+	int getNumMeshNodes() const { return m_numMeshNodes; }
 
 	/// Swept leaf bounds: each leaf covers its primitive at x0 and at x, grown by `reach`. Leaves
 	/// are stored fat (grown by a further `fatMargin`) so most substeps update few of them.
+	/// Throws btFemError when x0 or x is not of getNumMeshNodes() nodes (a surface of another mesh).
 	void refit(const Eigen::VectorXd& x0, const Eigen::VectorXd& x, double reach, double fatMargin);
 
 	// Non-const: btDbvt's traversals use the tree's own stack.
@@ -44,6 +47,7 @@ private:
 	std::vector<btFemTetMesh::Triangle> m_triangles; ///< outward CCW
 	std::vector<std::array<int, 2>> m_edges;       ///< unique boundary edges
 	double m_meanEdge = 0;
+	int m_numMeshNodes = 0;
 	std::unique_ptr<btDbvt> m_nodeTree, m_triangleTree, m_edgeTree;
 	std::vector<btDbvtNode*> m_nodeLeaves, m_triangleLeaves, m_edgeLeaves;
 };

@@ -1,0 +1,166 @@
+// Contact robustness (issue 8): FEM bodies created overlapping: deeply, one fully inside another,
+// at identical positions, and the follower test's robot sphere created around a second ball and
+// driven out of it. From the first substep the contact stage sees surface features of one body
+// against many of the other (the worst case of the tree traversal, the warm start and the rollback
+// and projection rounds). Stepping must not crash (the sanitizer pass runs this file), every node
+// stays finite, nothing faults, and the bodies separate or at least do not sink further into each
+// other (btFemMeasurePenetration does not grow). Contact prevents crossings from outside; it does
+// not push out a vertex that starts inside (docs/contact.md), so "does not grow" is the check.
+#include "FemContactTestUtil.h"
+#include "contact/btFemSurface.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <functional>
+
+namespace
+{
+const btScalar kH = btScalar(1.0 / 240);
+const int kSubsteps = 60;
+
+bool allFinite(const btFemBody& b)
+{
+	return b.getPositions().allFinite() && b.getVelocities().allFinite() && b.getPositions().cwiseAbs().maxCoeff() < 1e3;
+}
+
+struct OverlapRun
+{
+	double m_before = 0, m_after = 0, m_worst = 0;
+};
+
+/// kSubsteps single substeps; after each: no exception, every body finite. `each` runs before every substep.
+OverlapRun stepAndCheck(FemTestWorld& w, const char* what, const std::function<void(int)>& each = nullptr)
+{
+	OverlapRun r;
+	r.m_before = r.m_worst = penetration(w.m_world);
+	for (int i = 0; i < kSubsteps; ++i)
+	{
+		if (each) each(i);
+		EXPECT_NO_THROW(w.step(1, kH)) << what << ": substep " << i;
+		for (const btFemBody* b : w.m_world.getFemBodies())
+			if (!allFinite(*b))
+			{
+				ADD_FAILURE() << what << ": body '" << b->getName() << "' not finite after substep " << i;
+				return r;
+			}
+		r.m_worst = std::max(r.m_worst, penetration(w.m_world));
+	}
+	r.m_after = penetration(w.m_world);
+	std::printf("%s: penetration %.4g m at the start, %.4g m after %d substeps (worst %.4g m); last substep: %d pairs, %d candidates, %d contacts\n",
+				what, r.m_before, r.m_after, kSubsteps, r.m_worst, w.m_world.getContactStats().m_numBodyPairs,
+				w.m_world.getContactStats().m_numCandidates, w.m_world.getContactStats().m_numContacts);
+	EXPECT_TRUE(w.m_world.getFaults().empty()) << what << ": " << w.m_world.getFaults().front().message();
+	return r;
+}
+
+btFemMaterial soft() { return btFemMaterial(2e4f, 0.3f, 1000, 0.05f); }
+btFemMaterial stiff() { return btFemMaterial(1e6f, 0.3f, 1000, 0.05f); }
+}  // namespace
+
+TEST(FemContactOverlap, BallsOverlappingDeeplyDoNotSinkFurther)
+{
+	FemTestWorld w;
+	auto a = makeBall(0.1f, 3, soft(), btVector3(0, 0, 0), "a");
+	auto b = makeBall(0.1f, 3, soft(), btVector3(0.08f, 0.01f, 0.005f), "b");  // 60 % of the diameter inside
+	w.m_world.addFemBody(a.get());
+	w.m_world.addFemBody(b.get());
+	const OverlapRun r = stepAndCheck(w, "balls overlapping 60 %");
+	EXPECT_GT(r.m_before, 0.05);
+	EXPECT_LE(r.m_after, r.m_before * 1.01 + 1e-4);
+}
+
+TEST(FemContactOverlap, BoxesOverlappingDeeplyDoNotSinkFurther)
+{
+	FemTestWorld w;
+	auto a = makeBox(btVector3(0.1f, 0.1f, 0.1f), {{3, 3, 3}}, stiff(), btVector3(0, 0, 0), "a");
+	auto b = makeBox(btVector3(0.1f, 0.1f, 0.1f), {{3, 3, 3}}, stiff(), btVector3(0.05f, 0.03f, 0.12f), "b");
+	w.m_world.addFemBody(a.get());
+	w.m_world.addFemBody(b.get());
+	const OverlapRun r = stepAndCheck(w, "boxes overlapping deeply");
+	EXPECT_GT(r.m_before, 0.05);
+	EXPECT_LE(r.m_after, r.m_before * 1.01 + 1e-4);
+}
+
+TEST(FemContactOverlap, BallFullyInsideBoxUnderGravity)
+{
+	FemTestWorld w(btVector3(0, 0, -9.81f));
+	auto box = makeBox(btVector3(0.2f, 0.2f, 0.2f), {{4, 4, 4}}, stiff(), btVector3(0, 0, 0), "box");
+	auto ball = makeBall(0.08f, 3, soft(), btVector3(0.01f, -0.02f, 0.015f), "ball");
+	w.m_world.addFemBody(box.get());
+	w.m_world.addFemBody(ball.get());
+	const OverlapRun r = stepAndCheck(w, "ball fully inside box");
+	EXPECT_GT(r.m_before, 0.1);
+	EXPECT_LE(r.m_after, r.m_before * 1.01 + 1e-4);
+}
+
+TEST(FemContactOverlap, SphereCreatedAroundABallAndDrivenOutOfIt)
+{
+	// The geometry of the ASan report of issue 8 (TestPlannerFollower before commit b60ee93): a
+	// 0.2 m robot sphere created around a 0.1 m ball at the same centre, then driven sideways
+	// through it at 0.6 m/s (the follower's speed). The measure grows as the robot's surface
+	// crosses the ball, by kinematics alone; checked: no crash, finite, no fault.
+	FemTestWorld w;
+	auto ball = makeBall(0.1f, 3, btFemMaterial(1e5f, 0.3f, 1000), btVector3(0, 0, 0), "ball");
+	auto robot = makeBall(0.2f, 3, btFemMaterial(1e5f, 0.3f, 1000, 0.5f), btVector3(0, 0, 0), "robot");
+	w.m_world.addFemBody(ball.get());
+	w.m_world.addFemBody(robot.get());
+	stepAndCheck(w, "robot sphere around a ball, driven out", [&](int) { robot->setLinearVelocity(btVector3(0.6f, 0, 0)); });
+	EXPECT_GT(robot->getCenterOfMass().x(), 0.1f);  // it did move
+}
+
+TEST(FemContactOverlap, IdenticalBallsStayFinite)
+{
+	// Coincident boundaries: every vertex lies on a face of the other body, so the measure (nodes
+	// strictly inside) starts at 0 with the bodies overlapping completely, and coincident surfaces
+	// have no consistent separating side (docs/contact.md). Bound: no deeper than the radius.
+	FemTestWorld w;
+	auto a = makeBall(0.1f, 3, soft(), btVector3(0, 0, 0), "a");
+	auto b = makeBall(0.1f, 3, soft(), btVector3(0, 0, 0), "b");
+	w.m_world.addFemBody(a.get());
+	w.m_world.addFemBody(b.get());
+	const OverlapRun r = stepAndCheck(w, "identical balls");
+	EXPECT_LE(r.m_worst, 0.1);
+}
+
+TEST(FemContactOverlap, IdenticalBoxesUnderGravityWithSelfContactStayFinite)
+{
+	FemTestWorld w(btVector3(0, 0, -9.81f));
+	w.m_world.getContactSettings().m_selfContact = true;
+	auto a = makeBox(btVector3(0.1f, 0.1f, 0.1f), {{3, 3, 3}}, soft(), btVector3(0, 0, 0), "a");
+	auto b = makeBox(btVector3(0.1f, 0.1f, 0.1f), {{3, 3, 3}}, soft(), btVector3(0, 0, 0), "b");
+	w.m_world.addFemBody(a.get());
+	w.m_world.addFemBody(b.get());
+	const OverlapRun r = stepAndCheck(w, "identical boxes, self contact");
+	EXPECT_LE(r.m_worst, 0.1);
+}
+
+TEST(FemContactOverlap, ThreeBodiesPiledIntoEachOtherStayFinite)
+{
+	// Each body overlaps both others; the small stiff ball is thrown through the pile.
+	FemTestWorld w;
+	w.m_world.getContactSettings().m_selfContact = true;
+	auto a = makeBall(0.1f, 3, soft(), btVector3(0, 0, 0), "a");
+	auto b = makeBox(btVector3(0.08f, 0.08f, 0.08f), {{2, 2, 2}}, stiff(), btVector3(0.05f, 0, 0), "b");
+	auto c = makeBall(0.06f, 2, stiff(), btVector3(0.02f, 0.03f, 0.02f), "c");
+	c->setLinearVelocity(btVector3(0, -5, 0));
+	w.m_world.addFemBody(a.get());
+	w.m_world.addFemBody(b.get());
+	w.m_world.addFemBody(c.get());
+	stepAndCheck(w, "pile of three");
+}
+
+TEST(FemContactOverlap, SurfaceRefitWithPositionsOfAnotherMeshThrows)
+{
+	// A surface indexes the nodes of its own mesh; positions of another node count would be read
+	// out of range by the leaves (a stale cached surface), so refit refuses them.
+	const btFemTetMesh mesh = btFemTetMesh::box(btVector3(0.1f, 0.1f, 0.1f), 2);
+	btFemSurface surface(mesh);
+	EXPECT_EQ(surface.getNumMeshNodes(), mesh.getNumNodes());
+	Eigen::VectorXd x(3 * mesh.getNumNodes());
+	for (int i = 0; i < mesh.getNumNodes(); ++i) x.segment<3>(3 * i) = Eigen::Vector3d(mesh.getNode(i).x(), mesh.getNode(i).y(), mesh.getNode(i).z());
+	EXPECT_NO_THROW(surface.refit(x, x, 1e-3, 1e-3));
+	const Eigen::VectorXd shorter = x.head(x.size() - 3);
+	EXPECT_THROW(surface.refit(shorter, shorter, 1e-3, 1e-3), btFemError);
+	EXPECT_THROW(surface.refit(x, shorter, 1e-3, 1e-3), btFemError);
+	EXPECT_NO_THROW(surface.refit(x, x, 1e-3, 1e-3));  // still usable
+}
