@@ -68,11 +68,10 @@ TEST(FemDeterminism, SameWorldTwiceIsBitIdenticalOnOneAndOnTwoThreads)
 	EXPECT_LT(y, 0.12);
 }
 
-// btFemSolverSettings::m_numThreads promises bit-identical results for any thread count. Measured
-// in issue 8: one and two threads differ on this world, so the check is disabled until
-// the solver stages are fixed (docs/robustness.md, "Determinism"). Run it with
-//   ./build/tests/TestFemDeterminism --gtest_also_run_disabled_tests
-TEST(FemDeterminism, DISABLED_OneAndTwoThreadsAgreeBitForBit)
+// btFemSolverSettings::m_numThreads promises bit-identical results for any thread count. Disabled
+// at first (one and two threads differed on this world); enabled in issue 8 after 10 passing runs
+// of 10 in Release and 2 of 2 under ASan/UBSan on 07624c6 (docs/robustness.md, "Determinism").
+TEST(FemDeterminism, OneAndTwoThreadsAgreeBitForBit)
 {
 	expectIdentical(runOnce(1), runOnce(2), "one thread vs two");
 }
