@@ -84,7 +84,7 @@ void btFemImplicitIntegrator::forEachTetColoured(int threads, const Body& body) 
 
 size_t btFemImplicitIntegrator::memoryBytes() const
 {
-	const size_t vectors = size_t(m_rhs.size() + m_forces.size() + m_dampingForce.size() + m_deltaV.size() + m_previousDeltaV.size() + m_extrapolated.size());
+	const size_t vectors = size_t(m_rhs.size() + m_forces.size() + m_dampingForce.size() + m_deltaV.size() + m_previousDeltaV.size() + m_previousDeltaV2.size() + m_extrapolated.size());
 	return m_matrix.memoryBytes() + vectors * sizeof(double) + m_cg.memoryBytes() + (m_colourStart.size() + m_colourTets.size()) * sizeof(int) +
 		   m_elements.memoryBytes();
 }
@@ -164,19 +164,27 @@ void btFemImplicitIntegrator::step(btFemBodyStateView state, double h, const Eig
 	if (!settings.m_warmStart || m_deltaV.size() != m_rhs.size())
 	{
 		m_deltaV.setZero(m_rhs.size());
-		m_previousDeltaV.resize(0);
+		m_lastSolvesConverged = 0;
 	}
-	else if (m_previousDeltaV.size() == m_deltaV.size() && m_lastSolvesConverged == 2)
+	else if (m_lastSolvesConverged >= 2)
 	{
-		// Linear extrapolation of the last two solutions: dv changes smoothly from step to step
-		// (it is ~h a), so 2 dv_{n-1} - dv_{n-2} starts CG closer than dv_{n-1}. Only from two
-		// converged solves: a capped one is no trend, and extrapolating it compounds its error.
-		m_extrapolated = 2 * m_deltaV - m_previousDeltaV;
+		// Polynomial extrapolation of the last solutions: dv changes smoothly from step to step
+		// (it is ~h a), so 3 dv_{n-1} - 3 dv_{n-2} + dv_{n-3} (or 2 dv_{n-1} - dv_{n-2} with two)
+		// starts CG closer than dv_{n-1}. Only from converged solves in a row: a capped one is no
+		// trend, and extrapolating one compounds its error.
+		if (m_lastSolvesConverged >= 3)
+			m_extrapolated = 3 * (m_deltaV - m_previousDeltaV) + m_previousDeltaV2;
+		else
+			m_extrapolated = 2 * m_deltaV - m_previousDeltaV;
+		m_previousDeltaV2.swap(m_previousDeltaV);
 		m_previousDeltaV.swap(m_deltaV);
 		m_deltaV.swap(m_extrapolated);
 	}
 	else
+	{
+		m_previousDeltaV2 = m_previousDeltaV;
 		m_previousDeltaV = m_deltaV;
+	}
 	btFemCgOptions options;
 	options.m_maxIterations = settings.m_maxCgIterations;
 	options.m_tolerance = settings.m_cgTolerance;
@@ -188,7 +196,7 @@ void btFemImplicitIntegrator::step(btFemBodyStateView state, double h, const Eig
 	options.m_coarseReuse = kCoarseReuse;
 	btFemCgResult cg = btFemSolveCg(m_matrix, m_rhs, m_deltaV, state.m_fixed, options, m_cg);
 	if (state.m_springs && !state.m_springs->empty()) cg = solveWithSprings(*state.m_springs, x, v, h, state.m_fixed, options, cg, stats.m_springs);
-	m_lastSolvesConverged = cg.m_converged ? std::min(m_lastSolvesConverged + 1, 2) : 0;
+	m_lastSolvesConverged = cg.m_converged ? std::min(m_lastSolvesConverged + 1, 3) : 0;
 	stats.m_cgIterations = cg.m_iterations;
 	stats.m_cgResidual = cg.m_residual;
 	stats.m_cgConverged = cg.m_converged;

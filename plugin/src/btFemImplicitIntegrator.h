@@ -74,9 +74,10 @@ private:
 	Eigen::VectorXd m_forces;             ///< total force
 	Eigen::VectorXd m_dampingForce;       ///< (beta + h) K' v
 	Eigen::VectorXd m_deltaV;             ///< solution, kept as the next warm start
-	Eigen::VectorXd m_previousDeltaV;     ///< the solution of the step before (the warm start extrapolates linearly)
+	Eigen::VectorXd m_previousDeltaV;     ///< the solutions of the two steps before (the warm start extrapolates them)
+	Eigen::VectorXd m_previousDeltaV2;
 	Eigen::VectorXd m_extrapolated;       ///< scratch of that extrapolation
-	int m_lastSolvesConverged = 0;        ///< how many of the last two solves converged in a row (0-2)
+	int m_lastSolvesConverged = 0;        ///< how many of the last solves converged in a row (0-3)
 	std::vector<char> m_activeSprings;    ///< per contact spring: in the current system
 	std::vector<char> m_releasedSprings;  ///< per contact spring: released in the last active-set round
 };
