@@ -164,3 +164,32 @@ TEST(FemContactOverlap, SurfaceRefitWithPositionsOfAnotherMeshThrows)
 	EXPECT_THROW(surface.refit(x, shorter, 1e-3, 1e-3), btFemError);
 	EXPECT_NO_THROW(surface.refit(x, x, 1e-3, 1e-3));  // still usable
 }
+
+// A body removed from the world and a new one created at the same address (here in the same
+// storage, which an allocator may well do): the new body must not inherit the old one's cached
+// surface or stored contacts, whose node indices belong to another mesh.
+TEST(FemContactOverlap, BodyRecreatedAtTheSameAddressStartsClean)
+{
+	FemTestWorld w(btVector3(0, -9.81f, 0));
+	btStaticPlaneShape groundShape(btVector3(0, 1, 0), 0);
+	btRigidBody ground(0, nullptr, &groundShape);
+	w.m_world.addRigidBody(&ground);
+	alignas(btFemBody) unsigned char storage[sizeof(btFemBody)];
+	btFemBody* body = new (storage) btFemBody(btFemTetMesh::box(btVector3(0.1f, 0.1f, 0.1f), {{3, 3, 3}}), btFemMaterial(1e5f, 0.3f, 1000, 1.0f));
+	body->transform(btTransform(btQuaternion::getIdentity(), btVector3(0, 0.1f, 0)));
+	w.m_world.addFemBody(body);
+	for (int step = 0; step < 30; ++step) w.step(1, btScalar(1.0 / 60));
+	ASSERT_GT(w.m_world.getContactStats().m_numContacts, 0);  // resting: stored contacts exist
+	w.m_world.removeFemBody(body);
+	body->~btFemBody();
+	btFemBody* other = new (storage) btFemBody(btFemTetMesh::box(btVector3(0.1f, 0.1f, 0.1f), {{1, 1, 1}}), btFemMaterial(1e5f, 0.3f, 1000, 1.0f));
+	ASSERT_EQ(static_cast<void*>(other), static_cast<void*>(storage));
+	other->transform(btTransform(btQuaternion::getIdentity(), btVector3(0, 0.1f, 0)));
+	w.m_world.addFemBody(other);
+	for (int step = 0; step < 30; ++step) EXPECT_NO_THROW(w.step(1, btScalar(1.0 / 60)));
+	EXPECT_LT(penetration(w.m_world), 1e-4);
+	EXPECT_LT(double(other->getKineticEnergy()), 1e-3);
+	w.m_world.removeFemBody(other);
+	other->~btFemBody();
+	w.m_world.removeRigidBody(&ground);
+}

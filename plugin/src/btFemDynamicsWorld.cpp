@@ -2,6 +2,7 @@
 #include "BulletFEM/btFemError.h"
 
 #include <BulletCollision/BroadphaseCollision/btBroadphaseInterface.h>
+#include <BulletDynamics/Dynamics/btRigidBody.h>
 #include <LinearMath/btIDebugDraw.h>
 #include <LinearMath/btQuickprof.h>
 #include <algorithm>
@@ -39,6 +40,7 @@ void btFemDynamicsWorld::removeFemBody(btFemBody* body)
 		throw btFemError("btFemDynamicsWorld::removeFemBody: body '" + (body ? body->getName() : std::string("null")) + "' is not in this world");
 	m_femBodies.erase(it);
 	m_isolated.erase(std::remove(m_isolated.begin(), m_isolated.end(), body), m_isolated.end());
+	m_contactSolver.forget(body);  // a body created later at the same address must not inherit its contacts
 	btCollisionWorld::removeCollisionObject(body);
 }
 
@@ -49,10 +51,18 @@ void btFemDynamicsWorld::removeCollisionObject(btCollisionObject* object)
 		auto it = std::find(m_femBodies.begin(), m_femBodies.end(), body);
 		if (it != m_femBodies.end()) m_femBodies.erase(it);
 		m_isolated.erase(std::remove(m_isolated.begin(), m_isolated.end(), body), m_isolated.end());
+		m_contactSolver.forget(body);
 		btCollisionWorld::removeCollisionObject(object);
 		return;
 	}
+	m_contactSolver.forget(object);
 	btDiscreteDynamicsWorld::removeCollisionObject(object);
+}
+
+void btFemDynamicsWorld::removeRigidBody(btRigidBody* body)
+{
+	m_contactSolver.forget(body);
+	btDiscreteDynamicsWorld::removeRigidBody(body);
 }
 
 void btFemDynamicsWorld::clearForces()

@@ -8,6 +8,7 @@
 #include <vector>
 
 class btFemBody;
+class btCollisionObject;
 class btDiscreteDynamicsWorld;
 
 /// BulletFEM's contact stage: FEM bodies against each other (vertex-face and edge-edge, discrete
@@ -36,6 +37,9 @@ public:
 	void solve(btDiscreteDynamicsWorld& world, const std::vector<btFemBody*>& bodies, btScalar timeStep);
 	/// Forgets cached surfaces, start states and warm-start impulses (e.g. after teleporting bodies).
 	void reset();
+	/// Drops everything cached for an object leaving the world (its surface, and the stored
+	/// contacts it is part of): a new object created at the same address must start clean.
+	void forget(const btCollisionObject* object);
 
 	struct Impl;
 

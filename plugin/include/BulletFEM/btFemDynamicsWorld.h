@@ -76,6 +76,7 @@ public:
 	long getNumCgNotConverged() const { return m_numCgNotConverged; }
 
 	void removeCollisionObject(btCollisionObject* object) override;
+	void removeRigidBody(btRigidBody* body) override;
 	void clearForces() override;
 	void debugDrawWorld() override;
 	/// The last substep length used (0 before the first step).

@@ -167,6 +167,13 @@ void btFemContactSolver::reset()
 	m_stats = btFemContactStats();
 }
 
+void btFemContactSolver::forget(const btCollisionObject* object)
+{
+	m_impl->m_cache.erase(static_cast<const btFemBody*>(btFemBody::upcast(object)));
+	m_impl->m_rigidStart.erase(object);
+	m_impl->m_warm.forget(object);
+}
+
 void btFemContactSolver::recordRigidStart(btDiscreteDynamicsWorld& world)
 {
 	m_impl->m_rigidStart.clear();

@@ -189,3 +189,15 @@ void btFemContactWarmStart::store(const std::vector<btFemContactBody>& bodies, c
 			m_entries[size_t(inserted.first->second)].m_impulse += e.m_impulse;  // same feature pair twice: one force
 	}
 }
+
+void btFemContactWarmStart::forget(const btCollisionObject* object)
+{
+	std::vector<Entry> kept;
+	kept.reserve(m_entries.size());
+	for (const Entry& e : m_entries)
+		if (e.m_a != object && e.m_b != object) kept.push_back(e);
+	if (kept.size() == m_entries.size()) return;
+	m_entries.swap(kept);
+	m_index.clear();
+	for (size_t i = 0; i < m_entries.size(); ++i) m_index.emplace(m_entries[i].m_contact.m_key, int(i));
+}

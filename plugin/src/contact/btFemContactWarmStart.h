@@ -28,6 +28,8 @@ public:
 	/// Stores the final impulses of contacts that carry load.
 	void store(const std::vector<btFemContactBody>& bodies, const std::vector<btFemContact>& contacts, double factor);
 	void clear() { m_entries.clear(); m_index.clear(); }
+	/// Drops the stored contacts that involve `object`.
+	void forget(const btCollisionObject* object);
 	size_t size() const { return m_entries.size(); }
 
 private:
