@@ -48,6 +48,13 @@ struct btFemSharedSettings
 	double m_restVolume = 0;                      ///< sum of tet rest volumes (m^3)
 	double m_totalMass = 0;                       ///< sum of node masses (kg)
 
+	/// Diagonal of node i's backward Euler matrix, M (1 + h alpha) + (h^2 + h beta) K, with K's
+	/// block taken as trace / 3 (kg): how hard a unit impulse is resisted within one step.
+	double stepMass(size_t node, double h) const
+	{
+		return m_nodeMass[node] + h * m_nodeMassDamping[node] + h * (h * m_nodeStiffness[node] + m_nodeStiffnessDamping[node]);
+	}
+
 	/// One material for every tet. Validates the material (btFemError on bad values).
 	static std::shared_ptr<const btFemSharedSettings> create(const btFemTetMesh& mesh, const btFemMaterial& material);
 	/// Several materials: tetMaterial[i] indexes `materials` for tet i.

@@ -13,13 +13,18 @@ namespace btFemContactKinematics
 inline Eigen::Vector3d toEigen(const btVector3& v) { return Eigen::Vector3d(v.x(), v.y(), v.z()); }
 inline btVector3 toBullet(const Eigen::Vector3d& v) { return btVector3(btScalar(v.x()), btScalar(v.y()), btScalar(v.z())); }
 
-inline Eigen::Vector3d femPoint(const btFemContactBody& b, const Eigen::VectorXd& x, const std::array<int, 3>& nodes, const std::array<double, 3>& w,
-								int count)
+/// sum_k w_k x_k over `count` nodes of the 3n vector x.
+inline Eigen::Vector3d weightedPoint(const Eigen::VectorXd& x, const std::array<int, 3>& nodes, const std::array<double, 3>& w, int count)
 {
 	Eigen::Vector3d p = Eigen::Vector3d::Zero();
 	for (int k = 0; k < count; ++k) p += w[size_t(k)] * x.segment<3>(3 * nodes[size_t(k)]);
-	(void)b;
 	return p;
+}
+
+inline Eigen::Vector3d femPoint(const btFemContactBody&, const Eigen::VectorXd& x, const std::array<int, 3>& nodes, const std::array<double, 3>& w,
+								int count)
+{
+	return weightedPoint(x, nodes, w, count);
 }
 
 inline Eigen::Vector3d pointA(const std::vector<btFemContactBody>& bodies, const btFemContact& c)

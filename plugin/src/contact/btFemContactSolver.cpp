@@ -95,8 +95,7 @@ void btFemContactSolver::Impl::buildBodies(const std::vector<btFemBody*>& bodies
 		for (size_t i = 0; i < mass.size(); ++i)
 		{
 			b.m_invMass[i] = fixed[i] || !(mass[i] > 0) ? 0.0 : 1 / mass[i];
-			const double stepMass = mass[i] + h * shared.m_nodeMassDamping[i] + h * (h * shared.m_nodeStiffness[i] + shared.m_nodeStiffnessDamping[i]);
-			b.m_weight[i] = b.m_invMass[i] == 0 ? 0.0 : (s.m_stiffnessWeighted ? 1 / stepMass : b.m_invMass[i]);
+			b.m_weight[i] = b.m_invMass[i] == 0 ? 0.0 : (s.m_stiffnessWeighted ? 1 / shared.stepMass(i, h) : b.m_invMass[i]);
 			b.m_anchored = b.m_anchored || fixed[i];
 		}
 		b.m_totalMass = body->getSharedSettings().m_totalMass;

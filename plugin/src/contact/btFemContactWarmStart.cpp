@@ -5,28 +5,16 @@ using namespace btFemContactKinematics;
 
 namespace
 {
-/// 1 / diag of a node's implicit-step matrix, M (1 + h alpha) + (h^2 + h beta) K (0 for fixed nodes).
-double stepCompliance(const btFemBody& body, int node, double h)
-{
-	if (body.isNodeFixed(node)) return 0;
-	const btFemSharedSettings& s = body.getSharedSettings();
-	const size_t i = size_t(node);
-	return 1 / (s.m_nodeMass[i] + h * s.m_nodeMassDamping[i] + h * (h * s.m_nodeStiffness[i] + s.m_nodeStiffnessDamping[i]));
-}
-
-/// How far a unit impulse at the weighted point moves it within one step.
+/// How far a unit impulse at the weighted point moves it within one step (0 for fixed nodes).
 double sideCompliance(const btFemBody& body, const std::array<int, 3>& nodes, const std::array<double, 3>& w, int count, double h)
 {
 	double sum = 0;
-	for (int k = 0; k < count; ++k) sum += w[size_t(k)] * w[size_t(k)] * stepCompliance(body, nodes[size_t(k)], h);
+	for (int k = 0; k < count; ++k)
+	{
+		const int node = nodes[size_t(k)];
+		if (!body.isNodeFixed(node)) sum += w[size_t(k)] * w[size_t(k)] / body.getSharedSettings().stepMass(size_t(node), h);
+	}
 	return sum;
-}
-
-Eigen::Vector3d femPointOf(const Eigen::VectorXd& x, const std::array<int, 3>& nodes, const std::array<double, 3>& w, int count)
-{
-	Eigen::Vector3d p = Eigen::Vector3d::Zero();
-	for (int k = 0; k < count; ++k) p += w[size_t(k)] * x.segment<3>(3 * nodes[size_t(k)]);
-	return p;
 }
 
 void addForces(btFemBody& body, const std::array<int, 3>& nodes, const std::array<double, 3>& w, int count, const Eigen::Vector3d& f)
@@ -50,13 +38,13 @@ bool addSpring(btFemBody& body, const std::array<int, 3>& nodes, const std::arra
 	spring.m_weights = w;
 	spring.m_count = count;
 	spring.m_normal = normal;
-	spring.m_offset = std::min(plane, normal.dot(femPointOf(body.getPositions(), nodes, w, count))) + h * planeSpeed;
+	spring.m_offset = std::min(plane, normal.dot(weightedPoint(body.getPositions(), nodes, w, count))) + h * planeSpeed;
 	spring.m_stiffness = ratio / (compliance * h * h);  // h^2 k = ratio x the point's step mass
 	spring.m_preload = std::max(0.0, normal.dot(force));
 	body.addContactSpringForSubstep(spring);
 	// Friction is not part of the spring: it stays a plain force.
 	addForces(body, nodes, w, count, force - normal.dot(force) * normal);
-	const Eigen::Vector3d p = femPointOf(body.getPositions(), nodes, w, count) + h * femPointOf(body.getVelocities(), nodes, w, count);
+	const Eigen::Vector3d p = weightedPoint(body.getPositions(), nodes, w, count) + h * weightedPoint(body.getVelocities(), nodes, w, count);
 	return normal.dot(p) - spring.m_offset < spring.m_preload / spring.m_stiffness;
 }
 }  // namespace
@@ -95,17 +83,17 @@ void btFemContactWarmStart::applyForces(const std::vector<btFemBody*>& bodies, d
 			}
 			btFemBody& B = *b->second;
 			const double cB = sideCompliance(B, c.m_nodeB, c.m_wB, c.m_countB, h);
-			const Eigen::Vector3d pA = femPointOf(A.getPositions(), c.m_nodeA, c.m_wA, c.m_countA);
-			const Eigen::Vector3d pB = femPointOf(B.getPositions(), c.m_nodeB, c.m_wB, c.m_countB);
+			const Eigen::Vector3d pA = weightedPoint(A.getPositions(), c.m_nodeA, c.m_wA, c.m_countA);
+			const Eigen::Vector3d pB = weightedPoint(B.getPositions(), c.m_nodeB, c.m_wB, c.m_countB);
 			if (cA >= cB)
 			{
-				const double speed = c.m_normal.dot(femPointOf(B.getVelocities(), c.m_nodeB, c.m_wB, c.m_countB));
+				const double speed = c.m_normal.dot(weightedPoint(B.getVelocities(), c.m_nodeB, c.m_wB, c.m_countB));
 				if (addSpring(A, c.m_nodeA, c.m_wA, c.m_countA, c.m_normal, c.m_normal.dot(pB) + c.m_thickness, speed, springRatio, h, f))
 					addForces(B, c.m_nodeB, c.m_wB, c.m_countB, -f);
 			}
 			else
 			{
-				const double speed = -c.m_normal.dot(femPointOf(A.getVelocities(), c.m_nodeA, c.m_wA, c.m_countA));
+				const double speed = -c.m_normal.dot(weightedPoint(A.getVelocities(), c.m_nodeA, c.m_wA, c.m_countA));
 				if (addSpring(B, c.m_nodeB, c.m_wB, c.m_countB, -c.m_normal, -c.m_normal.dot(pA) + c.m_thickness, speed, springRatio, h, -f))
 					addForces(A, c.m_nodeA, c.m_wA, c.m_countA, f);
 			}
