@@ -19,6 +19,22 @@ struct FemTestWorld
 	void step(int substeps, btScalar h) { m_world.stepSimulation(h * substeps, substeps, h); }
 };
 
+/// Keeps a rigid body in a world for a scope. Declared after the body, it is destroyed before
+/// it, so the world never holds a destroyed rigid body (Bullet's world destructor reads every
+/// object it still holds; FEM bodies leave their world by themselves).
+class RigidInWorld
+{
+public:
+	RigidInWorld(btDynamicsWorld& world, btRigidBody* body) : m_world(world), m_body(body) { m_world.addRigidBody(m_body); }
+	~RigidInWorld() { m_world.removeRigidBody(m_body); }
+	RigidInWorld(const RigidInWorld&) = delete;
+	RigidInWorld& operator=(const RigidInWorld&) = delete;
+
+private:
+	btDynamicsWorld& m_world;
+	btRigidBody* m_body;
+};
+
 /// The node of a body whose rest position is nearest `p`.
 inline int nearestRestNode(const btFemBody& body, const btVector3& p)
 {

@@ -60,7 +60,7 @@ TEST(FemContactCcd, StiffBallAt20MetresPerSecondDoesNotTunnelThinRigidBox)
 	FemTestWorld w;
 	btBoxShape plateShape(btVector3(0.3f, 0.3f, kPlateHalf));
 	btRigidBody plate(0, nullptr, &plateShape);
-	w.m_world.addRigidBody(&plate);
+	RigidInWorld plateInWorld(w.m_world, &plate);
 	auto ball = makeBall(0.04f, 3, btFemMaterial(1e7f, 0.3f, 2000), btVector3(0, 0, 0.25f), "ball");
 	ball->setLinearVelocity(btVector3(0, 0, -20));
 	w.m_world.addFemBody(ball.get());

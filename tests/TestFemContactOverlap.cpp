@@ -173,7 +173,7 @@ TEST(FemContactOverlap, BodyRecreatedAtTheSameAddressStartsClean)
 	FemTestWorld w(btVector3(0, -9.81f, 0));
 	btStaticPlaneShape groundShape(btVector3(0, 1, 0), 0);
 	btRigidBody ground(0, nullptr, &groundShape);
-	w.m_world.addRigidBody(&ground);
+	RigidInWorld groundInWorld(w.m_world, &ground);
 	alignas(btFemBody) unsigned char storage[sizeof(btFemBody)];
 	btFemBody* body = new (storage) btFemBody(btFemTetMesh::box(btVector3(0.1f, 0.1f, 0.1f), {{3, 3, 3}}), btFemMaterial(1e5f, 0.3f, 1000, 1.0f));
 	body->transform(btTransform(btQuaternion::getIdentity(), btVector3(0, 0.1f, 0)));
@@ -191,5 +191,4 @@ TEST(FemContactOverlap, BodyRecreatedAtTheSameAddressStartsClean)
 	EXPECT_LT(double(other->getKineticEnergy()), 1e-3);
 	w.m_world.removeFemBody(other);
 	other->~btFemBody();
-	w.m_world.removeRigidBody(&ground);
 }

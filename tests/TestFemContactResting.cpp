@@ -54,7 +54,7 @@ TEST(FemContact, ThreeStackedSoftCubesStayStackedWithoutJitter)
 	FemTestWorld w(btVector3(0, -9.81f, 0));
 	btStaticPlaneShape groundShape(btVector3(0, 1, 0), 0);
 	btRigidBody ground(0, nullptr, &groundShape);
-	w.m_world.addRigidBody(&ground);
+	RigidInWorld groundInWorld(w.m_world, &ground);
 	std::vector<std::unique_ptr<btFemBody>> cubes;
 	const btScalar half = 0.1f, spacing = 0.005f;
 	for (int i = 0; i < 3; ++i)

@@ -51,7 +51,9 @@ double rebound(double restitution, bool rigidWall, double v)
 	}
 	EXPECT_GE(touched, 0) << "the ball never reached the wall";
 	EXPECT_NEAR(approach, v, 0.05 * v);
-	return double(ball->getLinearMomentum().x() / ball->getTotalMass()) / approach;
+	const double ratio = double(ball->getLinearMomentum().x() / ball->getTotalMass()) / approach;
+	if (wallBody) w.m_world.removeRigidBody(wallBody.get());  // it is destroyed before the world
+	return ratio;
 }
 }  // namespace
 

@@ -78,3 +78,42 @@ TEST(FemSolver, BodyAtRestCostsNoCgIterations)
 	EXPECT_GT(plate->getLastStepStats().m_cgIterations, 1);
 	EXPECT_GT(plate->getNodePosition(tip).y(), before.y());
 }
+
+namespace
+{
+/// A 2 kPa ball (radius 0.1 m) driven at 10 m/s^2 into the rim of a plate 5e4 times stiffer
+/// (the soft-robot scene's setting, Fig. 2); returns the largest node speed relative to the
+/// ball's centre of mass over 1 s.
+double softBallIntoRimPeakNodeSpeed(double warmStartReach)
+{
+	FemTestWorld w(btVector3(0, 10, 0));  // the push: a uniform acceleration of every node
+	w.m_world.getContactSettings().m_warmStartReach = warmStartReach;
+	auto plate = makeBox(btVector3(0.27f, 0.02f, 0.15f), {{14, 2, 6}}, btFemMaterial(1e8f, 0.3f, 1000, 2.0f), btVector3(-0.36f, 0.3f, 0), "plate");
+	plate->fixNodesInAabb(btVector3(-0.64f, 0.2f, -0.2f), btVector3(-0.62f, 0.4f, 0.2f));
+	w.m_world.addFemBody(plate.get());
+	auto ball = makeBall(0.1f, 7, btFemMaterial(2e3f, 0.3f, 1000, 1.0f), btVector3(0, 0.12f, 0), "ball");
+	w.m_world.addFemBody(ball.get());
+	double peak = 0;
+	for (int step = 0; step < 60; ++step)
+	{
+		w.step(1, kH);
+		const btVector3 mean = ball->getLinearMomentum() / ball->getTotalMass();
+		for (int i = 0; i < ball->getNumNodes(); ++i) peak = std::max(peak, double((ball->getNodeVelocity(i) - mean).length()));
+	}
+	return peak;
+}
+}  // namespace
+
+// A contact reaction fed back into the next implicit solve is capped by how far it would move
+// its contact point: the rigid-mode stage stops the whole soft ball at the rim with one edge,
+// and that impulse as a force on two nodes of a 2 kPa body flung them at 16 m/s and more.
+TEST(FemContactStiffness, SoftBallMeetingARimDoesNotFlingItsNodes)
+{
+	const double capped = softBallIntoRimPeakNodeSpeed(btFemContactSettings().m_warmStartReach);
+	const double uncapped = softBallIntoRimPeakNodeSpeed(1e30);
+	std::printf("soft ball into a rim: peak node speed relative to the centre of mass %.2f m/s capped, %.2f m/s uncapped\n", capped, uncapped);
+	// The ball meets the rim at about 1.1 m/s (6 cm at 10 m/s^2); its nodes may swing around the
+	// rim at a few times that, not at the 21 m/s of the uncapped reaction.
+	EXPECT_LT(capped, 3 * 1.1);
+	EXPECT_GT(uncapped, 3 * 1.1);  // the setting still shows what the cap is for
+}

@@ -182,3 +182,24 @@ TEST(FemWorld, RemoveCollisionObjectAlsoForgetsTheFemBody)
 	EXPECT_EQ(world.m_world.getNumCollisionObjects(), 0);
 	EXPECT_EQ(btFemBody::upcast(static_cast<btCollisionObject*>(&body)), &body);
 }
+
+TEST(FemWorld, BodyDestroyedBeforeItsWorldLeavesIt)
+{
+	// The usual C++ order: a world declared first outlives the bodies declared after it. The
+	// world's destructor must not touch them (ASan: heap-use-after-free before the fix).
+	FemTestWorld world(btVector3(0, -9.81f, 0));
+	{
+		auto body = std::make_unique<btFemBody>(btFemTetMesh::box(btVector3(0.1f, 0.1f, 0.1f), 2), btFemMaterial());
+		world.m_world.addFemBody(body.get());
+		EXPECT_EQ(body->getFemWorld(), &world.m_world);
+		world.step(2, btScalar(1.0 / 60));
+	}
+	EXPECT_EQ(world.m_world.getNumFemBodies(), 0);
+	EXPECT_EQ(world.m_world.getNumCollisionObjects(), 0);
+	world.step(2, btScalar(1.0 / 60));  // steps an empty world
+
+	btFemBody body(btFemTetMesh::box(btVector3(0.1f, 0.1f, 0.1f), 1), btFemMaterial());
+	world.m_world.addFemBody(&body);
+	world.m_world.removeFemBody(&body);
+	EXPECT_EQ(body.getFemWorld(), nullptr);
+}

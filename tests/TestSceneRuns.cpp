@@ -89,3 +89,13 @@ TEST(SceneRuns, SameSceneTwiceGivesIdenticalMetrics)
 		EXPECT_TRUE(xa[i] == xc[i]) << "body " << i << " differs between one and two threads";
 	}
 }
+
+// The fine variant (4,074 tets, a 512-node robot): its 2 kPa robot met the plates' rims with a
+// few nodes, was frozen by rollbacks that kept nothing of the substep, and lost 2-5 % of its
+// volume while rollbacks suspended the volume constraint (docs/contact.md).
+TEST(SceneRuns, ParallelPlatesSoftRobotFineReachesTheGoal) { expectAccepted(run("parallel_plates_soft_robot_fine")); }
+
+// The other finer variants (>= 10x the paper's tets) meet the same acceptance.
+TEST(SceneRuns, ParallelPlatesFineReachesTheGoal) { expectAccepted(run("parallel_plates_fine")); }
+TEST(SceneRuns, OffsetPlatesFineReachesTheGoal) { expectAccepted(run("offset_plates_fine")); }
+TEST(SceneRuns, SpheresFineReachesTheGoal) { expectAccepted(run("spheres_fine")); }

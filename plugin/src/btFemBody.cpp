@@ -1,4 +1,5 @@
 #include "BulletFEM/btFemBody.h"
+#include "BulletFEM/btFemDynamicsWorld.h"
 #include "BulletFEM/btFemCollisionShape.h"
 #include "BulletFEM/btFemError.h"
 
@@ -61,7 +62,10 @@ btFemBody::btFemBody(std::shared_ptr<const btFemSharedSettings> shared) : m_shar
 	initState();
 }
 
-btFemBody::~btFemBody() = default;
+btFemBody::~btFemBody()
+{
+	if (m_world) m_world->removeFemBody(this);
+}
 
 btFemBody* btFemBody::upcast(btCollisionObject* object)
 {
@@ -373,7 +377,7 @@ void btFemBody::solveDynamics(double h, const btVector3& gravity)
 	updateAabb();
 }
 
-void btFemBody::projectVolume(const Eigen::VectorXd* positionsBeforeContact)
+void btFemBody::projectVolume(const std::vector<unsigned char>* heldNodes)
 {
 	m_stats.m_constraintSeconds = 0;
 	if (!m_volumeConstraint)
@@ -381,13 +385,14 @@ void btFemBody::projectVolume(const Eigen::VectorXd* positionsBeforeContact)
 		m_stats.m_volumeError = std::abs(getVolume() / m_shared->m_restVolume - 1);
 		return;
 	}
+	if (heldNodes && heldNodes->size() != m_fixed.size())
+		throw btFemError("btFemBody::projectVolume: body '" + m_name + "': held-node mask has " + std::to_string(heldNodes->size()) + " entries for " +
+						 std::to_string(m_fixed.size()) + " nodes");
 	const auto start = std::chrono::steady_clock::now();
-	if (positionsBeforeContact && positionsBeforeContact->size() == m_positions.size())
+	if (heldNodes)
 	{
-		// Contact-placed nodes count as fixed for the projection.
 		std::vector<unsigned char> held = m_fixed;
-		for (int i = 0; i < getNumNodes(); ++i)
-			if ((m_positions.segment<3>(3 * i) - positionsBeforeContact->segment<3>(3 * i)).squaredNorm() > 0) held[size_t(i)] = 1;
+		for (size_t i = 0; i < held.size(); ++i) held[i] = held[i] || (*heldNodes)[i];
 		m_stats.m_volumeError = m_volumeConstraint->project(m_positions, m_velocities, held);
 	}
 	else

@@ -30,6 +30,7 @@ void btFemDynamicsWorld::addFemBody(btFemBody* body, int collisionFilterGroup, i
 		throw btFemError("btFemDynamicsWorld::addFemBody: body '" + body->getName() + "' is already in another world");
 	body->updateAabb();
 	m_femBodies.push_back(body);
+	body->m_world = this;
 	btCollisionWorld::addCollisionObject(body, collisionFilterGroup, collisionFilterMask);
 }
 
@@ -41,6 +42,7 @@ void btFemDynamicsWorld::removeFemBody(btFemBody* body)
 	m_femBodies.erase(it);
 	m_isolated.erase(std::remove(m_isolated.begin(), m_isolated.end(), body), m_isolated.end());
 	m_contactSolver.forget(body);  // a body created later at the same address must not inherit its contacts
+	body->m_world = nullptr;
 	btCollisionWorld::removeCollisionObject(body);
 }
 
@@ -50,6 +52,7 @@ void btFemDynamicsWorld::removeCollisionObject(btCollisionObject* object)
 	{
 		auto it = std::find(m_femBodies.begin(), m_femBodies.end(), body);
 		if (it != m_femBodies.end()) m_femBodies.erase(it);
+		body->m_world = nullptr;
 		m_isolated.erase(std::remove(m_isolated.begin(), m_isolated.end(), body), m_isolated.end());
 		m_contactSolver.forget(body);
 		btCollisionWorld::removeCollisionObject(object);
@@ -188,14 +191,33 @@ void btFemDynamicsWorld::stepFemBodies(btScalar timeStep)
 	}
 	m_lastFemSolveSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - solveStart).count();
 	checkActiveStates("state after the FEM solve");
-	// Volume is restored after contact, holding the nodes contact placed, so that neither
-	// constraint undoes the other (contact alone would squeeze volume away every substep).
-	m_positionsBeforeContact.resize(m_active.size());
-	for (size_t i = 0; i < m_active.size(); ++i)
-		if (m_active[i]->isVolumeConstraintEnabled()) m_positionsBeforeContact[i] = m_active[i]->getPositions();
 	m_contactSolver.solve(*this, m_active, timeStep);
-	if (m_contactStage) m_contactStage(*this, timeStep);
-	for (size_t i = 0; i < m_active.size(); ++i) m_active[i]->projectVolume(&m_positionsBeforeContact[i]);
+	// A user stage may place nodes too: those it moves are held like contact nodes.
+	if (m_contactStage)
+	{
+		m_positionsBeforeUserStage.resize(m_active.size());
+		for (size_t i = 0; i < m_active.size(); ++i)
+			if (m_active[i]->isVolumeConstraintEnabled()) m_positionsBeforeUserStage[i] = m_active[i]->getPositions();
+		m_contactStage(*this, timeStep);
+	}
+	// Volume is restored after contact, holding the nodes in contact, so that neither constraint
+	// undoes the other (contact alone would squeeze volume away every substep).
+	for (size_t i = 0; i < m_active.size(); ++i)
+	{
+		btFemBody* body = m_active[i];
+		if (!body->isVolumeConstraintEnabled())
+		{
+			body->projectVolume(nullptr);  // records the volume error
+			continue;
+		}
+		const std::vector<unsigned char>* contact = m_contactSolver.getContactNodes(body);
+		m_heldNodes.assign(size_t(body->getNumNodes()), 0);
+		if (contact) m_heldNodes = *contact;
+		if (m_contactStage && m_positionsBeforeUserStage[i].size() == body->getPositions().size())
+			for (int n = 0; n < body->getNumNodes(); ++n)
+				if ((body->getPositions().segment<3>(3 * n) - m_positionsBeforeUserStage[i].segment<3>(3 * n)).squaredNorm() > 0) m_heldNodes[size_t(n)] = 1;
+		body->projectVolume(&m_heldNodes);
+	}
 	checkActiveStates("state after contact and the volume constraint");
 	for (btFemBody* body : m_femBodies)
 	{

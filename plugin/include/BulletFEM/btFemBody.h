@@ -15,6 +15,7 @@
 #include <vector>
 
 class btFemCollisionShape;
+class btFemDynamicsWorld;
 class btFemImplicitIntegrator;
 class btFemVolumeConstraint;
 
@@ -32,6 +33,8 @@ class btFemBody : public btCollisionObject
 public:
 	btFemBody(const btFemTetMesh& mesh, const btFemMaterial& material);
 	explicit btFemBody(std::shared_ptr<const btFemSharedSettings> shared);
+	/// Leaves its btFemDynamicsWorld if it is still in one, so a body may be destroyed before
+	/// the world that holds it (the world keeps no dangling pointer).
 	~btFemBody() override;
 	btFemBody(const btFemBody&) = delete;
 	btFemBody& operator=(const btFemBody&) = delete;
@@ -123,9 +126,10 @@ public:
 	void stepDynamics(double h, const btVector3& gravity);
 	/// The implicit solve alone (the world runs it, then contact, then projectVolume).
 	void solveDynamics(double h, const btVector3& gravity);
-	/// Applies the volume constraint, if on. Nodes that moved since `positionsBeforeContact` (that
-	/// is, nodes the contact stage placed) are held, so restoring volume does not undo contact.
-	void projectVolume(const Eigen::VectorXd* positionsBeforeContact = nullptr);
+	/// Applies the volume constraint, if on. Nodes flagged in `heldNodes` (one entry per node: the
+	/// nodes contact placed) are held like fixed ones, so restoring volume does not undo contact.
+	/// Throws btFemError if the mask has the wrong size.
+	void projectVolume(const std::vector<unsigned char>* heldNodes = nullptr);
 	/// Static equilibrium under gravity plus the persistent node forces (fixed nodes held).
 	btFemStaticResult solveStatic(const btVector3& gravity, const btFemStaticSettings& settings = btFemStaticSettings());
 
@@ -148,7 +152,11 @@ public:
 	/// substep survives. Throws btFemError if no state was saved.
 	void restoreSavedState();
 
+	/// The world this body is in, or nullptr (set by btFemDynamicsWorld::addFemBody).
+	btFemDynamicsWorld* getFemWorld() const { return m_world; }
+
 private:
+	friend class btFemDynamicsWorld;  // keeps m_world in step with its body list
 	void checkNode(int node, const char* what) const;
 	void initState();
 
@@ -169,6 +177,7 @@ private:
 	btFemStepStats m_stats;               ///< last substep's statistics
 	btVector3 m_aabbMin, m_aabbMax;       ///< node bounds
 	std::string m_name;                   ///< for messages
+	btFemDynamicsWorld* m_world = nullptr; ///< world holding the body, for the destructor to leave it
 };
 
 #endif

@@ -36,6 +36,12 @@ struct btFemContactSettings
 	/// Contact impulses of touching contacts are fed back as node forces into the next substep's
 	/// implicit solve, so that resting reactions spread through the body (factor in [0, 1]).
 	double m_warmStartFactor = 1.0;
+	/// A fed-back contact force is capped so that, alone, it would move its contact point by at
+	/// most this fraction of the contact's element size within the next step (f h^2 x the point's
+	/// step compliance). A whole soft body stopped by a few contact nodes (a 2 kPa robot meeting a
+	/// plate's rim with one edge) would otherwise get the body's momentum back as a force on
+	/// those nodes and fling them out by metres. Resting loads are far below the cap.
+	double m_warmStartReach = 0.5;
 	/// Contact corrections move each node by 1 / diag of the implicit step's matrix
 	/// (M (1 + h alpha) + (h^2 + h beta) K) instead of 1 / m: a stiff obstacle yields little to a
 	/// soft body, as it would in a coupled solve. false: plain inverse-mass weighting.

@@ -35,6 +35,11 @@ public:
 	void recordRigidStart(btDiscreteDynamicsWorld& world);
 	void prepareFemSolve(const std::vector<btFemBody*>& bodies, btScalar timeStep);
 	void solve(btDiscreteDynamicsWorld& world, const std::vector<btFemBody*>& bodies, btScalar timeStep);
+	/// Nodes of `body` in a contact at the end of the last solve() (1 per node), or nullptr when
+	/// it had none. The world holds these in the volume projection that follows, so restoring
+	/// volume does not push them back into what they touch. (A rollback moves every node of a
+	/// body; only contact nodes are held, so the rest still carry the volume.)
+	const std::vector<unsigned char>* getContactNodes(const btFemBody* body) const;
 	/// Forgets cached surfaces, start states and warm-start impulses (e.g. after teleporting bodies).
 	void reset();
 	/// Drops everything cached for an object leaving the world (its surface, and the stored

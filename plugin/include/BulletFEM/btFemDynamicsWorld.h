@@ -100,7 +100,8 @@ private:
 	FemStage m_contactStage;             ///< user stage after the FEM solve and contact
 	btFemContactSolver m_contactSolver;  ///< built-in contact stage
 	double m_lastFemSolveSeconds = 0;    ///< for diagnostics
-	std::vector<Eigen::VectorXd> m_positionsBeforeContact; ///< per body, for the volume projection after contact
+	std::vector<Eigen::VectorXd> m_positionsBeforeUserStage; ///< per body: nodes a user contact stage moves are held in the volume projection
+	std::vector<unsigned char> m_heldNodes;                  ///< scratch: one body's held-node mask
 	btScalar m_lastSubstep = 0;          ///< for diagnostics
 	long m_numSubsteps = 0;              ///< substeps taken
 	btFemFaultPolicy m_faultPolicy = btFemFaultPolicy::Throw; ///< what a fault does

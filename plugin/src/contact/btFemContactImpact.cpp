@@ -3,6 +3,8 @@
 
 #include <Eigen/LU>
 #include <algorithm>
+#include <cmath>
+#include <limits>
 #include <map>
 
 using namespace btFemContactKinematics;
@@ -135,6 +137,7 @@ private:
 
 int btFemRollbackDeepContacts(std::vector<btFemContactBody>& bodies, const std::vector<btFemContact>& contacts, double rollbackRatio)
 {
+	const double kMinRollback = 0.05;  // fraction of the substep a rollback must keep
 	std::vector<double> rollTo(bodies.size(), 2.0);
 	for (const btFemContact& c : contacts)
 	{
@@ -145,6 +148,11 @@ int btFemRollbackDeepContacts(std::vector<btFemContactBody>& bodies, const std::
 		if (-gap(bodies, c) <= rollbackRatio * scale) continue;
 		// Back off a little before the impact so the pair ends apart; the projection does the rest.
 		const double t = std::max(0.0, 0.9 * c.m_toi - 0.02);
+		// A pair that touched from the start of the substep (a body pushed into another) would
+		// roll back to (nearly) where it started, solve the same motion again next substep and
+		// never move: the livelock of a soft robot squeezing past a plate's rim. Rolling back is
+		// for approach within the substep; a pair touching from the start is projected.
+		if (t < kMinRollback) continue;
 		rollTo[size_t(c.m_bodyA)] = std::min(rollTo[size_t(c.m_bodyA)], t);
 		if (b.isFem()) rollTo[size_t(c.m_bodyB)] = std::min(rollTo[size_t(c.m_bodyB)], t);
 	}

@@ -11,14 +11,15 @@
 //   field, so no strain) with the pair's restitution. The split of kinetic energy into the rigid
 //   mode and the rest makes this exact: the rigid part changes as in a rigid collision with
 //   e <= 1, the deformation part not at all, so no energy is added. Bodies with fixed nodes
-//   have no rigid mode and count as infinitely heavy.
+//   have no rigid mode and count as infinitely heavy..
 
 #include "btFemContactPairs.h"
 #include "btFemContactTypes.h"
 
 #include <vector>
 
-/// Rolls back bodies with deep crossing contacts; returns how many bodies moved.
+/// Rolls back bodies with deep crossing contacts; returns how many bodies moved. A pair that
+/// already touched at the start of the substep (time of impact near 0) is projected instead.
 int btFemRollbackDeepContacts(std::vector<btFemContactBody>& bodies, const std::vector<btFemContact>& contacts, double rollbackRatio);
 
 /// Body-level impacts (one rigid-mode impulse per pair that approaches faster than the

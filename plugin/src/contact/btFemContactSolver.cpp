@@ -38,6 +38,8 @@ struct btFemContactSolver::Impl
 		Eigen::VectorXd m_x0;     ///< positions at the start of the current substep
 		Eigen::VectorXd m_v0;     ///< velocities at the start of the current substep
 		bool m_hasStart = false;
+		std::vector<unsigned char> m_contactNodes; ///< nodes in a contact after the last solve
+		bool m_hasContactNodes = false;            ///< m_contactNodes is meaningful
 	};
 	std::unordered_map<const btFemBody*, BodyCache> m_cache;
 	std::unordered_map<const btCollisionObject*, btTransform> m_rigidStart;
@@ -64,6 +66,7 @@ struct btFemContactSolver::Impl
 	int detect(const btFemContactSettings& s, btFemContactStats& stats);
 	int revertViolated(double tolerance);
 	void writeBack();
+	void recordContactNodes();
 };
 
 double btFemContactSolver::Impl::bodyReach(const btFemContactSettings& s, const btFemContactBody& b) const
@@ -157,6 +160,33 @@ void btFemContactSolver::Impl::writeBack()
 	}
 }
 
+void btFemContactSolver::Impl::recordContactNodes()
+{
+	for (auto& entry : m_cache) entry.second.m_hasContactNodes = false;
+	auto mark = [&](const btFemContactBody& b, const std::array<int, 3>& nodes, int count) {
+		if (!b.isFem()) return;
+		BodyCache& cache = m_cache[b.m_fem];
+		if (!cache.m_hasContactNodes)
+		{
+			cache.m_contactNodes.assign(size_t(b.m_x.size() / 3), 0);
+			cache.m_hasContactNodes = true;
+		}
+		for (int k = 0; k < count; ++k) cache.m_contactNodes[size_t(nodes[size_t(k)])] = 1;
+	};
+	for (const btFemContact& c : m_contacts)
+	{
+		if (c.m_takeBackOnly) continue;
+		mark(m_bodies[size_t(c.m_bodyA)], c.m_nodeA, c.m_countA);
+		mark(m_bodies[size_t(c.m_bodyB)], c.m_nodeB, c.m_countB);
+	}
+}
+
+const std::vector<unsigned char>* btFemContactSolver::getContactNodes(const btFemBody* body) const
+{
+	auto it = m_impl->m_cache.find(body);
+	return it != m_impl->m_cache.end() && it->second.m_hasContactNodes ? &it->second.m_contactNodes : nullptr;
+}
+
 btFemContactSolver::btFemContactSolver() : m_impl(new Impl) {}
 btFemContactSolver::~btFemContactSolver() = default;
 
@@ -204,12 +234,13 @@ void btFemContactSolver::prepareFemSolve(const std::vector<btFemBody*>& bodies, 
 		cache.m_hasStart = true;
 	}
 	const double factor = std::clamp(m_settings.m_warmStartFactor, 0.0, 1.0);
-	if (factor > 0) m_impl->m_warm.applyForces(bodies, double(timeStep), m_settings.m_implicitContact ? m_settings.m_springRatio : 0.0);
+	if (factor > 0) m_impl->m_warm.applyForces(bodies, double(timeStep), m_settings.m_implicitContact ? m_settings.m_springRatio : 0.0, m_settings.m_warmStartReach);
 }
 
 void btFemContactSolver::solve(btDiscreteDynamicsWorld& world, const std::vector<btFemBody*>& bodies, btScalar timeStep)
 {
 	m_stats = btFemContactStats();
+	for (auto& entry : m_impl->m_cache) entry.second.m_hasContactNodes = false;
 	if (!m_settings.m_enabled || bodies.empty()) return;
 	const btFemContactSettings& s = m_settings;
 	Impl& impl = *m_impl;
@@ -301,6 +332,7 @@ void btFemContactSolver::solve(btDiscreteDynamicsWorld& world, const std::vector
 	if (!impl.m_contacts.empty()) btFemSolveRigidModeContacts(impl.m_bodies, impl.m_contacts, s.m_velocityIterations);
 	m_stats.m_velocityIterations = impl.m_contacts.empty() ? 0 : btFemSolveContactVelocities(impl.m_bodies, impl.m_contacts, s.m_velocityIterations);
 	impl.m_warm.store(impl.m_bodies, impl.m_contacts, std::clamp(s.m_warmStartFactor, 0.0, 1.0));
+	impl.recordContactNodes();
 	impl.writeBack();
 	for (auto& entry : impl.m_cache) entry.second.m_hasStart = false;
 

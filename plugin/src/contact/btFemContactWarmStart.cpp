@@ -49,12 +49,22 @@ bool addSpring(btFemBody& body, const std::array<int, 3>& nodes, const std::arra
 }
 }  // namespace
 
-void btFemContactWarmStart::applyForces(const std::vector<btFemBody*>& bodies, double timeStep, double springRatio)
+void btFemContactWarmStart::capImpulse(Entry& e, const btFemBody& a, const btFemBody* b, double h, double reachFraction)
+{
+	const btFemContact& c = e.m_contact;
+	double compliance = sideCompliance(a, c.m_nodeA, c.m_wA, c.m_countA, h);
+	if (b) compliance += sideCompliance(*b, c.m_nodeB, c.m_wB, c.m_countB, h);
+	const double limit = reachFraction * e.m_scale / (h * compliance);  // impulse P = f h moving the point by reach: P h compliance
+	const double size = e.m_impulse.norm();
+	if (compliance > 0 && e.m_scale > 0 && size > limit) e.m_impulse *= limit / size;
+}
+
+void btFemContactWarmStart::applyForces(const std::vector<btFemBody*>& bodies, double timeStep, double springRatio, double reachFraction)
 {
 	if (m_entries.empty() || !(timeStep > 0)) return;
 	std::unordered_map<const btCollisionObject*, btFemBody*> alive;
 	for (btFemBody* b : bodies) alive[b] = b;
-	for (const Entry& e : m_entries)
+	for (Entry& e : m_entries)
 	{
 		auto a = alive.find(e.m_a);
 		if (a == alive.end()) continue;
@@ -62,8 +72,9 @@ void btFemContactWarmStart::applyForces(const std::vector<btFemBody*>& bodies, d
 		auto b = alive.find(e.m_b);
 		const bool rigid = c.m_type == btFemContactType::NodeRigid;
 		if (!rigid && b == alive.end()) continue;
-		const Eigen::Vector3d f = e.m_impulse / timeStep;
 		btFemBody& A = *a->second;
+		capImpulse(e, A, rigid ? nullptr : b->second, timeStep, reachFraction);
+		const Eigen::Vector3d f = e.m_impulse / timeStep;
 		// Edge-edge normals follow the edges' directions, which turn as the bodies deform: a spring on
 		// them would push the wrong way. They stay plain forces.
 		if (springRatio > 0 && c.m_type != btFemContactType::EdgeEdge)
@@ -170,6 +181,9 @@ void btFemContactWarmStart::store(const std::vector<btFemContactBody>& bodies, c
 		e.m_a = bodies[size_t(c.m_bodyA)].m_object;
 		e.m_b = bodies[size_t(c.m_bodyB)].m_object;
 		e.m_impulse = factor * (c.m_lambdaN * c.m_normal + c.m_lambdaT);
+		const btFemContactBody& A = bodies[size_t(c.m_bodyA)];
+		const btFemContactBody& B = bodies[size_t(c.m_bodyB)];
+		e.m_scale = B.isFem() ? std::min(A.m_meanEdge, B.m_meanEdge) : A.m_meanEdge;
 		auto inserted = m_index.emplace(c.m_key, int(m_entries.size()));
 		if (inserted.second)
 			m_entries.push_back(e);

@@ -18,7 +18,10 @@ public:
 	/// Adds the stored impulses as substep forces to the FEM bodies that still exist. With
 	/// springRatio > 0 the softer side of each contact gets a contact spring instead (stiffness
 	/// springRatio x its step mass / h^2), so its implicit solve deforms the body around the contact.
-	void applyForces(const std::vector<btFemBody*>& bodies, double timeStep, double springRatio);
+	/// Each force is first capped so that alone it would move its contact point by at most
+	/// reachFraction x the contact's element size in the step (btFemContactSettings::m_warmStartReach);
+	/// the stored impulse is capped with it, so the velocity stage knows what was applied.
+	void applyForces(const std::vector<btFemBody*>& bodies, double timeStep, double springRatio, double reachFraction);
 	/// Gives detected contacts their stored impulse; stored contacts not found again are appended
 	/// as take-back-only contacts (their rigid side gets its share of the impulse now). Returns
 	/// the number of warm-started contacts.
@@ -39,7 +42,10 @@ private:
 		const btCollisionObject* m_a = nullptr;
 		const btCollisionObject* m_b = nullptr;
 		Eigen::Vector3d m_impulse = Eigen::Vector3d::Zero(); ///< on A (normal + friction)
+		double m_scale = 0;                ///< element size of the contact (smaller mean edge of the FEM sides)
 	};
+	/// Caps e's impulse (see applyForces); b is null for a rigid partner.
+	static void capImpulse(Entry& e, const btFemBody& a, const btFemBody* b, double h, double reachFraction);
 	std::vector<Entry> m_entries;
 	std::unordered_map<btFemContactKey, int, btFemContactKeyHash> m_index;
 };
