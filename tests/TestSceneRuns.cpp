@@ -3,6 +3,7 @@
 #include "scene/SceneRunner.h"
 
 #include <gtest/gtest.h>
+#include <algorithm>
 #include <string>
 
 namespace
@@ -93,9 +94,25 @@ TEST(SceneRuns, SameSceneTwiceGivesIdenticalMetrics)
 // The fine variant (4,074 tets, a 512-node robot): its 2 kPa robot met the plates' rims with a
 // few nodes, was frozen by rollbacks that kept nothing of the substep, and lost 2-5 % of its
 // volume while rollbacks suspended the volume constraint (docs/contact.md).
-TEST(SceneRuns, ParallelPlatesSoftRobotFineReachesTheGoal) { expectAccepted(run("parallel_plates_soft_robot_fine")); }
+TEST(SceneRuns, ParallelPlatesSoftRobotFineReachesTheGoal)
+{
+	const nlohmann::json m = run("parallel_plates_soft_robot_fine");
+	expectAccepted(m);
+	EXPECT_GT(strain(m, "robot"), 2 * std::max(strain(m, "left_plate"), strain(m, "right_plate")));  // the robot squeezes
+}
 
 // The other finer variants (>= 10x the paper's tets) meet the same acceptance.
-TEST(SceneRuns, ParallelPlatesFineReachesTheGoal) { expectAccepted(run("parallel_plates_fine")); }
-TEST(SceneRuns, OffsetPlatesFineReachesTheGoal) { expectAccepted(run("offset_plates_fine")); }
+TEST(SceneRuns, ParallelPlatesFineReachesTheGoal)
+{
+	const nlohmann::json m = run("parallel_plates_fine");
+	expectAccepted(m);
+	EXPECT_GT(std::min(strain(m, "left_plate"), strain(m, "right_plate")), 2 * strain(m, "robot"));  // the plates bend
+}
+
+TEST(SceneRuns, OffsetPlatesFineReachesTheGoal)
+{
+	const nlohmann::json m = run("offset_plates_fine");
+	expectAccepted(m);
+	EXPECT_GT(strain(m, "left_plate") + strain(m, "right_plate"), strain(m, "robot"));
+}
 TEST(SceneRuns, SpheresFineReachesTheGoal) { expectAccepted(run("spheres_fine")); }
