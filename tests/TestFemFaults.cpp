@@ -112,6 +112,7 @@ TEST(FemFaults, CgHittingItsCapIsCountedAndStaysFinite)
 	fixPlane(*beam, 0, -0.5f);
 	beam->getSolverSettings().m_maxCgIterations = 2;
 	beam->getSolverSettings().m_coarseAggregateSize = 0;  // block Jacobi alone: 2 iterations cannot converge
+	beam->getSolverSettings().m_directFallbackMaxNodes = 0; // and no exact solve behind the cap
 	world.m_world.addFemBody(beam.get());
 	long capped = 0;
 	for (int i = 0; i < 10; ++i)
@@ -125,3 +126,42 @@ TEST(FemFaults, CgHittingItsCapIsCountedAndStaysFinite)
 	EXPECT_EQ(beam->findNonFiniteStateNode(), -1);
 	EXPECT_TRUE(world.m_world.getFaults().empty());
 }
+
+namespace
+{
+/// Tip height of the clamped beam above after 10 steps of 1/30 s, with the given CG cap and fallback.
+double beamTipAfterTenSteps(int maxCgIterations, int directFallbackMaxNodes, int* fallbacks)
+{
+	FemTestWorld world(btVector3(0, -9.81f, 0));
+	auto beam = makeBox(btVector3(0.5f, 0.05f, 0.05f), {{10, 1, 1}}, btFemMaterial(1e8f, 0.45f, 1000), btVector3(0, 0, 0), "beam");
+	fixPlane(*beam, 0, -0.5f);
+	beam->getSolverSettings().m_maxCgIterations = maxCgIterations;
+	beam->getSolverSettings().m_cgTolerance = 1e-10;
+	beam->getSolverSettings().m_coarseAggregateSize = 0;
+	beam->getSolverSettings().m_directFallbackMaxNodes = directFallbackMaxNodes;
+	world.m_world.addFemBody(beam.get());
+	*fallbacks = 0;
+	for (int i = 0; i < 10; ++i)
+	{
+		world.step(1, btScalar(1.0 / 30));
+		*fallbacks += beam->getLastStepStats().m_directFallback;
+		EXPECT_TRUE(beam->getLastStepStats().m_cgConverged) << "step " << i;
+	}
+	EXPECT_EQ(world.m_world.getNumCgNotConverged(), 0);
+	return double(beam->getNodePosition(nearestRestNode(*beam, btVector3(0.5f, 0.05f, 0.05f))).y());
+}
+}  // namespace
+
+// A step whose CG hits its cap is solved exactly by the direct fallback: the same motion as CG
+// run to a tight tolerance, not the cap's half-converged one.
+TEST(FemSolver, CgCapFallsBackToAnExactDirectSolve)
+{
+	int fallbacks = 0, none = 0;
+	const double direct = beamTipAfterTenSteps(2, 5000, &fallbacks);
+	const double converged = beamTipAfterTenSteps(100000, 0, &none);
+	EXPECT_EQ(fallbacks, 10);
+	EXPECT_EQ(none, 0);
+	EXPECT_NEAR(direct, converged, 1e-7);
+	EXPECT_LT(direct, 0.05 - 1e-4);  // it did sag under gravity
+}
+

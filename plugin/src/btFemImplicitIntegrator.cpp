@@ -194,8 +194,23 @@ void btFemImplicitIntegrator::step(btFemBodyStateView state, double h, const Eig
 	options.m_positions = &x;
 	options.m_threads = threads;
 	options.m_coarseReuse = kCoarseReuse;
-	btFemCgResult cg = btFemSolveCg(m_matrix, m_rhs, m_deltaV, state.m_fixed, options, m_cg);
-	if (state.m_springs && !state.m_springs->empty()) cg = solveWithSprings(*state.m_springs, x, v, h, state.m_fixed, options, cg, stats.m_springs);
+	const bool directAllowed = numNodes <= settings.m_directFallbackMaxNodes && !(state.m_springs && !state.m_springs->empty());
+	stats.m_directFallback = false;
+	btFemCgResult cg;
+	// A body whose last solve needed the fallback goes straight to it (its conditioning does not
+	// change from one step to the next); every kDirectRetry-th step gives CG another try.
+	if (directAllowed && m_directStreak > 0 && m_directStreak % kDirectRetry != 0 && solveDirect(state.m_fixed, forceScale, settings, cg))
+		++m_directStreak;
+	else
+	{
+		cg = btFemSolveCg(m_matrix, m_rhs, m_deltaV, state.m_fixed, options, m_cg);
+		if (state.m_springs && !state.m_springs->empty()) cg = solveWithSprings(*state.m_springs, x, v, h, state.m_fixed, options, cg, stats.m_springs);
+		if (!cg.m_converged && directAllowed && solveDirect(state.m_fixed, forceScale, settings, cg))
+			++m_directStreak;
+		else
+			m_directStreak = 0;
+	}
+	stats.m_directFallback = m_directStreak > 0;
 	m_lastSolvesConverged = cg.m_converged ? std::min(m_lastSolvesConverged + 1, 3) : 0;
 	stats.m_cgIterations = cg.m_iterations;
 	stats.m_cgResidual = cg.m_residual;
@@ -230,6 +245,15 @@ btFemCgResult btFemImplicitIntegrator::solveWithSprings(const std::vector<btFemC
 		++stats.m_numResolves;
 	}
 	return cg;
+}
+
+bool btFemImplicitIntegrator::solveDirect(const std::vector<unsigned char>& fixed, double referenceNorm, const btFemSolverSettings& settings, btFemCgResult& cg)
+{
+	double residual = 0;
+	if (!btFemSolveDirect(m_matrix, m_rhs, m_deltaV, fixed, referenceNorm, m_direct, residual)) return false;
+	cg.m_residual = residual;
+	cg.m_converged = residual <= settings.m_cgTolerance;
+	return true;
 }
 
 double btFemImplicitIntegrator::minStepMass(double h) const

@@ -4,6 +4,7 @@
 #include "BulletFEM/btFemSharedSettings.h"
 #include "BulletFEM/btFemSolverSettings.h"
 #include "btFemBlockMatrix.h"
+#include "btFemDirectSolve.h"
 #include "btFemConjugateGradient.h"
 #include "btFemElementAssembly.h"
 #include "BulletFEM/btFemContactSpring.h"
@@ -48,6 +49,8 @@ public:
 
 private:
 	/// After the first solve with the active springs: releases pulling springs and solves again.
+	/// The direct fallback (btFemSolveDirect) into m_deltaV; false if it failed (cg untouched).
+	bool solveDirect(const std::vector<unsigned char>& fixed, double referenceNorm, const btFemSolverSettings& settings, btFemCgResult& cg);
 	btFemCgResult solveWithSprings(const std::vector<btFemContactSpring>& springs, const Eigen::VectorXd& x, const Eigen::VectorXd& v, double h,
 								   const std::vector<unsigned char>& fixed, const btFemCgOptions& options, btFemCgResult cg,
 								   btFemContactSpringStats& stats);
@@ -70,6 +73,9 @@ private:
 	btFemElementAssembly m_elements;      ///< element pass and row gather of forces and matrix
 	btFemBlockMatrix m_matrix;            ///< system matrix of the current substep
 	btFemCgWorkspace m_cg;                ///< CG scratch
+	btFemDirectSolveWorkspace m_direct;   ///< direct fallback scratch
+	int m_directStreak = 0;               ///< consecutive steps solved by the direct fallback
+	static constexpr int kDirectRetry = 16; ///< after this many direct steps in a row, CG is tried again
 	Eigen::VectorXd m_rhs;                ///< right-hand side
 	Eigen::VectorXd m_forces;             ///< total force
 	Eigen::VectorXd m_dampingForce;       ///< (beta + h) K' v

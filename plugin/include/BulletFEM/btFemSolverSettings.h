@@ -21,6 +21,12 @@ struct btFemSolverSettings
 	/// Jacobi alone (the iteration count then grows with length / element size). Bodies of fewer
 	/// than 2 * m_coarseAggregateSize nodes always use block Jacobi.
 	int m_coarseAggregateSize = 64;
+	/// When CG hits m_maxCgIterations on a body with at most this many free nodes, the step's
+	/// linear system is solved again exactly by a sparse LDL^T factorisation (Eigen's
+	/// SimplicialLDLT). Meshes with slivers make the system too badly conditioned for CG's block
+	/// preconditioners (the Bullet bunny: 400 iterations at residual 1e-4 every step); a direct
+	/// solve of a few thousand nodes costs about what those iterations did. 0 disables it.
+	int m_directFallbackMaxNodes = 5000;
 	/// Threads of the solver stages (0: all hardware threads). Any count gives bit-identical
 	/// results; meshes under ~2,000 nodes always run on one thread.
 	int m_numThreads = 1;
@@ -31,7 +37,8 @@ struct btFemStepStats
 {
 	int m_cgIterations = 0;             ///< CG iterations used
 	double m_cgResidual = 0;            ///< achieved relative residual |r| / |b|
-	bool m_cgConverged = true;          ///< false when the cap was hit before the tolerance
+	bool m_cgConverged = true;          ///< false when the linear solve did not reach its tolerance (CG capped and no direct fallback)
+	bool m_directFallback = false;      ///< CG hit its cap and the direct factorisation solved the step (m_cgResidual is then its residual)
 	int m_numInvertedTets = 0;          ///< tets with det(F) <= 0 at the start of the substep
 	double m_volumeError = 0;           ///< |V - V0| / V0 after the substep (constraint regions summed)
 	double m_rotationSeconds = 0;       ///< time in polar decompositions and element forces
