@@ -3,8 +3,6 @@
 
 #include <Eigen/LU>
 #include <algorithm>
-#include <cmath>
-#include <limits>
 #include <map>
 
 using namespace btFemContactKinematics;

@@ -54,9 +54,11 @@ void btFemContactWarmStart::capImpulse(Entry& e, const btFemBody& a, const btFem
 	const btFemContact& c = e.m_contact;
 	double compliance = sideCompliance(a, c.m_nodeA, c.m_wA, c.m_countA, h);
 	if (b) compliance += sideCompliance(*b, c.m_nodeB, c.m_wB, c.m_countB, h);
-	const double limit = reachFraction * e.m_scale / (h * compliance);  // impulse P = f h moving the point by reach: P h compliance
+	if (!(compliance > 0) || !(e.m_scale > 0)) return;
+	// An impulse P (the force P / h over the step) moves the point by |P| h compliance.
+	const double limit = reachFraction * e.m_scale / (h * compliance);
 	const double size = e.m_impulse.norm();
-	if (compliance > 0 && e.m_scale > 0 && size > limit) e.m_impulse *= limit / size;
+	if (size > limit) e.m_impulse *= limit / size;
 }
 
 void btFemContactWarmStart::applyForces(const std::vector<btFemBody*>& bodies, double timeStep, double springRatio, double reachFraction)
