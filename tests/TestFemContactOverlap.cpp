@@ -53,6 +53,17 @@ OverlapRun stepAndCheck(FemTestWorld& w, const char* what, const std::function<v
 	return r;
 }
 
+/// Steps two bodies created overlapping by more than `minOverlap` (m) and checks that the overlap
+/// does not grow.
+void expectOverlapDoesNotGrow(FemTestWorld& w, btFemBody& a, btFemBody& b, const char* what, double minOverlap)
+{
+	w.m_world.addFemBody(&a);
+	w.m_world.addFemBody(&b);
+	const OverlapRun r = stepAndCheck(w, what);
+	EXPECT_GT(r.m_before, minOverlap);
+	EXPECT_LE(r.m_after, r.m_before * 1.01 + 1e-4);
+}
+
 btFemMaterial soft() { return btFemMaterial(2e4f, 0.3f, 1000, 0.05f); }
 btFemMaterial stiff() { return btFemMaterial(1e6f, 0.3f, 1000, 0.05f); }
 }  // namespace
@@ -62,11 +73,7 @@ TEST(FemContactOverlap, BallsOverlappingDeeplyDoNotSinkFurther)
 	FemTestWorld w;
 	auto a = makeBall(0.1f, 3, soft(), btVector3(0, 0, 0), "a");
 	auto b = makeBall(0.1f, 3, soft(), btVector3(0.08f, 0.01f, 0.005f), "b");  // 60 % of the diameter inside
-	w.m_world.addFemBody(a.get());
-	w.m_world.addFemBody(b.get());
-	const OverlapRun r = stepAndCheck(w, "balls overlapping 60 %");
-	EXPECT_GT(r.m_before, 0.05);
-	EXPECT_LE(r.m_after, r.m_before * 1.01 + 1e-4);
+	expectOverlapDoesNotGrow(w, *a, *b, "balls overlapping 60 %", 0.05);
 }
 
 TEST(FemContactOverlap, BoxesOverlappingDeeplyDoNotSinkFurther)
@@ -74,11 +81,7 @@ TEST(FemContactOverlap, BoxesOverlappingDeeplyDoNotSinkFurther)
 	FemTestWorld w;
 	auto a = makeBox(btVector3(0.1f, 0.1f, 0.1f), {{3, 3, 3}}, stiff(), btVector3(0, 0, 0), "a");
 	auto b = makeBox(btVector3(0.1f, 0.1f, 0.1f), {{3, 3, 3}}, stiff(), btVector3(0.05f, 0.03f, 0.12f), "b");
-	w.m_world.addFemBody(a.get());
-	w.m_world.addFemBody(b.get());
-	const OverlapRun r = stepAndCheck(w, "boxes overlapping deeply");
-	EXPECT_GT(r.m_before, 0.05);
-	EXPECT_LE(r.m_after, r.m_before * 1.01 + 1e-4);
+	expectOverlapDoesNotGrow(w, *a, *b, "boxes overlapping deeply", 0.05);
 }
 
 TEST(FemContactOverlap, BallFullyInsideBoxUnderGravity)
@@ -86,11 +89,7 @@ TEST(FemContactOverlap, BallFullyInsideBoxUnderGravity)
 	FemTestWorld w(btVector3(0, 0, -9.81f));
 	auto box = makeBox(btVector3(0.2f, 0.2f, 0.2f), {{4, 4, 4}}, stiff(), btVector3(0, 0, 0), "box");
 	auto ball = makeBall(0.08f, 3, soft(), btVector3(0.01f, -0.02f, 0.015f), "ball");
-	w.m_world.addFemBody(box.get());
-	w.m_world.addFemBody(ball.get());
-	const OverlapRun r = stepAndCheck(w, "ball fully inside box");
-	EXPECT_GT(r.m_before, 0.1);
-	EXPECT_LE(r.m_after, r.m_before * 1.01 + 1e-4);
+	expectOverlapDoesNotGrow(w, *box, *ball, "ball fully inside box", 0.1);
 }
 
 TEST(FemContactOverlap, SphereCreatedAroundABallAndDrivenOutOfIt)

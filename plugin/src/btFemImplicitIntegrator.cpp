@@ -1,4 +1,3 @@
-#include <limits>
 #include "btFemImplicitIntegrator.h"
 #include "btFemContactSprings.h"
 
@@ -11,6 +10,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <limits>
 
 namespace
 {
@@ -20,73 +20,17 @@ double secondsSince(Clock::time_point start) { return std::chrono::duration<doub
 /// Steps after the one that built it for which the implicit step keeps CG's coarse level (its
 /// rotations change little from one step to the next; see btFemCgOptions::m_coarseReuse).
 const int kCoarseReuse = 3;
-
-/// Greedy tet colouring: each tet takes the lowest colour none of its nodes has seen yet.
-void colourTets(const btFemSharedSettings& shared, std::vector<int>& colourStart, std::vector<int>& colourTets)
-{
-	std::vector<std::vector<unsigned char>> used(shared.m_nodeMass.size());
-	std::vector<int> colour(shared.m_tets.size());
-	int numColours = 0;
-	for (size_t e = 0; e < shared.m_tets.size(); ++e)
-	{
-		int c = 0;
-		for (;; ++c)
-		{
-			bool free = true;
-			for (int n : shared.m_tets[e].m_nodes)
-				if (size_t(c) < used[size_t(n)].size() && used[size_t(n)][size_t(c)]) free = false;
-			if (free) break;
-		}
-		for (int n : shared.m_tets[e].m_nodes)
-		{
-			if (used[size_t(n)].size() <= size_t(c)) used[size_t(n)].resize(size_t(c) + 1, 0);
-			used[size_t(n)][size_t(c)] = 1;
-		}
-		colour[e] = c;
-		numColours = std::max(numColours, c + 1);
-	}
-	colourStart.assign(size_t(numColours) + 1, 0);
-	for (int c : colour) ++colourStart[size_t(c) + 1];
-	for (int c = 0; c < numColours; ++c) colourStart[size_t(c) + 1] += colourStart[size_t(c)];
-	colourTets.resize(shared.m_tets.size());
-	std::vector<int> fill(colourStart.begin(), colourStart.end() - 1);
-	for (size_t e = 0; e < colour.size(); ++e) colourTets[size_t(fill[size_t(colour[e])]++)] = int(e);
-}
 }  // namespace
 
 btFemImplicitIntegrator::btFemImplicitIntegrator(const btFemSharedSettings& shared) : m_shared(shared), m_elements(shared)
 {
 	m_matrix.reset(shared.m_pattern);
-	colourTets(shared, m_colourStart, m_colourTets);
-}
-
-template <class Body>
-void btFemImplicitIntegrator::forEachTetColoured(int threads, const Body& body) const
-{
-	const Eigen::Index numNodes = Eigen::Index(m_shared.m_nodeMass.size());
-	if (numNodes < btFemParallel::kMinParallelItems)
-	{
-		// Too small ever to run on several threads: plain tet order (better locality). Larger
-		// bodies always sum in colour order, on one thread too, so that the thread count never
-		// changes the result.
-		for (size_t e = 0; e < m_shared.m_tets.size(); ++e) body(int(e));
-		return;
-	}
-	const int numThreads = btFemParallel::threadsFor(threads, numNodes);
-	for (size_t c = 0; c + 1 < m_colourStart.size(); ++c)
-	{
-		const int* tets = m_colourTets.data() + m_colourStart[c];
-		btFemParallel::forRange(numThreads, m_colourStart[c + 1] - m_colourStart[c], [&](Eigen::Index first, Eigen::Index last) {
-			for (Eigen::Index k = first; k < last; ++k) body(tets[k]);
-		});
-	}
 }
 
 size_t btFemImplicitIntegrator::memoryBytes() const
 {
 	const size_t vectors = size_t(m_rhs.size() + m_forces.size() + m_dampingForce.size() + m_deltaV.size() + m_previousDeltaV.size() + m_previousDeltaV2.size() + m_extrapolated.size());
-	return m_matrix.memoryBytes() + vectors * sizeof(double) + m_cg.memoryBytes() + (m_colourStart.size() + m_colourTets.size()) * sizeof(int) +
-		   m_elements.memoryBytes();
+	return m_matrix.memoryBytes() + vectors * sizeof(double) + m_cg.memoryBytes() + m_elements.memoryBytes();
 }
 
 int btFemImplicitIntegrator::updateRotations(const Eigen::VectorXd& x, std::vector<Eigen::Matrix3d>& rotations, int threads) const
@@ -107,14 +51,10 @@ int btFemImplicitIntegrator::updateRotations(const Eigen::VectorXd& x, std::vect
 	return inverted;
 }
 
-void btFemImplicitIntegrator::elasticForces(const Eigen::VectorXd& x, const std::vector<Eigen::Matrix3d>& rotations, Eigen::VectorXd& forces,
-											int threads) const
+void btFemImplicitIntegrator::elasticForces(const Eigen::VectorXd& x, std::vector<Eigen::Matrix3d>& rotations, Eigen::VectorXd& forces, int threads)
 {
-	forces.setZero(x.size());
-	forEachTetColoured(threads, [&](int e) {
-		const btFemTetRestData& t = m_shared.m_tets[size_t(e)];
-		btFemTetKernels::addElasticForces(t, rotations[size_t(e)], btFemTetKernels::deformationGradient(t, x), forces);
-	});
+	m_elements.elementPass(&x, nullptr, rotations, false, 0.0, 0.0, 0.0, threads);
+	m_elements.gatherRows(0.0, 0.0, nullptr, &forces, nullptr, threads);
 }
 
 void btFemImplicitIntegrator::assemble(std::vector<Eigen::Matrix3d>& rotations, double massCoeff, double massDampingCoeff, double stiffCoeff,

@@ -40,17 +40,19 @@ public:
 
 	/// Updates every tet's rotation from the positions; returns the number of inverted tets.
 	int updateRotations(const Eigen::VectorXd& x, std::vector<Eigen::Matrix3d>& rotations, int threads = 1) const;
-	/// f = -R K (R^T x - x0) summed over tets (3n).
-	void elasticForces(const Eigen::VectorXd& x, const std::vector<Eigen::Matrix3d>& rotations, Eigen::VectorXd& forces, int threads = 1) const;
+	/// f = -R K (R^T x - x0) summed over tets (3n), through the element pass and the row gather
+	/// (the step's own force path). `rotations` are read, not changed; the element records are
+	/// scratch, so this may run between steps.
+	void elasticForces(const Eigen::VectorXd& x, std::vector<Eigen::Matrix3d>& rotations, Eigen::VectorXd& forces, int threads = 1);
 	/// Total corotated strain energy.
 	double elasticEnergy(const Eigen::VectorXd& x, const std::vector<Eigen::Matrix3d>& rotations) const;
 
 	size_t memoryBytes() const;
 
 private:
-	/// After the first solve with the active springs: releases pulling springs and solves again.
 	/// The direct fallback (btFemSolveDirect) into m_deltaV; false if it failed (cg untouched).
 	bool solveDirect(const std::vector<unsigned char>& fixed, double referenceNorm, const btFemSolverSettings& settings, btFemCgResult& cg);
+	/// After the first solve with the active springs: releases pulling springs and solves again.
 	btFemCgResult solveWithSprings(const std::vector<btFemContactSpring>& springs, const Eigen::VectorXd& x, const Eigen::VectorXd& v, double h,
 								   const std::vector<unsigned char>& fixed, const btFemCgOptions& options, btFemCgResult cg,
 								   btFemContactSpringStats& stats);
@@ -60,14 +62,6 @@ private:
 	/// accumulates kv = sum_t (dampCoeffRhs beta_t + h) K'_t v when v is given.
 	void assemble(std::vector<Eigen::Matrix3d>& rotations, double massCoeff, double massDampingCoeff, double stiffCoeff,
 				  double stiffDampingCoeff, const Eigen::VectorXd* velocities, double h, Eigen::VectorXd* dampingForce, int threads);
-	/// Calls body(tet) for every tet, colour by colour: tets of one colour share no node, so they
-	/// scatter to nodes and matrix blocks in parallel without races, and every node receives its
-	/// contributions in the same (colour) order for any thread count.
-	template <class Body>
-	void forEachTetColoured(int threads, const Body& body) const;
-
-	std::vector<int> m_colourStart;       ///< tets of colour c: m_colourTets[m_colourStart[c] .. m_colourStart[c+1])
-	std::vector<int> m_colourTets;        ///< tet indices grouped by colour, ascending within a colour
 
 	const btFemSharedSettings& m_shared;  ///< rest data
 	btFemElementAssembly m_elements;      ///< element pass and row gather of forces and matrix

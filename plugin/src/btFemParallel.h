@@ -2,7 +2,7 @@
 #define BT_FEM_PARALLEL_H
 
 // Thread helpers of the solver. Every parallel loop either writes disjoint outputs (rows,
-// nodes, aggregates, tets of one colour) or reduces over fixed chunks that do not depend on the
+// nodes, aggregates, tets) or reduces over fixed chunks that do not depend on the
 // thread count, so the results are bit-identical for any number of threads.
 
 #include <Eigen/Core>
@@ -56,14 +56,13 @@ void forRange(int threads, Eigen::Index count, const Body& body)
 /// Nodes per partial sum of the fused node loops (fixed, so the summation order never changes).
 const Eigen::Index kNodeChunk = 2048;
 
-/// Sum of body(firstNode, lastNode) over fixed chunks of kNodeChunk nodes covering [0, numNodes):
-/// chunks split over threads, partial sums added in chunk order, so a loop that updates nodes
-/// and reduces over them in one pass gives the same sum for any thread count.
+/// Sum of body(first, last) over fixed chunks of `chunk` items covering [0, count): chunks split
+/// over threads, partial sums added in chunk order, so the sum is the same for any thread count.
 template <class Body>
-double sumOverNodeChunks(int threads, Eigen::Index numNodes, const Body& body)
+double sumOverChunks(int threads, Eigen::Index count, Eigen::Index chunk, const Body& body)
 {
-	const Eigen::Index chunks = (numNodes + kNodeChunk - 1) / kNodeChunk;
-	if (chunks <= 1) return body(Eigen::Index(0), numNodes);
+	const Eigen::Index chunks = (count + chunk - 1) / chunk;
+	if (chunks <= 1) return body(Eigen::Index(0), count);
 	double partial[256];
 	std::vector<double> heap;
 	double* sums = partial;
@@ -73,37 +72,26 @@ double sumOverNodeChunks(int threads, Eigen::Index numNodes, const Body& body)
 		sums = heap.data();
 	}
 	forRange(threads, chunks, [&](Eigen::Index begin, Eigen::Index end) {
-		for (Eigen::Index c = begin; c < end; ++c) sums[c] = body(c * kNodeChunk, std::min(numNodes, (c + 1) * kNodeChunk));
+		for (Eigen::Index c = begin; c < end; ++c) sums[c] = body(c * chunk, std::min(count, (c + 1) * chunk));
 	});
 	double total = 0;
 	for (Eigen::Index c = 0; c < chunks; ++c) total += sums[c];
 	return total;
 }
 
+/// Sum of body(firstNode, lastNode) over fixed chunks of kNodeChunk nodes: a loop that updates
+/// nodes and reduces over them in one pass gives the same sum for any thread count.
+template <class Body>
+double sumOverNodeChunks(int threads, Eigen::Index numNodes, const Body& body)
+{
+	return sumOverChunks(threads, numNodes, kNodeChunk, body);
+}
+
 /// a . b summed chunk by chunk in a fixed order.
 inline double dot(int threads, const Eigen::VectorXd& a, const Eigen::VectorXd& b)
 {
-	const Eigen::Index n = a.size();
-	const Eigen::Index chunks = (n + kDotChunk - 1) / kDotChunk;
-	if (chunks <= 1) return a.dot(b);
-	double partial[256];
-	std::vector<double> heap;
-	double* sums = partial;
-	if (chunks > 256)
-	{
-		heap.resize(size_t(chunks));
-		sums = heap.data();
-	}
-	forRange(threads, chunks, [&](Eigen::Index begin, Eigen::Index end) {
-		for (Eigen::Index c = begin; c < end; ++c)
-		{
-			const Eigen::Index start = c * kDotChunk, len = std::min(kDotChunk, n - start);
-			sums[c] = a.segment(start, len).dot(b.segment(start, len));
-		}
-	});
-	double total = 0;
-	for (Eigen::Index c = 0; c < chunks; ++c) total += sums[c];
-	return total;
+	return sumOverChunks(threads, a.size(), kDotChunk,
+						 [&](Eigen::Index first, Eigen::Index last) { return a.segment(first, last - first).dot(b.segment(first, last - first)); });
 }
 }  // namespace btFemParallel
 

@@ -162,7 +162,7 @@ void btFemContactSolver::Impl::writeBack()
 
 void btFemContactSolver::Impl::recordContactNodes()
 {
-	for (auto& entry : m_cache) entry.second.m_hasContactNodes = false;
+	// solve() has cleared every body's flag; only bodies in a contact get a mask.
 	auto mark = [&](const btFemContactBody& b, const std::array<int, 3>& nodes, int count) {
 		if (!b.isFem()) return;
 		BodyCache& cache = m_cache[b.m_fem];
