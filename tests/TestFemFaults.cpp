@@ -2,6 +2,7 @@
 // with its name, node and substep, restored to its last finite state, and then either stops the
 // world (btFemFaultPolicy::Throw, the default) or is isolated (Isolate) while the rest steps on.
 // A CG solve that hits its cap is counted and stays finite.
+#include "btFemBodyAccess.h"
 #include "FemContactTestUtil.h"
 
 #include <gtest/gtest.h>
@@ -48,8 +49,8 @@ TEST(FemFaults, ExplodingBodyStopsTheWorldCleanlyByDefault)
 	EXPECT_TRUE(contains(fault.message(), "node " + std::to_string(fault.m_node)));
 	// Nothing non-finite is left: the bomb is back at its state before the failed substep.
 	EXPECT_TRUE(bomb->getPositions() == before);
-	EXPECT_EQ(bomb->findNonFiniteStateNode(), -1);
-	EXPECT_EQ(bystander->findNonFiniteStateNode(), -1);
+	EXPECT_EQ(btFemBodyAccess::findNonFiniteStateNode(*bomb), -1);
+	EXPECT_EQ(btFemBodyAccess::findNonFiniteStateNode(*bystander), -1);
 	EXPECT_FALSE(world.m_world.isFemBodyIsolated(bomb.get()));
 }
 
@@ -75,13 +76,13 @@ TEST(FemFaults, IsolatePolicyKeepsTheRestOfTheWorldRunning)
 	// The isolated bomb is neither stepped nor in contact: the bystander falls through it.
 	EXPECT_TRUE(bomb->getPositions() == frozen);
 	EXPECT_LT(bystander->getCenterOfMass().y(), y0 - 0.1);
-	EXPECT_EQ(bystander->findNonFiniteStateNode(), -1);
+	EXPECT_EQ(btFemBodyAccess::findNonFiniteStateNode(*bystander), -1);
 	EXPECT_EQ(world.m_world.getFaults().size(), 1u);
 	// Forces were cleared at the end of the faulting step, so the bomb can be put back.
 	world.m_world.reinstateFemBody(bomb.get());
 	world.step(5, kH);
 	EXPECT_FALSE(world.m_world.isFemBodyIsolated(bomb.get()));
-	EXPECT_EQ(bomb->findNonFiniteStateNode(), -1);
+	EXPECT_EQ(btFemBodyAccess::findNonFiniteStateNode(*bomb), -1);
 	EXPECT_EQ(world.m_world.getFaults().size(), 1u);
 }
 
@@ -101,7 +102,7 @@ TEST(FemFaults, ExplosionInTheContactStageIsCaughtAfterContact)
 	EXPECT_EQ(world.m_world.getFaults()[0].m_node, 2);
 	EXPECT_EQ(world.m_world.getFaults()[0].m_substep, 2);
 	EXPECT_TRUE(contains(world.m_world.getFaults()[0].m_what, "after contact"));
-	EXPECT_EQ(body->findNonFiniteStateNode(), -1);
+	EXPECT_EQ(btFemBodyAccess::findNonFiniteStateNode(*body), -1);
 	EXPECT_LT(body->getPositions().cwiseAbs().maxCoeff(), 1.0);
 }
 
@@ -123,7 +124,7 @@ TEST(FemFaults, CgHittingItsCapIsCountedAndStaysFinite)
 	}
 	EXPECT_GE(capped, 5);
 	EXPECT_EQ(world.m_world.getNumCgNotConverged(), capped);
-	EXPECT_EQ(beam->findNonFiniteStateNode(), -1);
+	EXPECT_EQ(btFemBodyAccess::findNonFiniteStateNode(*beam), -1);
 	EXPECT_TRUE(world.m_world.getFaults().empty());
 }
 

@@ -1,5 +1,6 @@
 // Misuse of the world and body API (issue 8): each is a btFemError whose message says what and
 // where. Complements FemWorld.MisuseIsReported (adding twice, two worlds, a stranger, null).
+#include "btFemBodyAccess.h"
 #include "FemTestUtil.h"
 
 #include <gtest/gtest.h>
@@ -115,7 +116,7 @@ TEST(FemMisuse, NonFiniteInputsNameTheBodyAndNode)
 	expectError([&] { body.setPositions(x); }, {"setPositions", "finite"});
 	expectError([&] { body.setVelocities(Eigen::VectorXd::Zero(5)); }, {"setVelocities"});
 	EXPECT_TRUE(body.getPositions().allFinite());
-	EXPECT_EQ(body.findNonFiniteForceNode(), -1);  // nothing of the rejected calls stuck
+	EXPECT_EQ(btFemBodyAccess::findNonFiniteForceNode(body), -1);  // nothing of the rejected calls stuck
 }
 
 TEST(FemMisuse, ReinstatingABodyThatIsNotIsolated)
@@ -125,5 +126,5 @@ TEST(FemMisuse, ReinstatingABodyThatIsNotIsolated)
 	body.setName("fine");
 	world.m_world.addFemBody(&body);
 	expectError([&] { world.m_world.reinstateFemBody(&body); }, {"reinstateFemBody", "'fine'", "not isolated"});
-	expectError([&] { body.restoreSavedState(); }, {"restoreSavedState", "no saved state"});
+	expectError([&] { btFemBodyAccess::restoreSavedState(body); }, {"restoreSavedState", "no saved state"});
 }

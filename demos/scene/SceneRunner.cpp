@@ -163,15 +163,15 @@ private:
 			if (std::getenv("BULLETFEM_TRACE_CONTACT"))
 			{
 				const btFemContactStats& cs = world.getContactStats();
-				std::fprintf(stderr, "step %ld contacts %d vf %d ee %d outer %d rollbacks %d impacts %d fallback %d init %.3g resid %.3g cg", steps, cs.m_numContacts,
-							 cs.m_numVertexFace, cs.m_numEdgeEdge, cs.m_outerIterations, cs.m_numRollbacks, cs.m_numImpacts, cs.m_numFallbackNodes,
-							 cs.m_maxInitialViolation, cs.m_maxResidual);
+				std::fprintf(stderr, "step %ld contacts %d vf %d rigid %d bodies %d newton %d cg %d cuts %d rounds %d conv %d dmin/dhat %.3g ms %.3g | cg", steps,
+							 cs.m_numContacts, cs.m_numVertexFace, cs.m_numRigid, cs.m_numBodiesInContact, cs.m_newtonIterations, cs.m_cgIterations,
+							 cs.m_lineSearchCuts, cs.m_rounds, int(cs.m_converged), cs.m_minDistanceRatio, 1e3 * cs.m_seconds);
 				for (int i = 0; i < numBodies; ++i)
 				{
 					const btFemStepStats& bs = m_world.body(i).getLastStepStats();
 					double vmax = 0;
 					for (int n = 0; n < m_world.body(i).getNumNodes(); ++n) vmax = std::max(vmax, double(m_world.body(i).getNodeVelocity(n).length()));
-					std::fprintf(stderr, " %d [springs %d active %d released %d vmax %.3g]", bs.m_cgIterations, bs.m_springs.m_numSprings, bs.m_springs.m_numActive, bs.m_springs.m_numReleased, vmax);
+					std::fprintf(stderr, " %d [vmax %.3g]", bs.m_cgIterations, vmax);
 				}
 				std::fprintf(stderr, "\n");
 			}

@@ -7,6 +7,7 @@
 #include "btFemTetKernels.h"
 #include "btFemVolumeConstraint.h"
 
+#include <atomic>
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <chrono>
@@ -59,6 +60,8 @@ btFemBody::btFemBody(std::shared_ptr<const btFemSharedSettings> shared) : m_shar
 	m_shape.reset(new btFemCollisionShape(this));
 	setCollisionShape(m_shape.get());
 	m_integrator.reset(new btFemImplicitIntegrator(*m_shared));
+	static std::atomic<unsigned long> nextId{1};
+	m_id = nextId++;
 	initState();
 }
 
@@ -242,21 +245,6 @@ void btFemBody::addAccelerationForSubstep(const btVector3& acceleration)
 	for (int i = 0; i < getNumNodes(); ++i) m_substepForces.segment<3>(3 * i) += m_shared->m_nodeMass[size_t(i)] * a;
 }
 
-void btFemBody::addContactSpringForSubstep(const btFemContactSpring& spring)
-{
-	if (spring.m_count < 1 || spring.m_count > 3) throw btFemError("btFemBody::addContactSpringForSubstep: body '" + m_name + "': " + std::to_string(spring.m_count) + " nodes (1 to 3)");
-	for (int k = 0; k < spring.m_count; ++k)
-	{
-		checkNode(spring.m_nodes[size_t(k)], "addContactSpringForSubstep");
-		if (!std::isfinite(spring.m_weights[size_t(k)])) throw btFemError("btFemBody::addContactSpringForSubstep: body '" + m_name + "': weight is not finite");
-	}
-	if (!spring.m_normal.allFinite() || std::abs(spring.m_normal.norm() - 1) > 1e-6)
-		throw btFemError("btFemBody::addContactSpringForSubstep: body '" + m_name + "': normal must be a finite unit vector");
-	if (!std::isfinite(spring.m_offset) || !(spring.m_stiffness > 0) || !std::isfinite(spring.m_stiffness))
-		throw btFemError("btFemBody::addContactSpringForSubstep: body '" + m_name + "': offset must be finite and stiffness finite and > 0");
-	m_substepSprings.push_back(spring);
-}
-
 void btFemBody::clearForces()
 {
 	m_persistentForces.setZero();
@@ -362,18 +350,32 @@ void btFemBody::setVolumeConstraint(bool enabled, int numRegions, double toleran
 
 void btFemBody::stepDynamics(double h, const btVector3& gravity)
 {
-	solveDynamics(h, gravity);
+	prepareStep(h, gravity);
+	solveUnconstrained(h);
+	commitStep(h, m_integrator->getDeltaV());
 	projectVolume(nullptr);
 }
 
-void btFemBody::solveDynamics(double h, const btVector3& gravity)
+void btFemBody::prepareStep(double h, const btVector3& gravity)
 {
 	if (!(h > 0) || !std::isfinite(h)) throw btFemError("btFemBody::stepDynamics: time step " + std::to_string(h) + " must be finite and > 0");
-	const Eigen::VectorXd external = m_persistentForces + m_substepForces;
-	btFemBodyStateView state{m_positions, m_velocities, external, m_fixed, m_rotations, &m_substepSprings};
-	m_integrator->step(state, h, toEigen(gravity), m_solverSettings, m_stats);
+	m_stepForces = m_persistentForces + m_substepForces;
+	btFemBodyStateView state{m_positions, m_velocities, m_stepForces, m_fixed, m_rotations};
+	m_integrator->prepare(state, h, toEigen(gravity), m_solverSettings, m_stats);
+}
+
+void btFemBody::solveUnconstrained(double h)
+{
+	btFemBodyStateView state{m_positions, m_velocities, m_stepForces, m_fixed, m_rotations};
+	m_integrator->solveUnconstrained(state, h, m_solverSettings, m_stats);
+}
+
+void btFemBody::commitStep(double h, const Eigen::VectorXd& deltaV)
+{
+	btFemBodyStateView state{m_positions, m_velocities, m_stepForces, m_fixed, m_rotations};
+	btFemImplicitIntegrator::commit(state, h, deltaV);
+	if (&deltaV != &m_integrator->getDeltaV()) m_integrator->setDeltaV(deltaV);
 	m_substepForces.setZero();
-	m_substepSprings.clear();
 	updateAabb();
 }
 
@@ -440,6 +442,5 @@ void btFemBody::restoreSavedState()
 	// The integrator keeps the last velocity change as CG's warm start: a fresh one forgets it.
 	m_integrator.reset(new btFemImplicitIntegrator(*m_shared));
 	m_substepForces.setZero();
-	m_substepSprings.clear();
 	updateAabb();
 }

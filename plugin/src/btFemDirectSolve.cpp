@@ -89,3 +89,35 @@ bool btFemSolveDirect(const btFemBlockMatrix& A, const Eigen::VectorXd& b, Eigen
 	}
 	return true;
 }
+
+bool btFemFactorizeDirect(const btFemBlockMatrix& A, const std::vector<unsigned char>& fixed, btFemDirectSolveWorkspace& work)
+{
+	if (work.m_pattern != &A.pattern() || work.m_fixed != fixed)
+	{
+		work.m_pattern = nullptr;
+		if (!buildStructure(A, fixed, work)) return false;
+	}
+	double* values = work.m_matrix.valuePtr();
+	std::fill(values, values + work.m_matrix.nonZeros(), 0.0);
+	size_t slot = 0;
+	forEachLowerEntry(A, work.m_freeIndex, [&](int, int, int k, int r, int c) { values[work.m_valueSlot[slot++]] = A.block(k)(r, c); });
+	work.m_ldlt.factorize(work.m_matrix);
+	return work.m_ldlt.info() == Eigen::Success && (work.m_ldlt.vectorD().array() > 0).all();
+}
+
+void btFemApplyDirect(btFemDirectSolveWorkspace& work, const Eigen::VectorXd& b, Eigen::VectorXd& x)
+{
+	const int rows = int(work.m_freeIndex.size());
+	work.m_rhs.resize(work.m_matrix.rows());
+	for (int i = 0; i < rows; ++i)
+		if (work.m_freeIndex[size_t(i)] >= 0) work.m_rhs.segment<3>(3 * work.m_freeIndex[size_t(i)]) = b.segment<3>(3 * i);
+	work.m_solution = work.m_ldlt.solve(work.m_rhs);
+	for (int i = 0; i < rows; ++i)
+	{
+		const int fi = work.m_freeIndex[size_t(i)];
+		if (fi >= 0)
+			x.segment<3>(3 * i) = work.m_solution.segment<3>(3 * fi);
+		else
+			x.segment<3>(3 * i).setZero();
+	}
+}

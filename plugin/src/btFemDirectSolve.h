@@ -31,4 +31,10 @@ struct btFemDirectSolveWorkspace
 bool btFemSolveDirect(const btFemBlockMatrix& A, const Eigen::VectorXd& b, Eigen::VectorXd& dv, const std::vector<unsigned char>& fixed,
 					  double referenceNorm, btFemDirectSolveWorkspace& work, double& relativeResidual);
 
+/// Factorises A over its free nodes into `work` (for repeated btFemApplyDirect); false if A is
+/// not positive definite there.
+bool btFemFactorizeDirect(const btFemBlockMatrix& A, const std::vector<unsigned char>& fixed, btFemDirectSolveWorkspace& work);
+/// x = A^-1 b with the factorisation of the last btFemFactorizeDirect (x = 0 on fixed nodes).
+void btFemApplyDirect(btFemDirectSolveWorkspace& work, const Eigen::VectorXd& b, Eigen::VectorXd& x);
+
 #endif

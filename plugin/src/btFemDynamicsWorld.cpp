@@ -1,5 +1,8 @@
 #include "BulletFEM/btFemDynamicsWorld.h"
 #include "BulletFEM/btFemError.h"
+#include "btFemBodyAccess.h"
+#include "step/btFemStepContext.h"
+#include "step/btFemSubstep.h"
 
 #include <BulletCollision/BroadphaseCollision/btBroadphaseInterface.h>
 #include <BulletDynamics/Dynamics/btRigidBody.h>
@@ -34,6 +37,14 @@ void btFemDynamicsWorld::addFemBody(btFemBody* body, int collisionFilterGroup, i
 	btCollisionWorld::addCollisionObject(body, collisionFilterGroup, collisionFilterMask);
 }
 
+void btFemDynamicsWorld::addCollisionObject(btCollisionObject* object, int collisionFilterGroup, int collisionFilterMask)
+{
+	if (btFemBody* body = btFemBody::upcast(object))
+		throw btFemError("btFemDynamicsWorld::addCollisionObject: body '" + body->getName() +
+						 "' is an FEM body: add it with addFemBody, or it is never stepped");
+	btDiscreteDynamicsWorld::addCollisionObject(object, collisionFilterGroup, collisionFilterMask);
+}
+
 void btFemDynamicsWorld::removeFemBody(btFemBody* body)
 {
 	auto it = std::find(m_femBodies.begin(), m_femBodies.end(), body);
@@ -41,7 +52,7 @@ void btFemDynamicsWorld::removeFemBody(btFemBody* body)
 		throw btFemError("btFemDynamicsWorld::removeFemBody: body '" + (body ? body->getName() : std::string("null")) + "' is not in this world");
 	m_femBodies.erase(it);
 	m_isolated.erase(std::remove(m_isolated.begin(), m_isolated.end(), body), m_isolated.end());
-	m_contactSolver.forget(body);  // a body created later at the same address must not inherit its contacts
+	m_surfaces.erase(body->getId());
 	body->m_world = nullptr;
 	btCollisionWorld::removeCollisionObject(body);
 }
@@ -54,18 +65,11 @@ void btFemDynamicsWorld::removeCollisionObject(btCollisionObject* object)
 		if (it != m_femBodies.end()) m_femBodies.erase(it);
 		body->m_world = nullptr;
 		m_isolated.erase(std::remove(m_isolated.begin(), m_isolated.end(), body), m_isolated.end());
-		m_contactSolver.forget(body);
+		m_surfaces.erase(body->getId());
 		btCollisionWorld::removeCollisionObject(object);
 		return;
 	}
-	m_contactSolver.forget(object);
 	btDiscreteDynamicsWorld::removeCollisionObject(object);
-}
-
-void btFemDynamicsWorld::removeRigidBody(btRigidBody* body)
-{
-	m_contactSolver.forget(body);
-	btDiscreteDynamicsWorld::removeRigidBody(body);
 }
 
 void btFemDynamicsWorld::clearForces()
@@ -81,7 +85,6 @@ void btFemDynamicsWorld::internalSingleStepSimulation(btScalar timeStep)
 {
 	BT_PROFILE("btFemDynamicsWorld::internalSingleStepSimulation");
 	if (m_internalPreTickCallback) (*m_internalPreTickCallback)(this, timeStep);
-	m_contactSolver.recordRigidStart(*this);  // rigid poses before integration, for continuous FEM-rigid contact
 	predictUnconstraintMotion(timeStep);
 	btDispatcherInfo& dispatchInfo = getDispatchInfo();
 	dispatchInfo.m_timeStep = timeStep;
@@ -121,10 +124,9 @@ void btFemDynamicsWorld::reinstateFemBody(btFemBody* body)
 {
 	if (!isFemBodyIsolated(body))
 		throw btFemError("btFemDynamicsWorld::reinstateFemBody: body '" + (body ? body->getName() : std::string("null")) + "' is not isolated");
-	if (body->findNonFiniteStateNode() >= 0)
+	if (btFemBodyAccess::findNonFiniteStateNode(*body) >= 0)
 		throw btFemError("btFemDynamicsWorld::reinstateFemBody: body '" + body->getName() + "' still has a non-finite state");
 	m_isolated.erase(std::remove(m_isolated.begin(), m_isolated.end(), body), m_isolated.end());
-	m_contactSolver.reset();  // its cached start positions and impulses are stale
 }
 
 void btFemDynamicsWorld::handleFault(btFemBody* body, int node, const char* what)
@@ -137,7 +139,7 @@ void btFemDynamicsWorld::handleFault(btFemBody* body, int node, const char* what
 	fault.m_what = what;
 	m_faults.push_back(fault);
 	// Back to the last finite state first, so that even a throw leaves no NaN in the world.
-	body->restoreSavedState();
+	btFemBodyAccess::restoreSavedState(*body);
 	m_active.erase(std::remove(m_active.begin(), m_active.end(), body), m_active.end());
 	if (m_faultPolicy == btFemFaultPolicy::Isolate) m_isolated.push_back(body);
 }
@@ -154,78 +156,92 @@ void btFemDynamicsWorld::checkActiveStates(const char* stage)
 	const std::vector<btFemBody*> bodies = m_active;  // handleFault edits m_active
 	for (btFemBody* body : bodies)
 	{
-		const int node = body->findNonFiniteStateNode();
+		const int node = btFemBodyAccess::findNonFiniteStateNode(*body);
 		if (node >= 0) handleFault(body, node, stage);
 	}
 	throwNewFaults(firstNew);
 }
 
+// The FEM stages of btFemSubstep.h, in order, with the fault checks between them.
 void btFemDynamicsWorld::stepFemBodies(btScalar timeStep)
 {
 	BT_PROFILE("btFemDynamicsWorld::stepFemBodies");
 	if (!(timeStep > 0) || !std::isfinite(timeStep))
 		throw btFemError("btFemDynamicsWorld: substep " + std::to_string(timeStep) + " must be finite and > 0");
-	const btVector3 gravity = getGravity();
+	const auto start = std::chrono::steady_clock::now();
 	m_active.clear();
 	for (btFemBody* body : m_femBodies)
 		if (!isFemBodyIsolated(body))
 		{
-			body->saveState();
+			btFemBodyAccess::saveState(*body);
 			m_active.push_back(body);
 		}
-	// Start positions for continuous contact, and last substep's contact impulses as forces.
-	m_contactSolver.prepareFemSolve(m_active, timeStep);
 	// Inputs before any solve: a bad force stops (or isolates) its body before anything moved.
 	const size_t firstNew = m_faults.size();
 	for (btFemBody* body : std::vector<btFemBody*>(m_active))
 	{
-		const int node = body->findNonFiniteForceNode();
+		const int node = btFemBodyAccess::findNonFiniteForceNode(*body);
 		if (node >= 0) handleFault(body, node, "external force");
 	}
 	throwNewFaults(firstNew);
-	const auto solveStart = std::chrono::steady_clock::now();
-	for (btFemBody* body : m_active)
-	{
-		body->solveDynamics(timeStep, gravity);
-		m_numCgNotConverged += body->getLastStepStats().m_cgConverged ? 0 : 1;
-	}
-	m_lastFemSolveSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - solveStart).count();
+
+	btFemStepContext ctx;
+	ctx.m_h = timeStep;
+	ctx.m_gravity = getGravity();
+	ctx.m_world = this;
+	ctx.m_settings = &m_contactSettings;
+	btFemGatherBodies(ctx, m_active, m_surfaces);
+	btFemPredict(ctx);
+	checkPredictions(ctx);
+	if (m_contactSettings.m_enabled) btFemSolveContactRounds(ctx);
+	for (const btFemStepBody& b : ctx.m_bodies) m_numCgNotConverged += b.m_body->getLastStepStats().m_cgConverged ? 0 : 1;
+	btFemCommit(ctx);
 	checkActiveStates("state after the FEM solve");
-	m_contactSolver.solve(*this, m_active, timeStep);
 	// A user stage may place nodes too: those it moves are held like contact nodes.
 	if (m_contactStage)
 	{
-		m_positionsBeforeUserStage.resize(m_active.size());
-		for (size_t i = 0; i < m_active.size(); ++i)
-			if (m_active[i]->isVolumeConstraintEnabled()) m_positionsBeforeUserStage[i] = m_active[i]->getPositions();
+		for (btFemStepBody& b : ctx.m_bodies) b.m_x = b.m_body->getPositions();
 		m_contactStage(*this, timeStep);
-	}
-	// Volume is restored after contact, holding the nodes in contact, so that neither constraint
-	// undoes the other (contact alone would squeeze volume away every substep).
-	for (size_t i = 0; i < m_active.size(); ++i)
-	{
-		btFemBody* body = m_active[i];
-		if (!body->isVolumeConstraintEnabled())
+		for (btFemStepBody& b : ctx.m_bodies)
 		{
-			body->projectVolume(nullptr);  // records the volume error
-			continue;
+			if (b.m_contactNodes.size() != size_t(b.m_body->getNumNodes())) b.m_contactNodes.assign(size_t(b.m_body->getNumNodes()), 0);
+			const Eigen::VectorXd& x = b.m_body->getPositions();
+			for (int n = 0; n < b.m_body->getNumNodes(); ++n)
+				if ((x.segment<3>(3 * n) - b.m_x.segment<3>(3 * n)).squaredNorm() > 0) b.m_contactNodes[size_t(n)] = 1;
 		}
-		const std::vector<unsigned char>* contact = m_contactSolver.getContactNodes(body);
-		m_heldNodes.assign(size_t(body->getNumNodes()), 0);
-		if (contact) m_heldNodes = *contact;
-		if (m_contactStage && m_positionsBeforeUserStage[i].size() == body->getPositions().size())
-			for (int n = 0; n < body->getNumNodes(); ++n)
-				if ((body->getPositions().segment<3>(3 * n) - m_positionsBeforeUserStage[i].segment<3>(3 * n)).squaredNorm() > 0) m_heldNodes[size_t(n)] = 1;
-		body->projectVolume(&m_heldNodes);
 	}
+	btFemApplyConstraints(ctx);
+	m_contactStats = ctx.m_stats;
 	checkActiveStates("state after contact and the volume constraint");
 	for (btFemBody* body : m_femBodies)
 	{
-		body->updateAabb();
+		btFemBodyAccess::updateAabb(*body);
 		updateSingleAabb(body);
 	}
+	m_lastFemSolveSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+	m_contactStats.m_seconds = m_contactStats.m_detectSeconds + m_contactStats.m_solveSeconds;
 	m_lastSubstep = timeStep;
 	++m_numSubsteps;
+}
+
+void btFemDynamicsWorld::checkPredictions(btFemStepContext& ctx)
+{
+	// A non-finite unconstrained solution must not reach the contact solve (or another body).
+	const size_t firstNew = m_faults.size();
+	std::vector<btFemStepBody> kept;
+	for (btFemStepBody& b : ctx.m_bodies)
+	{
+		if (b.m_deltaV.allFinite())
+		{
+			kept.push_back(std::move(b));
+			continue;
+		}
+		int node = 0;
+		while (node + 1 < b.m_body->getNumNodes() && b.m_deltaV.segment<3>(3 * node).allFinite()) ++node;
+		handleFault(b.m_body, node, "state after the FEM solve");
+	}
+	ctx.m_bodies = std::move(kept);
+	throwNewFaults(firstNew);
 }
 
 void btFemDynamicsWorld::debugDrawWorld()

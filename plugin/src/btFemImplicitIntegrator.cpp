@@ -1,5 +1,4 @@
 #include "btFemImplicitIntegrator.h"
-#include "btFemContactSprings.h"
 
 #include "btFemRotation.h"
 #include "btFemTetKernels.h"
@@ -69,9 +68,17 @@ void btFemImplicitIntegrator::assemble(std::vector<Eigen::Matrix3d>& rotations, 
 void btFemImplicitIntegrator::step(btFemBodyStateView state, double h, const Eigen::Vector3d& gravity, const btFemSolverSettings& settings,
 								   btFemStepStats& stats)
 {
+	prepare(state, h, gravity, settings, stats);
+	solveUnconstrained(state, h, settings, stats);
+	commit(state, h, m_deltaV);
+}
+
+void btFemImplicitIntegrator::prepare(btFemBodyStateView state, double h, const Eigen::Vector3d& gravity, const btFemSolverSettings& settings,
+									  btFemStepStats& stats)
+{
 	const Eigen::Index numNodes = Eigen::Index(m_shared.m_nodeMass.size());
-	Eigen::VectorXd& x = state.m_positions;
-	Eigen::VectorXd& v = state.m_velocities;
+	const Eigen::VectorXd& x = state.m_positions;
+	const Eigen::VectorXd& v = state.m_velocities;
 	const int threads = settings.m_numThreads;
 
 	// One pass over the tets (rotations, corner forces and damping forces, rotated gradients),
@@ -89,18 +96,15 @@ void btFemImplicitIntegrator::step(btFemBodyStateView state, double h, const Eig
 		m_forces.segment<3>(3 * i) += m * gravity - m_shared.m_nodeMassDamping[size_t(i)] * v.segment<3>(3 * i);
 	}
 	m_forces += state.m_externalForces;
-	const double forceScale = h * (elasticNorm + m_forces.norm());  // size of the forces, not of their (vanishing) sum
+	m_forceScale = h * (elasticNorm + m_forces.norm());  // size of the forces, not of their (vanishing) sum
 	m_rhs = h * (m_forces - m_dampingForce);
-	stats.m_springs = btFemContactSpringStats();
-	if (state.m_springs && !state.m_springs->empty())
-	{
-		stats.m_springs.m_numSprings = int(state.m_springs->size());
-		stats.m_springs.m_numActive = btFemActivateSprings(*state.m_springs, x, v, h, m_activeSprings);
-		btFemAddSpringTerms(*state.m_springs, m_activeSprings, x, v, h, 1.0, m_matrix, m_rhs);
-	}
 	stats.m_assemblySeconds = secondsSince(start);
+}
 
-	start = Clock::now();
+void btFemImplicitIntegrator::solveUnconstrained(const btFemBodyStateView& state, double h, const btFemSolverSettings& settings, btFemStepStats& stats)
+{
+	const Eigen::Index numNodes = Eigen::Index(m_shared.m_nodeMass.size());
+	const auto start = Clock::now();
 	if (!settings.m_warmStart || m_deltaV.size() != m_rhs.size())
 	{
 		m_deltaV.setZero(m_rhs.size());
@@ -125,27 +129,27 @@ void btFemImplicitIntegrator::step(btFemBodyStateView state, double h, const Eig
 		m_previousDeltaV2 = m_previousDeltaV;
 		m_previousDeltaV = m_deltaV;
 	}
+	m_guess = m_deltaV;
 	btFemCgOptions options;
 	options.m_maxIterations = settings.m_maxCgIterations;
 	options.m_tolerance = settings.m_cgTolerance;
-	options.m_referenceNorm = forceScale;
+	options.m_referenceNorm = m_forceScale;
 	options.m_absoluteTolerance = minStepMass(h) * std::max(0.0, settings.m_cgVelocityFloor);
 	options.m_aggregateSize = settings.m_coarseAggregateSize;
-	options.m_positions = &x;
-	options.m_threads = threads;
+	options.m_positions = &state.m_positions;
+	options.m_threads = settings.m_numThreads;
 	options.m_coarseReuse = kCoarseReuse;
-	const bool directAllowed = numNodes <= settings.m_directFallbackMaxNodes && !(state.m_springs && !state.m_springs->empty());
+	const bool directAllowed = numNodes <= settings.m_directFallbackMaxNodes;
 	stats.m_directFallback = false;
 	btFemCgResult cg;
 	// A body whose last solve needed the fallback goes straight to it (its conditioning does not
 	// change from one step to the next); every kDirectRetry-th step gives CG another try.
-	if (directAllowed && m_directStreak > 0 && m_directStreak % kDirectRetry != 0 && solveDirect(state.m_fixed, forceScale, settings, cg))
+	if (directAllowed && m_directStreak > 0 && m_directStreak % kDirectRetry != 0 && solveDirect(state.m_fixed, m_forceScale, settings, cg))
 		++m_directStreak;
 	else
 	{
 		cg = btFemSolveCg(m_matrix, m_rhs, m_deltaV, state.m_fixed, options, m_cg);
-		if (state.m_springs && !state.m_springs->empty()) cg = solveWithSprings(*state.m_springs, x, v, h, state.m_fixed, options, cg, stats.m_springs);
-		if (!cg.m_converged && directAllowed && solveDirect(state.m_fixed, forceScale, settings, cg))
+		if (!cg.m_converged && directAllowed && solveDirect(state.m_fixed, m_forceScale, settings, cg))
 			++m_directStreak;
 		else
 			m_directStreak = 0;
@@ -157,34 +161,17 @@ void btFemImplicitIntegrator::step(btFemBodyStateView state, double h, const Eig
 	stats.m_cgConverged = cg.m_converged;
 	stats.m_coarseDofs = cg.m_coarseDofs;
 	stats.m_cgSetupSeconds = cg.m_setupSeconds;
-	for (Eigen::Index i = 0; i < numNodes; ++i)
-	{
-		if (!state.m_fixed[size_t(i)]) v.segment<3>(3 * i) += m_deltaV.segment<3>(3 * i);
-		x.segment<3>(3 * i) += h * v.segment<3>(3 * i);  // fixed nodes follow their prescribed velocity
-	}
 	stats.m_solveSeconds = secondsSince(start);
 }
 
-btFemCgResult btFemImplicitIntegrator::solveWithSprings(const std::vector<btFemContactSpring>& springs, const Eigen::VectorXd& x,
-														 const Eigen::VectorXd& v, double h, const std::vector<unsigned char>& fixed,
-														 const btFemCgOptions& options, btFemCgResult cg, btFemContactSpringStats& stats)
+void btFemImplicitIntegrator::commit(btFemBodyStateView state, double h, const Eigen::VectorXd& deltaV)
 {
-	// Active set: a spring that would pull at the end of the step leaves, and the rest solve again.
-	const int kMaxResolves = 3;
-	for (int round = 0; round < kMaxResolves; ++round)
+	const Eigen::Index numNodes = state.m_positions.size() / 3;
+	for (Eigen::Index i = 0; i < numNodes; ++i)
 	{
-		const int released = btFemReleasePullingSprings(springs, x, v, m_deltaV, h, m_activeSprings, m_releasedSprings);
-		if (released == 0) break;
-		stats.m_numReleased += released;
-		stats.m_numActive -= released;
-		btFemAddSpringTerms(springs, m_releasedSprings, x, v, h, -1.0, m_matrix, m_rhs);
-		const btFemCgResult again = btFemSolveCg(m_matrix, m_rhs, m_deltaV, fixed, options, m_cg);
-		cg.m_iterations += again.m_iterations;
-		cg.m_residual = again.m_residual;
-		cg.m_converged = again.m_converged;
-		++stats.m_numResolves;
+		if (!state.m_fixed[size_t(i)]) state.m_velocities.segment<3>(3 * i) += deltaV.segment<3>(3 * i);
+		state.m_positions.segment<3>(3 * i) += h * state.m_velocities.segment<3>(3 * i);  // fixed nodes follow their prescribed velocity
 	}
-	return cg;
 }
 
 bool btFemImplicitIntegrator::solveDirect(const std::vector<unsigned char>& fixed, double referenceNorm, const btFemSolverSettings& settings, btFemCgResult& cg)

@@ -7,7 +7,6 @@
 #include "btFemDirectSolve.h"
 #include "btFemConjugateGradient.h"
 #include "btFemElementAssembly.h"
-#include "BulletFEM/btFemContactSpring.h"
 
 #include <Eigen/Core>
 #include <vector>
@@ -20,7 +19,6 @@ struct btFemBodyStateView
 	const Eigen::VectorXd& m_externalForces;    ///< user + controller forces of this substep (3n)
 	const std::vector<unsigned char>& m_fixed;  ///< kinematic nodes
 	std::vector<Eigen::Matrix3d>& m_rotations;  ///< per-tet R, warm start in and result out
-	const std::vector<btFemContactSpring>* m_springs = nullptr; ///< contact springs of this substep (may be null)
 };
 
 /// Linearised backward Euler for stiffness-warped tets (Mueller et al. 2002):
@@ -32,7 +30,27 @@ class btFemImplicitIntegrator
 public:
 	explicit btFemImplicitIntegrator(const btFemSharedSettings& shared);
 
+	/// prepare + solveUnconstrained + commit: one substep of a body alone.
 	void step(btFemBodyStateView state, double h, const Eigen::Vector3d& gravity, const btFemSolverSettings& settings, btFemStepStats& stats);
+
+	/// Rotations, forces and the step system A dv = b of this substep at the current state
+	/// (the contact solve reads getMatrix() and getRhs()).
+	void prepare(btFemBodyStateView state, double h, const Eigen::Vector3d& gravity, const btFemSolverSettings& settings, btFemStepStats& stats);
+	/// Solves A dv = b for the body alone (warm-started CG, direct fallback) into getDeltaV().
+	void solveUnconstrained(const btFemBodyStateView& state, double h, const btFemSolverSettings& settings, btFemStepStats& stats);
+	/// v += dv, x += h v (fixed nodes keep their prescribed velocity).
+	static void commit(btFemBodyStateView state, double h, const Eigen::VectorXd& deltaV);
+	/// Replaces the stored solution (the warm start of the next substep) by the coupled one.
+	void setDeltaV(const Eigen::VectorXd& deltaV) { m_deltaV = deltaV; }
+
+	const btFemBlockMatrix& getMatrix() const { return m_matrix; }
+	const Eigen::VectorXd& getRhs() const { return m_rhs; }
+	const Eigen::VectorXd& getDeltaV() const { return m_deltaV; }
+	/// The warm start of the last solveUnconstrained: the extrapolated trend of the last
+	/// (coupled) solutions, the contact solve's best first guess.
+	const Eigen::VectorXd& getInitialGuess() const { return m_guess; }
+	/// |b| scale of the last prepare: CG tolerances are relative to it.
+	double getForceScale() const { return m_forceScale; }
 
 	/// Static equilibrium f_el(x) + f_ext = 0: quasi-Newton on the warped stiffness with a
 	/// backtracking line search on the total potential energy, in load increments.
@@ -52,10 +70,6 @@ public:
 private:
 	/// The direct fallback (btFemSolveDirect) into m_deltaV; false if it failed (cg untouched).
 	bool solveDirect(const std::vector<unsigned char>& fixed, double referenceNorm, const btFemSolverSettings& settings, btFemCgResult& cg);
-	/// After the first solve with the active springs: releases pulling springs and solves again.
-	btFemCgResult solveWithSprings(const std::vector<btFemContactSpring>& springs, const Eigen::VectorXd& x, const Eigen::VectorXd& v, double h,
-								   const std::vector<unsigned char>& fixed, const btFemCgOptions& options, btFemCgResult cg,
-								   btFemContactSpringStats& stats);
 	/// Smallest diagonal mass entry of the step matrix, min_i m_i (1 + h alpha_i): bounds A from below.
 	double minStepMass(double h) const;
 	/// A = massCoeff * M + massDampingCoeff * alpha M + sum_t (stiffCoeff + dampCoeff beta_t) K'_t; also
@@ -77,9 +91,9 @@ private:
 	Eigen::VectorXd m_previousDeltaV;     ///< the solutions of the two steps before (the warm start extrapolates them)
 	Eigen::VectorXd m_previousDeltaV2;
 	Eigen::VectorXd m_extrapolated;       ///< scratch of that extrapolation
+	Eigen::VectorXd m_guess;              ///< the warm start the last solve started from
 	int m_lastSolvesConverged = 0;        ///< how many of the last solves converged in a row (0-3)
-	std::vector<char> m_activeSprings;    ///< per contact spring: in the current system
-	std::vector<char> m_releasedSprings;  ///< per contact spring: released in the last active-set round
+	double m_forceScale = 0;              ///< h (|f_el| + |f|) of the last prepare
 };
 
 #endif

@@ -1,4 +1,5 @@
 #include "StressMonitor.h"
+#include "btFemBodyAccess.h"
 
 #include <algorithm>
 #include <cmath>
@@ -94,7 +95,7 @@ std::string StressMonitor::check(int step)
 	out.precision(4);
 	for (const auto& body : m_scenario.femBodies())
 	{
-		const int node = body->findNonFiniteStateNode();
+		const int node = btFemBodyAccess::findNonFiniteStateNode(*body);
 		if (node >= 0)
 		{
 			out << "step " << step << ": body '" << body->getName() << "' node " << node << " not finite";

@@ -10,7 +10,6 @@
 #include "btFemBody.h"
 #include "btFemCollisionShape.h"
 #include "btFemContactSettings.h"
-#include "btFemContactSolver.h"
 #include "btFemPenetration.h"
 #include "btFemDynamicsWorld.h"
 #include "btFemFault.h"

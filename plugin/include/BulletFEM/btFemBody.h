@@ -3,7 +3,6 @@
 
 #include "btFemMaterial.h"
 #include "btFemSharedSettings.h"
-#include "btFemContactSpring.h"
 #include "btFemSolverSettings.h"
 #include "btFemTetMesh.h"
 
@@ -89,10 +88,6 @@ public:
 	void addNodeForceForSubstep(int node, const btVector3& force);
 	/// Adds m_i * a to every node for the next substep (a uniform acceleration).
 	void addAccelerationForSubstep(const btVector3& acceleration);
-	/// Adds a one-sided contact constraint to the next substep's implicit solve (see
-	/// btFemContactSpring). btFemError on bad nodes, weights, normal or stiffness.
-	void addContactSpringForSubstep(const btFemContactSpring& spring);
-	const std::vector<btFemContactSpring>& getContactSpringsForSubstep() const { return m_substepSprings; }
 	void clearForces();
 
 	// ---- measures ----
@@ -107,8 +102,6 @@ public:
 	void computeElasticForces(Eigen::VectorXd& forces) const;
 	std::vector<btVector3> computeElasticForces() const;
 	void getAabb(btVector3& aabbMin, btVector3& aabbMax) const;
-	/// Recomputes the node AABB (the world calls it after every substep).
-	void updateAabb();
 
 	// ---- volume preservation ----
 	/// Keeps the volume of `numRegions` spatially compact tet groups (1 = the whole body) within
@@ -122,14 +115,8 @@ public:
 	const btFemSolverSettings& getSolverSettings() const { return m_solverSettings; }
 	const btFemStepStats& getLastStepStats() const { return m_stats; }
 	/// One implicit substep of length h under `gravity`, then the volume constraint: for using a
-	/// body without a world. Consumes the substep forces.
+	/// body without a world (no contact). Consumes the substep forces.
 	void stepDynamics(double h, const btVector3& gravity);
-	/// The implicit solve alone (the world runs it, then contact, then projectVolume).
-	void solveDynamics(double h, const btVector3& gravity);
-	/// Applies the volume constraint, if on. Nodes flagged in `heldNodes` (one entry per node: the
-	/// nodes contact placed) are held like fixed ones, so restoring volume does not undo contact.
-	/// Throws btFemError if the mask has the wrong size.
-	void projectVolume(const std::vector<unsigned char>* heldNodes = nullptr);
 	/// Static equilibrium under gravity plus the persistent node forces (fixed nodes held).
 	btFemStaticResult solveStatic(const btVector3& gravity, const btFemStaticSettings& settings = btFemStaticSettings());
 
@@ -139,24 +126,38 @@ public:
 	/// Per-tet rotations of the last substep (warm start of the polar decomposition).
 	const std::vector<Eigen::Matrix3d>& getTetRotations() const { return m_rotations; }
 
-	// ---- fault handling (btFemDynamicsWorld, docs/robustness.md) ----
-	/// First node whose position or velocity is not finite or beyond BT_LARGE_FLOAT (an exploded
-	/// body that Bullet's float broadphase cannot handle), or -1.
-	int findNonFiniteStateNode() const;
-	/// First node whose total external force of the next substep (persistent + substep) is not
-	/// finite, or -1. Each added force is checked, but a sum of huge ones can still overflow.
-	int findNonFiniteForceNode() const;
-	/// Remembers positions, velocities and rotations (the world calls it before every substep).
-	void saveState();
-	/// Goes back to the saved state and restarts the solver's warm start, so nothing of a failed
-	/// substep survives. Throws btFemError if no state was saved.
-	void restoreSavedState();
-
 	/// The world this body is in, or nullptr (set by btFemDynamicsWorld::addFemBody).
 	btFemDynamicsWorld* getFemWorld() const { return m_world; }
 
+	/// Stable id, unique in the process and increasing with creation order: contact data and
+	/// sort orders are keyed by it, never by address.
+	unsigned long getId() const { return m_id; }
+
 private:
 	friend class btFemDynamicsWorld;  // keeps m_world in step with its body list
+	friend struct btFemBodyAccess;    // the substep's stages and the tests (plugin/src/btFemBodyAccess.h)
+
+	// ---- world-only (reached through btFemBodyAccess) ----
+	/// Recomputes the node AABB (the world calls it after every substep).
+	void updateAabb();
+	/// Rotations, forces and the backward Euler system of the next substep at the current state.
+	void prepareStep(double h, const btVector3& gravity);
+	/// Solves that system for the body alone (no contact) into the integrator's getDeltaV().
+	void solveUnconstrained(double h);
+	/// v += dv, x += h v; dv becomes the next warm start; consumes the substep forces.
+	void commitStep(double h, const Eigen::VectorXd& deltaV);
+	/// Applies the volume constraint, if on. Nodes flagged in `heldNodes` (one entry per node: the
+	/// nodes in contact) are held like fixed ones, so restoring volume does not undo contact.
+	void projectVolume(const std::vector<unsigned char>* heldNodes = nullptr);
+	/// First node whose position or velocity is not finite or beyond BT_LARGE_FLOAT, or -1.
+	int findNonFiniteStateNode() const;
+	/// First node whose total external force of the next substep is not finite, or -1.
+	int findNonFiniteForceNode() const;
+	/// Remembers positions, velocities and rotations (the world calls it before every substep).
+	void saveState();
+	/// Goes back to the saved state and restarts the solver's warm start. btFemError if none saved.
+	void restoreSavedState();
+
 	void checkNode(int node, const char* what) const;
 	void initState();
 
@@ -168,7 +169,7 @@ private:
 	Eigen::VectorXd m_velocities;         ///< current node velocities (3n)
 	Eigen::VectorXd m_persistentForces;   ///< forces until clearForces (3n)
 	Eigen::VectorXd m_substepForces;      ///< forces of the next substep only (3n)
-	std::vector<btFemContactSpring> m_substepSprings; ///< contact springs of the next substep only
+	Eigen::VectorXd m_stepForces;         ///< persistent + substep forces of the substep being solved (3n)
 	std::vector<unsigned char> m_fixed;   ///< 1 for kinematic nodes
 	std::vector<Eigen::Matrix3d> m_rotations; ///< per-tet rotation of the last substep
 	Eigen::VectorXd m_savedPositions, m_savedVelocities;   ///< saveState(): state before the substep
@@ -178,6 +179,7 @@ private:
 	btVector3 m_aabbMin, m_aabbMax;       ///< node bounds
 	std::string m_name;                   ///< for messages
 	btFemDynamicsWorld* m_world = nullptr; ///< world holding the body, for the destructor to leave it
+	unsigned long m_id = 0;               ///< stable id (creation order)
 };
 
 #endif

@@ -2,22 +2,27 @@
 #define BT_FEM_DYNAMICS_WORLD_H
 
 #include "btFemBody.h"
-#include "btFemContactSolver.h"
+#include "btFemContactSettings.h"
 #include "btFemFault.h"
 
 #include <BulletDynamics/Dynamics/btDiscreteDynamicsWorld.h>
 #include <functional>
+#include <memory>
+#include <unordered_map>
 #include <vector>
+
+struct btFemBodyContactCache;
+struct btFemStepContext;
 
 /// A btDiscreteDynamicsWorld that also steps btFemBody objects. Drop-in: same constructor,
 /// same stepSimulation. Each fixed substep runs, in order:
 ///   1. Bullet's rigid-body pipeline (pre-tick callback, collision, constraints, integration),
 ///   2. actions (btActionInterface::updateAction, e.g. the path follower setting FEM forces),
-///   3. the FEM solve of every FEM body (implicit corotational step under the world's gravity),
-///   4. the FEM contact stage: the built-in btFemContactSolver (on by default; FEM-FEM and
-///      FEM-rigid contact, see getContactSettings), then the user stage if one is installed
-///      (setFemContactStage),
-///   5. activation state and the internal tick callback, which therefore sees the finished substep.
+///   3. the FEM step: every FEM body's implicit corotational step under the world's gravity, with
+///      contact inside it: bodies that may touch (each other or rigid objects) are solved together
+///      with barrier contact terms, so nothing penetrates (docs/contact.md, getContactSettings),
+///      then the volume constraints and the user stage if one is installed (setFemContactStage),
+///   4. activation state and the internal tick callback, which therefore sees the finished substep.
 ///
 /// Faults (docs/robustness.md): every substep checks each FEM body's external forces before its
 /// solve and its state after the solve and after contact. A non-finite value restores that body to
@@ -26,7 +31,7 @@
 class btFemDynamicsWorld : public btDiscreteDynamicsWorld
 {
 public:
-	/// A hook run after the FEM solve of every substep (contact handling plugs in here).
+	/// A hook run after the FEM solve (contact included) of every substep.
 	using FemStage = std::function<void(btFemDynamicsWorld& world, btScalar timeStep)>;
 
 	btFemDynamicsWorld(btDispatcher* dispatcher, btBroadphaseInterface* pairCache, btConstraintSolver* constraintSolver,
@@ -41,19 +46,17 @@ public:
 	const std::vector<btFemBody*>& getFemBodies() const { return m_femBodies; }
 	int getNumFemBodies() const { return int(m_femBodies.size()); }
 
-	/// Installs a user stage run after the FEM solve and the built-in contact stage in every
-	/// substep (empty: none). To replace the built-in contact, also set
-	/// getContactSettings().m_enabled = false.
+	/// Installs a user stage run after the FEM solve (contact included) in every substep (empty:
+	/// none). Nodes it moves are held by the volume projection. To replace the built-in contact,
+	/// also set getContactSettings().m_enabled = false.
 	void setFemContactStage(FemStage stage) { m_contactStage = std::move(stage); }
 
-	/// The built-in contact stage (FEM-FEM and FEM-rigid), on by default.
-	btFemContactSolver& getContactSolver() { return m_contactSolver; }
-	const btFemContactSolver& getContactSolver() const { return m_contactSolver; }
-	btFemContactSettings& getContactSettings() { return m_contactSolver.getSettings(); }
-	const btFemContactSettings& getContactSettings() const { return m_contactSolver.getSettings(); }
-	/// Contacts, iterations and time of the last substep's contact stage.
-	const btFemContactStats& getContactStats() const { return m_contactSolver.getStats(); }
-	/// Wall time of the last substep's FEM solves (all bodies, seconds), for comparison with contact.
+	/// Contact settings (FEM-FEM and FEM-rigid, on by default), read every substep.
+	btFemContactSettings& getContactSettings() { return m_contactSettings; }
+	const btFemContactSettings& getContactSettings() const { return m_contactSettings; }
+	/// Contacts, Newton iterations and time of the last substep's contact solve.
+	const btFemContactStats& getContactStats() const { return m_contactStats; }
+	/// Wall time of the last substep's FEM step (all bodies, contact included, seconds).
 	double getLastFemSolveSeconds() const { return m_lastFemSolveSeconds; }
 
 	/// Bullet's stepSimulation after checking its arguments: throws btFemError unless timeStep is
@@ -75,8 +78,10 @@ public:
 	/// Such a step is still used (and is finite); the count says how often accuracy was lost.
 	long getNumCgNotConverged() const { return m_numCgNotConverged; }
 
+	/// An FEM body must come in through addFemBody (it would never be stepped): btFemError.
+	void addCollisionObject(btCollisionObject* object, int collisionFilterGroup = btBroadphaseProxy::DefaultFilter,
+							int collisionFilterMask = btBroadphaseProxy::AllFilter) override;
 	void removeCollisionObject(btCollisionObject* object) override;
-	void removeRigidBody(btRigidBody* body) override;
 	void clearForces() override;
 	void debugDrawWorld() override;
 	/// The last substep length used (0 before the first step).
@@ -94,14 +99,17 @@ protected:
 	void throwNewFaults(size_t firstNew) const;
 	/// Checks the state of every body in m_active after `stage`; faulting ones leave m_active.
 	void checkActiveStates(const char* stage);
+	/// Takes bodies whose own solution is not finite out of the substep (a fault each).
+	void checkPredictions(btFemStepContext& ctx);
 
 private:
 	std::vector<btFemBody*> m_femBodies; ///< not owned
 	FemStage m_contactStage;             ///< user stage after the FEM solve and contact
-	btFemContactSolver m_contactSolver;  ///< built-in contact stage
+	btFemContactSettings m_contactSettings; ///< contact settings
+	btFemContactStats m_contactStats;    ///< last substep's contact
+	/// Boundary trees and contact scratch of the FEM bodies, keyed by stable body id (never by address).
+	std::unordered_map<unsigned long, std::unique_ptr<btFemBodyContactCache>> m_surfaces;
 	double m_lastFemSolveSeconds = 0;    ///< for diagnostics
-	std::vector<Eigen::VectorXd> m_positionsBeforeUserStage; ///< per body: nodes a user contact stage moves are held in the volume projection
-	std::vector<unsigned char> m_heldNodes;                  ///< scratch: one body's held-node mask
 	btScalar m_lastSubstep = 0;          ///< for diagnostics
 	long m_numSubsteps = 0;              ///< substeps taken
 	btFemFaultPolicy m_faultPolicy = btFemFaultPolicy::Throw; ///< what a fault does

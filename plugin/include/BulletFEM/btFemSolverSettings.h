@@ -1,8 +1,6 @@
 #ifndef BT_FEM_SOLVER_SETTINGS_H
 #define BT_FEM_SOLVER_SETTINGS_H
 
-#include "btFemContactSpring.h"
-
 #include <LinearMath/btScalar.h>
 
 /// Settings of the implicit (linearised backward Euler + preconditioned CG) step.
@@ -47,7 +45,6 @@ struct btFemStepStats
 	double m_cgSetupSeconds = 0;        ///< of which preconditioner setup (block Jacobi, coarse matrix and its factorisation)
 	int m_coarseDofs = 0;               ///< unknowns of the two-level preconditioner's coarse level (0: block Jacobi)
 	double m_constraintSeconds = 0;     ///< time in the volume constraint projection
-	btFemContactSpringStats m_springs;  ///< contact springs of the implicit solve
 };
 
 /// Settings of a static equilibrium solve (quasi-Newton on the warped stiffness).

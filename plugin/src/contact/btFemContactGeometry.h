@@ -29,6 +29,10 @@ void btFemTripleProductCubic(const Eigen::Vector3d& P0, const Eigen::Vector3d& d
 bool btFemPlaneBarycentrics(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
 							std::array<double, 3>& w);
 
+/// Barycentric weights (wa, wb, wc), >= 0 and summing to 1, of the point of triangle (a, b, c)
+/// closest to p (exact Voronoi-region method).
+std::array<double, 3> btFemClosestTriangleWeights(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c);
+
 /// Closest point on triangle (a, b, c) to p (exact Voronoi-region method).
 Eigen::Vector3d btFemClosestPointOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c);
 

@@ -1,0 +1,28 @@
+#ifndef BT_FEM_BODY_ACCESS_H
+#define BT_FEM_BODY_ACCESS_H
+
+// The world-only part of btFemBody, for the substep's stages (plugin/src/step/) and for tests.
+// Not installed: an application has no use for it.
+
+#include "BulletFEM/btFemBody.h"
+#include "btFemImplicitIntegrator.h"
+
+struct btFemBodyAccess
+{
+	static void updateAabb(btFemBody& b) { b.updateAabb(); }
+	static void prepareStep(btFemBody& b, double h, const btVector3& g) { b.prepareStep(h, g); }
+	static void solveUnconstrained(btFemBody& b, double h) { b.solveUnconstrained(h); }
+	static void commitStep(btFemBody& b, double h, const Eigen::VectorXd& dv) { b.commitStep(h, dv); }
+	static void projectVolume(btFemBody& b, const std::vector<unsigned char>* held) { b.projectVolume(held); }
+	static int findNonFiniteStateNode(const btFemBody& b) { return b.findNonFiniteStateNode(); }
+	static int findNonFiniteForceNode(const btFemBody& b) { return b.findNonFiniteForceNode(); }
+	static void saveState(btFemBody& b) { b.saveState(); }
+	static void restoreSavedState(btFemBody& b) { b.restoreSavedState(); }
+	static const btFemImplicitIntegrator& integrator(const btFemBody& b) { return *b.m_integrator; }
+	static btFemStepStats& stats(btFemBody& b) { return b.m_stats; }
+	/// Writes positions and velocities directly (no AABB update, no fixed-node checks).
+	static Eigen::VectorXd& positions(btFemBody& b) { return b.m_positions; }
+	static Eigen::VectorXd& velocities(btFemBody& b) { return b.m_velocities; }
+};
+
+#endif

@@ -1,0 +1,160 @@
+#include "btFemContactPrimitive.h"
+#include "btFemContactGeometry.h"
+#include "btFemConvert.h"
+#include "btFemRigidDistance.h"
+
+#include <algorithm>
+#include <cmath>
+
+Eigen::Vector3d btFemIterateView::node(int body, int node) const
+{
+	const btFemStepBody& b = (*m_bodies)[size_t(body)];
+	Eigen::Vector3d x = b.m_x.segment<3>(3 * node);
+	if (m_alpha != 0 && m_displacement && (*m_displacement)[size_t(body)].size()) x += m_alpha * (*m_displacement)[size_t(body)].segment<3>(3 * node);
+	return x;
+}
+
+namespace
+{
+bool hasVertex(btFemPrimitiveKind k) { return k != btFemPrimitiveKind::CornerFace; }
+bool hasFace(btFemPrimitiveKind k) { return k == btFemPrimitiveKind::VertexFace || k == btFemPrimitiveKind::CornerFace; }
+
+/// The point and the triangle of a point-triangle kind at the view's positions.
+void pointTriangle(const btFemContactPrimitive& p, const btFemIterateView& at, Eigen::Vector3d& point, std::array<Eigen::Vector3d, 3>& tri)
+{
+	point = hasVertex(p.m_kind) ? at.node(p.m_bodyA, p.m_nodeA) : p.m_static[0];
+	for (int j = 0; j < 3; ++j) tri[size_t(j)] = hasFace(p.m_kind) ? at.node(p.m_bodyB, p.m_face[size_t(j)]) : p.m_static[size_t(j)];
+}
+
+/// Unsigned point-triangle distance (and the closest point's weights).
+double pointTriangleDistance(const Eigen::Vector3d& point, const std::array<Eigen::Vector3d, 3>& tri, std::array<double, 3>& w, Eigen::Vector3d& closest)
+{
+	w = btFemClosestTriangleWeights(point, tri[0], tri[1], tri[2]);
+	closest = w[0] * tri[0] + w[1] * tri[1] + w[2] * tri[2];
+	return (point - closest).norm();
+}
+
+double shapeDistance(const btFemStepContext& ctx, const btFemContactPrimitive& p, const Eigen::Vector3d& point, btFemRigidDistance& out)
+{
+	const btCollisionObject* o = ctx.m_rigids[size_t(p.m_rigid)].m_object;
+	if (!btFemRigidSignedDistance(o->getCollisionShape(), o->getWorldTransform(), point, out)) return -1e300;
+	return out.m_distance - p.m_offset;
+}
+
+/// Rigid point velocity (zero for static objects and plain collision objects).
+Eigen::Vector3d rigidVelocity(const btFemStepContext& ctx, int rigid, const Eigen::Vector3d& point)
+{
+	const btFemStepRigid& r = ctx.m_rigids[size_t(rigid)];
+	if (!r.m_rigid) return Eigen::Vector3d::Zero();
+	const btVector3 rel = toBullet(point) - r.m_rigid->getCenterOfMassPosition();
+	return toEigen(r.m_rigid->getVelocityInLocalPoint(rel));
+}
+}  // namespace
+
+bool btFemEvaluatePrimitive(const btFemStepContext& ctx, const btFemIterateView& at, btFemContactPrimitive& p)
+{
+	p.m_numTerms = 0;
+	if (p.m_kind == btFemPrimitiveKind::VertexShape)
+	{
+		btFemRigidDistance rd;
+		const Eigen::Vector3d x = at.node(p.m_bodyA, p.m_nodeA);
+		p.m_d = shapeDistance(ctx, p, x, rd);
+		if (p.m_d <= -1e299) return false;
+		p.m_normal = rd.m_normal;
+		p.m_rigidPoint = rd.m_closest;
+		p.m_terms[0] = {p.m_bodyA, p.m_nodeA, 1.0};
+		p.m_numTerms = 1;
+		return true;
+	}
+	Eigen::Vector3d point, closest;
+	std::array<Eigen::Vector3d, 3> tri;
+	std::array<double, 3> w;
+	pointTriangle(p, at, point, tri);
+	p.m_d = pointTriangleDistance(point, tri, w, closest);
+	if (!(p.m_d > 0))
+	{
+		p.m_normal = Eigen::Vector3d::UnitZ();
+		return true;  // touching: the barrier is infinite there, the caller treats d <= 0 as a violation
+	}
+	p.m_normal = (point - closest) / p.m_d;
+	p.m_rigidPoint = p.m_kind == btFemPrimitiveKind::CornerFace ? point : closest;
+	if (hasVertex(p.m_kind)) p.m_terms[size_t(p.m_numTerms++)] = {p.m_bodyA, p.m_nodeA, 1.0};
+	if (hasFace(p.m_kind))
+		for (int j = 0; j < 3; ++j)
+			if (w[size_t(j)] != 0) p.m_terms[size_t(p.m_numTerms++)] = {p.m_bodyB, p.m_face[size_t(j)], -w[size_t(j)]};
+	return true;
+}
+
+double btFemPrimitiveStepBound(const btFemStepContext& ctx, const btFemIterateView& from, const btFemContactPrimitive& p, double keep)
+{
+	// Additive CCD (Li, Kaufman, Jiang 2021): the distance is 1-Lipschitz in each point's motion,
+	// so along the step it falls at most by alpha * L, L the sum of the largest motions of the two
+	// sides (after removing their mean, which does not change a point-triangle distance).
+	// Advancing by 0.9 of (d - target) / L never goes below the target; repeating it approaches
+	// the first time the distance reaches keep * d0.
+	const std::vector<Eigen::VectorXd>& disp = *from.m_displacement;
+	auto motion = [&](int body, int node) -> Eigen::Vector3d {
+		const Eigen::VectorXd& d = disp[size_t(body)];
+		return d.size() ? Eigen::Vector3d(d.segment<3>(3 * node)) : Eigen::Vector3d::Zero();
+	};
+	btFemIterateView at = from;
+	double lipschitz = 0;
+	std::array<Eigen::Vector3d, 4> m;
+	if (p.m_kind == btFemPrimitiveKind::VertexShape)
+		lipschitz = motion(p.m_bodyA, p.m_nodeA).norm();
+	else
+	{
+		m[0] = hasVertex(p.m_kind) ? motion(p.m_bodyA, p.m_nodeA) : Eigen::Vector3d::Zero();
+		for (int j = 0; j < 3; ++j) m[size_t(j + 1)] = hasFace(p.m_kind) ? motion(p.m_bodyB, p.m_face[size_t(j)]) : Eigen::Vector3d::Zero();
+		const Eigen::Vector3d mean = 0.25 * (m[0] + m[1] + m[2] + m[3]);
+		double face = 0;
+		for (int j = 1; j < 4; ++j) face = std::max(face, (m[size_t(j)] - mean).norm());
+		lipschitz = (m[0] - mean).norm() + face;
+	}
+	if (!(lipschitz > 0)) return 1.0;
+	auto distanceAt = [&](double alpha) {
+		at.m_alpha = from.m_alpha + alpha;
+		if (p.m_kind == btFemPrimitiveKind::VertexShape)
+		{
+			btFemRigidDistance rd;
+			return shapeDistance(ctx, p, at.node(p.m_bodyA, p.m_nodeA), rd);
+		}
+		Eigen::Vector3d point, closest;
+		std::array<Eigen::Vector3d, 3> tri;
+		std::array<double, 3> w;
+		pointTriangle(p, at, point, tri);
+		return pointTriangleDistance(point, tri, w, closest);
+	};
+	const double d0 = distanceAt(0);
+	if (!(d0 > 0)) return 0.0;
+	const double target = keep * d0;
+	double t = 0;
+	for (int iteration = 0; iteration < 200; ++iteration)
+	{
+		const double d = iteration == 0 ? d0 : distanceAt(t);
+		if (!(d > target)) return std::max(0.0, t);  // cannot happen with a true Lipschitz bound; round-off guard
+		if (iteration > 0 && d - target < 0.05 * (d0 - target)) return t;
+		const double dt = 0.9 * (d - target) / lipschitz;
+		if (t + dt >= 1) return 1.0;
+		t += dt;
+	}
+	return t;
+}
+
+Eigen::Vector3d btFemPrimitiveRelativeVelocity(const btFemStepContext& ctx, const btFemContactPrimitive& p)
+{
+	Eigen::Vector3d v = Eigen::Vector3d::Zero();
+	for (int k = 0; k < p.m_numTerms; ++k)
+	{
+		const btFemContactTerm& t = p.m_terms[size_t(k)];
+		const btFemStepBody& b = ctx.m_bodies[size_t(t.m_body)];
+		v += t.m_coeff * (b.m_v0.segment<3>(3 * t.m_node) + b.m_deltaV.segment<3>(3 * t.m_node));
+	}
+	if (p.m_rigid >= 0)
+	{
+		// The rigid side moves with its own velocity: subtracted on the vertex side, added for a corner.
+		const Eigen::Vector3d vr = rigidVelocity(ctx, p.m_rigid, p.m_rigidPoint);
+		v += p.m_kind == btFemPrimitiveKind::CornerFace ? vr : Eigen::Vector3d(-vr);
+	}
+	return v;
+}

@@ -1,0 +1,76 @@
+#ifndef BT_FEM_CONTACT_PRIMITIVE_H
+#define BT_FEM_CONTACT_PRIMITIVE_H
+
+// One barrier term of the coupled contact solve: a point against a triangle (or a rigid shape),
+// with the unsigned distance d, its gradient (a normal n and one coefficient per FEM node:
+// dd/dx_node = coeff n) and what the barrier and the lagged friction need.
+
+#include "step/btFemStepContext.h"
+
+#include <Eigen/Core>
+#include <array>
+#include <vector>
+
+enum class btFemPrimitiveKind : unsigned char
+{
+	VertexFace = 0,     ///< FEM vertex against an FEM face of another body
+	VertexShape = 1,    ///< FEM vertex against a rigid shape with a signed distance (plane, convex)
+	VertexTriangle = 2, ///< FEM vertex against a triangle of a concave rigid shape
+	CornerFace = 3      ///< corner of a polyhedral rigid shape against an FEM face
+};
+
+/// dd/dx_node = m_coeff * n for FEM node m_node of stage body m_body.
+struct btFemContactTerm
+{
+	int m_body = -1;     ///< stage body
+	int m_node = -1;     ///< node of that body
+	double m_coeff = 0;  ///< +1 for the vertex, -w_j for face node j
+};
+
+struct btFemContactPrimitive
+{
+	btFemPrimitiveKind m_kind = btFemPrimitiveKind::VertexFace;
+	int m_pair = -1;                     ///< stage pair (gives dhat and friction)
+	int m_bodyA = -1, m_nodeA = -1;      ///< the FEM vertex (VertexFace, VertexShape, VertexTriangle)
+	int m_bodyB = -1;                    ///< the FEM face's body (VertexFace, CornerFace)
+	std::array<int, 3> m_face{{0, 0, 0}}; ///< the FEM face's nodes
+	int m_rigid = -1;                    ///< stage rigid object (rigid kinds)
+	std::array<Eigen::Vector3d, 3> m_static{{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()}}; ///< rigid geometry: the triangle, or the corner in [0]
+	double m_offset = 0;                 ///< VertexShape: a node that starts inside keeps d - offset > 0 (and is pushed out)
+	double m_dhat = 0;                   ///< barrier activation distance (m)
+	double m_kappa = 0;                  ///< barrier stiffness (N/m)
+	double m_friction = 0;               ///< Coulomb coefficient
+
+	// Evaluated at the current iterate (btFemEvaluatePrimitive).
+	double m_d = 0;                      ///< distance the barrier keeps > 0 (m)
+	Eigen::Vector3d m_normal = Eigen::Vector3d::UnitZ(); ///< unit, dd/d(vertex)
+	Eigen::Vector3d m_rigidPoint = Eigen::Vector3d::Zero(); ///< closest point on the rigid object (reaction)
+	int m_numTerms = 0;
+	std::array<btFemContactTerm, 4> m_terms;
+
+	// Lagged friction (frozen within one Newton iteration).
+	double m_lambda = 0;                 ///< normal force magnitude kappa |b'(d)| (N)
+	Eigen::Vector3d m_frictionNormal = Eigen::Vector3d::UnitZ(); ///< normal the tangent plane is taken from
+};
+
+/// Positions of the iterate plus alpha * displacement (per stage body; an empty vector: no motion).
+struct btFemIterateView
+{
+	const std::vector<btFemStepBody>* m_bodies = nullptr;
+	const std::vector<Eigen::VectorXd>* m_displacement = nullptr;
+	double m_alpha = 0;
+	Eigen::Vector3d node(int body, int node) const;
+};
+
+/// Distance, normal and terms of `p` at the view's positions; false if it has none (degenerate).
+bool btFemEvaluatePrimitive(const btFemStepContext& ctx, const btFemIterateView& at, btFemContactPrimitive& p);
+
+/// Largest alpha in [0, 1] such that moving along the view's displacement from alpha = 0 keeps
+/// the primitive's distance above `keep` times its current value (additive CCD: conservative
+/// advancement with the distance's Lipschitz bound, never past a contact).
+double btFemPrimitiveStepBound(const btFemStepContext& ctx, const btFemIterateView& from, const btFemContactPrimitive& p, double keep);
+
+/// Relative velocity of the contact point (vertex minus face / rigid), at end velocities v0 + dv.
+Eigen::Vector3d btFemPrimitiveRelativeVelocity(const btFemStepContext& ctx, const btFemContactPrimitive& p);
+
+#endif

@@ -1,0 +1,206 @@
+#include "btFemContactCandidates.h"
+#include "btFemConvert.h"
+#include "contact/btFemRigidDistance.h"
+
+#include <algorithm>
+#include <tuple>
+
+namespace
+{
+struct LeafPairs : btDbvt::ICollide
+{
+	std::vector<std::pair<int, int>>* m_out = nullptr;
+	void Process(const btDbvtNode* a, const btDbvtNode* b) override { m_out->emplace_back(btFemSurface::leafIndex(a), btFemSurface::leafIndex(b)); }
+};
+
+struct Leaves : btDbvt::ICollide
+{
+	std::vector<int>* m_out = nullptr;
+	void Process(const btDbvtNode* leaf) override { m_out->push_back(btFemSurface::leafIndex(leaf)); }
+};
+
+/// Step mass of a node for the barrier's stiffness; 0 stands for immovable (fixed).
+double nodeMass(const btFemStepBody& b, int node) { return b.m_stepMass[size_t(node)]; }
+
+/// kappa = c m / h^2 with m the pair's effective step mass: the barrier is as stiff, relative
+/// to the inertia and stiffness it acts against, on every body, so the Newton system stays
+/// conditioned alike for a 2 kPa robot and a 1 GPa plate.
+double barrierStiffness(const btFemStepContext& ctx, double massA, double massB)
+{
+	double inv = 0;
+	if (massA > 0) inv += 1 / massA;
+	if (massB > 0) inv += 1 / massB;
+	if (!(inv > 0)) return 0;
+	return ctx.m_settings->m_barrierStiffness / (inv * ctx.m_h * ctx.m_h);
+}
+
+double faceMass(const btFemStepBody& b, const std::array<int, 3>& face)
+{
+	double sum = 0;
+	for (int n : face)
+	{
+		const double m = nodeMass(b, n);
+		if (!(m > 0)) return 0;  // a face with a fixed node: treat as immovable
+		sum += m;
+	}
+	return sum / 3;
+}
+
+Eigen::Vector3d sweptMin(const btFemStepBody& b, const Eigen::VectorXd& disp, int node)
+{
+	Eigen::Vector3d x = b.m_x.segment<3>(3 * node);
+	return disp.size() ? x.cwiseMin(x + disp.segment<3>(3 * node)) : x;
+}
+Eigen::Vector3d sweptMax(const btFemStepBody& b, const Eigen::VectorXd& disp, int node)
+{
+	Eigen::Vector3d x = b.m_x.segment<3>(3 * node);
+	return disp.size() ? x.cwiseMax(x + disp.segment<3>(3 * node)) : x;
+}
+
+void femPair(btFemStepContext& ctx, int pairIndex, int a, int b, std::vector<btFemContactPrimitive>& out)
+{
+	const btFemStepPair& pair = ctx.m_pairs[size_t(pairIndex)];
+	btFemStepBody& A = ctx.m_bodies[size_t(a)];
+	btFemStepBody& B = ctx.m_bodies[size_t(b)];
+	std::vector<std::pair<int, int>> leaves;
+	LeafPairs collector;
+	collector.m_out = &leaves;
+	A.m_surface->getNodeTree().collideTT(A.m_surface->getNodeTree().m_root, B.m_surface->getTriangleTree().m_root, collector);
+	for (const auto& [nodeLeaf, triangle] : leaves)
+	{
+		btFemContactPrimitive p;
+		p.m_kind = btFemPrimitiveKind::VertexFace;
+		p.m_pair = pairIndex;
+		p.m_bodyA = a;
+		p.m_nodeA = A.m_surface->getNodes()[size_t(nodeLeaf)];
+		p.m_bodyB = b;
+		const btFemTetMesh::Triangle& t = B.m_surface->getTriangles()[size_t(triangle)];
+		p.m_face = {{t[0], t[1], t[2]}};
+		p.m_dhat = pair.m_dhat;
+		p.m_friction = pair.m_friction;
+		p.m_kappa = barrierStiffness(ctx, nodeMass(A, p.m_nodeA), faceMass(B, p.m_face));
+		if (p.m_kappa > 0) out.push_back(p);
+	}
+}
+
+void rigidPair(btFemStepContext& ctx, int pairIndex, const std::vector<Eigen::VectorXd>& displacement, std::vector<btFemContactPrimitive>& out)
+{
+	const btFemStepPair& pair = ctx.m_pairs[size_t(pairIndex)];
+	btFemStepBody& A = ctx.m_bodies[size_t(pair.m_a)];
+	const btFemStepRigid& rigid = ctx.m_rigids[size_t(pair.m_rigid)];
+	const btCollisionShape* shape = rigid.m_object->getCollisionShape();
+	const btTransform& frame = rigid.m_object->getWorldTransform();
+	const Eigen::VectorXd& disp = displacement[size_t(pair.m_a)];
+	const double dhat = pair.m_dhat;
+	btVector3 lo, hi;
+	shape->getAabb(frame, lo, hi);
+	const btScalar g = btScalar(dhat);
+	const btVector3 grow(g, g, g);
+	std::vector<int> nodes;
+	Leaves collector;
+	collector.m_out = &nodes;
+	A.m_surface->getNodeTree().collideTV(A.m_surface->getNodeTree().m_root, btDbvtVolume::FromMM(lo - grow, hi + grow), collector);
+	std::sort(nodes.begin(), nodes.end());
+	const bool signedDistance = btFemHasSignedDistance(shape);
+	for (int leaf : nodes)
+	{
+		const int node = A.m_surface->getNodes()[size_t(leaf)];
+		const double kappa = barrierStiffness(ctx, nodeMass(A, node), 0);
+		if (!(kappa > 0)) continue;
+		btFemContactPrimitive p;
+		p.m_pair = pairIndex;
+		p.m_bodyA = pair.m_a;
+		p.m_nodeA = node;
+		p.m_rigid = pair.m_rigid;
+		p.m_dhat = dhat;
+		p.m_friction = pair.m_friction;
+		p.m_kappa = kappa;
+		if (signedDistance)
+		{
+			p.m_kind = btFemPrimitiveKind::VertexShape;
+			// A node that starts this substep inside (or touching) the shape: the barrier keeps
+			// it from going deeper and pushes it out, instead of being undefined.
+			btFemRigidDistance start;
+			const Eigen::Vector3d x0 = A.m_x0.segment<3>(3 * node) + ctx.m_h * A.m_v0.segment<3>(3 * node) * ((*A.m_fixed)[size_t(node)] ? 1.0 : 0.0);
+			if (btFemRigidSignedDistance(shape, frame, x0, start) && start.m_distance < 0.1 * dhat) p.m_offset = start.m_distance - 0.1 * dhat;
+			out.push_back(p);
+		}
+		const Eigen::Vector3d nlo = sweptMin(A, disp, node) - Eigen::Vector3d::Constant(dhat);
+		const Eigen::Vector3d nhi = sweptMax(A, disp, node) + Eigen::Vector3d::Constant(dhat);
+		btFemForEachRigidTriangle(shape, frame, nlo, nhi, [&](const std::array<Eigen::Vector3d, 3>& tri, int) {
+			btFemContactPrimitive t = p;
+			t.m_kind = btFemPrimitiveKind::VertexTriangle;
+			t.m_offset = 0;
+			t.m_static = tri;
+			out.push_back(t);
+		});
+	}
+	// Sharp corners of boxes and small hulls against the FEM faces.
+	std::vector<Eigen::Vector3d> corners;
+	btFemRigidCorners(shape, frame, corners);
+	std::vector<int> triangles;
+	collector.m_out = &triangles;
+	for (const Eigen::Vector3d& corner : corners)
+	{
+		triangles.clear();
+		const btVector3 c = toBullet(corner);
+		A.m_surface->getTriangleTree().collideTV(A.m_surface->getTriangleTree().m_root, btDbvtVolume::FromMM(c - grow, c + grow), collector);
+		std::sort(triangles.begin(), triangles.end());
+		for (int triangle : triangles)
+		{
+			btFemContactPrimitive p;
+			p.m_kind = btFemPrimitiveKind::CornerFace;
+			p.m_pair = pairIndex;
+			p.m_bodyB = pair.m_a;
+			const btFemTetMesh::Triangle& t = A.m_surface->getTriangles()[size_t(triangle)];
+			p.m_face = {{t[0], t[1], t[2]}};
+			p.m_rigid = pair.m_rigid;
+			p.m_static[0] = corner;
+			p.m_dhat = dhat;
+			p.m_friction = pair.m_friction;
+			p.m_kappa = barrierStiffness(ctx, 0, faceMass(A, p.m_face));
+			if (p.m_kappa > 0) out.push_back(p);
+		}
+	}
+}
+}  // namespace
+
+void btFemFindCandidates(btFemStepContext& ctx, const std::vector<Eigen::VectorXd>& displacement, std::vector<btFemContactPrimitive>& out)
+{
+	out.clear();
+	// Refit each body's trees once to its motion, grown by the largest dhat of its pairs.
+	std::vector<double> reach(ctx.m_bodies.size(), 0.0);
+	for (const btFemStepPair& pair : ctx.m_pairs)
+	{
+		reach[size_t(pair.m_a)] = std::max(reach[size_t(pair.m_a)], pair.m_dhat);
+		if (pair.m_b >= 0) reach[size_t(pair.m_b)] = std::max(reach[size_t(pair.m_b)], pair.m_dhat);
+	}
+	Eigen::VectorXd end;
+	for (size_t i = 0; i < ctx.m_bodies.size(); ++i)
+	{
+		btFemStepBody& b = ctx.m_bodies[i];
+		if (!b.m_inContact) continue;
+		end = displacement[i].size() ? Eigen::VectorXd(b.m_x + displacement[i]) : b.m_x;
+		// Half the reach per side: two leaves grown by dhat / 2 each overlap when within dhat.
+		b.m_surface->refit(b.m_x, end, 0.5 * reach[i], 0.0);
+	}
+	for (size_t k = 0; k < ctx.m_pairs.size(); ++k)
+	{
+		const btFemStepPair& pair = ctx.m_pairs[k];
+		if (pair.m_b >= 0)
+		{
+			femPair(ctx, int(k), pair.m_a, pair.m_b, out);
+			femPair(ctx, int(k), pair.m_b, pair.m_a, out);
+		}
+		else
+		{
+			// Rigid trees are tested against the FEM trees grown by dhat / 2: grow the rigid side by the rest.
+			rigidPair(ctx, int(k), displacement, out);
+		}
+	}
+	auto key = [](const btFemContactPrimitive& p) {
+		return std::make_tuple(p.m_pair, int(p.m_kind), p.m_bodyA, p.m_nodeA, p.m_bodyB, p.m_face[0], p.m_face[1], p.m_face[2], p.m_static[0].x(),
+							   p.m_static[0].y(), p.m_static[0].z(), p.m_static[1].x(), p.m_static[2].x());
+	};
+	std::stable_sort(out.begin(), out.end(), [&](const btFemContactPrimitive& x, const btFemContactPrimitive& y) { return key(x) < key(y); });
+}

@@ -1,0 +1,583 @@
+#include "btFemContactNewton.h"
+#include "btFemBlockMatrix.h"
+#include "btFemDirectSolve.h"
+#include "btFemContactCandidates.h"
+#include "btFemConvert.h"
+#include "contact/btFemBarrier.h"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <chrono>
+#include <cstdlib>
+#include <cstdio>
+#include <cmath>
+#include <limits>
+
+namespace
+{
+using Clock = std::chrono::steady_clock;
+using Vectors = std::vector<Eigen::VectorXd>;  // one entry per stage body (empty outside the solve)
+
+/// Friction of one pair, frozen for a Newton iteration.
+struct LaggedFriction
+{
+	int m_numTerms = 0;
+	std::array<btFemContactTerm, 4> m_terms;
+	Eigen::Matrix3d m_tangent;          ///< I - n n^T
+	Eigen::Vector3d m_rigidVelocity;    ///< velocity of the rigid side at the contact point (subtracted)
+	double m_scale = 0;                 ///< h mu lambda
+	double m_epsilon = 0;               ///< smoothing velocity
+	int m_rigid = -1;                   ///< for the reaction
+	Eigen::Vector3d m_point;            ///< contact point on the rigid side
+	bool m_cornerFace = false;
+};
+
+/// Smoothed Coulomb (IPC): f1 rises from 0 to 1 over [0, eps]; F0' = f1.
+double f1(double s, double eps) { return s >= eps ? 1.0 : s / eps * (2 - s / eps); }
+double f0(double s, double eps) { return s >= eps ? s - eps / 3 : s * s / eps - s * s * s / (3 * eps * eps) ; }
+
+class Newton
+{
+public:
+	explicit Newton(btFemStepContext& ctx) : m_ctx(ctx), m_s(tuned(*ctx.m_settings)), m_h(ctx.m_h) {}
+	static btFemContactSettings tuned(btFemContactSettings s)
+	{
+		if (const char* e = std::getenv("TUNE_NT")) s.m_newtonTolerance = std::atof(e);
+		if (const char* e = std::getenv("TUNE_CG")) s.m_cgTolerance = std::atof(e);
+		if (const char* e = std::getenv("TUNE_K")) s.m_barrierStiffness = std::atof(e);
+		if (const char* e = std::getenv("TUNE_KEEP")) s.m_ccdKeep = std::atof(e);
+		if (std::getenv("TUNE_NOFRIC")) s.m_friction = false;
+		return s;
+	}
+	void solve();
+
+private:
+	Eigen::VectorXd& vec(Vectors& v, size_t b) { return v[b]; }
+	void resize(Vectors& v, bool zero = true);
+	double dot(const Vectors& a, const Vectors& b) const;
+	double maxNorm(const Vectors& a) const;
+	void updatePositions(size_t b);
+	void evaluate(std::vector<btFemContactPrimitive>& prims, std::vector<int>& active);
+	void freezeFriction(const std::vector<btFemContactPrimitive>& prims, const std::vector<int>& active);
+	void gradient(Vectors& g, Vectors& quadPart);
+	void applyHessian(const Vectors& p, Vectors& out);
+	void buildPreconditioner();
+	int pcg(const Vectors& g, Vectors& x);
+	double contactEnergy(const std::vector<btFemContactPrimitive>& prims, const Vectors& disp, double alpha);
+	double frictionEnergy(const Vectors& dir, double alpha) const;
+	double stepBound(const std::vector<btFemContactPrimitive>& prims, const Vectors& disp);
+	void finish();
+
+	btFemStepContext& m_ctx;
+	const btFemContactSettings m_s;
+	const double m_h;
+	std::vector<size_t> m_group;                 ///< stage bodies in the solve
+	std::vector<btFemContactPrimitive> m_prims;  ///< candidates covering the current iterate
+	std::vector<btFemContactPrimitive> m_startPrims; ///< candidates of the chosen first guess
+	double m_alpha0 = 0;                         ///< how far towards it CCD allowed
+	std::vector<int> m_active;                   ///< of which within dhat
+	std::vector<LaggedFriction> m_friction;      ///< this iteration's friction
+	std::vector<std::vector<Eigen::Matrix3d>> m_precond; ///< inverse 3x3 diagonal blocks per body (block Jacobi bodies)
+	std::vector<unsigned char> m_direct;         ///< per body: preconditioned by the exact factorisation of its own blocks
+	Vectors m_grad, m_quad, m_dir, m_disp, m_r, m_z, m_p, m_q, m_tmp, m_tmp2;
+};
+
+void Newton::resize(Vectors& v, bool zero)
+{
+	v.resize(m_ctx.m_bodies.size());
+	for (size_t b : m_group)
+		if (zero || v[b].size() != m_ctx.m_bodies[b].m_x.size()) v[b].setZero(m_ctx.m_bodies[b].m_x.size());
+}
+
+double Newton::dot(const Vectors& a, const Vectors& b) const
+{
+	double sum = 0;
+	for (size_t i : m_group) sum += a[i].dot(b[i]);
+	return sum;
+}
+
+double Newton::maxNorm(const Vectors& a) const
+{
+	double m = 0;
+	for (size_t i : m_group)
+		if (a[i].size()) m = std::max(m, a[i].cwiseAbs().maxCoeff());
+	return m;
+}
+
+void Newton::updatePositions(size_t b)
+{
+	btFemStepBody& body = m_ctx.m_bodies[b];
+	body.m_x = body.m_x0 + m_h * (body.m_v0 + body.m_deltaV);
+	const Eigen::Index n = body.m_x.size() / 3;
+	for (Eigen::Index i = 0; i < n; ++i)
+	{
+		body.m_sweptMin = body.m_sweptMin.cwiseMin(body.m_x.segment<3>(3 * i));
+		body.m_sweptMax = body.m_sweptMax.cwiseMax(body.m_x.segment<3>(3 * i));
+	}
+}
+
+void Newton::evaluate(std::vector<btFemContactPrimitive>& prims, std::vector<int>& active)
+{
+	active.clear();
+	btFemIterateView at{&m_ctx.m_bodies, nullptr, 0.0};
+	for (size_t k = 0; k < prims.size(); ++k)
+		if (btFemEvaluatePrimitive(m_ctx, at, prims[k]) && prims[k].m_d < prims[k].m_dhat && prims[k].m_d > 0) active.push_back(int(k));
+}
+
+void Newton::freezeFriction(const std::vector<btFemContactPrimitive>& prims, const std::vector<int>& active)
+{
+	m_friction.clear();
+	if (!m_s.m_friction) return;
+	for (int k : active)
+	{
+		const btFemContactPrimitive& p = prims[size_t(k)];
+		if (!(p.m_friction > 0)) continue;
+		const double lambda = p.m_kappa * std::abs(btFemBarrier::first(p.m_d, p.m_dhat));
+		if (!(lambda > 0)) continue;
+		LaggedFriction f;
+		f.m_numTerms = p.m_numTerms;
+		f.m_terms = p.m_terms;
+		f.m_tangent = Eigen::Matrix3d::Identity() - p.m_normal * p.m_normal.transpose();
+		// The relative velocity of the whole term set minus what the FEM nodes contribute.
+		Eigen::Vector3d femPart = Eigen::Vector3d::Zero();
+		for (int t = 0; t < p.m_numTerms; ++t)
+		{
+			const btFemContactTerm& term = p.m_terms[size_t(t)];
+			const btFemStepBody& b = m_ctx.m_bodies[size_t(term.m_body)];
+			femPart += term.m_coeff * (b.m_v0.segment<3>(3 * term.m_node) + b.m_deltaV.segment<3>(3 * term.m_node));
+		}
+		f.m_rigidVelocity = femPart - btFemPrimitiveRelativeVelocity(m_ctx, p);
+		f.m_scale = m_h * p.m_friction * lambda;
+		f.m_epsilon = std::max(1e-12, m_s.m_frictionVelocity);
+		f.m_rigid = p.m_rigid;
+		f.m_point = p.m_rigidPoint;
+		f.m_cornerFace = p.m_kind == btFemPrimitiveKind::CornerFace;
+		m_friction.push_back(f);
+	}
+}
+
+/// Relative tangential velocity of a lagged friction pair with dv + alpha dir.
+Eigen::Vector3d tangentialVelocity(const std::vector<btFemStepBody>& bodies, const LaggedFriction& f, const Vectors* dir, double alpha)
+{
+	Eigen::Vector3d v = -f.m_rigidVelocity;
+	for (int t = 0; t < f.m_numTerms; ++t)
+	{
+		const btFemContactTerm& term = f.m_terms[size_t(t)];
+		const btFemStepBody& b = bodies[size_t(term.m_body)];
+		Eigen::Vector3d vn = b.m_v0.segment<3>(3 * term.m_node) + b.m_deltaV.segment<3>(3 * term.m_node);
+		if (dir && alpha != 0) vn += alpha * (*dir)[size_t(term.m_body)].segment<3>(3 * term.m_node);
+		v += term.m_coeff * vn;
+	}
+	return f.m_tangent * v;
+}
+
+void Newton::gradient(Vectors& g, Vectors& quadPart)
+{
+	for (size_t b : m_group)
+	{
+		const btFemStepBody& body = m_ctx.m_bodies[b];
+		body.m_matrix->multiplyDot(body.m_deltaV, quadPart[b], *body.m_fixed);
+		quadPart[b] -= *body.m_rhs;
+		g[b] = quadPart[b];
+	}
+	for (int k : m_active)
+	{
+		const btFemContactPrimitive& p = m_prims[size_t(k)];
+		const double scale = m_h * p.m_kappa * btFemBarrier::first(p.m_d, p.m_dhat);
+		for (int t = 0; t < p.m_numTerms; ++t) g[size_t(p.m_terms[size_t(t)].m_body)].segment<3>(3 * p.m_terms[size_t(t)].m_node) += scale * p.m_terms[size_t(t)].m_coeff * p.m_normal;
+	}
+	for (const LaggedFriction& f : m_friction)
+	{
+		const Eigen::Vector3d vt = tangentialVelocity(m_ctx.m_bodies, f, nullptr, 0);
+		const double s = vt.norm();
+		if (!(s > 0)) continue;
+		const Eigen::Vector3d force = f.m_scale * f1(s, f.m_epsilon) / s * vt;
+		for (int t = 0; t < f.m_numTerms; ++t) g[size_t(f.m_terms[size_t(t)].m_body)].segment<3>(3 * f.m_terms[size_t(t)].m_node) += f.m_terms[size_t(t)].m_coeff * force;
+	}
+	for (size_t b : m_group)
+	{
+		const std::vector<unsigned char>& fixed = *m_ctx.m_bodies[b].m_fixed;
+		for (size_t i = 0; i < fixed.size(); ++i)
+			if (fixed[i]) g[b].segment<3>(3 * Eigen::Index(i)).setZero();
+	}
+}
+
+/// Curvature of a lagged friction pair (PSD part of IPC's): h mu lambda f1(s) / s on the tangent plane.
+double frictionCurvature(const std::vector<btFemStepBody>& bodies, const LaggedFriction& f)
+{
+	const double s = tangentialVelocity(bodies, f, nullptr, 0).norm();
+	return s >= f.m_epsilon ? f.m_scale / s : f.m_scale * (2 - s / f.m_epsilon) / f.m_epsilon;
+}
+
+void Newton::applyHessian(const Vectors& p, Vectors& out)
+{
+	for (size_t b : m_group)
+	{
+		const btFemStepBody& body = m_ctx.m_bodies[b];
+		body.m_matrix->multiplyDot(p[b], out[b], *body.m_fixed);
+	}
+	for (int k : m_active)
+	{
+		const btFemContactPrimitive& c = m_prims[size_t(k)];
+		const double stiffness = m_h * m_h * c.m_kappa * btFemBarrier::second(c.m_d, c.m_dhat);
+		double s = 0;
+		for (int t = 0; t < c.m_numTerms; ++t) s += c.m_terms[size_t(t)].m_coeff * c.m_normal.dot(p[size_t(c.m_terms[size_t(t)].m_body)].segment<3>(3 * c.m_terms[size_t(t)].m_node));
+		for (int t = 0; t < c.m_numTerms; ++t)
+			out[size_t(c.m_terms[size_t(t)].m_body)].segment<3>(3 * c.m_terms[size_t(t)].m_node) += stiffness * s * c.m_terms[size_t(t)].m_coeff * c.m_normal;
+	}
+	for (const LaggedFriction& f : m_friction)
+	{
+		const double curvature = frictionCurvature(m_ctx.m_bodies, f);
+		Eigen::Vector3d u = Eigen::Vector3d::Zero();
+		for (int t = 0; t < f.m_numTerms; ++t) u += f.m_terms[size_t(t)].m_coeff * p[size_t(f.m_terms[size_t(t)].m_body)].segment<3>(3 * f.m_terms[size_t(t)].m_node);
+		u = curvature * (f.m_tangent * u);
+		for (int t = 0; t < f.m_numTerms; ++t) out[size_t(f.m_terms[size_t(t)].m_body)].segment<3>(3 * f.m_terms[size_t(t)].m_node) += f.m_terms[size_t(t)].m_coeff * u;
+	}
+	for (size_t b : m_group)
+	{
+		const std::vector<unsigned char>& fixed = *m_ctx.m_bodies[b].m_fixed;
+		for (size_t i = 0; i < fixed.size(); ++i)
+			if (fixed[i]) out[b].segment<3>(3 * Eigen::Index(i)).setZero();
+	}
+}
+
+/// Block index of (row, col) in a pattern, or -1.
+int findBlock(const btFemSparsityPattern& pattern, int row, int col)
+{
+	for (int k = pattern.m_rowStart[size_t(row)]; k < pattern.m_rowStart[size_t(row) + 1]; ++k)
+		if (pattern.m_column[size_t(k)] == col) return k;
+	return -1;
+}
+
+void Newton::buildPreconditioner()
+{
+	// Each body's own blocks of the Newton matrix: A plus the contact terms between its own
+	// nodes (rigid contacts, the face side of a vertex-face pair). A body with contact terms (and
+	// no more nodes than the direct fallback takes) is preconditioned by the exact factorisation
+	// of those blocks, built once per substep at its first iteration with terms: PCG then only
+	// resolves the coupling between bodies and how the terms changed since. The others (no
+	// terms yet, or too large) by block Jacobi of the same blocks, rebuilt every iteration.
+	const size_t numBodies = m_ctx.m_bodies.size();
+	m_precond.assign(numBodies, {});
+	m_direct.resize(numBodies, 0);
+	std::vector<unsigned char> hasTerms(numBodies, 0), factorNow(numBodies, 0);
+	for (int k : m_active)
+		for (int t = 0; t < m_prims[size_t(k)].m_numTerms; ++t) hasTerms[size_t(m_prims[size_t(k)].m_terms[size_t(t)].m_body)] = 1;
+	for (size_t b : m_group)
+	{
+		const btFemStepBody& body = m_ctx.m_bodies[b];
+		if (m_direct[b] || !hasTerms[b] || body.m_x.size() / 3 > body.m_body->getSolverSettings().m_directFallbackMaxNodes) continue;
+		btFemBlockMatrix& m = body.m_cache->m_matrix;
+		if (body.m_cache->m_matrixPattern != &body.m_matrix->pattern())
+		{
+			m.reset(body.m_matrix->pattern());
+			body.m_cache->m_matrixPattern = &body.m_matrix->pattern();
+		}
+		const int numBlocks = int(body.m_matrix->pattern().m_column.size());
+		for (int k = 0; k < numBlocks; ++k) m.block(k) = body.m_matrix->block(k);
+		factorNow[b] = 1;
+	}
+	auto addTerms = [&](const std::array<btFemContactTerm, 4>& terms, int count, const Eigen::Matrix3d& H) {
+		for (int i = 0; i < count; ++i)
+			for (int j = 0; j < count; ++j)
+			{
+				const btFemContactTerm& ti = terms[size_t(i)];
+				const btFemContactTerm& tj = terms[size_t(j)];
+				if (ti.m_body != tj.m_body || !factorNow[size_t(ti.m_body)]) continue;
+				btFemBlockMatrix& m = m_ctx.m_bodies[size_t(ti.m_body)].m_cache->m_matrix;
+				const int k = findBlock(m.pattern(), ti.m_node, tj.m_node);
+				if (k >= 0) m.block(k) += ti.m_coeff * tj.m_coeff * H;
+			}
+	};
+	std::vector<std::vector<Eigen::Matrix3d>> diag(numBodies);
+	for (size_t b : m_group)
+	{
+		const btFemStepBody& body = m_ctx.m_bodies[b];
+		const int n = body.m_matrix->numRows();
+		diag[b].resize(size_t(n));
+		for (int i = 0; i < n; ++i) diag[b][size_t(i)] = body.m_matrix->block(body.m_matrix->pattern().m_diagonal[size_t(i)]);
+	}
+	auto addDiagonal = [&](const std::array<btFemContactTerm, 4>& terms, int count, const Eigen::Matrix3d& H) {
+		for (int t = 0; t < count; ++t) diag[size_t(terms[size_t(t)].m_body)][size_t(terms[size_t(t)].m_node)] += terms[size_t(t)].m_coeff * terms[size_t(t)].m_coeff * H;
+	};
+	for (int k : m_active)
+	{
+		const btFemContactPrimitive& c = m_prims[size_t(k)];
+		const Eigen::Matrix3d nn = m_h * m_h * c.m_kappa * btFemBarrier::second(c.m_d, c.m_dhat) * c.m_normal * c.m_normal.transpose();
+		addTerms(c.m_terms, c.m_numTerms, nn);
+		addDiagonal(c.m_terms, c.m_numTerms, nn);
+	}
+	for (const LaggedFriction& f : m_friction)
+	{
+		const Eigen::Matrix3d tt = frictionCurvature(m_ctx.m_bodies, f) * f.m_tangent;
+		addTerms(f.m_terms, f.m_numTerms, tt);
+		addDiagonal(f.m_terms, f.m_numTerms, tt);
+	}
+	for (size_t b : m_group)
+	{
+		btFemStepBody& body = m_ctx.m_bodies[b];
+		// Not positive definite (inverted elements): block Jacobi.
+		if (factorNow[b]) m_direct[b] = btFemFactorizeDirect(body.m_cache->m_matrix, *body.m_fixed, body.m_cache->m_direct) ? 1 : 0;
+		if (m_direct[b]) continue;
+		const std::vector<unsigned char>& fixed = *body.m_fixed;
+		m_precond[b].resize(diag[b].size());
+		for (size_t i = 0; i < diag[b].size(); ++i) m_precond[b][i] = fixed[i] ? Eigen::Matrix3d::Zero() : Eigen::Matrix3d(diag[b][i].inverse());
+	}
+}
+
+int Newton::pcg(const Vectors& g, Vectors& x)
+{
+	// Solves H x = -g from x = 0: with an SPD H every iterate is a descent direction of Phi.
+	resize(x);
+	resize(m_r, false);
+	resize(m_z, false);
+	resize(m_p, false);
+	resize(m_q, false);
+	for (size_t b : m_group) m_r[b] = -g[b];
+	auto precondition = [&](const Vectors& r, Vectors& z) {
+		for (size_t b : m_group)
+		{
+			if (m_direct[b])
+			{
+				btFemApplyDirect(m_ctx.m_bodies[b].m_cache->m_direct, r[b], z[b]);
+				continue;
+			}
+			for (size_t i = 0; i < m_precond[b].size(); ++i) z[b].segment<3>(3 * Eigen::Index(i)) = m_precond[b][i] * r[b].segment<3>(3 * Eigen::Index(i));
+		}
+	};
+	precondition(m_r, m_z);
+	for (size_t b : m_group) m_p[b] = m_z[b];
+	double rz = dot(m_r, m_z);
+	const double r0 = std::sqrt(dot(m_r, m_r));
+	if (!(r0 > 0)) return 0;
+	int it = 0;
+	for (; it < m_s.m_maxCgIterations; ++it)
+	{
+		applyHessian(m_p, m_q);
+		const double pq = dot(m_p, m_q);
+		if (!(pq > 0)) break;
+		const double a = rz / pq;
+		for (size_t b : m_group)
+		{
+			x[b] += a * m_p[b];
+			m_r[b] -= a * m_q[b];
+		}
+		if (std::sqrt(dot(m_r, m_r)) <= m_s.m_cgTolerance * r0) break;
+		precondition(m_r, m_z);
+		const double rzNew = dot(m_r, m_z);
+		const double beta = rzNew / rz;
+		rz = rzNew;
+		for (size_t b : m_group) m_p[b] = m_z[b] + beta * m_p[b];
+	}
+	return it + 1;
+}
+
+double Newton::contactEnergy(const std::vector<btFemContactPrimitive>& prims, const Vectors& disp, double alpha)
+{
+	btFemIterateView at{&m_ctx.m_bodies, &disp, alpha};
+	double sum = 0;
+	for (btFemContactPrimitive p : prims)
+	{
+		if (!btFemEvaluatePrimitive(m_ctx, at, p)) continue;
+		if (!(p.m_d > 0)) return std::numeric_limits<double>::infinity();
+		sum += p.m_kappa * btFemBarrier::value(p.m_d, p.m_dhat);
+	}
+	return sum;
+}
+
+double Newton::frictionEnergy(const Vectors& dir, double alpha) const
+{
+	double sum = 0;
+	for (const LaggedFriction& f : m_friction) sum += f.m_scale * f0(tangentialVelocity(m_ctx.m_bodies, f, &dir, alpha).norm(), f.m_epsilon);
+	return sum;
+}
+
+double Newton::stepBound(const std::vector<btFemContactPrimitive>& prims, const Vectors& disp)
+{
+	btFemIterateView from{&m_ctx.m_bodies, &disp, 0.0};
+	double alpha = 1;
+	for (const btFemContactPrimitive& p : prims) alpha = std::min(alpha, btFemPrimitiveStepBound(m_ctx, from, p, m_s.m_ccdKeep));
+	return alpha;
+}
+
+void Newton::finish()
+{
+	btFemContactStats& stats = m_ctx.m_stats;
+	evaluate(m_prims, m_active);
+	stats.m_numContacts = int(m_active.size());
+	stats.m_minDistanceRatio = 1;
+	for (size_t b : m_group) m_ctx.m_bodies[b].m_contactNodes.assign(m_ctx.m_bodies[b].m_x.size() / 3, 0);
+	for (const btFemContactPrimitive& p : m_prims)
+		if (p.m_d < p.m_dhat) stats.m_minDistanceRatio = std::min(stats.m_minDistanceRatio, p.m_d / p.m_dhat);
+	for (int k : m_active)
+	{
+		const btFemContactPrimitive& p = m_prims[size_t(k)];
+		(p.m_kind == btFemPrimitiveKind::VertexFace ? stats.m_numVertexFace : stats.m_numRigid)++;
+		for (int t = 0; t < p.m_numTerms; ++t) m_ctx.m_bodies[size_t(p.m_terms[size_t(t)].m_body)].m_contactNodes[size_t(p.m_terms[size_t(t)].m_node)] = 1;
+		if (p.m_rigid < 0 || !m_ctx.m_rigids[size_t(p.m_rigid)].m_dynamic) continue;
+		// Reaction on a dynamic rigid body: minus the barrier force on the FEM side, as an impulse.
+		// The FEM side's force is -kappa b'(d) n on the vertex (n points from the rigid side to it);
+		// for a rigid corner n points from the FEM face to the corner, the corner being "the vertex".
+		const double force = -p.m_kappa * btFemBarrier::first(p.m_d, p.m_dhat);  // > 0
+		const Eigen::Vector3d onRigid = p.m_kind == btFemPrimitiveKind::CornerFace ? Eigen::Vector3d(force * p.m_normal) : Eigen::Vector3d(-force * p.m_normal);
+		btRigidBody* rb = m_ctx.m_rigids[size_t(p.m_rigid)].m_rigid;
+		rb->applyImpulse(toBullet(m_h * onRigid), toBullet(p.m_rigidPoint) - rb->getCenterOfMassPosition());
+		rb->activate();
+	}
+	for (const LaggedFriction& f : m_friction)
+	{
+		if (f.m_rigid < 0 || !m_ctx.m_rigids[size_t(f.m_rigid)].m_dynamic) continue;
+		const Eigen::Vector3d vt = tangentialVelocity(m_ctx.m_bodies, f, nullptr, 0);
+		const double s = vt.norm();
+		if (!(s > 0)) continue;
+		// The friction force on the FEM vertex side is -(scale / h) f1 t; the rigid side gets the opposite.
+		Eigen::Vector3d onRigid = f.m_scale / m_h * f1(s, f.m_epsilon) / s * vt;
+		if (f.m_cornerFace) onRigid = -onRigid;
+		btRigidBody* rb = m_ctx.m_rigids[size_t(f.m_rigid)].m_rigid;
+		rb->applyImpulse(toBullet(m_h * onRigid), toBullet(f.m_point) - rb->getCenterOfMassPosition());
+	}
+}
+
+void Newton::solve()
+{
+	btFemContactStats& stats = m_ctx.m_stats;
+	for (size_t b = 0; b < m_ctx.m_bodies.size(); ++b)
+		if (m_ctx.m_bodies[b].m_inContact) m_group.push_back(b);
+	if (m_group.empty()) return;
+	const auto start = Clock::now();
+	double tolerance = std::numeric_limits<double>::infinity();
+	for (const btFemStepPair& pair : m_ctx.m_pairs) tolerance = std::min(tolerance, m_s.m_newtonTolerance * pair.m_dhat);
+
+	// Start from the substep's start positions (collision-free) and move along the straight line
+	// to a first guess as far as CCD allows. Two guesses: each body's own solution, and the
+	// extrapolated trend of its last coupled solutions (in a lasting contact it is far closer);
+	// the one with the lower Phi wins.
+	resize(m_dir);
+	resize(m_disp);
+	Vectors startDv(m_ctx.m_bodies.size());
+	for (size_t b : m_group)
+	{
+		btFemStepBody& body = m_ctx.m_bodies[b];
+		startDv[b] = -body.m_v0;
+		const std::vector<unsigned char>& fixed = *body.m_fixed;
+		for (size_t i = 0; i < fixed.size(); ++i)
+			if (fixed[i]) startDv[b].segment<3>(3 * Eigen::Index(i)).setZero();
+	}
+	double bestPhi = std::numeric_limits<double>::infinity();
+	Vectors best(m_ctx.m_bodies.size());
+	for (int guess = 0; guess < 2; ++guess)
+	{
+		bool usable = true;
+		for (size_t b : m_group)
+		{
+			btFemStepBody& body = m_ctx.m_bodies[b];
+			const Eigen::VectorXd& target = guess == 0 ? body.m_deltaV : body.m_guess;
+			if (target.size() != startDv[b].size() || !target.allFinite()) usable = false;
+		}
+		if (!usable) continue;
+		for (size_t b : m_group)
+		{
+			btFemStepBody& body = m_ctx.m_bodies[b];
+			m_dir[b] = (guess == 0 ? (best[b].size() ? best[b] : body.m_deltaV) : body.m_guess) - startDv[b];
+			if (guess == 0) best[b] = body.m_deltaV;
+			body.m_deltaV = startDv[b];
+			updatePositions(b);
+			m_disp[b] = m_h * m_dir[b];
+		}
+		const auto detectBegin = Clock::now();
+		btFemFindCandidates(m_ctx, m_disp, m_prims);
+		stats.m_detectSeconds += std::chrono::duration<double>(Clock::now() - detectBegin).count();
+		const double alpha = stepBound(m_prims, m_disp);
+		double phi = contactEnergy(m_prims, m_disp, alpha);
+		resize(m_tmp, false);
+		for (size_t b : m_group)
+		{
+			btFemStepBody& body = m_ctx.m_bodies[b];
+			const Eigen::VectorXd dv = startDv[b] + alpha * m_dir[b];
+			body.m_matrix->multiplyDot(dv, m_tmp[b], *body.m_fixed);
+			phi += 0.5 * dv.dot(m_tmp[b]) - body.m_rhs->dot(dv);
+		}
+		if (phi < bestPhi)
+		{
+			bestPhi = phi;
+			for (size_t b : m_group) best[b] = startDv[b] + alpha * m_dir[b];
+			m_alpha0 = alpha;
+			m_startPrims = m_prims;
+		}
+	}
+	for (size_t b : m_group)
+	{
+		m_ctx.m_bodies[b].m_deltaV = best[b];
+		updatePositions(b);
+	}
+	m_prims.swap(m_startPrims);
+	stats.m_numCandidates = int(m_prims.size());
+	const double alpha0 = m_alpha0;
+
+	resize(m_grad);
+	resize(m_quad);
+	stats.m_converged = false;
+	bool frictionFrozen = false;
+	m_friction.clear();
+	for (int iteration = 0; iteration < m_s.m_maxNewtonIterations; ++iteration)
+	{
+		evaluate(m_prims, m_active);
+		if (iteration == 0 && alpha0 == 1 && m_active.empty())
+		{
+			// Every body reached its own solution and no pair is within dhat there: the bodies'
+			// own solves are already the minimiser, nothing to couple.
+			stats.m_converged = true;
+			break;
+		}
+		// Friction is lagged over the substep: normal forces and tangent planes from the first
+		// iterate with contacts (updating them every iteration turns Newton into a slow fixed point).
+		if (!frictionFrozen && !m_active.empty())
+		{
+			freezeFriction(m_prims, m_active);
+			frictionFrozen = true;
+		}
+		gradient(m_grad, m_quad);
+		buildPreconditioner();
+		stats.m_cgIterations += pcg(m_grad, m_dir);
+		++stats.m_newtonIterations;
+		const double stepSize = m_h * maxNorm(m_dir);
+		for (size_t b : m_group) m_disp[b] = m_h * m_dir[b];
+		const auto detectStart = Clock::now();
+		btFemFindCandidates(m_ctx, m_disp, m_prims);
+		stats.m_detectSeconds += std::chrono::duration<double>(Clock::now() - detectStart).count();
+		stats.m_numCandidates = std::max(stats.m_numCandidates, int(m_prims.size()));
+		double alpha = stepBound(m_prims, m_disp);
+		// Phi along the direction: the quadratic part exactly, the contact part by evaluation.
+		resize(m_tmp, false);
+		for (size_t b : m_group) m_ctx.m_bodies[b].m_matrix->multiplyDot(m_dir[b], m_tmp[b], *m_ctx.m_bodies[b].m_fixed);
+		const double slopeQuad = dot(m_quad, m_dir), curvature = dot(m_dir, m_tmp), slope = dot(m_grad, m_dir);
+		const double contact0 = contactEnergy(m_prims, m_disp, 0) + frictionEnergy(m_dir, 0);
+		for (int halving = 0; halving < 40; ++halving, alpha *= 0.5)
+		{
+			const double change = alpha * slopeQuad + 0.5 * alpha * alpha * curvature + contactEnergy(m_prims, m_disp, alpha) + frictionEnergy(m_dir, alpha) - contact0;
+			if (change <= 1e-4 * alpha * slope || !(slope < 0)) break;
+			++stats.m_lineSearchCuts;
+		}
+		if (std::getenv("TRACE_NEWTON"))
+			std::fprintf(stderr, "  it %d active %zu step %.3g tol %.3g alpha %.3g slope %.3g\n", iteration, m_active.size(), stepSize, tolerance, alpha, slope);
+		for (size_t b : m_group)
+		{
+			m_ctx.m_bodies[b].m_deltaV += alpha * m_dir[b];
+			updatePositions(b);
+		}
+		if (stepSize <= tolerance)
+		{
+			stats.m_converged = true;
+			break;
+		}
+	}
+	finish();
+	stats.m_solveSeconds += std::chrono::duration<double>(Clock::now() - start).count();
+}
+}  // namespace
+
+void btFemSolveContact(btFemStepContext& ctx)
+{
+	Newton newton(ctx);
+	newton.solve();
+}

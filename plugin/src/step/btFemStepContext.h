@@ -1,0 +1,84 @@
+#ifndef BT_FEM_STEP_CONTEXT_H
+#define BT_FEM_STEP_CONTEXT_H
+
+// The data of one FEM substep, filled and consumed by the stages of btFemSubstep.h in order.
+// Flat arrays indexed by stage body / rigid index; nothing here is public API.
+
+#include "BulletFEM/btFemBody.h"
+#include "BulletFEM/btFemContactSettings.h"
+#include "btFemBlockMatrix.h"
+#include "btFemDirectSolve.h"
+#include "contact/btFemSurface.h"
+
+#include <BulletDynamics/Dynamics/btRigidBody.h>
+#include <Eigen/Core>
+#include <array>
+#include <memory>
+#include <vector>
+
+class btDiscreteDynamicsWorld;
+
+/// What the contact solve keeps of a body between substeps (the world's cache, by body id).
+struct btFemBodyContactCache
+{
+	std::unique_ptr<btFemSurface> m_surface;  ///< boundary trees
+	btFemBlockMatrix m_matrix;                ///< A plus the body's own contact blocks (preconditioner)
+	const btFemSparsityPattern* m_matrixPattern = nullptr; ///< pattern m_matrix was reset to
+	btFemDirectSolveWorkspace m_direct;       ///< its factorisation (structure analysed once)
+};
+
+/// One stepped FEM body: its start state, its step system (owned by its integrator) and the
+/// unknowns of the coupled solve.
+struct btFemStepBody
+{
+	btFemBody* m_body = nullptr;              ///< the body
+	unsigned long m_id = 0;                   ///< its stable id (sort key)
+	Eigen::VectorXd m_x0, m_v0;               ///< positions and velocities at the start of the substep (3n)
+	const btFemBlockMatrix* m_matrix = nullptr; ///< A of A dv = b (backward Euler, linearised at the start)
+	const Eigen::VectorXd* m_rhs = nullptr;   ///< b
+	const std::vector<unsigned char>* m_fixed = nullptr; ///< kinematic nodes (dv = 0)
+	Eigen::VectorXd m_deltaV;                 ///< unknowns: the substep's velocity change (3n)
+	Eigen::VectorXd m_guess;                  ///< extrapolated trend of the last solutions (a first guess in contact)
+	Eigen::VectorXd m_x;                      ///< positions of the current iterate, x0 + h (v0 + dv)
+	std::vector<double> m_stepMass;           ///< per node M (1 + h alpha) + (h^2 + h beta) K diagonal; 0 for fixed (immovable)
+	btFemSurface* m_surface = nullptr;        ///< boundary trees (owned by the world's cache)
+	btFemBodyContactCache* m_cache = nullptr; ///< the world's cache of this body
+	double m_meanEdge = 0;                    ///< contact length scale
+	bool m_inContact = false;                 ///< takes part in the coupled contact solve this substep
+	Eigen::Vector3d m_sweptMin, m_sweptMax;   ///< bounds of every iterate of the substep so far
+	std::vector<unsigned char> m_contactNodes; ///< nodes in an active contact at the end (held by the volume projection)
+	int m_offset = 0;                         ///< first unknown in the stacked vector of the coupled solve
+};
+
+/// A rigid object some FEM body may touch: static, kinematic or dynamic.
+struct btFemStepRigid
+{
+	btCollisionObject* m_object = nullptr;    ///< the object (pose at the end of Bullet's integration)
+	btRigidBody* m_rigid = nullptr;           ///< when it is a btRigidBody
+	bool m_dynamic = false;                   ///< gets the contact reaction as an impulse
+};
+
+/// A pair of bodies the broadphase found close over the substep: FEM-FEM (b >= 0) or FEM-rigid.
+struct btFemStepPair
+{
+	int m_a = -1;          ///< stage FEM body
+	int m_b = -1;          ///< stage FEM body, or -1
+	int m_rigid = -1;      ///< stage rigid object, or -1
+	double m_dhat = 0;     ///< barrier activation distance of the pair (m)
+	double m_friction = 0; ///< Coulomb coefficient (product of the objects' getFriction())
+};
+
+/// Everything one substep works on. The stages read what the earlier ones wrote.
+struct btFemStepContext
+{
+	double m_h = 0;                           ///< substep length (s)
+	btVector3 m_gravity;                      ///< world gravity
+	btDiscreteDynamicsWorld* m_world = nullptr; ///< for the broadphase and rigid objects
+	const btFemContactSettings* m_settings = nullptr;
+	std::vector<btFemStepBody> m_bodies;      ///< stepped FEM bodies, in id order
+	std::vector<btFemStepRigid> m_rigids;     ///< rigid objects in a pair
+	std::vector<btFemStepPair> m_pairs;       ///< body pairs of the contact solve, sorted
+	btFemContactStats m_stats;                ///< what contact did
+};
+
+#endif

@@ -1,0 +1,211 @@
+#include "btFemSubstep.h"
+#include "btFemBodyAccess.h"
+#include "btFemContactNewton.h"
+#include "btFemConvert.h"
+
+#include <BulletCollision/BroadphaseCollision/btBroadphaseInterface.h>
+#include <BulletCollision/BroadphaseCollision/btOverlappingPairCache.h>
+#include <BulletDynamics/Dynamics/btDiscreteDynamicsWorld.h>
+#include <algorithm>
+#include <chrono>
+#include <map>
+#include <tuple>
+
+namespace
+{
+using Clock = std::chrono::steady_clock;
+
+double bodyDhat(const btFemContactSettings& s, double meanEdge) { return s.m_distance > 0 ? s.m_distance : s.m_distanceRatio * meanEdge; }
+
+/// Bounds of a body over the substep so far: start, its own solution and every Newton iterate.
+void sweptBounds(const btFemStepBody& b, double grow, btVector3& lo, btVector3& hi)
+{
+	const Eigen::Vector3d g = Eigen::Vector3d::Constant(grow) + 1e-6 * (b.m_sweptMax - b.m_sweptMin);
+	lo = toBullet(b.m_sweptMin - g);
+	hi = toBullet(b.m_sweptMax + g);
+}
+
+void growBounds(btFemStepBody& b, const Eigen::VectorXd& x)
+{
+	for (Eigen::Index i = 0; i < x.size() / 3; ++i)
+	{
+		b.m_sweptMin = b.m_sweptMin.cwiseMin(x.segment<3>(3 * i));
+		b.m_sweptMax = b.m_sweptMax.cwiseMax(x.segment<3>(3 * i));
+	}
+}
+}  // namespace
+
+void btFemGatherBodies(btFemStepContext& ctx, const std::vector<btFemBody*>& bodies, btFemSurfaceCache& surfaces)
+{
+	ctx.m_bodies.clear();
+	ctx.m_bodies.resize(bodies.size());
+	for (size_t i = 0; i < bodies.size(); ++i)
+	{
+		btFemStepBody& b = ctx.m_bodies[i];
+		b.m_body = bodies[i];
+		b.m_id = bodies[i]->getId();
+		b.m_x0 = bodies[i]->getPositions();
+		b.m_v0 = bodies[i]->getVelocities();
+		b.m_fixed = &bodies[i]->getFixedFlags();
+		std::unique_ptr<btFemBodyContactCache>& cache = surfaces[b.m_id];
+		if (!cache)
+		{
+			cache.reset(new btFemBodyContactCache);
+			cache->m_surface.reset(new btFemSurface(bodies[i]->getMesh()));
+		}
+		b.m_cache = cache.get();
+		b.m_surface = cache->m_surface.get();
+		b.m_meanEdge = b.m_surface->getMeanEdgeLength();
+	}
+	// Sorted by stable id: pair and term order, hence every sum, never depends on addresses.
+	std::sort(ctx.m_bodies.begin(), ctx.m_bodies.end(), [](const btFemStepBody& a, const btFemStepBody& b) { return a.m_id < b.m_id; });
+}
+
+void btFemPredict(btFemStepContext& ctx)
+{
+	const double h = ctx.m_h;
+	for (btFemStepBody& b : ctx.m_bodies)
+	{
+		btFemBodyAccess::prepareStep(*b.m_body, h, ctx.m_gravity);
+		btFemBodyAccess::solveUnconstrained(*b.m_body, h);
+		const btFemImplicitIntegrator& integrator = btFemBodyAccess::integrator(*b.m_body);
+		b.m_matrix = &integrator.getMatrix();
+		b.m_rhs = &integrator.getRhs();
+		b.m_deltaV = integrator.getDeltaV();
+		b.m_guess = integrator.getInitialGuess();
+		b.m_x = b.m_x0 + h * (b.m_v0 + b.m_deltaV);
+		const btFemSharedSettings& shared = b.m_body->getSharedSettings();
+		b.m_stepMass.resize(shared.m_nodeMass.size());
+		for (size_t n = 0; n < b.m_stepMass.size(); ++n) b.m_stepMass[n] = (*b.m_fixed)[n] ? 0.0 : shared.stepMass(n, h);
+		b.m_sweptMin = b.m_sweptMax = b.m_x0.segment<3>(0);
+		growBounds(b, b.m_x0);
+		growBounds(b, b.m_x);
+	}
+}
+
+bool btFemFindBodyPairs(btFemStepContext& ctx)
+{
+	const auto start = Clock::now();
+	const btFemContactSettings& s = *ctx.m_settings;
+	btBroadphaseInterface* broadphase = ctx.m_world->getBroadphase();
+	btDispatcher* dispatcher = ctx.m_world->getDispatcher();
+	std::map<const btCollisionObject*, int> femIndex;
+	for (size_t i = 0; i < ctx.m_bodies.size(); ++i)
+	{
+		btFemStepBody& b = ctx.m_bodies[i];
+		femIndex[b.m_body] = int(i);
+		if (!b.m_body->getBroadphaseHandle()) continue;
+		btVector3 lo, hi;
+		sweptBounds(b, bodyDhat(s, b.m_meanEdge), lo, hi);
+		broadphase->setAabb(b.m_body->getBroadphaseHandle(), lo, hi, dispatcher);
+	}
+	broadphase->calculateOverlappingPairs(dispatcher);
+
+	std::vector<btFemStepPair> pairs;
+	std::vector<btFemStepRigid> rigids;
+	std::map<const btCollisionObject*, int> rigidIndex;
+	btOverlappingPairCache* cache = broadphase->getOverlappingPairCache();
+	const int numPairs = cache->getNumOverlappingPairs();
+	btBroadphasePair* array = numPairs > 0 ? cache->getOverlappingPairArrayPtr() : nullptr;
+	for (int p = 0; p < numPairs; ++p)
+	{
+		btCollisionObject* o0 = static_cast<btCollisionObject*>(array[p].m_pProxy0->m_clientObject);
+		btCollisionObject* o1 = static_cast<btCollisionObject*>(array[p].m_pProxy1->m_clientObject);
+		auto i0 = femIndex.find(o0), i1 = femIndex.find(o1);
+		if (i0 == femIndex.end() && i1 == femIndex.end()) continue;
+		if (!o0->hasContactResponse() || !o1->hasContactResponse()) continue;
+		if (!o0->checkCollideWith(o1) || !o1->checkCollideWith(o0)) continue;
+		if (i0 == femIndex.end()) std::swap(o0, o1), std::swap(i0, i1);
+		btFemStepPair pair;
+		pair.m_a = i0->second;
+		const btFemStepBody& A = ctx.m_bodies[size_t(pair.m_a)];
+		if (i1 != femIndex.end())
+		{
+			pair.m_b = i1->second;
+			if (pair.m_b < pair.m_a) std::swap(pair.m_a, pair.m_b);
+			pair.m_dhat = bodyDhat(s, std::min(A.m_meanEdge, ctx.m_bodies[size_t(i1->second)].m_meanEdge));
+		}
+		else
+		{
+			if (!s.m_rigidContact || btFemBody::upcast(o1) || !o1->getCollisionShape()) continue;  // an FEM body not stepped (isolated)
+			auto found = rigidIndex.find(o1);
+			if (found == rigidIndex.end())
+			{
+				btFemStepRigid r;
+				r.m_object = o1;
+				r.m_rigid = btRigidBody::upcast(o1);
+				r.m_dynamic = r.m_rigid && !r.m_rigid->isStaticOrKinematicObject() && r.m_rigid->getInvMass() > 0;
+				found = rigidIndex.emplace(o1, int(rigids.size())).first;
+				rigids.push_back(r);
+			}
+			pair.m_rigid = found->second;
+			pair.m_dhat = bodyDhat(s, A.m_meanEdge);
+		}
+		pair.m_friction = std::min(10.0, double(o0->getFriction()) * double(o1->getFriction()));
+		pairs.push_back(pair);
+	}
+	// Rigid objects in the order of their world index, pairs by (a, b, rigid): a stable order.
+	std::vector<int> order(rigids.size());
+	for (size_t i = 0; i < order.size(); ++i) order[i] = int(i);
+	std::sort(order.begin(), order.end(), [&](int x, int y) { return rigids[size_t(x)].m_object->getWorldArrayIndex() < rigids[size_t(y)].m_object->getWorldArrayIndex(); });
+	std::vector<int> rank(rigids.size());
+	ctx.m_rigids.clear();
+	for (size_t i = 0; i < order.size(); ++i)
+	{
+		rank[size_t(order[i])] = int(i);
+		ctx.m_rigids.push_back(rigids[size_t(order[i])]);
+	}
+	for (btFemStepPair& pair : pairs)
+		if (pair.m_rigid >= 0) pair.m_rigid = rank[size_t(pair.m_rigid)];
+	std::sort(pairs.begin(), pairs.end(), [](const btFemStepPair& x, const btFemStepPair& y) {
+		return std::make_tuple(x.m_a, x.m_b, x.m_rigid) < std::make_tuple(y.m_a, y.m_b, y.m_rigid);
+	});
+	bool grew = false;
+	for (const btFemStepPair& pair : pairs)
+		for (int b : {pair.m_a, pair.m_b})
+			if (b >= 0 && !ctx.m_bodies[size_t(b)].m_inContact)
+			{
+				ctx.m_bodies[size_t(b)].m_inContact = true;
+				grew = true;
+			}
+	if (ctx.m_pairs.size() != pairs.size()) grew = true;
+	ctx.m_pairs = pairs;
+	ctx.m_stats.m_numBodyPairs = int(pairs.size());
+	ctx.m_stats.m_detectSeconds += std::chrono::duration<double>(Clock::now() - start).count();
+	return grew;
+}
+
+void btFemSolveContactRounds(btFemStepContext& ctx)
+{
+	std::vector<Eigen::VectorXd> freeDv(ctx.m_bodies.size());
+	for (size_t i = 0; i < ctx.m_bodies.size(); ++i) freeDv[i] = ctx.m_bodies[i].m_deltaV;
+	bool again = btFemFindBodyPairs(ctx);
+	const int kMaxRounds = 4;
+	for (int round = 0; again && round < kMaxRounds; ++round)
+	{
+		// A new round restarts from every body's own solution, with the grown set of pairs.
+		for (size_t i = 0; i < ctx.m_bodies.size(); ++i)
+			if (ctx.m_bodies[i].m_inContact) ctx.m_bodies[i].m_deltaV = freeDv[i];
+		ctx.m_stats.m_newtonIterations = ctx.m_stats.m_cgIterations = ctx.m_stats.m_lineSearchCuts = 0;
+		btFemSolveContact(ctx);
+		++ctx.m_stats.m_rounds;
+		again = btFemFindBodyPairs(ctx);  // the iterates' bounds may reach bodies the first sweep did not
+	}
+	int inContact = 0;
+	for (const btFemStepBody& b : ctx.m_bodies) inContact += b.m_inContact ? 1 : 0;
+	ctx.m_stats.m_numBodiesInContact = inContact;
+}
+
+void btFemCommit(btFemStepContext& ctx)
+{
+	for (btFemStepBody& b : ctx.m_bodies) btFemBodyAccess::commitStep(*b.m_body, ctx.m_h, b.m_deltaV);
+}
+
+void btFemApplyConstraints(btFemStepContext& ctx)
+{
+	for (btFemStepBody& b : ctx.m_bodies)
+	{
+		const bool held = b.m_body->isVolumeConstraintEnabled() && b.m_contactNodes.size() == size_t(b.m_body->getNumNodes());
+		btFemBodyAccess::projectVolume(*b.m_body, held ? &b.m_contactNodes : nullptr);
+	}
+}

@@ -1,0 +1,35 @@
+#ifndef BT_FEM_SUBSTEP_H
+#define BT_FEM_SUBSTEP_H
+
+// The FEM part of one substep as a list of stages over one btFemStepContext (the Box2D v3
+// b2StepContext idea). btFemDynamicsWorld runs them in this order, checking for faults between
+// them; data moves down the list only:
+//
+//   gatherBodies     start state of every stepped body
+//   predict          each body's step system A dv = b and its own solution (no contact)
+//   findBodyPairs    Bullet's broadphase over the swept motion: which bodies may touch
+//   solveContact     Newton with barriers over the bodies in contact (btFemContactNewton.h)
+//   commit           v += dv, x += h v; the solution becomes the next warm start
+//   constraints      volume projection, holding the nodes in contact
+//
+// The public API sees the world, bodies, settings and stats, never a stage.
+
+#include "btFemStepContext.h"
+
+#include <memory>
+#include <unordered_map>
+
+/// Boundary trees and solver scratch of the FEM bodies, kept across substeps, keyed by stable body id.
+using btFemSurfaceCache = std::unordered_map<unsigned long, std::unique_ptr<btFemBodyContactCache>>;
+
+void btFemGatherBodies(btFemStepContext& ctx, const std::vector<btFemBody*>& bodies, btFemSurfaceCache& surfaces);
+void btFemPredict(btFemStepContext& ctx);
+/// Fills ctx.m_pairs and m_rigids, marks the bodies in contact; returns true when the set of
+/// bodies in contact grew (a later round after solveContact moved a body near a new one).
+bool btFemFindBodyPairs(btFemStepContext& ctx);
+/// btFemSolveContact (btFemContactNewton.h), repeated while a solved body reaches a new one.
+void btFemSolveContactRounds(btFemStepContext& ctx);
+void btFemCommit(btFemStepContext& ctx);
+void btFemApplyConstraints(btFemStepContext& ctx);
+
+#endif
