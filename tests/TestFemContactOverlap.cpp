@@ -121,10 +121,9 @@ TEST(FemContactOverlap, IdenticalBallsStayFinite)
 	EXPECT_LE(r.m_worst, 0.1);
 }
 
-TEST(FemContactOverlap, IdenticalBoxesUnderGravityWithSelfContactStayFinite)
+TEST(FemContactOverlap, IdenticalBoxesUnderGravityStayFinite)
 {
 	FemTestWorld w(btVector3(0, 0, -9.81f));
-	w.m_world.getContactSettings().m_selfContact = true;
 	auto a = makeBox(btVector3(0.1f, 0.1f, 0.1f), {{3, 3, 3}}, soft(), btVector3(0, 0, 0), "a");
 	auto b = makeBox(btVector3(0.1f, 0.1f, 0.1f), {{3, 3, 3}}, soft(), btVector3(0, 0, 0), "b");
 	w.m_world.addFemBody(a.get());
@@ -137,7 +136,6 @@ TEST(FemContactOverlap, ThreeBodiesPiledIntoEachOtherStayFinite)
 {
 	// Each body overlaps both others; the small stiff ball is thrown through the pile.
 	FemTestWorld w;
-	w.m_world.getContactSettings().m_selfContact = true;
 	auto a = makeBall(0.1f, 3, soft(), btVector3(0, 0, 0), "a");
 	auto b = makeBox(btVector3(0.08f, 0.08f, 0.08f), {{2, 2, 2}}, stiff(), btVector3(0.05f, 0, 0), "b");
 	auto c = makeBall(0.06f, 2, stiff(), btVector3(0.02f, 0.03f, 0.02f), "c");

@@ -16,10 +16,9 @@ struct SoftOnStiff
 };
 
 /// A soft cube (E = 20 kPa) dropped from 2 cm onto a slab 5000 times stiffer, fixed along its base.
-SoftOnStiff dropSoftCubeOnStiffSlab(bool stiffnessWeighted)
+SoftOnStiff dropSoftCubeOnStiffSlab()
 {
 	FemTestWorld w(btVector3(0, -9.81f, 0));
-	w.m_world.getContactSettings().m_stiffnessWeighted = stiffnessWeighted;
 	auto slab = makeBox(btVector3(0.3f, 0.1f, 0.3f), {{4, 2, 4}}, btFemMaterial(1e8f, 0.3f, 1000, 1.0f), btVector3(0, -0.1f, 0), "slab");
 	EXPECT_GT(fixPlane(*slab, 1, -0.2f), 0);
 	w.m_world.addFemBody(slab.get());
@@ -37,21 +36,20 @@ SoftOnStiff dropSoftCubeOnStiffSlab(bool stiffnessWeighted)
 }
 }  // namespace
 
-// A stiff obstacle must not take a share of the contact correction in proportion to its node
-// masses: that would strain it by the soft body's penetration depth, storing (and later
-// releasing) elastic energy that no force ever did work for.
+// In the coupled solve the stiff slab deforms only as much as the soft cube's weight and impact
+// load it: it must not store energy that no force did work for.
 TEST(FemContactStiffness, StiffSlabUnderSoftCubeStoresOnlyItsStaticLoadEnergy)
 {
-	const SoftOnStiff weighted = dropSoftCubeOnStiffSlab(true);
-	const SoftOnStiff massOnly = dropSoftCubeOnStiffSlab(false);
+	const SoftOnStiff weighted = dropSoftCubeOnStiffSlab();
 	// Theory: the cube's weight W on its footprint A compresses the slab (thickness t) by
 	// W t / (E A), storing W^2 t / (2 E A); the dynamic peak of a 2 cm drop is at most a few times it.
 	const double W = 1000 * 0.2 * 0.2 * 0.2 * 9.81, A = 0.2 * 0.2, t = 0.2, E = 1e8;
 	const double staticEnergy = W * W * t / (2 * E * A);
-	std::printf("stiff slab under soft cube: peak slab energy %.3g J weighted, %.3g J mass-only (static load %.3g J); penetration %.3g m; late KE %.3g J (mass-only %.3g J)\n",
-				weighted.m_peakSlabEnergy, massOnly.m_peakSlabEnergy, staticEnergy, weighted.m_worstPenetration, weighted.m_lateKinetic, massOnly.m_lateKinetic);
+	std::printf("stiff slab under soft cube: peak slab energy %.3g J (static load %.3g J); penetration %.3g m; late KE %.3g J\n",
+				weighted.m_peakSlabEnergy, staticEnergy, weighted.m_worstPenetration, weighted.m_lateKinetic);
 	EXPECT_LT(weighted.m_peakSlabEnergy, 100 * staticEnergy);
-	EXPECT_LT(weighted.m_worstPenetration, 2e-4);
+	EXPECT_EQ(weighted.m_worstPenetration, 0.0);  // barrier contact: nothing penetrates
+	EXPECT_LT(weighted.m_lateKinetic, 1e-4 * 8 * 9.81 * 0.2);  // at rest: KE < 1e-4 m g size
 }
 
 // Forces of round-off size (a body at rest) must not make CG run to its cap.
@@ -84,10 +82,9 @@ namespace
 /// A 2 kPa ball (radius 0.1 m) driven at 10 m/s^2 into the rim of a plate 5e4 times stiffer
 /// (the soft-robot scene's setting, Fig. 2); returns the largest node speed relative to the
 /// ball's centre of mass over 1 s.
-double softBallIntoRimPeakNodeSpeed(double warmStartReach)
+double softBallIntoRimPeakNodeSpeed()
 {
 	FemTestWorld w(btVector3(0, 10, 0));  // the push: a uniform acceleration of every node
-	w.m_world.getContactSettings().m_warmStartReach = warmStartReach;
 	auto plate = makeBox(btVector3(0.27f, 0.02f, 0.15f), {{14, 2, 6}}, btFemMaterial(1e8f, 0.3f, 1000, 2.0f), btVector3(-0.36f, 0.3f, 0), "plate");
 	plate->fixNodesInAabb(btVector3(-0.64f, 0.2f, -0.2f), btVector3(-0.62f, 0.4f, 0.2f));
 	w.m_world.addFemBody(plate.get());
@@ -104,16 +101,13 @@ double softBallIntoRimPeakNodeSpeed(double warmStartReach)
 }
 }  // namespace
 
-// A contact reaction fed back into the next implicit solve is capped by how far it would move
-// its contact point: the rigid-mode stage stops the whole soft ball at the rim with one edge,
-// and that impulse as a force on two nodes of a 2 kPa body flung them at 16 m/s and more.
+// A soft ball pushed onto a stiff plate's rim: contact forces come from the coupled solve, so
+// no node is flung (the post-solve contact of earlier versions flung two nodes at 16-21 m/s).
 TEST(FemContactStiffness, SoftBallMeetingARimDoesNotFlingItsNodes)
 {
-	const double capped = softBallIntoRimPeakNodeSpeed(btFemContactSettings().m_warmStartReach);
-	const double uncapped = softBallIntoRimPeakNodeSpeed(1e30);
-	std::printf("soft ball into a rim: peak node speed relative to the centre of mass %.2f m/s capped, %.2f m/s uncapped\n", capped, uncapped);
+	const double peak = softBallIntoRimPeakNodeSpeed();
+	std::printf("soft ball into a rim: peak node speed relative to the centre of mass %.2f m/s\n", peak);
 	// The ball meets the rim at about 1.1 m/s (6 cm at 10 m/s^2); its nodes may swing around the
-	// rim at a few times that, not at the 21 m/s of the uncapped reaction.
-	EXPECT_LT(capped, 3 * 1.1);
-	EXPECT_GT(uncapped, 3 * 1.1);  // the setting still shows what the cap is for
+	// rim at a few times that.
+	EXPECT_LT(peak, 3 * 1.1);
 }

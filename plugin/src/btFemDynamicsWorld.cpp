@@ -231,13 +231,15 @@ void btFemDynamicsWorld::checkPredictions(btFemStepContext& ctx)
 	std::vector<btFemStepBody> kept;
 	for (btFemStepBody& b : ctx.m_bodies)
 	{
-		if (b.m_deltaV.allFinite())
+		// Finite and within Bullet's float range (BT_LARGE_FLOAT), as the state checks require.
+		const double limit = double(BT_LARGE_FLOAT);
+		if (b.m_deltaV.allFinite() && b.m_x.allFinite() && b.m_x.cwiseAbs().maxCoeff() <= limit)
 		{
 			kept.push_back(std::move(b));
 			continue;
 		}
 		int node = 0;
-		while (node + 1 < b.m_body->getNumNodes() && b.m_deltaV.segment<3>(3 * node).allFinite()) ++node;
+		while (node + 1 < b.m_body->getNumNodes() && b.m_deltaV.segment<3>(3 * node).allFinite() && b.m_x.segment<3>(3 * node).cwiseAbs().maxCoeff() <= limit) ++node;
 		handleFault(b.m_body, node, "state after the FEM solve");
 	}
 	ctx.m_bodies = std::move(kept);

@@ -2,6 +2,7 @@
 # checks the invariants after every step; a failure prints its seed and a command reproducing it.
 add_executable(femstress femstress.cpp StressScenario.cpp StressMonitor.cpp)
 target_link_libraries(femstress PRIVATE BulletFEM::BulletFEM)
+target_include_directories(femstress PRIVATE ${PROJECT_SOURCE_DIR}/plugin/src)
 target_compile_definitions(femstress PRIVATE BULLETFEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # CI: a fixed seed and a bounded count (fewer under the sanitizers, which run ~5x slower).

@@ -122,7 +122,8 @@ void rigidPair(btFemStepContext& ctx, int pairIndex, const std::vector<Eigen::Ve
 			// it from going deeper and pushes it out, instead of being undefined.
 			btFemRigidDistance start;
 			const Eigen::Vector3d x0 = A.m_x0.segment<3>(3 * node) + ctx.m_h * A.m_v0.segment<3>(3 * node) * ((*A.m_fixed)[size_t(node)] ? 1.0 : 0.0);
-			if (btFemRigidSignedDistance(shape, frame, x0, start) && start.m_distance < 0.1 * dhat) p.m_offset = start.m_distance - 0.1 * dhat;
+			// It may not go deeper than it started (by 1 % of dhat at most); touching (d = 0) counts as inside.
+			if (btFemRigidSignedDistance(shape, frame, x0, start) && start.m_distance <= 0) p.m_offset = start.m_distance - 0.01 * dhat;
 			out.push_back(p);
 		}
 		const Eigen::Vector3d nlo = sweptMin(A, disp, node) - Eigen::Vector3d::Constant(dhat);

@@ -8,8 +8,6 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <chrono>
-#include <cstdlib>
-#include <cstdio>
 #include <cmath>
 #include <limits>
 
@@ -39,16 +37,7 @@ double f0(double s, double eps) { return s >= eps ? s - eps / 3 : s * s / eps - 
 class Newton
 {
 public:
-	explicit Newton(btFemStepContext& ctx) : m_ctx(ctx), m_s(tuned(*ctx.m_settings)), m_h(ctx.m_h) {}
-	static btFemContactSettings tuned(btFemContactSettings s)
-	{
-		if (const char* e = std::getenv("TUNE_NT")) s.m_newtonTolerance = std::atof(e);
-		if (const char* e = std::getenv("TUNE_CG")) s.m_cgTolerance = std::atof(e);
-		if (const char* e = std::getenv("TUNE_K")) s.m_barrierStiffness = std::atof(e);
-		if (const char* e = std::getenv("TUNE_KEEP")) s.m_ccdKeep = std::atof(e);
-		if (std::getenv("TUNE_NOFRIC")) s.m_friction = false;
-		return s;
-	}
+	explicit Newton(btFemStepContext& ctx) : m_ctx(ctx), m_s(*ctx.m_settings), m_h(ctx.m_h) {}
 	void solve();
 
 private:
@@ -69,12 +58,13 @@ private:
 	void finish();
 
 	btFemStepContext& m_ctx;
-	const btFemContactSettings m_s;
+	const btFemContactSettings& m_s;
 	const double m_h;
 	std::vector<size_t> m_group;                 ///< stage bodies in the solve
 	std::vector<btFemContactPrimitive> m_prims;  ///< candidates covering the current iterate
 	std::vector<btFemContactPrimitive> m_startPrims; ///< candidates of the chosen first guess
 	double m_alpha0 = 0;                         ///< how far towards it CCD allowed
+	bool m_freeReached = false;                  ///< the first guess is every body's own solution, reached in full
 	std::vector<int> m_active;                   ///< of which within dhat
 	std::vector<LaggedFriction> m_friction;      ///< this iteration's friction
 	std::vector<std::vector<Eigen::Matrix3d>> m_precond; ///< inverse 3x3 diagonal blocks per body (block Jacobi bodies)
@@ -503,7 +493,18 @@ void Newton::solve()
 			for (size_t b : m_group) best[b] = startDv[b] + alpha * m_dir[b];
 			m_alpha0 = alpha;
 			m_startPrims = m_prims;
+			m_freeReached = guess == 0 && alpha == 1;
 		}
+	}
+	// Friction is lagged over the substep (IPC): normal forces and tangent planes of the contacts
+	// at the substep's start, i.e. of the last substep's solution. Freezing them at a first
+	// guess clipped by CCD instead took the barrier's force at a near miss, many times the real
+	// load, and friction then held bodies that a push should slide.
+	m_friction.clear();
+	{
+		std::vector<int> startActive;
+		evaluate(m_startPrims, startActive);
+		freezeFriction(m_startPrims, startActive);
 	}
 	for (size_t b : m_group)
 	{
@@ -512,29 +513,19 @@ void Newton::solve()
 	}
 	m_prims.swap(m_startPrims);
 	stats.m_numCandidates = int(m_prims.size());
-	const double alpha0 = m_alpha0;
 
 	resize(m_grad);
 	resize(m_quad);
 	stats.m_converged = false;
-	bool frictionFrozen = false;
-	m_friction.clear();
 	for (int iteration = 0; iteration < m_s.m_maxNewtonIterations; ++iteration)
 	{
 		evaluate(m_prims, m_active);
-		if (iteration == 0 && alpha0 == 1 && m_active.empty())
+		if (iteration == 0 && m_freeReached && m_active.empty())
 		{
 			// Every body reached its own solution and no pair is within dhat there: the bodies'
 			// own solves are already the minimiser, nothing to couple.
 			stats.m_converged = true;
 			break;
-		}
-		// Friction is lagged over the substep: normal forces and tangent planes from the first
-		// iterate with contacts (updating them every iteration turns Newton into a slow fixed point).
-		if (!frictionFrozen && !m_active.empty())
-		{
-			freezeFriction(m_prims, m_active);
-			frictionFrozen = true;
 		}
 		gradient(m_grad, m_quad);
 		buildPreconditioner();
@@ -558,8 +549,6 @@ void Newton::solve()
 			if (change <= 1e-4 * alpha * slope || !(slope < 0)) break;
 			++stats.m_lineSearchCuts;
 		}
-		if (std::getenv("TRACE_NEWTON"))
-			std::fprintf(stderr, "  it %d active %zu step %.3g tol %.3g alpha %.3g slope %.3g\n", iteration, m_active.size(), stepSize, tolerance, alpha, slope);
 		for (size_t b : m_group)
 		{
 			m_ctx.m_bodies[b].m_deltaV += alpha * m_dir[b];

@@ -1,0 +1,163 @@
+// Contact inside the implicit step (issue 12): bodies resting under gravity settle and stay, a
+// stack stays stacked, nothing penetrates, and no body gains elastic energy once contact ends.
+// Each run is 30 s of simulated time at h = 1/60 s; "after settling" is the last 10 s.
+#include "FemContactTestUtil.h"
+
+#include <BulletCollision/CollisionShapes/btBoxShape.h>
+#include <BulletCollision/CollisionShapes/btStaticPlaneShape.h>
+#include <algorithm>
+#include <cstdio>
+
+namespace
+{
+const btScalar kH = btScalar(1.0 / 60);
+const double kG = 9.81;
+
+struct RestRun
+{
+	double m_maxSpeed = 0;       ///< largest node speed after settling (m/s)
+	double m_maxKinetic = 0;     ///< largest kinetic energy after settling (J)
+	double m_maxPenetration = 0; ///< deepest node, whole run (m)
+};
+
+/// Steps 30 s; speed and kinetic energy over the bodies in `watch` during the last 10 s.
+RestRun rest(FemTestWorld& w, const std::vector<btFemBody*>& watch)
+{
+	RestRun r;
+	for (int step = 0; step < 1800; ++step)
+	{
+		w.step(1, kH);
+		r.m_maxPenetration = std::max(r.m_maxPenetration, penetration(w.m_world));
+		if (step < 1200) continue;
+		for (btFemBody* b : watch)
+		{
+			r.m_maxKinetic = std::max(r.m_maxKinetic, double(b->getKineticEnergy()));
+			for (int i = 0; i < b->getNumNodes(); ++i) r.m_maxSpeed = std::max(r.m_maxSpeed, double(b->getNodeVelocity(i).length()));
+		}
+	}
+	return r;
+}
+
+void expectAtRest(const RestRun& r, double mass, double size, const char* what)
+{
+	std::printf("%s: after settling max node speed %.3g m/s, max KE %.3g J (bound %.3g J); max penetration %.3g m (bound %.3g m)\n", what,
+				r.m_maxSpeed, r.m_maxKinetic, 1e-4 * mass * kG * size, r.m_maxPenetration, 1e-3 * size);
+	EXPECT_LT(r.m_maxSpeed, 0.01) << what;
+	EXPECT_LT(r.m_maxKinetic, 1e-4 * mass * kG * size) << what;
+	EXPECT_LE(r.m_maxPenetration, 1e-3 * size) << what;
+}
+
+struct StaticShape
+{
+	std::unique_ptr<btCollisionShape> m_shape;
+	btRigidBody m_body;
+	StaticShape(btCollisionShape* shape, const btVector3& position)
+		: m_shape(shape), m_body(btRigidBody::btRigidBodyConstructionInfo(0, nullptr, shape))
+	{
+		m_body.setWorldTransform(btTransform(btQuaternion::getIdentity(), position));
+	}
+};
+
+btFemMaterial undamped(double E) { return btFemMaterial(btScalar(E), 0.3f, 1000, 0.0f, 0.0f); }
+
+void ballOnStatic(double radius, bool box)
+{
+	FemTestWorld w(btVector3(0, 0, btScalar(-kG)));
+	StaticShape ground(box ? static_cast<btCollisionShape*>(new btBoxShape(btVector3(btScalar(3 * radius), btScalar(3 * radius), btScalar(0.5 * radius))))
+						   : new btStaticPlaneShape(btVector3(0, 0, 1), 0),
+					   box ? btVector3(0, 0, btScalar(-0.5 * radius)) : btVector3(0, 0, 0));
+	RigidInWorld keep(w.m_world, &ground.m_body);
+	auto ball = makeBall(btScalar(radius), 3, undamped(1e6), btVector3(0, 0, btScalar(1.02 * radius)), "ball");
+	w.m_world.addFemBody(ball.get());
+	const RestRun r = rest(w, {ball.get()});
+	char what[96];
+	std::snprintf(what, sizeof(what), "ball r = %g m (E = 1e6 Pa, undamped) on a static %s", radius, box ? "box" : "plane");
+	expectAtRest(r, ball->getTotalMass(), 2 * radius, what);
+}
+}  // namespace
+
+TEST(FemContactInSolve, SmallBallRestsOnAStaticPlane) { ballOnStatic(0.1, false); }
+TEST(FemContactInSolve, SmallBallRestsOnAStaticBox) { ballOnStatic(0.1, true); }
+TEST(FemContactInSolve, LargeBallRestsOnAStaticPlane) { ballOnStatic(1.0, false); }
+TEST(FemContactInSolve, LargeBallRestsOnAStaticBox) { ballOnStatic(1.0, true); }
+
+TEST(FemContactInSolve, VerySoftCubeRestsOnABox)
+{
+	FemTestWorld w(btVector3(0, 0, btScalar(-kG)));
+	StaticShape ground(new btBoxShape(btVector3(1, 1, 0.1f)), btVector3(0, 0, -0.1f));
+	RigidInWorld keep(w.m_world, &ground.m_body);
+	auto cube = makeBox(btVector3(0.1f, 0.1f, 0.1f), {{3, 3, 3}}, btFemMaterial(2e4f, 0.3f, 1000, 1.0f), btVector3(0, 0, 0.102f), "cube");
+	w.m_world.addFemBody(cube.get());
+	expectAtRest(rest(w, {cube.get()}), cube->getTotalMass(), 0.2, "cube 0.2 m, E = 2e4 Pa, on a static box");
+}
+
+TEST(FemContactInSolve, SoftBallRestsOnASoftSlabFixedAtItsBase)
+{
+	FemTestWorld w(btVector3(0, 0, btScalar(-kG)));
+	auto slab = makeBox(btVector3(0.3f, 0.3f, 0.05f), {{6, 6, 2}}, btFemMaterial(1e5f, 0.3f, 1000, 1.0f), btVector3(0, 0, -0.05f), "slab");
+	ASSERT_GT(fixPlane(*slab, 2, -0.1f), 0);
+	w.m_world.addFemBody(slab.get());
+	auto ball = makeBall(0.1f, 3, btFemMaterial(1e5f, 0.3f, 1000, 1.0f), btVector3(0.013f, 0.007f, 0.102f), "ball");
+	w.m_world.addFemBody(ball.get());
+	const RestRun r = rest(w, {ball.get(), slab.get()});
+	expectAtRest(r, ball->getTotalMass(), 0.2, "soft ball (1e5 Pa) on a soft slab (1e5 Pa) fixed at its base");
+	// It rests on the slab, not in it: its lowest node is within a few cm of the slab's sag.
+	EXPECT_GT(ball->getCenterOfMass().z(), 0.05f);
+}
+
+TEST(FemContactInSolve, StackOfThreeSoftCubesStaysStacked)
+{
+	FemTestWorld w(btVector3(0, 0, btScalar(-kG)));
+	StaticShape ground(new btStaticPlaneShape(btVector3(0, 0, 1), 0), btVector3(0, 0, 0));
+	RigidInWorld keep(w.m_world, &ground.m_body);
+	std::vector<std::unique_ptr<btFemBody>> cubes;
+	std::vector<btFemBody*> watch;
+	for (int i = 0; i < 3; ++i)
+	{
+		const char* names[] = {"bottom", "middle", "top"};
+		cubes.push_back(makeBox(btVector3(0.1f, 0.1f, 0.1f), {{3, 3, 3}}, btFemMaterial(1e5f, 0.3f, 1000, 1.0f), btVector3(0, 0, btScalar(0.102 + 0.204 * i)), names[i]));
+		w.m_world.addFemBody(cubes.back().get());
+		watch.push_back(cubes.back().get());
+	}
+	const RestRun r = rest(w, watch);
+	expectAtRest(r, 3 * cubes[0]->getTotalMass(), 0.6, "stack of three 0.2 m cubes (1e5 Pa) on a plane");
+	for (int i = 0; i < 3; ++i)
+	{
+		const btVector3 c = cubes[size_t(i)]->getCenterOfMass();
+		std::printf("  cube %d centre (%.4f, %.4f, %.4f)\n", i, double(c.x()), double(c.y()), double(c.z()));
+		EXPECT_LT(std::abs(c.x()), 0.02f);  // stays stacked: no cube slid off or toppled
+		EXPECT_LT(std::abs(c.y()), 0.02f);
+		EXPECT_NEAR(c.z(), 0.1f + 0.2f * i, 0.03f);
+	}
+}
+
+// Contact forces are conservative barrier forces and backward Euler dissipates: once two bodies
+// separate, neither gains elastic energy in a substep (no contact, no external work).
+TEST(FemContactInSolve, NoElasticEnergyGainedAfterContactEnds)
+{
+	FemTestWorld w;
+	auto a = makeBall(0.1f, 3, btFemMaterial(2e4f, 0.3f, 1000, 0.0f), btVector3(-0.15f, 0, 0), "a");
+	auto b = makeBall(0.1f, 3, btFemMaterial(1e6f, 0.3f, 1000, 0.0f), btVector3(0.15f, 0.02f, 0), "b");
+	a->setLinearVelocity(btVector3(2, 0, 0));
+	b->setLinearVelocity(btVector3(-2, 0, 0));
+	w.m_world.addFemBody(a.get());
+	w.m_world.addFemBody(b.get());
+	int freeSteps = 0;
+	bool touched = false;
+	for (int step = 0; step < 120; ++step)
+	{
+		const double before = double(a->getElasticEnergy() + b->getElasticEnergy());
+		w.step(1, kH);
+		EXPECT_EQ(penetration(w.m_world), 0.0) << "step " << step;
+		const bool contact = w.m_world.getContactStats().m_numContacts > 0;
+		touched = touched || contact;
+		if (touched && !contact)
+		{
+			++freeSteps;
+			const double after = double(a->getElasticEnergy() + b->getElasticEnergy());
+			EXPECT_LE(after, before * (1 + 1e-6) + 1e-12) << "elastic energy grew without contact at step " << step;
+		}
+	}
+	EXPECT_TRUE(touched);
+	EXPECT_GT(freeSteps, 10);
+}
