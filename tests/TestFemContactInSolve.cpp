@@ -132,7 +132,9 @@ TEST(FemContactInSolve, StackOfThreeSoftCubesStaysStacked)
 }
 
 // Contact forces are conservative barrier forces and backward Euler dissipates: once two bodies
-// separate, neither gains elastic energy in a substep (no contact, no external work).
+// separate, their mechanical energy (elastic + kinetic) never grows in a substep (no contact, no
+// external work). Elastic energy alone may rise while a free body rings, at the kinetic
+// energy's expense; the post-solve contact of earlier versions added 0.002 -> 4.5 J in one step.
 TEST(FemContactInSolve, NoElasticEnergyGainedAfterContactEnds)
 {
 	FemTestWorld w;
@@ -146,7 +148,7 @@ TEST(FemContactInSolve, NoElasticEnergyGainedAfterContactEnds)
 	bool touched = false;
 	for (int step = 0; step < 120; ++step)
 	{
-		const double before = double(a->getElasticEnergy() + b->getElasticEnergy());
+		const double before = double(a->getElasticEnergy() + b->getElasticEnergy() + a->getKineticEnergy() + b->getKineticEnergy());
 		w.step(1, kH);
 		EXPECT_EQ(penetration(w.m_world), 0.0) << "step " << step;
 		const bool contact = w.m_world.getContactStats().m_numContacts > 0;
@@ -154,8 +156,8 @@ TEST(FemContactInSolve, NoElasticEnergyGainedAfterContactEnds)
 		if (touched && !contact)
 		{
 			++freeSteps;
-			const double after = double(a->getElasticEnergy() + b->getElasticEnergy());
-			EXPECT_LE(after, before * (1 + 1e-6) + 1e-12) << "elastic energy grew without contact at step " << step;
+			const double after = double(a->getElasticEnergy() + b->getElasticEnergy() + a->getKineticEnergy() + b->getKineticEnergy());
+			EXPECT_LE(after, before * (1 + 1e-6) + 1e-12) << "mechanical energy grew without contact at step " << step;
 		}
 	}
 	EXPECT_TRUE(touched);

@@ -1,5 +1,6 @@
 #include "btFemSubstep.h"
 #include "btFemBodyAccess.h"
+#include "btFemContactCandidates.h"
 #include "btFemContactNewton.h"
 #include "btFemConvert.h"
 
@@ -203,9 +204,37 @@ void btFemCommit(btFemStepContext& ctx)
 
 void btFemApplyConstraints(btFemStepContext& ctx)
 {
-	for (btFemStepBody& b : ctx.m_bodies)
+	std::vector<Eigen::VectorXd> x(ctx.m_bodies.size()), v(ctx.m_bodies.size()), disp(ctx.m_bodies.size());
+	bool moved = false;
+	for (size_t i = 0; i < ctx.m_bodies.size(); ++i)
 	{
+		btFemStepBody& b = ctx.m_bodies[i];
 		const bool held = b.m_body->isVolumeConstraintEnabled() && b.m_contactNodes.size() == size_t(b.m_body->getNumNodes());
+		x[i] = b.m_body->getPositions();
+		v[i] = b.m_body->getVelocities();
 		btFemBodyAccess::projectVolume(*b.m_body, held ? &b.m_contactNodes : nullptr);
+		if (b.m_inContact && b.m_body->isVolumeConstraintEnabled())
+		{
+			disp[i] = b.m_body->getPositions() - x[i];
+			moved = moved || disp[i].squaredNorm() > 0;
+		}
+	}
+	if (!moved || ctx.m_pairs.empty()) return;
+	// The projection moves nodes near contacts too (only the contact nodes are held): bound it by
+	// the same CCD as the solve's line search, so it never pushes a vertex through a face.
+	for (size_t i = 0; i < ctx.m_bodies.size(); ++i) ctx.m_bodies[i].m_x = x[i];
+	std::vector<btFemContactPrimitive> prims;
+	btFemFindCandidates(ctx, disp, prims);
+	btFemIterateView from{&ctx.m_bodies, &disp, 0.0};
+	double alpha = 1;
+	for (const btFemContactPrimitive& p : prims) alpha = std::min(alpha, btFemPrimitiveStepBound(ctx, from, p, ctx.m_settings->m_ccdKeep));
+	if (alpha >= 1) return;
+	for (size_t i = 0; i < ctx.m_bodies.size(); ++i)
+	{
+		if (!disp[i].size()) continue;
+		btFemBody& body = *ctx.m_bodies[i].m_body;
+		btFemBodyAccess::positions(body) = x[i] + alpha * disp[i];
+		btFemBodyAccess::velocities(body) = v[i] + alpha * (body.getVelocities() - v[i]);
+		btFemBodyAccess::updateAabb(body);
 	}
 }
