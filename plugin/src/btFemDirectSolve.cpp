@@ -54,39 +54,16 @@ bool buildStructure(const btFemBlockMatrix& A, const std::vector<unsigned char>&
 bool btFemSolveDirect(const btFemBlockMatrix& A, const Eigen::VectorXd& b, Eigen::VectorXd& dv, const std::vector<unsigned char>& fixed,
 					  double referenceNorm, btFemDirectSolveWorkspace& work, double& relativeResidual)
 {
-	if (work.m_pattern != &A.pattern() || work.m_fixed != fixed)
-	{
-		work.m_pattern = nullptr;
-		if (!buildStructure(A, fixed, work)) return false;
-	}
-	double* values = work.m_matrix.valuePtr();
-	std::fill(values, values + work.m_matrix.nonZeros(), 0.0);
-	size_t slot = 0;
-	forEachLowerEntry(A, work.m_freeIndex, [&](int, int, int k, int r, int c) { values[work.m_valueSlot[slot++]] = A.block(k)(r, c); });
-	const Eigen::Index n = work.m_matrix.rows();
-	work.m_rhs.resize(n);
-	for (int i = 0; i < A.numRows(); ++i)
-		if (work.m_freeIndex[size_t(i)] >= 0) work.m_rhs.segment<3>(3 * work.m_freeIndex[size_t(i)]) = b.segment<3>(3 * i);
-
-	work.m_ldlt.factorize(work.m_matrix);
-	if (work.m_ldlt.info() != Eigen::Success) return false;
 	// The backward Euler matrix is positive definite: a non-positive pivot means it is not
 	// (inverted elements with a negative stiffness), and the factorisation is no solution then.
-	if ((work.m_ldlt.vectorD().array() <= 0).any()) return false;
-	work.m_solution = work.m_ldlt.solve(work.m_rhs);
-	if (work.m_ldlt.info() != Eigen::Success || !work.m_solution.allFinite()) return false;
-
+	if (!btFemFactorizeDirect(A, fixed, work)) return false;
+	Eigen::VectorXd x(dv.size());
+	btFemApplyDirect(work, b, x);
+	if (!work.m_solution.allFinite()) return false;
 	// Residual with the full symmetric matrix (the stored lower half, mirrored).
 	const Eigen::VectorXd r = work.m_matrix.selfadjointView<Eigen::Lower>() * work.m_solution - work.m_rhs;
 	relativeResidual = r.norm() / std::max(work.m_rhs.norm(), referenceNorm > 0 ? referenceNorm : 1e-300);
-	for (int i = 0; i < A.numRows(); ++i)
-	{
-		const int fi = work.m_freeIndex[size_t(i)];
-		if (fi >= 0)
-			dv.segment<3>(3 * i) = work.m_solution.segment<3>(3 * fi);
-		else
-			dv.segment<3>(3 * i).setZero();
-	}
+	dv = x;
 	return true;
 }
 
