@@ -19,7 +19,7 @@ struct btFemContactSettings
 	double m_distanceRatio = 0.01;        ///< automatic dhat / mean boundary edge length
 	/// Barrier stiffness kappa = this x (effective step mass of the pair) / h^2: at d = dhat / 2 the
 	/// barrier is about as stiff as the inertia and elasticity it acts against.
-	double m_barrierStiffness = 1.0;
+	double m_barrierStiffness = 10.0;
 
 	int m_maxNewtonIterations = 30;       ///< Newton iterations of the coupled solve per substep
 	/// Newton stops when h |delta dv|_inf <= this x dhat (the next step would move no node by more

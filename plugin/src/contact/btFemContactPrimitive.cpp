@@ -85,33 +85,37 @@ bool btFemEvaluatePrimitive(const btFemStepContext& ctx, const btFemIterateView&
 	return true;
 }
 
+namespace
+{
+/// Earliest alpha in [0, 1] at which the moving point lies in the moving triangle's plane inside
+/// the triangle (widened by a small barycentric tolerance), or 2 when it never does: the roots of
+/// the coplanarity cubic (p - a) . ((b - a) x (c - a)) = 0.
+double pointTriangleCrossing(const Eigen::Vector3d& p, const Eigen::Vector3d& dp, const std::array<Eigen::Vector3d, 3>& t,
+							 const std::array<Eigen::Vector3d, 4>& m)
+{
+	double coeff[4], roots[3];
+	btFemTripleProductCubic(p - t[0], dp - m[1], t[1] - t[0], m[2] - m[1], t[2] - t[0], m[3] - m[1], coeff);
+	const int n = btFemCubicRootsInUnit(coeff[0], coeff[1], coeff[2], coeff[3], roots);
+	const double tolerance = 1e-4;
+	for (int i = 0; i < n; ++i)
+	{
+		const double r = roots[i];
+		std::array<double, 3> w;
+		if (!btFemPlaneBarycentrics(p + r * dp, t[0] + r * m[1], t[1] + r * m[2], t[2] + r * m[3], w)) return r;  // degenerate: assume a hit
+		if (w[0] >= -tolerance && w[1] >= -tolerance && w[2] >= -tolerance) return r;
+	}
+	return 2;
+}
+}  // namespace
+
 double btFemPrimitiveStepBound(const btFemStepContext& ctx, const btFemIterateView& from, const btFemContactPrimitive& p, double keep)
 {
-	// Additive CCD (Li, Kaufman, Jiang 2021): the distance is 1-Lipschitz in each point's motion,
-	// so along the step it falls at most by alpha * L, L the sum of the largest motions of the two
-	// sides (after removing their mean, which does not change a point-triangle distance).
-	// Advancing by 0.9 of (d - target) / L never goes below the target; repeating it approaches
-	// the first time the distance reaches keep * d0.
 	const std::vector<Eigen::VectorXd>& disp = *from.m_displacement;
 	auto motion = [&](int body, int node) -> Eigen::Vector3d {
 		const Eigen::VectorXd& d = disp[size_t(body)];
 		return d.size() ? Eigen::Vector3d(d.segment<3>(3 * node)) : Eigen::Vector3d::Zero();
 	};
 	btFemIterateView at = from;
-	double lipschitz = 0;
-	std::array<Eigen::Vector3d, 4> m;
-	if (p.m_kind == btFemPrimitiveKind::VertexShape)
-		lipschitz = motion(p.m_bodyA, p.m_nodeA).norm();
-	else
-	{
-		m[0] = hasVertex(p.m_kind) ? motion(p.m_bodyA, p.m_nodeA) : Eigen::Vector3d::Zero();
-		for (int j = 0; j < 3; ++j) m[size_t(j + 1)] = hasFace(p.m_kind) ? motion(p.m_bodyB, p.m_face[size_t(j)]) : Eigen::Vector3d::Zero();
-		const Eigen::Vector3d mean = 0.25 * (m[0] + m[1] + m[2] + m[3]);
-		double face = 0;
-		for (int j = 1; j < 4; ++j) face = std::max(face, (m[size_t(j)] - mean).norm());
-		lipschitz = (m[0] - mean).norm() + face;
-	}
-	if (!(lipschitz > 0)) return 1.0;
 	auto distanceAt = [&](double alpha) {
 		at.m_alpha = from.m_alpha + alpha;
 		if (p.m_kind == btFemPrimitiveKind::VertexShape)
@@ -125,19 +129,71 @@ double btFemPrimitiveStepBound(const btFemStepContext& ctx, const btFemIterateVi
 		pointTriangle(p, at, point, tri);
 		return pointTriangleDistance(point, tri, w, closest);
 	};
+	double lipschitz = 0;
+	std::array<Eigen::Vector3d, 4> m;
+	if (p.m_kind == btFemPrimitiveKind::VertexShape)
+	{
+		const Eigen::Vector3d dp = motion(p.m_bodyA, p.m_nodeA);
+		const btCollisionShape* shape = ctx.m_rigids[size_t(p.m_rigid)].m_object->getCollisionShape();
+		if (!shape->isCompound())
+		{
+			// The signed distance to a convex set is a convex function: along the motion it stays
+			// above its tangent line d0 + alpha (n . dp). Exact for a plane, and no slower for a
+			// node sliding along a face than for one at rest.
+			btFemRigidDistance rd;
+			const double d0 = shapeDistance(ctx, p, at.node(p.m_bodyA, p.m_nodeA), rd);
+			if (!(d0 > 0)) return 0.0;
+			const double slope = rd.m_normal.dot(dp);
+			return slope >= 0 ? 1.0 : std::min(1.0, (1 - keep) * d0 / -slope);
+		}
+		lipschitz = dp.norm();
+	}
+	else
+	{
+		m[0] = hasVertex(p.m_kind) ? motion(p.m_bodyA, p.m_nodeA) : Eigen::Vector3d::Zero();
+		for (int j = 0; j < 3; ++j) m[size_t(j + 1)] = hasFace(p.m_kind) ? motion(p.m_bodyB, p.m_face[size_t(j)]) : Eigen::Vector3d::Zero();
+		const Eigen::Vector3d mean = 0.25 * (m[0] + m[1] + m[2] + m[3]);
+		double face = 0;
+		for (int j = 1; j < 4; ++j) face = std::max(face, (m[size_t(j)] - mean).norm());
+		lipschitz = (m[0] - mean).norm() + face;
+	}
+	if (!(lipschitz > 0)) return 1.0;
+	// Additive CCD (Li, Kaufman, Jiang 2021): the distance is 1-Lipschitz in each point's motion,
+	// so along the step it falls at most by alpha L, L the sum of the largest motions of the two
+	// sides (after removing their mean, which does not change a point-triangle distance).
+	// Advancing by 0.9 of (d - target) / L never goes below the target; repeating it approaches
+	// the first time the distance reaches keep * d0.
 	const double d0 = distanceAt(0);
 	if (!(d0 > 0)) return 0.0;
 	const double target = keep * d0;
 	double t = 0;
+	bool capped = true;
 	for (int iteration = 0; iteration < 200; ++iteration)
 	{
 		const double d = iteration == 0 ? d0 : distanceAt(t);
-		if (!(d > target)) return std::max(0.0, t);  // cannot happen with a true Lipschitz bound; round-off guard
-		if (iteration > 0 && d - target < 0.05 * (d0 - target)) return t;
+		if (!(d > target)) break;  // cannot happen with a true Lipschitz bound; round-off guard
+		if (iteration > 0 && d - target < 0.05 * (d0 - target)) break;
 		const double dt = 0.9 * (d - target) / lipschitz;
-		if (t + dt >= 1) return 1.0;
+		if (t + dt >= 1)
+		{
+			capped = false;
+			break;
+		}
 		t += dt;
 	}
+	if (!capped) return 1.0;
+	if (p.m_kind == btFemPrimitiveKind::VertexShape) return t;
+	// The Lipschitz bound is blind to direction: a vertex sliding along a face at a tiny distance
+	// would advance by that distance per step. The exact crossing time of the coplanarity cubic
+	// allows 0.8 of it (IPC's scaling), checked against the separation the step must keep.
+	Eigen::Vector3d point;
+	std::array<Eigen::Vector3d, 3> tri;
+	at.m_alpha = from.m_alpha;
+	pointTriangle(p, at, point, tri);
+	const double crossing = pointTriangleCrossing(point, m[0], tri, m);
+	double alpha = crossing > 1 ? 1.0 : 0.8 * crossing;
+	for (int halving = 0; halving < 40 && alpha > t; ++halving, alpha *= 0.5)
+		if (distanceAt(alpha) > target) return alpha;
 	return t;
 }
 

@@ -202,39 +202,80 @@ void btFemCommit(btFemStepContext& ctx)
 	for (btFemStepBody& b : ctx.m_bodies) btFemBodyAccess::commitStep(*b.m_body, ctx.m_h, b.m_deltaV);
 }
 
+namespace
+{
+/// Nodes a primitive moves (its FEM terms' nodes), flagged in `held` per stage body.
+void holdPrimitiveNodes(const btFemContactPrimitive& p, std::vector<std::vector<unsigned char>>& held)
+{
+	if (p.m_bodyA >= 0 && p.m_nodeA >= 0) held[size_t(p.m_bodyA)][size_t(p.m_nodeA)] = 1;
+	if (p.m_kind == btFemPrimitiveKind::VertexFace || p.m_kind == btFemPrimitiveKind::CornerFace)
+		for (int n : p.m_face) held[size_t(p.m_bodyB)][size_t(n)] = 1;
+}
+}  // namespace
+
 void btFemApplyConstraints(btFemStepContext& ctx)
 {
-	std::vector<Eigen::VectorXd> x(ctx.m_bodies.size()), v(ctx.m_bodies.size()), disp(ctx.m_bodies.size());
-	bool moved = false;
-	for (size_t i = 0; i < ctx.m_bodies.size(); ++i)
+	// The volume projection moves every free node of a region, so near a contact it can push a
+	// vertex through a face. It holds the nodes in contact; if CCD finds that it would still bring a
+	// pair closer than the solve's line search allows, the nodes of those pairs are held too and it
+	// projects again (an active set: the volume is restored by the nodes that are free to move).
+	const size_t numBodies = ctx.m_bodies.size();
+	std::vector<Eigen::VectorXd> x(numBodies), v(numBodies), disp(numBodies);
+	std::vector<std::vector<unsigned char>> held(numBodies);
+	for (size_t i = 0; i < numBodies; ++i)
 	{
 		btFemStepBody& b = ctx.m_bodies[i];
-		const bool held = b.m_body->isVolumeConstraintEnabled() && b.m_contactNodes.size() == size_t(b.m_body->getNumNodes());
 		x[i] = b.m_body->getPositions();
 		v[i] = b.m_body->getVelocities();
-		btFemBodyAccess::projectVolume(*b.m_body, held ? &b.m_contactNodes : nullptr);
-		if (b.m_inContact && b.m_body->isVolumeConstraintEnabled())
+		held[i] = b.m_contactNodes.size() == size_t(b.m_body->getNumNodes()) ? b.m_contactNodes : std::vector<unsigned char>(size_t(b.m_body->getNumNodes()), 0);
+	}
+	const int kMaxRounds = 6;
+	std::vector<btFemContactPrimitive> prims;
+	for (int round = 0;; ++round)
+	{
+		bool moved = false;
+		for (size_t i = 0; i < numBodies; ++i)
 		{
+			btFemStepBody& b = ctx.m_bodies[i];
+			disp[i].resize(0);
+			if (!b.m_body->isVolumeConstraintEnabled())
+			{
+				btFemBodyAccess::projectVolume(*b.m_body, nullptr);  // records the volume error
+				continue;
+			}
+			btFemBodyAccess::positions(*b.m_body) = x[i];
+			btFemBodyAccess::velocities(*b.m_body) = v[i];
+			btFemBodyAccess::projectVolume(*b.m_body, &held[i]);
+			if (!b.m_inContact) continue;
 			disp[i] = b.m_body->getPositions() - x[i];
 			moved = moved || disp[i].squaredNorm() > 0;
 		}
-	}
-	if (!moved || ctx.m_pairs.empty()) return;
-	// The projection moves nodes near contacts too (only the contact nodes are held): bound it by
-	// the same CCD as the solve's line search, so it never pushes a vertex through a face.
-	for (size_t i = 0; i < ctx.m_bodies.size(); ++i) ctx.m_bodies[i].m_x = x[i];
-	std::vector<btFemContactPrimitive> prims;
-	btFemFindCandidates(ctx, disp, prims);
-	btFemIterateView from{&ctx.m_bodies, &disp, 0.0};
-	double alpha = 1;
-	for (const btFemContactPrimitive& p : prims) alpha = std::min(alpha, btFemPrimitiveStepBound(ctx, from, p, ctx.m_settings->m_ccdKeep));
-	if (alpha >= 1) return;
-	for (size_t i = 0; i < ctx.m_bodies.size(); ++i)
-	{
-		if (!disp[i].size()) continue;
-		btFemBody& body = *ctx.m_bodies[i].m_body;
-		btFemBodyAccess::positions(body) = x[i] + alpha * disp[i];
-		btFemBodyAccess::velocities(body) = v[i] + alpha * (body.getVelocities() - v[i]);
-		btFemBodyAccess::updateAabb(body);
+		if (!moved || ctx.m_pairs.empty()) return;
+		for (size_t i = 0; i < numBodies; ++i) ctx.m_bodies[i].m_x = x[i];
+		btFemFindCandidates(ctx, disp, prims);
+		btFemIterateView from{&ctx.m_bodies, &disp, 0.0};
+		double alpha = 1;
+		bool grew = false;
+		for (const btFemContactPrimitive& p : prims)
+		{
+			const double bound = btFemPrimitiveStepBound(ctx, from, p, ctx.m_settings->m_ccdKeep);
+			alpha = std::min(alpha, bound);
+			if (bound >= 1) continue;
+			const size_t before = std::count(held[size_t(p.m_bodyA >= 0 ? p.m_bodyA : p.m_bodyB)].begin(), held[size_t(p.m_bodyA >= 0 ? p.m_bodyA : p.m_bodyB)].end(), 1);
+			holdPrimitiveNodes(p, held);
+			grew = grew || std::count(held[size_t(p.m_bodyA >= 0 ? p.m_bodyA : p.m_bodyB)].begin(), held[size_t(p.m_bodyA >= 0 ? p.m_bodyA : p.m_bodyB)].end(), 1) != long(before);
+		}
+		if (alpha >= 1) return;
+		if (grew && round + 1 < kMaxRounds) continue;
+		// Out of rounds: the part of the projection CCD allows.
+		for (size_t i = 0; i < numBodies; ++i)
+		{
+			if (!disp[i].size()) continue;
+			btFemBody& body = *ctx.m_bodies[i].m_body;
+			btFemBodyAccess::positions(body) = x[i] + alpha * disp[i];
+			btFemBodyAccess::velocities(body) = v[i] + alpha * (body.getVelocities() - v[i]);
+			btFemBodyAccess::updateAabb(body);
+		}
+		return;
 	}
 }
