@@ -81,11 +81,14 @@ TEST(FemContactCcd, EdgeAgainstEdgeIsCaught)
 	upper->setLinearVelocity(btVector3(0, 0, -6));
 	w.m_world.addFemBody(lower.get());
 	w.m_world.addFemBody(upper.get());
+	int edgeEdge = 0;
 	for (int step = 0; step < 30; ++step)
 	{
 		w.step(1, kH);
+		edgeEdge += w.m_world.getContactStats().m_numEdgeEdge;
 		ASSERT_GT(upper->getCenterOfMass().z(), 0.0f) << "the upper bar passed through at step " << step;
 	}
-	std::printf("crossed bars: upper bar centre z %.4f\n", double(upper->getCenterOfMass().z()));
+	std::printf("crossed bars: edge-edge contacts seen %d, upper bar centre z %.4f\n", edgeEdge, double(upper->getCenterOfMass().z()));
+	EXPECT_GT(edgeEdge, 0);
 	EXPECT_GT(upper->getCenterOfMass().z(), 0.04f);
 }

@@ -85,6 +85,14 @@ void btFemDynamicsWorld::internalSingleStepSimulation(btScalar timeStep)
 {
 	BT_PROFILE("btFemDynamicsWorld::internalSingleStepSimulation");
 	if (m_internalPreTickCallback) (*m_internalPreTickCallback)(this, timeStep);
+	// Poses of the dynamic rigid bodies before Bullet integrates them: the FEM step limits their
+	// motion so they cannot move into an FEM body (btFemLimitRigidMotion).
+	m_rigidStart.clear();
+	for (int i = 0; i < getNumCollisionObjects(); ++i)
+	{
+		btRigidBody* rb = btRigidBody::upcast(getCollisionObjectArray()[i]);
+		if (rb && !rb->isStaticOrKinematicObject() && rb->getInvMass() > 0) m_rigidStart.emplace_back(rb, rb->getWorldTransform());
+	}
 	predictUnconstraintMotion(timeStep);
 	btDispatcherInfo& dispatchInfo = getDispatchInfo();
 	dispatchInfo.m_timeStep = timeStep;
@@ -193,7 +201,11 @@ void btFemDynamicsWorld::stepFemBodies(btScalar timeStep)
 	btFemGatherBodies(ctx, m_active, m_surfaces);
 	btFemPredict(ctx);
 	checkPredictions(ctx);
-	if (m_contactSettings.m_enabled) btFemSolveContactRounds(ctx);
+	if (m_contactSettings.m_enabled)
+	{
+		btFemLimitRigidMotion(ctx, m_rigidStart);
+		btFemSolveContactRounds(ctx);
+	}
 	for (const btFemStepBody& b : ctx.m_bodies) m_numCgNotConverged += b.m_body->getLastStepStats().m_cgConverged ? 0 : 1;
 	btFemCommit(ctx);
 	checkActiveStates("state after the FEM solve");

@@ -12,6 +12,7 @@ struct btFemContactSettings
 {
 	bool m_enabled = true;                ///< false: FEM bodies pass through everything
 	bool m_rigidContact = true;           ///< FEM bodies against btRigidBody / static shapes in the world
+	bool m_edgeEdge = true;               ///< edge-edge barrier terms between FEM bodies (vertex-face is always on)
 
 	/// Barrier activation distance dhat (m): surfaces closer than this repel. <= 0: automatic,
 	/// m_distanceRatio times the smaller mean boundary edge length of the pair.
@@ -45,6 +46,7 @@ struct btFemContactStats
 	int m_numCandidates = 0;          ///< most candidate barrier terms of one Newton iteration
 	int m_numContacts = 0;            ///< barrier terms active (distance < dhat) at the end
 	int m_numVertexFace = 0;          ///< of which FEM vertex against FEM face
+	int m_numEdgeEdge = 0;            ///< of which FEM edge against FEM edge
 	int m_numRigid = 0;               ///< of which against a rigid object
 	int m_newtonIterations = 0;       ///< Newton iterations
 	int m_cgIterations = 0;           ///< PCG iterations, all Newton iterations

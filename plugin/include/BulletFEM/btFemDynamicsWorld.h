@@ -9,6 +9,7 @@
 #include <functional>
 #include <memory>
 #include <unordered_map>
+#include <utility>
 #include <vector>
 
 struct btFemBodyContactCache;
@@ -110,6 +111,7 @@ private:
 	/// Boundary trees and contact scratch of the FEM bodies, keyed by stable body id (never by address).
 	std::unordered_map<unsigned long, std::unique_ptr<btFemBodyContactCache>> m_surfaces;
 	double m_lastFemSolveSeconds = 0;    ///< for diagnostics
+	std::vector<std::pair<btRigidBody*, btTransform>> m_rigidStart; ///< dynamic rigid poses at the start of the substep
 	btScalar m_lastSubstep = 0;          ///< for diagnostics
 	long m_numSubsteps = 0;              ///< substeps taken
 	btFemFaultPolicy m_faultPolicy = btFemFaultPolicy::Throw; ///< what a fault does

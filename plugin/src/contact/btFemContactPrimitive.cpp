@@ -16,7 +16,40 @@ Eigen::Vector3d btFemIterateView::node(int body, int node) const
 
 namespace
 {
-bool hasVertex(btFemPrimitiveKind k) { return k != btFemPrimitiveKind::CornerFace; }
+bool hasVertex(btFemPrimitiveKind k) { return k != btFemPrimitiveKind::CornerFace && k != btFemPrimitiveKind::EdgeEdge; }
+
+/// The two edges of an EdgeEdge primitive at the view's positions: a0, a1, b0, b1.
+std::array<Eigen::Vector3d, 4> edgePoints(const btFemContactPrimitive& p, const btFemIterateView& at)
+{
+	return {{at.node(p.m_bodyA, p.m_edgeA[0]), at.node(p.m_bodyA, p.m_edgeA[1]), at.node(p.m_bodyB, p.m_face[0]), at.node(p.m_bodyB, p.m_face[1])}};
+}
+
+/// Unsigned segment-segment distance and the closest points' parameters.
+double edgeDistance(const std::array<Eigen::Vector3d, 4>& e, double& s, double& u, Eigen::Vector3d& delta)
+{
+	btFemClosestSegmentParams(e[0], e[1], e[2], e[3], s, u);
+	delta = (e[0] + s * (e[1] - e[0])) - (e[2] + u * (e[3] - e[2]));
+	return delta.norm();
+}
+
+/// Earliest alpha in [0, 1] at which the moving segments meet (a root of their coplanarity cubic
+/// with the closest points of the segments coinciding), or 2.
+double edgeEdgeCrossing(const std::array<Eigen::Vector3d, 4>& e, const std::array<Eigen::Vector3d, 4>& m)
+{
+	double coeff[4], roots[3];
+	btFemTripleProductCubic(e[1] - e[0], m[1] - m[0], e[2] - e[0], m[2] - m[0], e[3] - e[0], m[3] - m[0], coeff);
+	const int n = btFemCubicRootsInUnit(coeff[0], coeff[1], coeff[2], coeff[3], roots);
+	const double scale = std::max((e[1] - e[0]).norm(), (e[3] - e[2]).norm());
+	for (int i = 0; i < n; ++i)
+	{
+		std::array<Eigen::Vector3d, 4> at;
+		for (int k = 0; k < 4; ++k) at[size_t(k)] = e[size_t(k)] + roots[i] * m[size_t(k)];
+		double s, u;
+		Eigen::Vector3d delta;
+		if (edgeDistance(at, s, u, delta) <= 1e-6 * scale) return roots[i];
+	}
+	return 2;
+}
 bool hasFace(btFemPrimitiveKind k) { return k == btFemPrimitiveKind::VertexFace || k == btFemPrimitiveKind::CornerFace; }
 
 /// The point and the triangle of a point-triangle kind at the view's positions.
@@ -54,6 +87,19 @@ Eigen::Vector3d rigidVelocity(const btFemStepContext& ctx, int rigid, const Eige
 bool btFemEvaluatePrimitive(const btFemStepContext& ctx, const btFemIterateView& at, btFemContactPrimitive& p)
 {
 	p.m_numTerms = 0;
+	if (p.m_kind == btFemPrimitiveKind::EdgeEdge)
+	{
+		double s, u;
+		Eigen::Vector3d delta;
+		p.m_d = edgeDistance(edgePoints(p, at), s, u, delta);
+		if (!(p.m_d > 0)) return true;
+		p.m_normal = delta / p.m_d;
+		const double w[4] = {1 - s, s, -(1 - u), -u};
+		const int nodes[4] = {p.m_edgeA[0], p.m_edgeA[1], p.m_face[0], p.m_face[1]};
+		for (int k = 0; k < 4; ++k)
+			if (w[k] != 0) p.m_terms[size_t(p.m_numTerms++)] = {k < 2 ? p.m_bodyA : p.m_bodyB, nodes[k], w[k]};
+		return true;
+	}
 	if (p.m_kind == btFemPrimitiveKind::VertexShape)
 	{
 		btFemRigidDistance rd;
@@ -123,6 +169,12 @@ double btFemPrimitiveStepBound(const btFemStepContext& ctx, const btFemIterateVi
 			btFemRigidDistance rd;
 			return shapeDistance(ctx, p, at.node(p.m_bodyA, p.m_nodeA), rd);
 		}
+		if (p.m_kind == btFemPrimitiveKind::EdgeEdge)
+		{
+			double s, u;
+			Eigen::Vector3d delta;
+			return edgeDistance(edgePoints(p, at), s, u, delta);
+		}
 		Eigen::Vector3d point, closest;
 		std::array<Eigen::Vector3d, 3> tri;
 		std::array<double, 3> w;
@@ -147,6 +199,12 @@ double btFemPrimitiveStepBound(const btFemStepContext& ctx, const btFemIterateVi
 			return slope >= 0 ? 1.0 : std::min(1.0, (1 - keep) * d0 / -slope);
 		}
 		lipschitz = dp.norm();
+	}
+	else if (p.m_kind == btFemPrimitiveKind::EdgeEdge)
+	{
+		m = {{motion(p.m_bodyA, p.m_edgeA[0]), motion(p.m_bodyA, p.m_edgeA[1]), motion(p.m_bodyB, p.m_face[0]), motion(p.m_bodyB, p.m_face[1])}};
+		const Eigen::Vector3d mean = 0.25 * (m[0] + m[1] + m[2] + m[3]);
+		lipschitz = std::max((m[0] - mean).norm(), (m[1] - mean).norm()) + std::max((m[2] - mean).norm(), (m[3] - mean).norm());
 	}
 	else
 	{
@@ -186,11 +244,17 @@ double btFemPrimitiveStepBound(const btFemStepContext& ctx, const btFemIterateVi
 	// The Lipschitz bound is blind to direction: a vertex sliding along a face at a tiny distance
 	// would advance by that distance per step. The exact crossing time of the coplanarity cubic
 	// allows 0.8 of it (IPC's scaling), checked against the separation the step must keep.
-	Eigen::Vector3d point;
-	std::array<Eigen::Vector3d, 3> tri;
 	at.m_alpha = from.m_alpha;
-	pointTriangle(p, at, point, tri);
-	const double crossing = pointTriangleCrossing(point, m[0], tri, m);
+	double crossing;
+	if (p.m_kind == btFemPrimitiveKind::EdgeEdge)
+		crossing = edgeEdgeCrossing(edgePoints(p, at), m);
+	else
+	{
+		Eigen::Vector3d point;
+		std::array<Eigen::Vector3d, 3> tri;
+		pointTriangle(p, at, point, tri);
+		crossing = pointTriangleCrossing(point, m[0], tri, m);
+	}
 	double alpha = crossing > 1 ? 1.0 : 0.8 * crossing;
 	for (int halving = 0; halving < 40 && alpha > t; ++halving, alpha *= 0.5)
 		if (distanceAt(alpha) > target) return alpha;

@@ -16,7 +16,8 @@ enum class btFemPrimitiveKind : unsigned char
 	VertexFace = 0,     ///< FEM vertex against an FEM face of another body
 	VertexShape = 1,    ///< FEM vertex against a rigid shape with a signed distance (plane, convex)
 	VertexTriangle = 2, ///< FEM vertex against a triangle of a concave rigid shape
-	CornerFace = 3      ///< corner of a polyhedral rigid shape against an FEM face
+	CornerFace = 3,     ///< corner of a polyhedral rigid shape against an FEM face
+	EdgeEdge = 4        ///< FEM boundary edge against an FEM boundary edge of another body
 };
 
 /// dd/dx_node = m_coeff * n for FEM node m_node of stage body m_body.
@@ -33,7 +34,8 @@ struct btFemContactPrimitive
 	int m_pair = -1;                     ///< stage pair (gives dhat and friction)
 	int m_bodyA = -1, m_nodeA = -1;      ///< the FEM vertex (VertexFace, VertexShape, VertexTriangle)
 	int m_bodyB = -1;                    ///< the FEM face's body (VertexFace, CornerFace)
-	std::array<int, 3> m_face{{0, 0, 0}}; ///< the FEM face's nodes
+	std::array<int, 3> m_face{{0, 0, 0}}; ///< the FEM face's nodes (EdgeEdge: edge B in [0], [1])
+	std::array<int, 2> m_edgeA{{0, 0}};  ///< EdgeEdge: edge A of body m_bodyA
 	int m_rigid = -1;                    ///< stage rigid object (rigid kinds)
 	std::array<Eigen::Vector3d, 3> m_static{{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()}}; ///< rigid geometry: the triangle, or the corner in [0]
 	double m_offset = 0;                 ///< VertexShape: a node that starts inside keeps d - offset > 0 (and is pushed out)
@@ -65,9 +67,10 @@ struct btFemIterateView
 /// Distance, normal and terms of `p` at the view's positions; false if it has none (degenerate).
 bool btFemEvaluatePrimitive(const btFemStepContext& ctx, const btFemIterateView& at, btFemContactPrimitive& p);
 
-/// Largest alpha in [0, 1] such that moving along the view's displacement from alpha = 0 keeps
-/// the primitive's distance above `keep` times its current value (additive CCD: conservative
-/// advancement with the distance's Lipschitz bound, never past a contact).
+/// A step length alpha in [0, 1] along the view's displacement that the primitive survives: its
+/// distance stays above `keep` times its current value at alpha, and it never reaches zero before
+/// (convex shapes: the tangent line of the convex signed distance; point-triangle: additive CCD,
+/// then 0.8 of the exact crossing time of the coplanarity cubic when that allows more).
 double btFemPrimitiveStepBound(const btFemStepContext& ctx, const btFemIterateView& from, const btFemContactPrimitive& p, double keep);
 
 /// Relative velocity of the contact point (vertex minus face / rigid), at end velocities v0 + dv.

@@ -83,6 +83,40 @@ void femPair(btFemStepContext& ctx, int pairIndex, int a, int b, std::vector<btF
 	}
 }
 
+double edgeMass(const btFemStepBody& b, const std::array<int, 2>& edge)
+{
+	const double m0 = nodeMass(b, edge[0]), m1 = nodeMass(b, edge[1]);
+	return m0 > 0 && m1 > 0 ? 0.5 * (m0 + m1) : 0.0;
+}
+
+void edgePairs(btFemStepContext& ctx, int pairIndex, std::vector<btFemContactPrimitive>& out)
+{
+	const btFemStepPair& pair = ctx.m_pairs[size_t(pairIndex)];
+	btFemStepBody& A = ctx.m_bodies[size_t(pair.m_a)];
+	btFemStepBody& B = ctx.m_bodies[size_t(pair.m_b)];
+	std::vector<std::pair<int, int>> leaves;
+	LeafPairs collector;
+	collector.m_out = &leaves;
+	A.m_surface->getEdgeTree().collideTT(A.m_surface->getEdgeTree().m_root, B.m_surface->getEdgeTree().m_root, collector);
+	for (const auto& [ea, eb] : leaves)
+	{
+		btFemContactPrimitive p;
+		p.m_kind = btFemPrimitiveKind::EdgeEdge;
+		p.m_pair = pairIndex;
+		p.m_bodyA = pair.m_a;
+		const std::array<int, 2>& edgeA = A.m_surface->getEdges()[size_t(ea)];
+		const std::array<int, 2>& edgeB = B.m_surface->getEdges()[size_t(eb)];
+		p.m_edgeA = edgeA;
+		p.m_bodyB = pair.m_b;
+		p.m_face = {{edgeB[0], edgeB[1], 0}};
+		p.m_dhat = pair.m_dhat;
+		p.m_friction = pair.m_friction;
+		const double mA = edgeMass(A, edgeA), mB = edgeMass(B, edgeB);
+		p.m_kappa = barrierStiffness(ctx, mA, mB);
+		if (p.m_kappa > 0) out.push_back(p);
+	}
+}
+
 void rigidPair(btFemStepContext& ctx, int pairIndex, const std::vector<Eigen::VectorXd>& displacement, std::vector<btFemContactPrimitive>& out)
 {
 	const btFemStepPair& pair = ctx.m_pairs[size_t(pairIndex)];
@@ -192,6 +226,7 @@ void btFemFindCandidates(btFemStepContext& ctx, const std::vector<Eigen::VectorX
 		{
 			femPair(ctx, int(k), pair.m_a, pair.m_b, out);
 			femPair(ctx, int(k), pair.m_b, pair.m_a, out);
+			if (ctx.m_settings->m_edgeEdge) edgePairs(ctx, int(k), out);
 		}
 		else
 		{
@@ -200,7 +235,7 @@ void btFemFindCandidates(btFemStepContext& ctx, const std::vector<Eigen::VectorX
 		}
 	}
 	auto key = [](const btFemContactPrimitive& p) {
-		return std::make_tuple(p.m_pair, int(p.m_kind), p.m_bodyA, p.m_nodeA, p.m_bodyB, p.m_face[0], p.m_face[1], p.m_face[2], p.m_static[0].x(),
+		return std::make_tuple(p.m_pair, int(p.m_kind), p.m_bodyA, p.m_nodeA, p.m_edgeA[0], p.m_edgeA[1], p.m_bodyB, p.m_face[0], p.m_face[1], p.m_face[2], p.m_static[0].x(),
 							   p.m_static[0].y(), p.m_static[0].z(), p.m_static[1].x(), p.m_static[2].x());
 	};
 	std::stable_sort(out.begin(), out.end(), [&](const btFemContactPrimitive& x, const btFemContactPrimitive& y) { return key(x) < key(y); });

@@ -41,7 +41,6 @@ public:
 	void solve();
 
 private:
-	Eigen::VectorXd& vec(Vectors& v, size_t b) { return v[b]; }
 	void resize(Vectors& v, bool zero = true);
 	double dot(const Vectors& a, const Vectors& b) const;
 	double maxNorm(const Vectors& a) const;
@@ -56,6 +55,7 @@ private:
 	double frictionEnergy(const Vectors& dir, double alpha) const;
 	double stepBound(const std::vector<btFemContactPrimitive>& prims, const Vectors& disp);
 	void finish();
+	void chooseFirstGuess();
 
 	btFemStepContext& m_ctx;
 	const btFemContactSettings& m_s;
@@ -63,13 +63,14 @@ private:
 	std::vector<size_t> m_group;                 ///< stage bodies in the solve
 	std::vector<btFemContactPrimitive> m_prims;  ///< candidates covering the current iterate
 	std::vector<btFemContactPrimitive> m_startPrims; ///< candidates of the chosen first guess
+	Vectors m_firstGuess;                        ///< the chosen first iterate
 	double m_alpha0 = 0;                         ///< how far towards it CCD allowed
 	bool m_freeReached = false;                  ///< the first guess is every body's own solution, reached in full
 	std::vector<int> m_active;                   ///< of which within dhat
 	std::vector<LaggedFriction> m_friction;      ///< this iteration's friction
 	std::vector<std::vector<Eigen::Matrix3d>> m_precond; ///< inverse 3x3 diagonal blocks per body (block Jacobi bodies)
 	std::vector<unsigned char> m_direct;         ///< per body: preconditioned by the exact factorisation of its own blocks
-	Vectors m_grad, m_quad, m_dir, m_disp, m_r, m_z, m_p, m_q, m_tmp, m_tmp2;
+	Vectors m_grad, m_quad, m_dir, m_disp, m_r, m_z, m_p, m_q, m_tmp;
 };
 
 void Newton::resize(Vectors& v, bool zero)
@@ -402,7 +403,12 @@ void Newton::finish()
 	for (int k : m_active)
 	{
 		const btFemContactPrimitive& p = m_prims[size_t(k)];
-		(p.m_kind == btFemPrimitiveKind::VertexFace ? stats.m_numVertexFace : stats.m_numRigid)++;
+		if (p.m_kind == btFemPrimitiveKind::VertexFace)
+			++stats.m_numVertexFace;
+		else if (p.m_kind == btFemPrimitiveKind::EdgeEdge)
+			++stats.m_numEdgeEdge;
+		else
+			++stats.m_numRigid;
 		for (int t = 0; t < p.m_numTerms; ++t) m_ctx.m_bodies[size_t(p.m_terms[size_t(t)].m_body)].m_contactNodes[size_t(p.m_terms[size_t(t)].m_node)] = 1;
 		if (p.m_rigid < 0 || !m_ctx.m_rigids[size_t(p.m_rigid)].m_dynamic) continue;
 		// Reaction on a dynamic rigid body: minus the barrier force on the FEM side, as an impulse.
@@ -428,6 +434,72 @@ void Newton::finish()
 	}
 }
 
+void Newton::chooseFirstGuess()
+{
+	// Start from the substep's start positions (collision-free) and move along the straight line
+	// to a target as far as CCD allows. Two targets: each body's own solution, and the
+	// extrapolated trend of its last coupled solutions (in a lasting contact it is far closer);
+	// the point with the lower Phi wins. Leaves the bodies at the start positions.
+	const size_t numBodies = m_ctx.m_bodies.size();
+	Vectors start(numBodies), targets[2];
+	targets[0].resize(numBodies);
+	targets[1].resize(numBodies);
+	for (size_t b : m_group)
+	{
+		btFemStepBody& body = m_ctx.m_bodies[b];
+		start[b] = -body.m_v0;
+		const std::vector<unsigned char>& fixed = *body.m_fixed;
+		for (size_t i = 0; i < fixed.size(); ++i)
+			if (fixed[i]) start[b].segment<3>(3 * Eigen::Index(i)).setZero();
+		targets[0][b] = body.m_deltaV;
+		targets[1][b] = body.m_guess;
+		body.m_deltaV = start[b];
+		updatePositions(b);
+	}
+	m_firstGuess = start;
+	m_alpha0 = 0;
+	m_freeReached = false;
+	double bestPhi = std::numeric_limits<double>::infinity();
+	resize(m_dir);
+	resize(m_disp);
+	resize(m_tmp, false);
+	for (int t = 0; t < 2; ++t)
+	{
+		bool usable = true;
+		for (size_t b : m_group) usable = usable && targets[t][b].size() == start[b].size() && targets[t][b].allFinite();
+		if (!usable) continue;
+		for (size_t b : m_group)
+		{
+			m_dir[b] = targets[t][b] - start[b];
+			m_disp[b] = m_h * m_dir[b];
+		}
+		const auto detectBegin = Clock::now();
+		btFemFindCandidates(m_ctx, m_disp, m_prims);
+		m_ctx.m_stats.m_detectSeconds += std::chrono::duration<double>(Clock::now() - detectBegin).count();
+		const double alpha = stepBound(m_prims, m_disp);
+		double phi = contactEnergy(m_prims, m_disp, alpha);
+		for (size_t b : m_group)
+		{
+			const btFemStepBody& body = m_ctx.m_bodies[b];
+			const Eigen::VectorXd dv = start[b] + alpha * m_dir[b];
+			body.m_matrix->multiplyDot(dv, m_tmp[b], *body.m_fixed);
+			phi += 0.5 * dv.dot(m_tmp[b]) - body.m_rhs->dot(dv);
+		}
+		if (!(phi < bestPhi)) continue;
+		bestPhi = phi;
+		for (size_t b : m_group) m_firstGuess[b] = start[b] + alpha * m_dir[b];
+		m_alpha0 = alpha;
+		m_startPrims = m_prims;
+		m_freeReached = t == 0 && alpha == 1;
+	}
+	if (!std::isfinite(bestPhi))
+	{
+		// Neither target could be evaluated: stay at the start, with its own candidates.
+		for (size_t b : m_group) m_disp[b].setZero();
+		btFemFindCandidates(m_ctx, m_disp, m_startPrims);
+	}
+}
+
 void Newton::solve()
 {
 	btFemContactStats& stats = m_ctx.m_stats;
@@ -438,64 +510,7 @@ void Newton::solve()
 	double tolerance = std::numeric_limits<double>::infinity();
 	for (const btFemStepPair& pair : m_ctx.m_pairs) tolerance = std::min(tolerance, m_s.m_newtonTolerance * pair.m_dhat);
 
-	// Start from the substep's start positions (collision-free) and move along the straight line
-	// to a first guess as far as CCD allows. Two guesses: each body's own solution, and the
-	// extrapolated trend of its last coupled solutions (in a lasting contact it is far closer);
-	// the one with the lower Phi wins.
-	resize(m_dir);
-	resize(m_disp);
-	Vectors startDv(m_ctx.m_bodies.size());
-	for (size_t b : m_group)
-	{
-		btFemStepBody& body = m_ctx.m_bodies[b];
-		startDv[b] = -body.m_v0;
-		const std::vector<unsigned char>& fixed = *body.m_fixed;
-		for (size_t i = 0; i < fixed.size(); ++i)
-			if (fixed[i]) startDv[b].segment<3>(3 * Eigen::Index(i)).setZero();
-	}
-	double bestPhi = std::numeric_limits<double>::infinity();
-	Vectors best(m_ctx.m_bodies.size());
-	for (int guess = 0; guess < 2; ++guess)
-	{
-		bool usable = true;
-		for (size_t b : m_group)
-		{
-			btFemStepBody& body = m_ctx.m_bodies[b];
-			const Eigen::VectorXd& target = guess == 0 ? body.m_deltaV : body.m_guess;
-			if (target.size() != startDv[b].size() || !target.allFinite()) usable = false;
-		}
-		if (!usable) continue;
-		for (size_t b : m_group)
-		{
-			btFemStepBody& body = m_ctx.m_bodies[b];
-			m_dir[b] = (guess == 0 ? (best[b].size() ? best[b] : body.m_deltaV) : body.m_guess) - startDv[b];
-			if (guess == 0) best[b] = body.m_deltaV;
-			body.m_deltaV = startDv[b];
-			updatePositions(b);
-			m_disp[b] = m_h * m_dir[b];
-		}
-		const auto detectBegin = Clock::now();
-		btFemFindCandidates(m_ctx, m_disp, m_prims);
-		stats.m_detectSeconds += std::chrono::duration<double>(Clock::now() - detectBegin).count();
-		const double alpha = stepBound(m_prims, m_disp);
-		double phi = contactEnergy(m_prims, m_disp, alpha);
-		resize(m_tmp, false);
-		for (size_t b : m_group)
-		{
-			btFemStepBody& body = m_ctx.m_bodies[b];
-			const Eigen::VectorXd dv = startDv[b] + alpha * m_dir[b];
-			body.m_matrix->multiplyDot(dv, m_tmp[b], *body.m_fixed);
-			phi += 0.5 * dv.dot(m_tmp[b]) - body.m_rhs->dot(dv);
-		}
-		if (phi < bestPhi)
-		{
-			bestPhi = phi;
-			for (size_t b : m_group) best[b] = startDv[b] + alpha * m_dir[b];
-			m_alpha0 = alpha;
-			m_startPrims = m_prims;
-			m_freeReached = guess == 0 && alpha == 1;
-		}
-	}
+	chooseFirstGuess();
 	// Friction is lagged over the substep (IPC): normal forces and tangent planes of the contacts
 	// at the substep's start, i.e. of the last substep's solution. Freezing them at a first
 	// guess clipped by CCD instead took the barrier's force at a near miss, many times the real
@@ -508,7 +523,7 @@ void Newton::solve()
 	}
 	for (size_t b : m_group)
 	{
-		m_ctx.m_bodies[b].m_deltaV = best[b];
+		m_ctx.m_bodies[b].m_deltaV = m_firstGuess[b];
 		updatePositions(b);
 	}
 	m_prims.swap(m_startPrims);

@@ -3,6 +3,7 @@
 #include "btFemContactCandidates.h"
 #include "btFemContactNewton.h"
 #include "btFemConvert.h"
+#include "contact/btFemRigidDistance.h"
 
 #include <BulletCollision/BroadphaseCollision/btBroadphaseInterface.h>
 #include <BulletCollision/BroadphaseCollision/btOverlappingPairCache.h>
@@ -176,6 +177,82 @@ bool btFemFindBodyPairs(btFemStepContext& ctx)
 	return grew;
 }
 
+namespace
+{
+/// Pose a fraction t of the way from a to b (translation lerp, rotation slerp).
+btTransform interpolate(const btTransform& a, const btTransform& b, double t)
+{
+	const btScalar s = btScalar(t);
+	return btTransform(a.getRotation().slerp(b.getRotation(), s), a.getOrigin().lerp(b.getOrigin(), s));
+}
+
+/// How far along [0, 1] of the rigid motion `from -> to` node position p stays clear.
+double rigidMotionBound(const btCollisionShape* shape, const btTransform& from, const btTransform& to, const Eigen::Vector3d& p, double keep)
+{
+	btFemRigidDistance d;
+	if (!btFemRigidSignedDistance(shape, from, p, d) || !(d.m_distance > 0)) return 1.0;
+	// Lipschitz bound of the distance in t: the shape's points move at most |dc| + |dtheta| r.
+	const double r = (p - toEigen(from.getOrigin())).norm() + d.m_distance;
+	const btQuaternion dq = to.getRotation() * from.getRotation().inverse();
+	const double angle = std::abs(double(dq.getAngleShortestPath()));
+	const double lipschitz = toEigen(to.getOrigin() - from.getOrigin()).norm() + angle * r;
+	if (!(lipschitz > 0)) return 1.0;
+	const double d0 = d.m_distance, target = keep * d0;
+	double t = 0;
+	for (int iteration = 0; iteration < 100; ++iteration)
+	{
+		double dist = d0;
+		if (iteration > 0)
+		{
+			if (!btFemRigidSignedDistance(shape, interpolate(from, to, t), p, d)) return t;
+			dist = d.m_distance;
+		}
+		if (!(dist > target) || (iteration > 0 && dist - target < 0.05 * (d0 - target))) return t;
+		const double dt = 0.9 * (dist - target) / lipschitz;
+		if (t + dt >= 1) return 1.0;
+		t += dt;
+	}
+	return t;
+}
+}  // namespace
+
+void btFemLimitRigidMotion(btFemStepContext& ctx, const std::vector<std::pair<btRigidBody*, btTransform>>& start)
+{
+	if (!ctx.m_settings->m_rigidContact) return;
+	const double keep = ctx.m_settings->m_ccdKeep;
+	for (const auto& [rb, T0] : start)
+	{
+		const btCollisionShape* shape = rb->getCollisionShape();
+		if (!shape || !rb->hasContactResponse() || !btFemHasSignedDistance(shape)) continue;
+		const btTransform T1 = rb->getWorldTransform();
+		btVector3 lo0, hi0, lo1, hi1;
+		shape->getAabb(T0, lo0, hi0);
+		shape->getAabb(T1, lo1, hi1);
+		lo0.setMin(lo1);
+		hi0.setMax(hi1);
+		double alpha = 1;
+		for (const btFemStepBody& b : ctx.m_bodies)
+		{
+			if (!b.m_body->checkCollideWith(rb) || !rb->checkCollideWith(b.m_body)) continue;
+			const double reach = bodyDhat(*ctx.m_settings, b.m_meanEdge);
+			const Eigen::Vector3d lo = toEigen(lo0) - Eigen::Vector3d::Constant(reach), hi = toEigen(hi0) + Eigen::Vector3d::Constant(reach);
+			for (int node : b.m_surface->getNodes())
+			{
+				const Eigen::Vector3d p = b.m_x0.segment<3>(3 * node);
+				if ((p.array() < lo.array()).any() || (p.array() > hi.array()).any()) continue;
+				alpha = std::min(alpha, rigidMotionBound(shape, T0, T1, p, keep));
+			}
+		}
+		if (alpha >= 1) continue;
+		const btTransform T = interpolate(T0, T1, alpha);
+		rb->setWorldTransform(T);
+		rb->setInterpolationWorldTransform(T);
+		if (rb->getMotionState()) rb->getMotionState()->setWorldTransform(T);
+		rb->setLinearVelocity(rb->getLinearVelocity() * btScalar(alpha));
+		rb->setAngularVelocity(rb->getAngularVelocity() * btScalar(alpha));
+	}
+}
+
 void btFemSolveContactRounds(btFemStepContext& ctx)
 {
 	std::vector<Eigen::VectorXd> freeDv(ctx.m_bodies.size());
@@ -204,12 +281,17 @@ void btFemCommit(btFemStepContext& ctx)
 
 namespace
 {
-/// Nodes a primitive moves (its FEM terms' nodes), flagged in `held` per stage body.
-void holdPrimitiveNodes(const btFemContactPrimitive& p, std::vector<std::vector<unsigned char>>& held)
+/// Flags the FEM nodes of a primitive's terms in `held` (per stage body); true if any was not flagged yet.
+bool holdPrimitiveNodes(const btFemContactPrimitive& p, std::vector<std::vector<unsigned char>>& held)
 {
-	if (p.m_bodyA >= 0 && p.m_nodeA >= 0) held[size_t(p.m_bodyA)][size_t(p.m_nodeA)] = 1;
-	if (p.m_kind == btFemPrimitiveKind::VertexFace || p.m_kind == btFemPrimitiveKind::CornerFace)
-		for (int n : p.m_face) held[size_t(p.m_bodyB)][size_t(n)] = 1;
+	bool grew = false;
+	auto hold = [&](int body, int node) {
+		unsigned char& h = held[size_t(body)][size_t(node)];
+		grew = grew || !h;
+		h = 1;
+	};
+	for (int t = 0; t < p.m_numTerms; ++t) hold(p.m_terms[size_t(t)].m_body, p.m_terms[size_t(t)].m_node);
+	return grew;
 }
 }  // namespace
 
@@ -261,9 +343,8 @@ void btFemApplyConstraints(btFemStepContext& ctx)
 			const double bound = btFemPrimitiveStepBound(ctx, from, p, ctx.m_settings->m_ccdKeep);
 			alpha = std::min(alpha, bound);
 			if (bound >= 1) continue;
-			const size_t before = std::count(held[size_t(p.m_bodyA >= 0 ? p.m_bodyA : p.m_bodyB)].begin(), held[size_t(p.m_bodyA >= 0 ? p.m_bodyA : p.m_bodyB)].end(), 1);
-			holdPrimitiveNodes(p, held);
-			grew = grew || std::count(held[size_t(p.m_bodyA >= 0 ? p.m_bodyA : p.m_bodyB)].begin(), held[size_t(p.m_bodyA >= 0 ? p.m_bodyA : p.m_bodyB)].end(), 1) != long(before);
+			btFemContactPrimitive evaluated = p;
+			if (btFemEvaluatePrimitive(ctx, from, evaluated) && holdPrimitiveNodes(evaluated, held)) grew = true;
 		}
 		if (alpha >= 1) return;
 		if (grew && round + 1 < kMaxRounds) continue;

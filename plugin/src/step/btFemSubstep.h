@@ -7,6 +7,7 @@
 //
 //   gatherBodies     start state of every stepped body
 //   predict          each body's step system A dv = b and its own solution (no contact)
+//   limitRigidMotion dynamic rigid bodies stop short of FEM surfaces (Bullet moved them first)
 //   findBodyPairs    Bullet's broadphase over the swept motion: which bodies may touch
 //   solveContact     Newton with barriers over the bodies in contact (btFemContactNewton.h)
 //   commit           v += dv, x += h v; the solution becomes the next warm start
@@ -27,6 +28,11 @@ void btFemPredict(btFemStepContext& ctx);
 /// Fills ctx.m_pairs and m_rigids, marks the bodies in contact; returns true when the set of
 /// bodies in contact grew (a later round after solveContact moved a body near a new one).
 bool btFemFindBodyPairs(btFemStepContext& ctx);
+/// Dynamic rigid bodies were integrated by Bullet before the FEM step, unaware of FEM bodies: each
+/// one's motion from its start pose is cut short where it would bring an FEM surface node closer
+/// than m_ccdKeep of its start distance (conservative advancement), and its velocity to the motion
+/// it kept. The FEM solve then starts collision-free and pushes it back through the reaction.
+void btFemLimitRigidMotion(btFemStepContext& ctx, const std::vector<std::pair<btRigidBody*, btTransform>>& start);
 /// btFemSolveContact (btFemContactNewton.h), repeated while a solved body reaches a new one.
 void btFemSolveContactRounds(btFemStepContext& ctx);
 void btFemCommit(btFemStepContext& ctx);
