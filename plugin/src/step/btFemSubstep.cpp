@@ -216,40 +216,61 @@ double rigidMotionBound(const btCollisionShape* shape, const btTransform& from, 
 }
 }  // namespace
 
+namespace
+{
+/// Smallest rigidMotionBound over the FEM surface nodes near the motion; `normal` gets the
+/// outward normal of the rigid shape at the limiting node.
+double rigidMotionBound(const btFemStepContext& ctx, const btRigidBody& rb, const btTransform& T0, const btTransform& T1, Eigen::Vector3d& normal)
+{
+	const btCollisionShape* shape = rb.getCollisionShape();
+	btVector3 lo0, hi0, lo1, hi1;
+	shape->getAabb(T0, lo0, hi0);
+	shape->getAabb(T1, lo1, hi1);
+	lo0.setMin(lo1);
+	hi0.setMax(hi1);
+	double alpha = 1;
+	for (const btFemStepBody& b : ctx.m_bodies)
+	{
+		if (!b.m_body->checkCollideWith(&rb) || !rb.checkCollideWith(b.m_body)) continue;
+		const double reach = bodyDhat(*ctx.m_settings, b.m_meanEdge);
+		const Eigen::Vector3d lo = toEigen(lo0) - Eigen::Vector3d::Constant(reach), hi = toEigen(hi0) + Eigen::Vector3d::Constant(reach);
+		for (int node : b.m_surface->getNodes())
+		{
+			const Eigen::Vector3d p = b.m_x0.segment<3>(3 * node);
+			if ((p.array() < lo.array()).any() || (p.array() > hi.array()).any()) continue;
+			const double bound = rigidMotionBound(shape, T0, T1, p, ctx.m_settings->m_ccdKeep);
+			if (bound >= alpha) continue;
+			alpha = bound;
+			btFemRigidDistance d;
+			if (btFemRigidSignedDistance(shape, T1, p, d)) normal = d.m_normal;
+		}
+	}
+	return alpha;
+}
+}  // namespace
+
 void btFemLimitRigidMotion(btFemStepContext& ctx, const std::vector<std::pair<btRigidBody*, btTransform>>& start)
 {
 	if (!ctx.m_settings->m_rigidContact) return;
-	const double keep = ctx.m_settings->m_ccdKeep;
 	for (const auto& [rb, T0] : start)
 	{
-		const btCollisionShape* shape = rb->getCollisionShape();
-		if (!shape || !rb->hasContactResponse() || !btFemHasSignedDistance(shape)) continue;
+		if (!rb->getCollisionShape() || !rb->hasContactResponse() || !btFemHasSignedDistance(rb->getCollisionShape())) continue;
 		const btTransform T1 = rb->getWorldTransform();
-		btVector3 lo0, hi0, lo1, hi1;
-		shape->getAabb(T0, lo0, hi0);
-		shape->getAabb(T1, lo1, hi1);
-		lo0.setMin(lo1);
-		hi0.setMax(hi1);
-		double alpha = 1;
-		for (const btFemStepBody& b : ctx.m_bodies)
-		{
-			if (!b.m_body->checkCollideWith(rb) || !rb->checkCollideWith(b.m_body)) continue;
-			const double reach = bodyDhat(*ctx.m_settings, b.m_meanEdge);
-			const Eigen::Vector3d lo = toEigen(lo0) - Eigen::Vector3d::Constant(reach), hi = toEigen(hi0) + Eigen::Vector3d::Constant(reach);
-			for (int node : b.m_surface->getNodes())
-			{
-				const Eigen::Vector3d p = b.m_x0.segment<3>(3 * node);
-				if ((p.array() < lo.array()).any() || (p.array() > hi.array()).any()) continue;
-				alpha = std::min(alpha, rigidMotionBound(shape, T0, T1, p, keep));
-			}
-		}
+		Eigen::Vector3d normal = Eigen::Vector3d::Zero();
+		const double alpha = rigidMotionBound(ctx, *rb, T0, T1, normal);
 		if (alpha >= 1) continue;
-		const btTransform T = interpolate(T0, T1, alpha);
+		// First only take back the part of the translation towards the FEM node that limits it,
+		// so the rest of Bullet's motion (sliding, its own contacts' corrections) stays; if that
+		// is not enough, the whole motion is cut at the bound.
+		const Eigen::Vector3d delta = toEigen(T1.getOrigin() - T0.getOrigin());
+		const double towards = std::max(0.0, -delta.dot(normal));
+		btTransform T(T1.getRotation(), T1.getOrigin() + toBullet((1 - alpha) * towards * normal));
+		Eigen::Vector3d unused;
+		const double again = rigidMotionBound(ctx, *rb, T0, T, unused);
+		if (again < 1) T = interpolate(T0, T, again);
 		rb->setWorldTransform(T);
 		rb->setInterpolationWorldTransform(T);
 		if (rb->getMotionState()) rb->getMotionState()->setWorldTransform(T);
-		rb->setLinearVelocity(rb->getLinearVelocity() * btScalar(alpha));
-		rb->setAngularVelocity(rb->getAngularVelocity() * btScalar(alpha));
 	}
 }
 

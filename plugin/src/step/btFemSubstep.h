@@ -30,8 +30,8 @@ void btFemPredict(btFemStepContext& ctx);
 bool btFemFindBodyPairs(btFemStepContext& ctx);
 /// Dynamic rigid bodies were integrated by Bullet before the FEM step, unaware of FEM bodies: each
 /// one's motion from its start pose is cut short where it would bring an FEM surface node closer
-/// than m_ccdKeep of its start distance (conservative advancement), and its velocity to the motion
-/// it kept. The FEM solve then starts collision-free and pushes it back through the reaction.
+/// than m_ccdKeep of its start distance (conservative advancement). Its velocity stays: the FEM
+/// solve starts collision-free and the reaction impulse takes the approach out of it.
 void btFemLimitRigidMotion(btFemStepContext& ctx, const std::vector<std::pair<btRigidBody*, btTransform>>& start);
 /// btFemSolveContact (btFemContactNewton.h), repeated while a solved body reaches a new one.
 void btFemSolveContactRounds(btFemStepContext& ctx);
