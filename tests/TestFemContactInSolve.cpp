@@ -163,3 +163,37 @@ TEST(FemContactInSolve, NoElasticEnergyGainedAfterContactEnds)
 	EXPECT_TRUE(touched);
 	EXPECT_GT(freeSteps, 10);
 }
+
+// The coupled solve is preconditioned by the factorisation of the whole contact group's Newton
+// matrix, the barrier couplings between bodies included: PCG then only corrects how stale that
+// factorisation is, and every Newton step needs a handful of iterations. Preconditioning each
+// body alone leaves the stiff barrier mode between the two bodies to CG (135 iterations per
+// Newton step on a torus resting on a box, docs/results.md; 19 on this ball and slab, against
+// 10 with the group's factorisation, which is refactorised once PCG needs more than 15).
+TEST(FemContactInSolve, CoupledContactSolvesInFewCgIterationsPerNewtonStep)
+{
+	FemTestWorld w(btVector3(0, 0, btScalar(-kG)));
+	auto slab = makeBox(btVector3(0.3f, 0.3f, 0.05f), {{6, 6, 2}}, btFemMaterial(1e7f, 0.3f, 1000, 1.0f), btVector3(0, 0, -0.05f), "slab");
+	ASSERT_GT(fixPlane(*slab, 2, -0.1f), 0);
+	w.m_world.addFemBody(slab.get());
+	auto ball = makeBall(0.1f, 3, btFemMaterial(1e4f, 0.3f, 3000, 1.0f), btVector3(0.013f, 0.007f, 0.103f), "ball");
+	w.m_world.addFemBody(ball.get());
+	long newton = 0, cg = 0, solves = 0, unconverged = 0;
+	for (int step = 0; step < 120; ++step)
+	{
+		w.step(1, kH);
+		const btFemContactStats& s = w.m_world.getContactStats();
+		if (s.m_newtonIterations == 0) continue;
+		++solves;
+		newton += s.m_newtonIterations;
+		cg += s.m_cgIterations;
+		unconverged += s.m_converged ? 0 : 1;
+	}
+	std::printf("%ld contact solves (%ld at the Newton cap), %ld Newton steps, %ld PCG iterations (%.2f per Newton step)\n", solves, unconverged, newton, cg,
+				double(cg) / double(std::max(1L, newton)));
+	ASSERT_GT(solves, 60);
+	// The impact substep may end at the Newton cap (still barrier-feasible: penetration 0 below).
+	EXPECT_LE(unconverged, 2);
+	EXPECT_LE(double(cg) / double(newton), 13.0);
+	EXPECT_EQ(penetration(w.m_world), 0.0);
+}

@@ -1,6 +1,7 @@
 #include "BulletFEM/btFemDynamicsWorld.h"
 #include "BulletFEM/btFemError.h"
 #include "btFemBodyAccess.h"
+#include "step/btFemGroupFactorization.h"
 #include "step/btFemStepContext.h"
 #include "step/btFemSubstep.h"
 
@@ -198,6 +199,8 @@ void btFemDynamicsWorld::stepFemBodies(btScalar timeStep)
 	ctx.m_gravity = getGravity();
 	ctx.m_world = this;
 	ctx.m_settings = &m_contactSettings;
+	if (!m_groupFactor) m_groupFactor.reset(new btFemGroupFactorization);
+	ctx.m_groupFactor = m_groupFactor.get();
 	btFemGatherBodies(ctx, m_active, m_surfaces);
 	btFemPredict(ctx);
 	checkPredictions(ctx);

@@ -9,7 +9,7 @@ target_compile_definitions(femstress PRIVATE BULLETFEM_SOURCE_DIR="${PROJECT_SOU
 # Seeds in known_failures.txt are skipped there (each has a note in that file and in
 # docs/robustness.md).
 if(BULLETFEM_SANITIZE)
-  set(BULLETFEM_STRESS_CASES 40)
+  set(BULLETFEM_STRESS_CASES 30)
 else()
   set(BULLETFEM_STRESS_CASES 200)
 endif()

@@ -72,6 +72,7 @@ int main(int argc, char** argv)
 		}
 		std::string description, failure;
 		StressWorst caseWorst;
+		const auto caseStart = std::chrono::steady_clock::now();
 		try
 		{
 			StressScenario scenario(s, meshDir);
@@ -86,8 +87,9 @@ int main(int argc, char** argv)
 		}
 		worst.merge(caseWorst);
 		if (verbose)
-			std::printf("seed %llu: %s | energy %.3g pen %.3g vol %.3g cg %d%s\n", (unsigned long long)s, description.c_str(), caseWorst.m_energyExcess,
-						caseWorst.m_penetration, caseWorst.m_volumeError, caseWorst.m_maxCgIterations, failure.empty() ? "" : " FAIL");
+			std::printf("seed %llu: %s | energy %.3g pen %.3g vol %.3g cg %d | %.2f s%s\n", (unsigned long long)s, description.c_str(), caseWorst.m_energyExcess,
+						caseWorst.m_penetration, caseWorst.m_volumeError, caseWorst.m_maxCgIterations,
+						std::chrono::duration<double>(std::chrono::steady_clock::now() - caseStart).count(), failure.empty() ? "" : " FAIL");
 		if (!failure.empty())
 		{
 			++failed;

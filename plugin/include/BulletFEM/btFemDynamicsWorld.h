@@ -13,6 +13,7 @@
 #include <vector>
 
 struct btFemBodyContactCache;
+class btFemGroupFactorization;
 struct btFemStepContext;
 
 /// A btDiscreteDynamicsWorld that also steps btFemBody objects. Drop-in: same constructor,
@@ -110,6 +111,7 @@ private:
 	btFemContactStats m_contactStats;    ///< last substep's contact
 	/// Boundary trees and contact scratch of the FEM bodies, keyed by stable body id (never by address).
 	std::unordered_map<unsigned long, std::unique_ptr<btFemBodyContactCache>> m_surfaces;
+	std::unique_ptr<btFemGroupFactorization> m_groupFactor; ///< the contact solve's preconditioner, reused between substeps
 	double m_lastFemSolveSeconds = 0;    ///< for diagnostics
 	std::vector<std::pair<btRigidBody*, btTransform>> m_rigidStart; ///< dynamic rigid poses at the start of the substep
 	btScalar m_lastSubstep = 0;          ///< for diagnostics

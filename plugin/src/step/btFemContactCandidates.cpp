@@ -238,5 +238,28 @@ void btFemFindCandidates(btFemStepContext& ctx, const std::vector<Eigen::VectorX
 		return std::make_tuple(p.m_pair, int(p.m_kind), p.m_bodyA, p.m_nodeA, p.m_edgeA[0], p.m_edgeA[1], p.m_bodyB, p.m_face[0], p.m_face[1], p.m_face[2], p.m_static[0].x(),
 							   p.m_static[0].y(), p.m_static[0].z(), p.m_static[1].x(), p.m_static[2].x());
 	};
-	std::stable_sort(out.begin(), out.end(), [&](const btFemContactPrimitive& x, const btFemContactPrimitive& y) { return key(x) < key(y); });
+	// Sorted through an index array with the keys computed once: the primitives are large, and
+	// sorting them in place spent more time in the merge than the solve spent on them. The
+	// collection order breaks ties, as a stable sort of the primitives would.
+	using Key = decltype(key(out.front()));
+	std::vector<std::pair<Key, size_t>> order;
+	order.reserve(out.size());
+	for (size_t i = 0; i < out.size(); ++i) order.emplace_back(key(out[i]), i);
+	std::sort(order.begin(), order.end());
+	// Applied in place, cycle by cycle (no second array of primitives to allocate each call).
+	for (size_t i = 0; i < order.size(); ++i)
+	{
+		if (order[i].second == i) continue;
+		btFemContactPrimitive held = out[i];
+		size_t at = i;
+		while (order[at].second != i)
+		{
+			const size_t from = order[at].second;
+			out[at] = out[from];
+			order[at].second = at;
+			at = from;
+		}
+		out[at] = held;
+		order[at].second = at;
+	}
 }

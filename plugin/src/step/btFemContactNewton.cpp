@@ -2,6 +2,7 @@
 #include "btFemBlockMatrix.h"
 #include "btFemDirectSolve.h"
 #include "btFemContactCandidates.h"
+#include "btFemGroupFactorization.h"
 #include "btFemConvert.h"
 #include "contact/btFemBarrier.h"
 
@@ -37,7 +38,7 @@ double f0(double s, double eps) { return s >= eps ? s - eps / 3 : s * s / eps - 
 class Newton
 {
 public:
-	explicit Newton(btFemStepContext& ctx) : m_ctx(ctx), m_s(*ctx.m_settings), m_h(ctx.m_h) {}
+	explicit Newton(btFemStepContext& ctx) : m_ctx(ctx), m_s(*ctx.m_settings), m_h(ctx.m_h), m_groupFactor(ctx.m_groupFactor ? *ctx.m_groupFactor : m_ownFactor) {}
 	void solve();
 
 private:
@@ -50,6 +51,8 @@ private:
 	void gradient(Vectors& g, Vectors& quadPart);
 	void applyHessian(const Vectors& p, Vectors& out);
 	void buildPreconditioner();
+	bool buildGroupPreconditioner();
+	void buildBodyPreconditioners();
 	int pcg(const Vectors& g, Vectors& x);
 	double contactEnergy(const std::vector<btFemContactPrimitive>& prims, const Vectors& disp, double alpha);
 	double frictionEnergy(const Vectors& dir, double alpha) const;
@@ -70,6 +73,11 @@ private:
 	std::vector<LaggedFriction> m_friction;      ///< this iteration's friction
 	std::vector<std::vector<Eigen::Matrix3d>> m_precond; ///< inverse 3x3 diagonal blocks per body (block Jacobi bodies)
 	std::vector<unsigned char> m_direct;         ///< per body: preconditioned by the exact factorisation of its own blocks
+	btFemGroupFactorization m_ownFactor;         ///< used when the context brings none
+	btFemGroupFactorization& m_groupFactor;      ///< the whole group's Newton matrix, factorised (the preconditioner when valid)
+	bool m_useGroup = false;                     ///< precondition with m_groupFactor
+	bool m_triedLastFactor = false;              ///< whether the factorisation kept from an earlier solve was offered
+	int m_lastCg = 0;                            ///< PCG iterations of the last Newton step
 	Vectors m_grad, m_quad, m_dir, m_disp, m_r, m_z, m_p, m_q, m_tmp;
 };
 
@@ -193,11 +201,20 @@ void Newton::gradient(Vectors& g, Vectors& quadPart)
 	}
 }
 
-/// Curvature of a lagged friction pair (PSD part of IPC's): h mu lambda f1(s) / s on the tangent plane.
-double frictionCurvature(const std::vector<btFemStepBody>& bodies, const LaggedFriction& f)
+/// Hessian of a lagged friction pair's dissipation h mu lambda F0(|T v|) in the relative velocity
+/// (IPC's, which is positive semi-definite as it stands): with s = |T v| and u its direction,
+/// h mu lambda [f1(s)/s T + (f1'(s) - f1(s)/s) u u^T]. Sliding (s >= eps) that is (1/s)(T - u u^T):
+/// no curvature along the slip. Approximating it by f1(s)/s T instead made Newton treat sliding
+/// as stiff along the slip and converge linearly over tens of iterations.
+Eigen::Matrix3d frictionHessian(const std::vector<btFemStepBody>& bodies, const LaggedFriction& f)
 {
-	const double s = tangentialVelocity(bodies, f, nullptr, 0).norm();
-	return s >= f.m_epsilon ? f.m_scale / s : f.m_scale * (2 - s / f.m_epsilon) / f.m_epsilon;
+	const Eigen::Vector3d vt = tangentialVelocity(bodies, f, nullptr, 0);
+	const double s = vt.norm(), eps = f.m_epsilon;
+	if (!(s > 0)) return f.m_scale * 2 / eps * f.m_tangent;
+	const Eigen::Vector3d u = vt / s;
+	const double along = s >= eps ? 1 / s : (2 - s / eps) / eps;  // f1(s)/s
+	const double slip = s >= eps ? -1 / s : -s / (eps * eps);     // f1'(s) - f1(s)/s
+	return f.m_scale * (along * f.m_tangent + slip * u * u.transpose());
 }
 
 void Newton::applyHessian(const Vectors& p, Vectors& out)
@@ -218,10 +235,10 @@ void Newton::applyHessian(const Vectors& p, Vectors& out)
 	}
 	for (const LaggedFriction& f : m_friction)
 	{
-		const double curvature = frictionCurvature(m_ctx.m_bodies, f);
+		const Eigen::Matrix3d hessian = frictionHessian(m_ctx.m_bodies, f);
 		Eigen::Vector3d u = Eigen::Vector3d::Zero();
 		for (int t = 0; t < f.m_numTerms; ++t) u += f.m_terms[size_t(t)].m_coeff * p[size_t(f.m_terms[size_t(t)].m_body)].segment<3>(3 * f.m_terms[size_t(t)].m_node);
-		u = curvature * (f.m_tangent * u);
+		u = hessian * u;
 		for (int t = 0; t < f.m_numTerms; ++t) out[size_t(f.m_terms[size_t(t)].m_body)].segment<3>(3 * f.m_terms[size_t(t)].m_node) += f.m_terms[size_t(t)].m_coeff * u;
 	}
 	for (size_t b : m_group)
@@ -241,6 +258,39 @@ int findBlock(const btFemSparsityPattern& pattern, int row, int col)
 }
 
 void Newton::buildPreconditioner()
+{
+	// The group's exact Newton matrix is refactorised when the last PCG needed more than a few
+	// iterations with the one in hand: the barriers' curvature changes by orders of magnitude as
+	// the gaps close, and a stale factorisation then stops being a good preconditioner. While it
+	// still is, reusing it saves the factorisation (the dominant cost of a Newton step).
+	const int kRefreshAfterCgIterations = 15;
+	if (!m_triedLastFactor)
+	{
+		m_triedLastFactor = true;
+		m_lastCg = 0;
+		m_useGroup = m_groupFactor.bind(m_ctx.m_bodies, m_group);  // an earlier substep's, for the same bodies
+	}
+	if (m_useGroup && m_groupFactor.valid() && m_lastCg <= kRefreshAfterCgIterations) return;
+	m_useGroup = buildGroupPreconditioner();
+	if (!m_useGroup) buildBodyPreconditioners();
+}
+
+bool Newton::buildGroupPreconditioner()
+{
+	int maxNodes = 0;
+	for (size_t b : m_group) maxNodes = std::max(maxNodes, m_ctx.m_bodies[b].m_body->getSolverSettings().m_directFallbackMaxNodes);
+	if (!m_groupFactor.begin(m_ctx.m_bodies, m_group, maxNodes)) return false;
+	for (size_t b : m_group) m_groupFactor.addBody(b, *m_ctx.m_bodies[b].m_matrix);
+	for (int k : m_active)
+	{
+		const btFemContactPrimitive& c = m_prims[size_t(k)];
+		m_groupFactor.addTerms(c.m_terms, c.m_numTerms, m_h * m_h * c.m_kappa * btFemBarrier::second(c.m_d, c.m_dhat) * c.m_normal * c.m_normal.transpose());
+	}
+	for (const LaggedFriction& f : m_friction) m_groupFactor.addTerms(f.m_terms, f.m_numTerms, frictionHessian(m_ctx.m_bodies, f));
+	return m_groupFactor.factorize();
+}
+
+void Newton::buildBodyPreconditioners()
 {
 	// Each body's own blocks of the Newton matrix: A plus the contact terms between its own
 	// nodes (rigid contacts, the face side of a vertex-face pair). A body with contact terms (and
@@ -300,7 +350,7 @@ void Newton::buildPreconditioner()
 	}
 	for (const LaggedFriction& f : m_friction)
 	{
-		const Eigen::Matrix3d tt = frictionCurvature(m_ctx.m_bodies, f) * f.m_tangent;
+		const Eigen::Matrix3d tt = frictionHessian(m_ctx.m_bodies, f);
 		addTerms(f.m_terms, f.m_numTerms, tt);
 		addDiagonal(f.m_terms, f.m_numTerms, tt);
 	}
@@ -326,6 +376,11 @@ int Newton::pcg(const Vectors& g, Vectors& x)
 	resize(m_q, false);
 	for (size_t b : m_group) m_r[b] = -g[b];
 	auto precondition = [&](const Vectors& r, Vectors& z) {
+		if (m_useGroup)
+		{
+			m_groupFactor.apply(r, z);
+			return;
+		}
 		for (size_t b : m_group)
 		{
 			if (m_direct[b])
@@ -544,7 +599,8 @@ void Newton::solve()
 		}
 		gradient(m_grad, m_quad);
 		buildPreconditioner();
-		stats.m_cgIterations += pcg(m_grad, m_dir);
+		m_lastCg = pcg(m_grad, m_dir);
+		stats.m_cgIterations += m_lastCg;
 		++stats.m_newtonIterations;
 		const double stepSize = m_h * maxNorm(m_dir);
 		for (size_t b : m_group) m_disp[b] = m_h * m_dir[b];

@@ -17,6 +17,7 @@
 #include <vector>
 
 class btDiscreteDynamicsWorld;
+class btFemGroupFactorization;
 
 /// What the contact solve keeps of a body between substeps (the world's cache, by body id).
 struct btFemBodyContactCache
@@ -79,6 +80,7 @@ struct btFemStepContext
 	std::vector<btFemStepRigid> m_rigids;     ///< rigid objects in a pair
 	std::vector<btFemStepPair> m_pairs;       ///< body pairs of the contact solve, sorted
 	btFemContactStats m_stats;                ///< what contact did
+	btFemGroupFactorization* m_groupFactor = nullptr; ///< the world's factorisation of the contact group (kept between substeps)
 };
 
 #endif

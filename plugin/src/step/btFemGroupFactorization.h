@@ -1,0 +1,63 @@
+#ifndef BT_FEM_GROUP_FACTORIZATION_H
+#define BT_FEM_GROUP_FACTORIZATION_H
+
+// The Newton matrix of one contact group (every body of the coupled solve) as a single sparse
+// matrix over the free DOFs of all its bodies, the contact couplings between bodies included,
+// and its LDL^T. As the PCG preconditioner it is exact at the iterate it was built at: a barrier
+// between two bodies couples them with a stiffness many times their own, and a preconditioner
+// of each body alone (block Jacobi over bodies) leaves that mode to CG, which then needs
+// hundreds of iterations per Newton step (measured: 135 on a torus resting on a box).
+// The world keeps one between substeps: contacts and the bodies' linearisations change little
+// from one substep to the next, so last substep's factorisation is usually still a good
+// preconditioner, and the solve refactorises only when PCG says it is not.
+
+#include "btFemBlockMatrix.h"
+#include "contact/btFemContactPrimitive.h"
+
+#include <Eigen/SparseCholesky>
+#include <Eigen/SparseCore>
+#include <array>
+#include <vector>
+
+struct btFemStepBody;
+
+class btFemGroupFactorization
+{
+public:
+	/// Points the factorisation in hand at this substep's stage indices of `group`. True when it
+	/// is valid for these bodies (same ids, node counts and fixed nodes as when it was built).
+	bool bind(const std::vector<btFemStepBody>& bodies, const std::vector<size_t>& group);
+	/// Starts a new assembly over `group` (indices into bodies). False, and nothing to factorise,
+	/// when the group has more than maxNodes free nodes (the caller keeps its per-body preconditioner).
+	bool begin(const std::vector<btFemStepBody>& bodies, const std::vector<size_t>& group, int maxNodes);
+	/// Adds a body's A (its stored lower triangle, free rows only).
+	void addBody(size_t body, const btFemBlockMatrix& A);
+	/// Adds sum_ij c_i c_j H at (node_i, node_j) for the terms of one contact (any bodies).
+	void addTerms(const std::array<btFemContactTerm, 4>& terms, int count, const Eigen::Matrix3d& H);
+	/// Factorises what was added; false if it is not positive definite (then valid() is false).
+	bool factorize();
+	/// z = M^-1 r on the group's bodies (z = 0 on fixed nodes).
+	void apply(const std::vector<Eigen::VectorXd>& r, std::vector<Eigen::VectorXd>& z);
+	bool valid() const { return m_valid; }
+	int numFactorizations() const { return m_numFactorizations; }
+
+private:
+	int dof(int body, int node) const;  ///< first free DOF of the node, -1 if fixed or outside the group
+	void add(int row, int col, const Eigen::Matrix3d& block);
+
+	std::vector<size_t> m_group;                   ///< stage indices of the group's bodies (this substep's)
+	std::vector<int> m_position;                   ///< stage index -> position in the group, -1 outside it
+	std::vector<unsigned long> m_ids;              ///< ids of the bodies it was built for, in group order
+	std::vector<std::vector<unsigned char>> m_fixed; ///< their fixed flags then
+	std::vector<std::vector<int>> m_freeDof;        ///< per group position: node -> first free DOF, -1 if fixed
+	int m_numDofs = 0;                             ///< free DOFs of the group
+	std::vector<Eigen::Triplet<double>> m_triplets; ///< lower-triangle entries added since begin()
+	Eigen::SparseMatrix<double> m_matrix;          ///< their sum
+	Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower> m_ldlt; ///< its factorisation
+	std::vector<int> m_analysedOuter, m_analysedInner; ///< pattern the symbolic analysis was done for
+	Eigen::VectorXd m_rhs, m_solution;             ///< gathered r, M^-1 r
+	bool m_valid = false;                          ///< a factorisation is there to apply
+	int m_numFactorizations = 0;                   ///< numeric factorisations so far (statistics)
+};
+
+#endif
