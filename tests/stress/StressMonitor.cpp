@@ -144,7 +144,7 @@ std::string StressMonitor::check(int step)
 	m_worst.m_penetration = std::max(m_worst.m_penetration, depth);
 	if (depth > m_limits.m_penetrationFraction)
 	{
-		out << "step " << step << ": penetration " << p.m_depth << " m of body '" << (p.m_body ? p.m_body->getName() : "?") << "' node " << p.m_node
+		out << "step " << step << ": penetration " << p.m_depth << " m (inside " << (p.m_other ? (btFemBody::upcast(p.m_other) ? "an FEM body" : "a rigid object") : "?") << ") of body '" << (p.m_body ? p.m_body->getName() : "?") << "' node " << p.m_node
 			<< " = " << depth << " of the smallest body size (limit " << m_limits.m_penetrationFraction << ")";
 		return out.str();
 	}

@@ -14,6 +14,24 @@ Eigen::Vector3d btFemIterateView::node(int body, int node) const
 	return x;
 }
 
+btTransform btFemDisplaceRigid(const btTransform& T, const Eigen::Matrix<double, 6, 1>& d)
+{
+	const Eigen::Vector3d theta = d.tail<3>();
+	const double angle = theta.norm();
+	const btQuaternion q = angle > 0 ? btQuaternion(toBullet(theta / angle), btScalar(angle)) : btQuaternion::getIdentity();
+	return btTransform(q * T.getRotation(), T.getOrigin() + toBullet(Eigen::Vector3d(d.head<3>())));
+}
+
+btTransform btFemRigidFrame(const btFemStepContext& ctx, const btFemIterateView& at, int rigid)
+{
+	const btFemStepRigid& r = ctx.m_rigids[size_t(rigid)];
+	const btTransform& T = r.m_object->getWorldTransform();
+	if (r.m_unknown < 0 || at.m_alpha == 0 || !at.m_displacement || size_t(r.m_unknown) >= at.m_displacement->size()) return T;
+	const Eigen::VectorXd& d = (*at.m_displacement)[size_t(r.m_unknown)];
+	if (d.size() != 6) return T;
+	return btFemDisplaceRigid(T, Eigen::Matrix<double, 6, 1>(at.m_alpha * d));
+}
+
 namespace
 {
 bool hasVertex(btFemPrimitiveKind k) { return k != btFemPrimitiveKind::CornerFace && k != btFemPrimitiveKind::EdgeEdge; }
@@ -52,10 +70,16 @@ double edgeEdgeCrossing(const std::array<Eigen::Vector3d, 4>& e, const std::arra
 }
 bool hasFace(btFemPrimitiveKind k) { return k == btFemPrimitiveKind::VertexFace || k == btFemPrimitiveKind::CornerFace; }
 
-/// The point and the triangle of a point-triangle kind at the view's positions.
-void pointTriangle(const btFemContactPrimitive& p, const btFemIterateView& at, Eigen::Vector3d& point, std::array<Eigen::Vector3d, 3>& tri)
+bool movingRigid(const btFemStepContext& ctx, const btFemContactPrimitive& p) { return p.m_rigid >= 0 && ctx.m_rigids[size_t(p.m_rigid)].m_unknown >= 0; }
+
+/// The point and the triangle of a point-triangle kind at the view's positions (a corner of a
+/// moving rigid body at its pose there: m_static[1] holds it in the body's frame).
+void pointTriangle(const btFemStepContext& ctx, const btFemContactPrimitive& p, const btFemIterateView& at, Eigen::Vector3d& point, std::array<Eigen::Vector3d, 3>& tri)
 {
-	point = hasVertex(p.m_kind) ? at.node(p.m_bodyA, p.m_nodeA) : p.m_static[0];
+	if (hasVertex(p.m_kind))
+		point = at.node(p.m_bodyA, p.m_nodeA);
+	else
+		point = movingRigid(ctx, p) ? toEigen(btFemRigidFrame(ctx, at, p.m_rigid) * toBullet(p.m_static[1])) : p.m_static[0];
 	for (int j = 0; j < 3; ++j) tri[size_t(j)] = hasFace(p.m_kind) ? at.node(p.m_bodyB, p.m_face[size_t(j)]) : p.m_static[size_t(j)];
 }
 
@@ -67,10 +91,10 @@ double pointTriangleDistance(const Eigen::Vector3d& point, const std::array<Eige
 	return (point - closest).norm();
 }
 
-double shapeDistance(const btFemStepContext& ctx, const btFemContactPrimitive& p, const Eigen::Vector3d& point, btFemRigidDistance& out)
+double shapeDistance(const btFemStepContext& ctx, const btFemIterateView& at, const btFemContactPrimitive& p, const Eigen::Vector3d& point, btFemRigidDistance& out)
 {
 	const btCollisionObject* o = ctx.m_rigids[size_t(p.m_rigid)].m_object;
-	if (!btFemRigidSignedDistance(o->getCollisionShape(), o->getWorldTransform(), point, out)) return -1e300;
+	if (!btFemRigidSignedDistance(o->getCollisionShape(), btFemRigidFrame(ctx, at, p.m_rigid), point, out)) return -1e300;
 	return out.m_distance - p.m_offset;
 }
 
@@ -84,8 +108,22 @@ Eigen::Vector3d rigidVelocity(const btFemStepContext& ctx, int rigid, const Eige
 }
 }  // namespace
 
+namespace
+{
+/// The rigid side's part of the relative position when the rigid body moves with the solve.
+void setRigidSide(const btFemStepContext& ctx, const btFemIterateView& at, double coeff, btFemContactPrimitive& p)
+{
+	p.m_rigidTerm = btFemRigidTerm();
+	if (!movingRigid(ctx, p)) return;
+	p.m_rigidTerm.m_unknown = ctx.m_rigids[size_t(p.m_rigid)].m_unknown;
+	p.m_rigidTerm.m_coeff = coeff;
+	p.m_rigidTerm.m_arm = p.m_rigidPoint - toEigen(btFemRigidFrame(ctx, at, p.m_rigid).getOrigin());
+}
+}  // namespace
+
 bool btFemEvaluatePrimitive(const btFemStepContext& ctx, const btFemIterateView& at, btFemContactPrimitive& p)
 {
+	p.m_rigidTerm = btFemRigidTerm();
 	p.m_numTerms = 0;
 	if (p.m_kind == btFemPrimitiveKind::EdgeEdge)
 	{
@@ -104,18 +142,19 @@ bool btFemEvaluatePrimitive(const btFemStepContext& ctx, const btFemIterateView&
 	{
 		btFemRigidDistance rd;
 		const Eigen::Vector3d x = at.node(p.m_bodyA, p.m_nodeA);
-		p.m_d = shapeDistance(ctx, p, x, rd);
+		p.m_d = shapeDistance(ctx, at, p, x, rd);
 		if (p.m_d <= -1e299) return false;
 		p.m_normal = rd.m_normal;
 		p.m_rigidPoint = rd.m_closest;
 		p.m_terms[0] = {p.m_bodyA, p.m_nodeA, 1.0};
 		p.m_numTerms = 1;
+		setRigidSide(ctx, at, -1.0, p);
 		return true;
 	}
 	Eigen::Vector3d point, closest;
 	std::array<Eigen::Vector3d, 3> tri;
 	std::array<double, 3> w;
-	pointTriangle(p, at, point, tri);
+	pointTriangle(ctx, p, at, point, tri);
 	p.m_d = pointTriangleDistance(point, tri, w, closest);
 	if (!(p.m_d > 0))
 	{
@@ -128,6 +167,7 @@ bool btFemEvaluatePrimitive(const btFemStepContext& ctx, const btFemIterateView&
 	if (hasFace(p.m_kind))
 		for (int j = 0; j < 3; ++j)
 			if (w[size_t(j)] != 0) p.m_terms[size_t(p.m_numTerms++)] = {p.m_bodyB, p.m_face[size_t(j)], -w[size_t(j)]};
+	if (p.m_kind == btFemPrimitiveKind::CornerFace) setRigidSide(ctx, at, 1.0, p);
 	return true;
 }
 
@@ -167,7 +207,7 @@ double btFemPrimitiveStepBound(const btFemStepContext& ctx, const btFemIterateVi
 		if (p.m_kind == btFemPrimitiveKind::VertexShape)
 		{
 			btFemRigidDistance rd;
-			return shapeDistance(ctx, p, at.node(p.m_bodyA, p.m_nodeA), rd);
+			return shapeDistance(ctx, at, p, at.node(p.m_bodyA, p.m_nodeA), rd);
 		}
 		if (p.m_kind == btFemPrimitiveKind::EdgeEdge)
 		{
@@ -178,22 +218,40 @@ double btFemPrimitiveStepBound(const btFemStepContext& ctx, const btFemIterateVi
 		Eigen::Vector3d point, closest;
 		std::array<Eigen::Vector3d, 3> tri;
 		std::array<double, 3> w;
-		pointTriangle(p, at, point, tri);
+		pointTriangle(ctx, p, at, point, tri);
 		return pointTriangleDistance(point, tri, w, closest);
 	};
+	// A moving rigid side: its points move by at most |translation| + |rotation| r, r their
+	// distance from its centre of mass (bounded by the contact's reach over the step).
+	double rigidMotion = 0;
+	const bool moving = movingRigid(ctx, p);
+	if (moving)
+	{
+		const btFemStepRigid& r = ctx.m_rigids[size_t(p.m_rigid)];
+		const Eigen::VectorXd& d = disp[size_t(r.m_unknown)];
+		if (d.size() == 6)
+		{
+			const Eigen::Vector3d com = toEigen(r.m_object->getWorldTransform().getOrigin());
+			const Eigen::Vector3d x = p.m_kind == btFemPrimitiveKind::CornerFace ? toEigen(r.m_object->getWorldTransform() * toBullet(p.m_static[1]))
+																				 : at.node(p.m_bodyA, p.m_nodeA);
+			const double reach = (x - com).norm() + distanceAt(0) + (p.m_kind == btFemPrimitiveKind::CornerFace ? 0.0 : motion(p.m_bodyA, p.m_nodeA).norm());
+			rigidMotion = d.head<3>().norm() + d.tail<3>().norm() * reach;
+			at.m_alpha = from.m_alpha;
+		}
+	}
 	double lipschitz = 0;
 	std::array<Eigen::Vector3d, 4> m;
 	if (p.m_kind == btFemPrimitiveKind::VertexShape)
 	{
 		const Eigen::Vector3d dp = motion(p.m_bodyA, p.m_nodeA);
 		const btCollisionShape* shape = ctx.m_rigids[size_t(p.m_rigid)].m_object->getCollisionShape();
-		if (!shape->isCompound())
+		if (!shape->isCompound() && !moving)
 		{
 			// The signed distance to a convex set is a convex function: along the motion it stays
 			// above its tangent line d0 + alpha (n . dp). Exact for a plane, and no slower for a
 			// node sliding along a face than for one at rest.
 			btFemRigidDistance rd;
-			const double d0 = shapeDistance(ctx, p, at.node(p.m_bodyA, p.m_nodeA), rd);
+			const double d0 = shapeDistance(ctx, at, p, at.node(p.m_bodyA, p.m_nodeA), rd);
 			if (!(d0 > 0)) return 0.0;
 			const double slope = rd.m_normal.dot(dp);
 			return slope >= 0 ? 1.0 : std::min(1.0, (1 - keep) * d0 / -slope);
@@ -215,6 +273,7 @@ double btFemPrimitiveStepBound(const btFemStepContext& ctx, const btFemIterateVi
 		for (int j = 1; j < 4; ++j) face = std::max(face, (m[size_t(j)] - mean).norm());
 		lipschitz = (m[0] - mean).norm() + face;
 	}
+	lipschitz += rigidMotion;
 	if (!(lipschitz > 0)) return 1.0;
 	// Additive CCD (Li, Kaufman, Jiang 2021): the distance is 1-Lipschitz in each point's motion,
 	// so along the step it falls at most by alpha L, L the sum of the largest motions of the two
@@ -240,7 +299,8 @@ double btFemPrimitiveStepBound(const btFemStepContext& ctx, const btFemIterateVi
 		t += dt;
 	}
 	if (!capped) return 1.0;
-	if (p.m_kind == btFemPrimitiveKind::VertexShape) return t;
+	// (The crossing time below assumes straight paths; a rotating corner's is not.)
+	if (p.m_kind == btFemPrimitiveKind::VertexShape || moving) return t;
 	// The Lipschitz bound is blind to direction: a vertex sliding along a face at a tiny distance
 	// would advance by that distance per step. The exact crossing time of the coplanarity cubic
 	// allows 0.8 of it (IPC's scaling), checked against the separation the step must keep.
@@ -252,7 +312,7 @@ double btFemPrimitiveStepBound(const btFemStepContext& ctx, const btFemIterateVi
 	{
 		Eigen::Vector3d point;
 		std::array<Eigen::Vector3d, 3> tri;
-		pointTriangle(p, at, point, tri);
+		pointTriangle(ctx, p, at, point, tri);
 		crossing = pointTriangleCrossing(point, m[0], tri, m);
 	}
 	double alpha = crossing > 1 ? 1.0 : 0.8 * crossing;

@@ -28,6 +28,24 @@ struct btFemContactTerm
 	double m_coeff = 0;  ///< +1 for the vertex, -w_j for face node j
 };
 
+/// The rigid side of a contact when the rigid body moves with the solve: the relative position
+/// gets m_coeff (dt + dtheta x m_arm) from its unknowns (dt, dtheta), i.e. m_coeff [I, -[arm]x].
+struct btFemRigidTerm
+{
+	int m_unknown = -1;                  ///< entry among the solve's unknowns, -1: none
+	double m_coeff = 0;                  ///< -1 for a vertex against the body, +1 for its corner
+	Eigen::Vector3d m_arm = Eigen::Vector3d::Zero(); ///< contact point minus the centre of mass
+	/// The 3x6 Jacobian of the relative position in (linear, angular).
+	Eigen::Matrix<double, 3, 6> jacobian() const
+	{
+		Eigen::Matrix<double, 3, 6> J;
+		J.leftCols<3>() = m_coeff * Eigen::Matrix3d::Identity();
+		J.rightCols<3>() << 0, m_arm.z(), -m_arm.y(), -m_arm.z(), 0, m_arm.x(), m_arm.y(), -m_arm.x(), 0;
+		J.rightCols<3>() *= m_coeff;
+		return J;
+	}
+};
+
 struct btFemContactPrimitive
 {
 	btFemPrimitiveKind m_kind = btFemPrimitiveKind::VertexFace;
@@ -49,6 +67,7 @@ struct btFemContactPrimitive
 	Eigen::Vector3d m_rigidPoint = Eigen::Vector3d::Zero(); ///< closest point on the rigid object (reaction)
 	int m_numTerms = 0;
 	std::array<btFemContactTerm, 4> m_terms;
+	btFemRigidTerm m_rigidTerm;          ///< the rigid side, when it moves with the solve (m_unknown >= 0)
 
 	// Lagged friction (frozen within one Newton iteration).
 	double m_lambda = 0;                 ///< normal force magnitude kappa |b'(d)| (N)
@@ -63,6 +82,13 @@ struct btFemIterateView
 	double m_alpha = 0;
 	Eigen::Vector3d node(int body, int node) const;
 };
+
+/// T moved by d: its origin (a btRigidBody's centre of mass) by d.head(3), its rotation by the
+/// rotation vector d.tail(3) about that origin.
+btTransform btFemDisplaceRigid(const btTransform& T, const Eigen::Matrix<double, 6, 1>& d);
+/// A rigid object's pose at the view: its current pose, moved by alpha times its displacement
+/// when it is an unknown of the solve.
+btTransform btFemRigidFrame(const btFemStepContext& ctx, const btFemIterateView& at, int rigid);
 
 /// Distance, normal and terms of `p` at the view's positions; false if it has none (degenerate).
 bool btFemEvaluatePrimitive(const btFemStepContext& ctx, const btFemIterateView& at, btFemContactPrimitive& p);

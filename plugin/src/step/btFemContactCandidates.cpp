@@ -128,7 +128,17 @@ void rigidPair(btFemStepContext& ctx, int pairIndex, const std::vector<Eigen::Ve
 	const double dhat = pair.m_dhat;
 	btVector3 lo, hi;
 	shape->getAabb(frame, lo, hi);
-	const btScalar g = btScalar(dhat);
+	// A rigid body moving with the solve sweeps its points by at most |translation| + |rotation| r.
+	double sweep = 0;
+	if (rigid.m_unknown >= 0 && size_t(rigid.m_unknown) < displacement.size() && displacement[size_t(rigid.m_unknown)].size() == 6)
+	{
+		const Eigen::VectorXd& d = displacement[size_t(rigid.m_unknown)];
+		btVector3 centre;
+		btScalar radius;
+		shape->getBoundingSphere(centre, radius);
+		sweep = d.head<3>().norm() + d.tail<3>().norm() * (double(radius) + double(centre.length()));
+	}
+	const btScalar g = btScalar(dhat + sweep);
 	const btVector3 grow(g, g, g);
 	std::vector<int> nodes;
 	Leaves collector;
@@ -157,7 +167,10 @@ void rigidPair(btFemStepContext& ctx, int pairIndex, const std::vector<Eigen::Ve
 			btFemRigidDistance start;
 			const Eigen::Vector3d x0 = A.m_x0.segment<3>(3 * node) + ctx.m_h * A.m_v0.segment<3>(3 * node) * ((*A.m_fixed)[size_t(node)] ? 1.0 : 0.0);
 			// It may not go deeper than it started (by 1 % of dhat at most); touching (d = 0) counts as inside.
-			if (btFemRigidSignedDistance(shape, frame, x0, start) && start.m_distance <= 0) p.m_offset = start.m_distance - 0.01 * dhat;
+			// Against the pose the rigid body started the solve at when it moves with it (its
+			// current pose may have been pushed over where the node started).
+			const btTransform& startFrame = rigid.m_unknown >= 0 ? rigid.m_startPose : frame;
+			if (btFemRigidSignedDistance(shape, startFrame, x0, start) && start.m_distance <= 0) p.m_offset = start.m_distance - 0.01 * dhat;
 			out.push_back(p);
 		}
 		const Eigen::Vector3d nlo = sweptMin(A, disp, node) - Eigen::Vector3d::Constant(dhat);
@@ -191,6 +204,7 @@ void rigidPair(btFemStepContext& ctx, int pairIndex, const std::vector<Eigen::Ve
 			p.m_face = {{t[0], t[1], t[2]}};
 			p.m_rigid = pair.m_rigid;
 			p.m_static[0] = corner;
+			p.m_static[1] = toEigen(frame.inverse() * toBullet(corner));  // in the body's frame, for a body that moves with the solve
 			p.m_dhat = dhat;
 			p.m_friction = pair.m_friction;
 			p.m_kappa = barrierStiffness(ctx, 0, faceMass(A, p.m_face));

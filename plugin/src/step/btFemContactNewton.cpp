@@ -6,6 +6,7 @@
 #include "btFemConvert.h"
 #include "contact/btFemBarrier.h"
 
+#include <BulletCollision/CollisionShapes/btCollisionShape.h>
 #include <Eigen/Dense>
 #include <algorithm>
 #include <chrono>
@@ -15,13 +16,16 @@
 namespace
 {
 using Clock = std::chrono::steady_clock;
-using Vectors = std::vector<Eigen::VectorXd>;  // one entry per stage body (empty outside the solve)
+using Vectors = std::vector<Eigen::VectorXd>;  // one entry per stage body, then one per stage rigid (6: linear, angular); empty outside the solve
+using Vector6 = Eigen::Matrix<double, 6, 1>;
+using Matrix6 = Eigen::Matrix<double, 6, 6>;
 
 /// Friction of one pair, frozen for a Newton iteration.
 struct LaggedFriction
 {
 	int m_numTerms = 0;
 	std::array<btFemContactTerm, 4> m_terms;
+	btFemRigidTerm m_rigidTerm;         ///< a rigid side moving with the solve
 	Eigen::Matrix3d m_tangent;          ///< I - n n^T
 	Eigen::Vector3d m_rigidVelocity;    ///< velocity of the rigid side at the contact point (subtracted)
 	double m_scale = 0;                 ///< h mu lambda
@@ -46,6 +50,11 @@ private:
 	double dot(const Vectors& a, const Vectors& b) const;
 	double maxNorm(const Vectors& a) const;
 	void updatePositions(size_t b);
+	void setUpRigids();
+	void updateRigidPose(size_t entry);
+	btFemStepRigid& rigidOf(size_t entry) { return m_ctx.m_rigids[entry - m_ctx.m_bodies.size()]; }
+	const btFemStepRigid& rigidOf(size_t entry) const { return m_ctx.m_rigids[entry - m_ctx.m_bodies.size()]; }
+	Matrix6 rigidMass(size_t entry) const;
 	void evaluate(std::vector<btFemContactPrimitive>& prims, std::vector<int>& active);
 	void freezeFriction(const std::vector<btFemContactPrimitive>& prims, const std::vector<int>& active);
 	void gradient(Vectors& g, Vectors& quadPart);
@@ -64,6 +73,10 @@ private:
 	const btFemContactSettings& m_s;
 	const double m_h;
 	std::vector<size_t> m_group;                 ///< stage bodies in the solve
+	std::vector<size_t> m_rigidGroup;            ///< vector entries of the rigid bodies moving with it
+	std::vector<size_t> m_unknowns;              ///< both
+	std::vector<double> m_rigidRadius;           ///< per rigid entry (after the bodies'): bounding radius about its centre of mass
+	std::vector<Matrix6> m_rigidPrecond;         ///< per rigid entry: inverse of its own Newton block (block Jacobi path)
 	std::vector<btFemContactPrimitive> m_prims;  ///< candidates covering the current iterate
 	std::vector<btFemContactPrimitive> m_startPrims; ///< candidates of the chosen first guess
 	Vectors m_firstGuess;                        ///< the chosen first iterate
@@ -83,15 +96,17 @@ private:
 
 void Newton::resize(Vectors& v, bool zero)
 {
-	v.resize(m_ctx.m_bodies.size());
+	v.resize(m_ctx.m_bodies.size() + m_ctx.m_rigids.size());
 	for (size_t b : m_group)
 		if (zero || v[b].size() != m_ctx.m_bodies[b].m_x.size()) v[b].setZero(m_ctx.m_bodies[b].m_x.size());
+	for (size_t k : m_rigidGroup)
+		if (zero || v[k].size() != 6) v[k].setZero(6);
 }
 
 double Newton::dot(const Vectors& a, const Vectors& b) const
 {
 	double sum = 0;
-	for (size_t i : m_group) sum += a[i].dot(b[i]);
+	for (size_t i : m_unknowns) sum += a[i].dot(b[i]);
 	return sum;
 }
 
@@ -100,7 +115,73 @@ double Newton::maxNorm(const Vectors& a) const
 	double m = 0;
 	for (size_t i : m_group)
 		if (a[i].size()) m = std::max(m, a[i].cwiseAbs().maxCoeff());
+	// A rigid body: how far its points move (a rotation times its radius).
+	for (size_t k : m_rigidGroup)
+		if (a[k].size() == 6)
+			m = std::max({m, a[k].head<3>().cwiseAbs().maxCoeff(), a[k].tail<3>().cwiseAbs().maxCoeff() * m_rigidRadius[k - m_ctx.m_bodies.size()]});
 	return m;
+}
+
+Matrix6 Newton::rigidMass(size_t entry) const
+{
+	const btFemStepRigid& r = rigidOf(entry);
+	Matrix6 M = Matrix6::Zero();
+	M.topLeftCorner<3, 3>() = r.m_mass * Eigen::Matrix3d::Identity();
+	M.bottomRightCorner<3, 3>() = r.m_inertia;
+	return M;
+}
+
+void Newton::setUpRigids()
+{
+	// A dynamic rigid body in a pair moves with the solve: six unknowns, its velocity change u
+	// from the motion that brings it to its start pose (Bullet's, taken back by the motion limit),
+	// and the inertial term 1/2 (u - c)^T M (u - c), c the change back to Bullet's own pose.
+	// Its contacts then push it within the substep instead of one substep late.
+	const size_t numBodies = m_ctx.m_bodies.size();
+	m_rigidRadius.assign(m_ctx.m_rigids.size(), 0.0);
+	for (size_t r = 0; r < m_ctx.m_rigids.size(); ++r)
+	{
+		btFemStepRigid& rigid = m_ctx.m_rigids[r];
+		rigid.m_unknown = -1;
+		if (!rigid.m_dynamic || !rigid.m_rigid) continue;
+		btRigidBody* rb = rigid.m_rigid;
+		btTransform bullet = rb->getWorldTransform(), limited = bullet;
+		for (const btFemRigidPoses& poses : m_ctx.m_rigidPoses)
+			if (poses.m_object == rb)
+			{
+				bullet = poses.m_bullet;
+				limited = poses.m_limited;
+			}
+		rb->setWorldTransform(limited);  // an earlier round may have moved it
+		rigid.m_startPose = limited;
+		rigid.m_u.setZero();
+		rigid.m_target.head<3>() = toEigen(bullet.getOrigin() - limited.getOrigin()) / m_h;
+		btQuaternion dq = bullet.getRotation() * limited.getRotation().inverse();
+		if (dq.getW() < 0) dq = -dq;  // the short way round
+		const double angle = double(dq.getAngle());
+		rigid.m_target.tail<3>() = angle > 1e-12 ? Eigen::Vector3d(toEigen(dq.getAxis()) * (angle / m_h)) : Eigen::Vector3d::Zero();
+		rigid.m_mass = 1.0 / double(rb->getInvMass());
+		const btMatrix3x3& invI = rb->getInvInertiaTensorWorld();
+		Eigen::Matrix3d inv;
+		for (int i = 0; i < 3; ++i)
+			for (int j = 0; j < 3; ++j) inv(i, j) = double(invI[i][j]);
+		// A body with locked rotations (zero inverse inertia) keeps them: a huge inertia.
+		rigid.m_inertia = inv.determinant() > 0 ? Eigen::Matrix3d(inv.inverse()) : Eigen::Matrix3d(1e12 * rigid.m_mass * Eigen::Matrix3d::Identity());
+		btVector3 centre;
+		btScalar radius;
+		rb->getCollisionShape()->getBoundingSphere(centre, radius);
+		m_rigidRadius[r] = double(radius) + double(centre.length());
+		rigid.m_unknown = int(numBodies + r);
+		m_rigidGroup.push_back(numBodies + r);
+	}
+	m_unknowns = m_group;
+	m_unknowns.insert(m_unknowns.end(), m_rigidGroup.begin(), m_rigidGroup.end());
+}
+
+void Newton::updateRigidPose(size_t entry)
+{
+	btFemStepRigid& r = rigidOf(entry);
+	r.m_rigid->setWorldTransform(btFemDisplaceRigid(r.m_startPose, Vector6(m_h * r.m_u)));
 }
 
 void Newton::updatePositions(size_t b)
@@ -136,6 +217,7 @@ void Newton::freezeFriction(const std::vector<btFemContactPrimitive>& prims, con
 		LaggedFriction f;
 		f.m_numTerms = p.m_numTerms;
 		f.m_terms = p.m_terms;
+		f.m_rigidTerm = p.m_rigidTerm;
 		f.m_tangent = Eigen::Matrix3d::Identity() - p.m_normal * p.m_normal.transpose();
 		// The relative velocity of the whole term set minus what the FEM nodes contribute.
 		Eigen::Vector3d femPart = Eigen::Vector3d::Zero();
@@ -156,9 +238,18 @@ void Newton::freezeFriction(const std::vector<btFemContactPrimitive>& prims, con
 }
 
 /// Relative tangential velocity of a lagged friction pair with dv + alpha dir.
-Eigen::Vector3d tangentialVelocity(const std::vector<btFemStepBody>& bodies, const LaggedFriction& f, const Vectors* dir, double alpha)
+Eigen::Vector3d tangentialVelocity(const btFemStepContext& ctx, const LaggedFriction& f, const Vectors* dir, double alpha)
 {
+	const std::vector<btFemStepBody>& bodies = ctx.m_bodies;
 	Eigen::Vector3d v = -f.m_rigidVelocity;
+	if (f.m_rigidTerm.m_unknown >= 0)
+	{
+		// The rigid side's velocity change from Bullet's (which m_rigidVelocity holds).
+		const btFemStepRigid& r = ctx.m_rigids[size_t(f.m_rigidTerm.m_unknown) - bodies.size()];
+		Vector6 du = r.m_u - r.m_target;
+		if (dir && alpha != 0) du += alpha * (*dir)[size_t(f.m_rigidTerm.m_unknown)];
+		v += f.m_rigidTerm.jacobian() * du;
+	}
 	for (int t = 0; t < f.m_numTerms; ++t)
 	{
 		const btFemContactTerm& term = f.m_terms[size_t(t)];
@@ -179,19 +270,27 @@ void Newton::gradient(Vectors& g, Vectors& quadPart)
 		quadPart[b] -= *body.m_rhs;
 		g[b] = quadPart[b];
 	}
+	for (size_t k : m_rigidGroup)
+	{
+		const btFemStepRigid& r = rigidOf(k);
+		quadPart[k] = rigidMass(k) * (r.m_u - r.m_target);
+		g[k] = quadPart[k];
+	}
 	for (int k : m_active)
 	{
 		const btFemContactPrimitive& p = m_prims[size_t(k)];
 		const double scale = m_h * p.m_kappa * btFemBarrier::first(p.m_d, p.m_dhat);
 		for (int t = 0; t < p.m_numTerms; ++t) g[size_t(p.m_terms[size_t(t)].m_body)].segment<3>(3 * p.m_terms[size_t(t)].m_node) += scale * p.m_terms[size_t(t)].m_coeff * p.m_normal;
+		if (p.m_rigidTerm.m_unknown >= 0) g[size_t(p.m_rigidTerm.m_unknown)] += p.m_rigidTerm.jacobian().transpose() * (scale * p.m_normal);
 	}
 	for (const LaggedFriction& f : m_friction)
 	{
-		const Eigen::Vector3d vt = tangentialVelocity(m_ctx.m_bodies, f, nullptr, 0);
+		const Eigen::Vector3d vt = tangentialVelocity(m_ctx, f, nullptr, 0);
 		const double s = vt.norm();
 		if (!(s > 0)) continue;
 		const Eigen::Vector3d force = f.m_scale * f1(s, f.m_epsilon) / s * vt;
 		for (int t = 0; t < f.m_numTerms; ++t) g[size_t(f.m_terms[size_t(t)].m_body)].segment<3>(3 * f.m_terms[size_t(t)].m_node) += f.m_terms[size_t(t)].m_coeff * force;
+		if (f.m_rigidTerm.m_unknown >= 0) g[size_t(f.m_rigidTerm.m_unknown)] += f.m_rigidTerm.jacobian().transpose() * force;
 	}
 	for (size_t b : m_group)
 	{
@@ -206,9 +305,9 @@ void Newton::gradient(Vectors& g, Vectors& quadPart)
 /// h mu lambda [f1(s)/s T + (f1'(s) - f1(s)/s) u u^T]. Sliding (s >= eps) that is (1/s)(T - u u^T):
 /// no curvature along the slip. Approximating it by f1(s)/s T instead made Newton treat sliding
 /// as stiff along the slip and converge linearly over tens of iterations.
-Eigen::Matrix3d frictionHessian(const std::vector<btFemStepBody>& bodies, const LaggedFriction& f)
+Eigen::Matrix3d frictionHessian(const btFemStepContext& ctx, const LaggedFriction& f)
 {
-	const Eigen::Vector3d vt = tangentialVelocity(bodies, f, nullptr, 0);
+	const Eigen::Vector3d vt = tangentialVelocity(ctx, f, nullptr, 0);
 	const double s = vt.norm(), eps = f.m_epsilon;
 	if (!(s > 0)) return f.m_scale * 2 / eps * f.m_tangent;
 	const Eigen::Vector3d u = vt / s;
@@ -224,22 +323,28 @@ void Newton::applyHessian(const Vectors& p, Vectors& out)
 		const btFemStepBody& body = m_ctx.m_bodies[b];
 		body.m_matrix->multiplyDot(p[b], out[b], *body.m_fixed);
 	}
+	for (size_t k : m_rigidGroup) out[k] = rigidMass(k) * p[k];
 	for (int k : m_active)
 	{
 		const btFemContactPrimitive& c = m_prims[size_t(k)];
 		const double stiffness = m_h * m_h * c.m_kappa * btFemBarrier::second(c.m_d, c.m_dhat);
 		double s = 0;
 		for (int t = 0; t < c.m_numTerms; ++t) s += c.m_terms[size_t(t)].m_coeff * c.m_normal.dot(p[size_t(c.m_terms[size_t(t)].m_body)].segment<3>(3 * c.m_terms[size_t(t)].m_node));
+		const Eigen::Matrix<double, 3, 6> J = c.m_rigidTerm.jacobian();
+		if (c.m_rigidTerm.m_unknown >= 0) s += c.m_normal.dot(J * p[size_t(c.m_rigidTerm.m_unknown)]);
 		for (int t = 0; t < c.m_numTerms; ++t)
 			out[size_t(c.m_terms[size_t(t)].m_body)].segment<3>(3 * c.m_terms[size_t(t)].m_node) += stiffness * s * c.m_terms[size_t(t)].m_coeff * c.m_normal;
+		if (c.m_rigidTerm.m_unknown >= 0) out[size_t(c.m_rigidTerm.m_unknown)] += J.transpose() * (stiffness * s * c.m_normal);
 	}
 	for (const LaggedFriction& f : m_friction)
 	{
-		const Eigen::Matrix3d hessian = frictionHessian(m_ctx.m_bodies, f);
+		const Eigen::Matrix3d hessian = frictionHessian(m_ctx, f);
 		Eigen::Vector3d u = Eigen::Vector3d::Zero();
 		for (int t = 0; t < f.m_numTerms; ++t) u += f.m_terms[size_t(t)].m_coeff * p[size_t(f.m_terms[size_t(t)].m_body)].segment<3>(3 * f.m_terms[size_t(t)].m_node);
+		if (f.m_rigidTerm.m_unknown >= 0) u += f.m_rigidTerm.jacobian() * p[size_t(f.m_rigidTerm.m_unknown)];
 		u = hessian * u;
 		for (int t = 0; t < f.m_numTerms; ++t) out[size_t(f.m_terms[size_t(t)].m_body)].segment<3>(3 * f.m_terms[size_t(t)].m_node) += f.m_terms[size_t(t)].m_coeff * u;
+		if (f.m_rigidTerm.m_unknown >= 0) out[size_t(f.m_rigidTerm.m_unknown)] += f.m_rigidTerm.jacobian().transpose() * u;
 	}
 	for (size_t b : m_group)
 	{
@@ -268,7 +373,7 @@ void Newton::buildPreconditioner()
 	{
 		m_triedLastFactor = true;
 		m_lastCg = 0;
-		m_useGroup = m_groupFactor.bind(m_ctx.m_bodies, m_group);  // an earlier substep's, for the same bodies
+		m_useGroup = m_groupFactor.bind(m_ctx.m_bodies, m_group, m_rigidGroup);  // an earlier substep's, for the same bodies
 	}
 	if (m_useGroup && m_groupFactor.valid() && m_lastCg <= kRefreshAfterCgIterations) return;
 	m_useGroup = buildGroupPreconditioner();
@@ -279,14 +384,15 @@ bool Newton::buildGroupPreconditioner()
 {
 	int maxNodes = 0;
 	for (size_t b : m_group) maxNodes = std::max(maxNodes, m_ctx.m_bodies[b].m_body->getSolverSettings().m_directFallbackMaxNodes);
-	if (!m_groupFactor.begin(m_ctx.m_bodies, m_group, maxNodes)) return false;
+	if (!m_groupFactor.begin(m_ctx.m_bodies, m_group, m_rigidGroup, maxNodes)) return false;
 	for (size_t b : m_group) m_groupFactor.addBody(b, *m_ctx.m_bodies[b].m_matrix);
+	for (size_t k : m_rigidGroup) m_groupFactor.addRigid(k, rigidMass(k));
 	for (int k : m_active)
 	{
 		const btFemContactPrimitive& c = m_prims[size_t(k)];
-		m_groupFactor.addTerms(c.m_terms, c.m_numTerms, m_h * m_h * c.m_kappa * btFemBarrier::second(c.m_d, c.m_dhat) * c.m_normal * c.m_normal.transpose());
+		m_groupFactor.addTerms(c.m_terms, c.m_numTerms, c.m_rigidTerm, m_h * m_h * c.m_kappa * btFemBarrier::second(c.m_d, c.m_dhat) * c.m_normal * c.m_normal.transpose());
 	}
-	for (const LaggedFriction& f : m_friction) m_groupFactor.addTerms(f.m_terms, f.m_numTerms, frictionHessian(m_ctx.m_bodies, f));
+	for (const LaggedFriction& f : m_friction) m_groupFactor.addTerms(f.m_terms, f.m_numTerms, f.m_rigidTerm, frictionHessian(m_ctx, f));
 	return m_groupFactor.factorize();
 }
 
@@ -341,19 +447,28 @@ void Newton::buildBodyPreconditioners()
 	auto addDiagonal = [&](const std::array<btFemContactTerm, 4>& terms, int count, const Eigen::Matrix3d& H) {
 		for (int t = 0; t < count; ++t) diag[size_t(terms[size_t(t)].m_body)][size_t(terms[size_t(t)].m_node)] += terms[size_t(t)].m_coeff * terms[size_t(t)].m_coeff * H;
 	};
+	std::vector<Matrix6> rigidBlock(m_ctx.m_rigids.size());
+	for (size_t k : m_rigidGroup) rigidBlock[k - numBodies] = rigidMass(k);
+	auto addRigid = [&](const btFemRigidTerm& rigid, const Eigen::Matrix3d& H) {
+		if (rigid.m_unknown >= 0) rigidBlock[size_t(rigid.m_unknown) - numBodies] += rigid.jacobian().transpose() * H * rigid.jacobian();
+	};
 	for (int k : m_active)
 	{
 		const btFemContactPrimitive& c = m_prims[size_t(k)];
 		const Eigen::Matrix3d nn = m_h * m_h * c.m_kappa * btFemBarrier::second(c.m_d, c.m_dhat) * c.m_normal * c.m_normal.transpose();
 		addTerms(c.m_terms, c.m_numTerms, nn);
 		addDiagonal(c.m_terms, c.m_numTerms, nn);
+		addRigid(c.m_rigidTerm, nn);
 	}
 	for (const LaggedFriction& f : m_friction)
 	{
-		const Eigen::Matrix3d tt = frictionHessian(m_ctx.m_bodies, f);
+		const Eigen::Matrix3d tt = frictionHessian(m_ctx, f);
 		addTerms(f.m_terms, f.m_numTerms, tt);
 		addDiagonal(f.m_terms, f.m_numTerms, tt);
+		addRigid(f.m_rigidTerm, tt);
 	}
+	m_rigidPrecond.assign(m_ctx.m_rigids.size(), Matrix6::Zero());
+	for (size_t k : m_rigidGroup) m_rigidPrecond[k - numBodies] = rigidBlock[k - numBodies].inverse();
 	for (size_t b : m_group)
 	{
 		btFemStepBody& body = m_ctx.m_bodies[b];
@@ -374,7 +489,7 @@ int Newton::pcg(const Vectors& g, Vectors& x)
 	resize(m_z, false);
 	resize(m_p, false);
 	resize(m_q, false);
-	for (size_t b : m_group) m_r[b] = -g[b];
+	for (size_t b : m_unknowns) m_r[b] = -g[b];
 	auto precondition = [&](const Vectors& r, Vectors& z) {
 		if (m_useGroup)
 		{
@@ -390,9 +505,10 @@ int Newton::pcg(const Vectors& g, Vectors& x)
 			}
 			for (size_t i = 0; i < m_precond[b].size(); ++i) z[b].segment<3>(3 * Eigen::Index(i)) = m_precond[b][i] * r[b].segment<3>(3 * Eigen::Index(i));
 		}
+		for (size_t k : m_rigidGroup) z[k] = m_rigidPrecond[k - m_ctx.m_bodies.size()] * r[k];
 	};
 	precondition(m_r, m_z);
-	for (size_t b : m_group) m_p[b] = m_z[b];
+	for (size_t b : m_unknowns) m_p[b] = m_z[b];
 	double rz = dot(m_r, m_z);
 	const double r0 = std::sqrt(dot(m_r, m_r));
 	if (!(r0 > 0)) return 0;
@@ -403,7 +519,7 @@ int Newton::pcg(const Vectors& g, Vectors& x)
 		const double pq = dot(m_p, m_q);
 		if (!(pq > 0)) break;
 		const double a = rz / pq;
-		for (size_t b : m_group)
+		for (size_t b : m_unknowns)
 		{
 			x[b] += a * m_p[b];
 			m_r[b] -= a * m_q[b];
@@ -413,7 +529,7 @@ int Newton::pcg(const Vectors& g, Vectors& x)
 		const double rzNew = dot(m_r, m_z);
 		const double beta = rzNew / rz;
 		rz = rzNew;
-		for (size_t b : m_group) m_p[b] = m_z[b] + beta * m_p[b];
+		for (size_t b : m_unknowns) m_p[b] = m_z[b] + beta * m_p[b];
 	}
 	return it + 1;
 }
@@ -434,7 +550,7 @@ double Newton::contactEnergy(const std::vector<btFemContactPrimitive>& prims, co
 double Newton::frictionEnergy(const Vectors& dir, double alpha) const
 {
 	double sum = 0;
-	for (const LaggedFriction& f : m_friction) sum += f.m_scale * f0(tangentialVelocity(m_ctx.m_bodies, f, &dir, alpha).norm(), f.m_epsilon);
+	for (const LaggedFriction& f : m_friction) sum += f.m_scale * f0(tangentialVelocity(m_ctx, f, &dir, alpha).norm(), f.m_epsilon);
 	return sum;
 }
 
@@ -465,7 +581,7 @@ void Newton::finish()
 		else
 			++stats.m_numRigid;
 		for (int t = 0; t < p.m_numTerms; ++t) m_ctx.m_bodies[size_t(p.m_terms[size_t(t)].m_body)].m_contactNodes[size_t(p.m_terms[size_t(t)].m_node)] = 1;
-		if (p.m_rigid < 0 || !m_ctx.m_rigids[size_t(p.m_rigid)].m_dynamic) continue;
+		if (p.m_rigid < 0 || !m_ctx.m_rigids[size_t(p.m_rigid)].m_dynamic || m_ctx.m_rigids[size_t(p.m_rigid)].m_unknown >= 0) continue;
 		// Reaction on a dynamic rigid body: minus the barrier force on the FEM side, as an impulse.
 		// The FEM side's force is -kappa b'(d) n on the vertex (n points from the rigid side to it);
 		// for a rigid corner n points from the FEM face to the corner, the corner being "the vertex".
@@ -477,8 +593,8 @@ void Newton::finish()
 	}
 	for (const LaggedFriction& f : m_friction)
 	{
-		if (f.m_rigid < 0 || !m_ctx.m_rigids[size_t(f.m_rigid)].m_dynamic) continue;
-		const Eigen::Vector3d vt = tangentialVelocity(m_ctx.m_bodies, f, nullptr, 0);
+		if (f.m_rigid < 0 || !m_ctx.m_rigids[size_t(f.m_rigid)].m_dynamic || f.m_rigidTerm.m_unknown >= 0) continue;
+		const Eigen::Vector3d vt = tangentialVelocity(m_ctx, f, nullptr, 0);
 		const double s = vt.norm();
 		if (!(s > 0)) continue;
 		// The friction force on the FEM vertex side is -(scale / h) f1 t; the rigid side gets the opposite.
@@ -487,7 +603,24 @@ void Newton::finish()
 		btRigidBody* rb = m_ctx.m_rigids[size_t(f.m_rigid)].m_rigid;
 		rb->applyImpulse(toBullet(m_h * onRigid), toBullet(f.m_point) - rb->getCenterOfMassPosition());
 	}
+	// A rigid body that moved with the solve ends at its iterate's pose, with the velocity of that
+	// motion: Bullet's, changed by u - c.
+	for (size_t k : m_rigidGroup)
+	{
+		btFemStepRigid& r = rigidOf(k);
+		btRigidBody* rb = r.m_rigid;
+		const Vector6 change = r.m_u - r.m_target;
+		const btTransform T = rb->getWorldTransform();
+		rb->setInterpolationWorldTransform(T);
+		if (rb->getMotionState()) rb->getMotionState()->setWorldTransform(T);
+		rb->setLinearVelocity(rb->getLinearVelocity() + toBullet(Eigen::Vector3d(change.head<3>())));
+		rb->setAngularVelocity(rb->getAngularVelocity() + toBullet(Eigen::Vector3d(change.tail<3>())));
+		rb->setInterpolationLinearVelocity(rb->getLinearVelocity());
+		rb->setInterpolationAngularVelocity(rb->getAngularVelocity());
+		if (!change.isZero()) rb->activate();
+	}
 }
+
 
 void Newton::chooseFirstGuess()
 {
@@ -546,6 +679,7 @@ void Newton::chooseFirstGuess()
 		m_alpha0 = alpha;
 		m_startPrims = m_prims;
 		m_freeReached = t == 0 && alpha == 1;
+		for (size_t k : m_rigidGroup) m_freeReached = m_freeReached && rigidOf(k).m_target.isZero();  // held short of its own pose
 	}
 	if (!std::isfinite(bestPhi))
 	{
@@ -561,6 +695,7 @@ void Newton::solve()
 	for (size_t b = 0; b < m_ctx.m_bodies.size(); ++b)
 		if (m_ctx.m_bodies[b].m_inContact) m_group.push_back(b);
 	if (m_group.empty()) return;
+	setUpRigids();
 	const auto start = Clock::now();
 	double tolerance = std::numeric_limits<double>::infinity();
 	for (const btFemStepPair& pair : m_ctx.m_pairs) tolerance = std::min(tolerance, m_s.m_newtonTolerance * pair.m_dhat);
@@ -603,7 +738,7 @@ void Newton::solve()
 		stats.m_cgIterations += m_lastCg;
 		++stats.m_newtonIterations;
 		const double stepSize = m_h * maxNorm(m_dir);
-		for (size_t b : m_group) m_disp[b] = m_h * m_dir[b];
+		for (size_t b : m_unknowns) m_disp[b] = m_h * m_dir[b];
 		const auto detectStart = Clock::now();
 		btFemFindCandidates(m_ctx, m_disp, m_prims);
 		stats.m_detectSeconds += std::chrono::duration<double>(Clock::now() - detectStart).count();
@@ -612,6 +747,7 @@ void Newton::solve()
 		// Phi along the direction: the quadratic part exactly, the contact part by evaluation.
 		resize(m_tmp, false);
 		for (size_t b : m_group) m_ctx.m_bodies[b].m_matrix->multiplyDot(m_dir[b], m_tmp[b], *m_ctx.m_bodies[b].m_fixed);
+		for (size_t k : m_rigidGroup) m_tmp[k] = rigidMass(k) * m_dir[k];
 		const double slopeQuad = dot(m_quad, m_dir), curvature = dot(m_dir, m_tmp), slope = dot(m_grad, m_dir);
 		const double contact0 = contactEnergy(m_prims, m_disp, 0) + frictionEnergy(m_dir, 0);
 		for (int halving = 0; halving < 40; ++halving, alpha *= 0.5)
@@ -624,6 +760,11 @@ void Newton::solve()
 		{
 			m_ctx.m_bodies[b].m_deltaV += alpha * m_dir[b];
 			updatePositions(b);
+		}
+		for (size_t k : m_rigidGroup)
+		{
+			rigidOf(k).m_u += alpha * m_dir[k];
+			updateRigidPose(k);
 		}
 		if (stepSize <= tolerance)
 		{

@@ -3,9 +3,9 @@
 
 #include <algorithm>
 
-bool btFemGroupFactorization::bind(const std::vector<btFemStepBody>& bodies, const std::vector<size_t>& group)
+bool btFemGroupFactorization::bind(const std::vector<btFemStepBody>& bodies, const std::vector<size_t>& group, const std::vector<size_t>& rigids)
 {
-	bool same = m_valid && group.size() == m_ids.size();
+	bool same = m_valid && group.size() == m_ids.size() && rigids == m_rigids;
 	for (size_t g = 0; same && g < group.size(); ++g) same = bodies[group[g]].m_id == m_ids[g] && *bodies[group[g]].m_fixed == m_fixed[g];
 	if (!same) return false;
 	m_group = group;
@@ -14,7 +14,7 @@ bool btFemGroupFactorization::bind(const std::vector<btFemStepBody>& bodies, con
 	return true;
 }
 
-bool btFemGroupFactorization::begin(const std::vector<btFemStepBody>& bodies, const std::vector<size_t>& group, int maxNodes)
+bool btFemGroupFactorization::begin(const std::vector<btFemStepBody>& bodies, const std::vector<size_t>& group, const std::vector<size_t>& rigids, int maxNodes)
 {
 	m_valid = false;
 	m_group = group;
@@ -38,8 +38,16 @@ bool btFemGroupFactorization::begin(const std::vector<btFemStepBody>& bodies, co
 				m_numDofs += 3;
 			}
 	}
+	const int femDofs = m_numDofs;
+	m_rigids = rigids;
+	m_rigidDof.clear();
+	for (size_t k = 0; k < rigids.size(); ++k)
+	{
+		m_rigidDof.push_back(m_numDofs);
+		m_numDofs += 6;
+	}
 	m_triplets.clear();
-	return m_numDofs > 0 && m_numDofs <= 3 * maxNodes;
+	return m_numDofs > 0 && femDofs <= 3 * maxNodes;
 }
 
 int btFemGroupFactorization::dof(int body, int node) const
@@ -48,12 +56,18 @@ int btFemGroupFactorization::dof(int body, int node) const
 	return m_freeDof[size_t(m_position[size_t(body)])][size_t(node)];
 }
 
-void btFemGroupFactorization::add(int row, int col, const Eigen::Matrix3d& block)
+void btFemGroupFactorization::add(int row, int col, const Eigen::MatrixXd& block)
 {
 	// Lower triangle only; a block on the diagonal contributes its own lower half.
-	for (int r = 0; r < 3; ++r)
-		for (int c = 0; c < 3; ++c)
+	for (int r = 0; r < int(block.rows()); ++r)
+		for (int c = 0; c < int(block.cols()); ++c)
 			if (col + c <= row + r) m_triplets.emplace_back(row + r, col + c, block(r, c));
+}
+
+void btFemGroupFactorization::addRigid(size_t entry, const Eigen::Matrix<double, 6, 6>& M)
+{
+	for (size_t k = 0; k < m_rigids.size(); ++k)
+		if (m_rigids[k] == entry) add(m_rigidDof[k], m_rigidDof[k], M);
 }
 
 void btFemGroupFactorization::addBody(size_t body, const btFemBlockMatrix& A)
@@ -71,19 +85,25 @@ void btFemGroupFactorization::addBody(size_t body, const btFemBlockMatrix& A)
 	}
 }
 
-void btFemGroupFactorization::addTerms(const std::array<btFemContactTerm, 4>& terms, int count, const Eigen::Matrix3d& H)
+void btFemGroupFactorization::addTerms(const std::array<btFemContactTerm, 4>& terms, int count, const btFemRigidTerm& rigid, const Eigen::Matrix3d& H)
 {
+	// The relative position's Jacobian as (first DOF, 3 x k block) pieces.
+	std::array<std::pair<int, Eigen::MatrixXd>, 5> pieces;
+	int numPieces = 0;
 	for (int i = 0; i < count; ++i)
 	{
-		const int row = dof(terms[size_t(i)].m_body, terms[size_t(i)].m_node);
-		if (row < 0) continue;
-		for (int j = 0; j < count; ++j)
-		{
-			const int col = dof(terms[size_t(j)].m_body, terms[size_t(j)].m_node);
-			if (col < 0 || col > row) continue;
-			add(row, col, terms[size_t(i)].m_coeff * terms[size_t(j)].m_coeff * H);
-		}
+		const int dofStart = dof(terms[size_t(i)].m_body, terms[size_t(i)].m_node);
+		if (dofStart >= 0) pieces[size_t(numPieces++)] = {dofStart, terms[size_t(i)].m_coeff * Eigen::Matrix3d::Identity()};
 	}
+	for (size_t k = 0; k < m_rigids.size(); ++k)
+		if (rigid.m_unknown >= 0 && m_rigids[k] == size_t(rigid.m_unknown)) pieces[size_t(numPieces++)] = {m_rigidDof[k], rigid.jacobian()};
+	for (int i = 0; i < numPieces; ++i)
+		for (int j = 0; j < numPieces; ++j)
+		{
+			const int row = pieces[size_t(i)].first, col = pieces[size_t(j)].first;
+			if (col > row) continue;
+			add(row, col, pieces[size_t(i)].second.transpose() * H * pieces[size_t(j)].second);
+		}
 }
 
 bool btFemGroupFactorization::factorize()
@@ -119,7 +139,9 @@ void btFemGroupFactorization::apply(const std::vector<Eigen::VectorXd>& r, std::
 	for (size_t g = 0; g < m_group.size(); ++g)
 		for (size_t i = 0; i < m_freeDof[g].size(); ++i)
 			if (m_freeDof[g][i] >= 0) m_rhs.segment<3>(m_freeDof[g][i]) = r[m_group[g]].segment<3>(3 * Eigen::Index(i));
+	for (size_t k = 0; k < m_rigids.size(); ++k) m_rhs.segment<6>(m_rigidDof[k]) = r[m_rigids[k]];
 	m_solution = m_ldlt.solve(m_rhs);
+	for (size_t k = 0; k < m_rigids.size(); ++k) z[m_rigids[k]] = m_solution.segment<6>(m_rigidDof[k]);
 	for (size_t g = 0; g < m_group.size(); ++g)
 		for (size_t i = 0; i < m_freeDof[g].size(); ++i)
 		{

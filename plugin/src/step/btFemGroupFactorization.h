@@ -26,14 +26,18 @@ class btFemGroupFactorization
 public:
 	/// Points the factorisation in hand at this substep's stage indices of `group`. True when it
 	/// is valid for these bodies (same ids, node counts and fixed nodes as when it was built).
-	bool bind(const std::vector<btFemStepBody>& bodies, const std::vector<size_t>& group);
+	bool bind(const std::vector<btFemStepBody>& bodies, const std::vector<size_t>& group, const std::vector<size_t>& rigids);
 	/// Starts a new assembly over `group` (indices into bodies). False, and nothing to factorise,
 	/// when the group has more than maxNodes free nodes (the caller keeps its per-body preconditioner).
-	bool begin(const std::vector<btFemStepBody>& bodies, const std::vector<size_t>& group, int maxNodes);
+	/// `rigids`: the vector entries of rigid bodies moving with the solve (six unknowns each).
+	bool begin(const std::vector<btFemStepBody>& bodies, const std::vector<size_t>& group, const std::vector<size_t>& rigids, int maxNodes);
 	/// Adds a body's A (its stored lower triangle, free rows only).
 	void addBody(size_t body, const btFemBlockMatrix& A);
-	/// Adds sum_ij c_i c_j H at (node_i, node_j) for the terms of one contact (any bodies).
-	void addTerms(const std::array<btFemContactTerm, 4>& terms, int count, const Eigen::Matrix3d& H);
+	/// Adds a rigid body's 6x6 mass matrix (entry as in begin()).
+	void addRigid(size_t entry, const Eigen::Matrix<double, 6, 6>& M);
+	/// Adds J^T H J for one contact, J its relative position's Jacobian: c_i I on each term's node,
+	/// the rigid term's jacobian() on the rigid body's unknowns.
+	void addTerms(const std::array<btFemContactTerm, 4>& terms, int count, const btFemRigidTerm& rigid, const Eigen::Matrix3d& H);
 	/// Factorises what was added; false if it is not positive definite (then valid() is false).
 	bool factorize();
 	/// z = M^-1 r on the group's bodies (z = 0 on fixed nodes).
@@ -43,13 +47,15 @@ public:
 
 private:
 	int dof(int body, int node) const;  ///< first free DOF of the node, -1 if fixed or outside the group
-	void add(int row, int col, const Eigen::Matrix3d& block);
+	void add(int row, int col, const Eigen::MatrixXd& block);
 
 	std::vector<size_t> m_group;                   ///< stage indices of the group's bodies (this substep's)
 	std::vector<int> m_position;                   ///< stage index -> position in the group, -1 outside it
 	std::vector<unsigned long> m_ids;              ///< ids of the bodies it was built for, in group order
 	std::vector<std::vector<unsigned char>> m_fixed; ///< their fixed flags then
 	std::vector<std::vector<int>> m_freeDof;        ///< per group position: node -> first free DOF, -1 if fixed
+	std::vector<size_t> m_rigids;                  ///< vector entries of the rigid bodies in the assembly
+	std::vector<int> m_rigidDof;                   ///< their first DOF (after every body's)
 	int m_numDofs = 0;                             ///< free DOFs of the group
 	std::vector<Eigen::Triplet<double>> m_triplets; ///< lower-triangle entries added since begin()
 	Eigen::SparseMatrix<double> m_matrix;          ///< their sum

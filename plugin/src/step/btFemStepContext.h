@@ -56,7 +56,21 @@ struct btFemStepRigid
 {
 	btCollisionObject* m_object = nullptr;    ///< the object (pose at the end of Bullet's integration)
 	btRigidBody* m_rigid = nullptr;           ///< when it is a btRigidBody
-	bool m_dynamic = false;                   ///< gets the contact reaction as an impulse
+	bool m_dynamic = false;                   ///< moves with the contact solve (six unknowns)
+	int m_unknown = -1;                       ///< its entry in the coupled solve's vectors (after the bodies'), -1 if it does not move there
+	btTransform m_startPose = btTransform::getIdentity(); ///< pose the solve starts from: Bullet's, taken back by btFemLimitRigidMotion
+	Eigen::Matrix<double, 6, 1> m_target = Eigen::Matrix<double, 6, 1>::Zero(); ///< velocity change back to Bullet's own pose (linear, angular)
+	Eigen::Matrix<double, 6, 1> m_u = Eigen::Matrix<double, 6, 1>::Zero();      ///< unknowns: velocity change from m_startPose's motion (linear, angular)
+	double m_mass = 0;                        ///< kg
+	Eigen::Matrix3d m_inertia = Eigen::Matrix3d::Zero(); ///< world inertia tensor at m_startPose
+};
+
+/// Where Bullet integrated a dynamic rigid body to, and where btFemLimitRigidMotion left it.
+struct btFemRigidPoses
+{
+	const btCollisionObject* m_object = nullptr;
+	btTransform m_bullet = btTransform::getIdentity();                   ///< Bullet's integrated pose
+	btTransform m_limited = btTransform::getIdentity();                   ///< after the motion limit (the contact solve's start)
 };
 
 /// A pair of bodies the broadphase found close over the substep: FEM-FEM (b >= 0) or FEM-rigid.
@@ -80,6 +94,7 @@ struct btFemStepContext
 	std::vector<btFemStepRigid> m_rigids;     ///< rigid objects in a pair
 	std::vector<btFemStepPair> m_pairs;       ///< body pairs of the contact solve, sorted
 	btFemContactStats m_stats;                ///< what contact did
+	std::vector<btFemRigidPoses> m_rigidPoses; ///< every dynamic rigid body's poses (btFemLimitRigidMotion)
 	btFemGroupFactorization* m_groupFactor = nullptr; ///< the world's factorisation of the contact group (kept between substeps)
 };
 

@@ -101,6 +101,26 @@ bool btFemFindBodyPairs(btFemStepContext& ctx)
 		sweptBounds(b, bodyDhat(s, b.m_meanEdge), lo, hi);
 		broadphase->setAabb(b.m_body->getBroadphaseHandle(), lo, hi, dispatcher);
 	}
+	// A dynamic rigid body moves with the contact solve: its box covers where Bullet put it and
+	// where the solve has it now (a later round then finds the FEM bodies it was pushed towards).
+	double maxDhat = 0;
+	for (const btFemStepBody& b : ctx.m_bodies) maxDhat = std::max(maxDhat, bodyDhat(s, b.m_meanEdge));
+	for (const btFemRigidPoses& poses : ctx.m_rigidPoses)
+	{
+		btCollisionObject* o = const_cast<btCollisionObject*>(poses.m_object);  // the world's own object: its broadphase box is ours to set
+		if (!o->getBroadphaseHandle() || !o->getCollisionShape()) continue;
+		btVector3 lo, hi, lo1, hi1;
+		o->getCollisionShape()->getAabb(poses.m_bullet, lo, hi);
+		for (const btTransform& T : {poses.m_limited, o->getWorldTransform()})
+		{
+			o->getCollisionShape()->getAabb(T, lo1, hi1);
+			lo.setMin(lo1);
+			hi.setMax(hi1);
+		}
+		const btScalar g = btScalar(maxDhat);
+		const btVector3 grow(g, g, g);
+		broadphase->setAabb(o->getBroadphaseHandle(), lo - grow, hi + grow, dispatcher);
+	}
 	broadphase->calculateOverlappingPairs(dispatcher);
 
 	std::vector<btFemStepPair> pairs;
@@ -254,6 +274,7 @@ void btFemLimitRigidMotion(btFemStepContext& ctx, const std::vector<std::pair<bt
 	if (!ctx.m_settings->m_rigidContact) return;
 	for (const auto& [rb, T0] : start)
 	{
+		ctx.m_rigidPoses.push_back({rb, rb->getWorldTransform(), rb->getWorldTransform()});
 		if (!rb->getCollisionShape() || !rb->hasContactResponse() || !btFemHasSignedDistance(rb->getCollisionShape())) continue;
 		const btTransform T1 = rb->getWorldTransform();
 		Eigen::Vector3d normal = Eigen::Vector3d::Zero();
@@ -268,6 +289,7 @@ void btFemLimitRigidMotion(btFemStepContext& ctx, const std::vector<std::pair<bt
 		Eigen::Vector3d unused;
 		const double again = rigidMotionBound(ctx, *rb, T0, T, unused);
 		if (again < 1) T = interpolate(T0, T, again);
+		ctx.m_rigidPoses.back().m_limited = T;
 		rb->setWorldTransform(T);
 		rb->setInterpolationWorldTransform(T);
 		if (rb->getMotionState()) rb->getMotionState()->setWorldTransform(T);
