@@ -41,11 +41,13 @@ TEST(FemContactRigid, FemCubeRestsOnStaticBoxAndOnStaticPlane)
 	EXPECT_NEAR(plo.y(), 0.0f, 2e-3f);
 }
 
-// DISABLED (issue 12, open): with the barrier solve the box is pushed (0.48 m, penetration 0),
-// but the reaction reaches it one substep late as impulses, and Bullet's own box-plane contact
-// lets it sink 1.6 cm into the ground and slide sideways, so the pusher passes it
-// (docs/contact.md, "Known limits"). The assertions stay for the fix: the dynamic rigid body
-// must join the Newton system with its 6 unknowns.
+// DISABLED (issue 12, open). The box now moves with the contact solve (six unknowns) and is
+// pushed 0.55 m with penetration 0, but its ground contact is Bullet's, solved in Bullet's step
+// before ours: the push, below the box's centre of mass, tips it in our solve, Bullet's contact
+// answers with an opposite spin, and the box ends 1.8 cm deep in the plane and slides aside, so
+// the pusher passes it. Barriers on the box's corners against the ground inside our solve
+// (tried) hold the corners but not the velocity Bullet integrates. The assertions stay for the
+// fix: rigid-rigid contacts of a body in the solve must be solved with it.
 TEST(FemContactRigid, DISABLED_DynamicRigidBoxPushedByFemBodyMoves)
 {
 	FemTestWorld w(btVector3(0, -9.81f, 0));
