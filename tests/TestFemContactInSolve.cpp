@@ -91,15 +91,28 @@ TEST(FemContactInSolve, VerySoftCubeRestsOnABox)
 	expectAtRest(rest(w, {cube.get()}), cube->getTotalMass(), 0.2, "cube 0.2 m, E = 2e4 Pa, on a static box");
 }
 
+/// A 0.6 x 0.6 x 0.1 m slab fixed at its base (top at z = 0) and a 0.1 m ball just above it, both in w.
+struct BallOnSlab
+{
+	std::unique_ptr<btFemBody> m_slab, m_ball;
+	BallOnSlab(FemTestWorld& w, const btFemMaterial& slab, const btFemMaterial& ball, btScalar gap)
+	{
+		m_slab = makeBox(btVector3(0.3f, 0.3f, 0.05f), {{6, 6, 2}}, slab, btVector3(0, 0, -0.05f), "slab");
+		fixPlane(*m_slab, 2, -0.1f);
+		w.m_world.addFemBody(m_slab.get());
+		m_ball = makeBall(0.1f, 3, ball, btVector3(0.013f, 0.007f, 0.1f + gap), "ball");
+		w.m_world.addFemBody(m_ball.get());
+	}
+};
+
 TEST(FemContactInSolve, SoftBallRestsOnASoftSlabFixedAtItsBase)
 {
 	FemTestWorld w(btVector3(0, 0, btScalar(-kG)));
-	auto slab = makeBox(btVector3(0.3f, 0.3f, 0.05f), {{6, 6, 2}}, btFemMaterial(1e5f, 0.3f, 1000, 1.0f), btVector3(0, 0, -0.05f), "slab");
-	ASSERT_GT(fixPlane(*slab, 2, -0.1f), 0);
-	w.m_world.addFemBody(slab.get());
-	auto ball = makeBall(0.1f, 3, btFemMaterial(1e5f, 0.3f, 1000, 1.0f), btVector3(0.013f, 0.007f, 0.102f), "ball");
-	w.m_world.addFemBody(ball.get());
-	const RestRun r = rest(w, {ball.get(), slab.get()});
+	const BallOnSlab bodies(w, btFemMaterial(1e5f, 0.3f, 1000, 1.0f), btFemMaterial(1e5f, 0.3f, 1000, 1.0f), 0.002f);
+	btFemBody* slab = bodies.m_slab.get();
+	btFemBody* ball = bodies.m_ball.get();
+	ASSERT_GT(slab->getNumFixedNodes(), 0);
+	const RestRun r = rest(w, {ball, slab});
 	expectAtRest(r, ball->getTotalMass(), 0.2, "soft ball (1e5 Pa) on a soft slab (1e5 Pa) fixed at its base");
 	// It rests on the slab, not in it: its lowest node is within a few cm of the slab's sag.
 	EXPECT_GT(ball->getCenterOfMass().z(), 0.05f);
@@ -173,11 +186,8 @@ TEST(FemContactInSolve, NoElasticEnergyGainedAfterContactEnds)
 TEST(FemContactInSolve, CoupledContactSolvesInFewCgIterationsPerNewtonStep)
 {
 	FemTestWorld w(btVector3(0, 0, btScalar(-kG)));
-	auto slab = makeBox(btVector3(0.3f, 0.3f, 0.05f), {{6, 6, 2}}, btFemMaterial(1e7f, 0.3f, 1000, 1.0f), btVector3(0, 0, -0.05f), "slab");
-	ASSERT_GT(fixPlane(*slab, 2, -0.1f), 0);
-	w.m_world.addFemBody(slab.get());
-	auto ball = makeBall(0.1f, 3, btFemMaterial(1e4f, 0.3f, 3000, 1.0f), btVector3(0.013f, 0.007f, 0.103f), "ball");
-	w.m_world.addFemBody(ball.get());
+	const BallOnSlab bodies(w, btFemMaterial(1e7f, 0.3f, 1000, 1.0f), btFemMaterial(1e4f, 0.3f, 3000, 1.0f), 0.003f);
+	ASSERT_GT(bodies.m_slab->getNumFixedNodes(), 0);
 	long newton = 0, cg = 0, solves = 0, unconverged = 0;
 	for (int step = 0; step < 120; ++step)
 	{
