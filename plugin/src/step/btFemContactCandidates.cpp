@@ -169,7 +169,10 @@ void rigidPair(btFemStepContext& ctx, int pairIndex, const std::vector<Eigen::Ve
 			// It may not go deeper than it started (by 1 % of dhat at most); touching (d = 0) counts as inside.
 			// Against the pose the rigid body started the solve at when it moves with it (its
 			// current pose may have been pushed over where the node started).
-			const btTransform& startFrame = rigid.m_unknown >= 0 ? rigid.m_startPose : frame;
+			// (ctx.m_rigidPoses outlives the solve's rounds: the volume stage after it sees the same start.)
+			btTransform startFrame = frame;
+			for (const btFemRigidPoses& poses : ctx.m_rigidPoses)
+				if (poses.m_object == rigid.m_object) startFrame = poses.m_limited;
 			if (btFemRigidSignedDistance(shape, startFrame, x0, start) && start.m_distance <= 0) p.m_offset = start.m_distance - 0.01 * dhat;
 			out.push_back(p);
 		}
