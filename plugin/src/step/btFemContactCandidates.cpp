@@ -146,6 +146,12 @@ void rigidPair(btFemStepContext& ctx, int pairIndex, const std::vector<Eigen::Ve
 	A.m_surface->getNodeTree().collideTV(A.m_surface->getNodeTree().m_root, btDbvtVolume::FromMM(lo - grow, hi + grow), collector);
 	std::sort(nodes.begin(), nodes.end());
 	const bool signedDistance = btFemHasSignedDistance(shape);
+	// A node "starts inside" against the pose the rigid body started the solve at: a dynamic one
+	// moves with the solve, and its current pose may have been pushed over where the node started.
+	// (ctx.m_rigidPoses outlives the solve's rounds: the volume stage after it sees the same start.)
+	btTransform startFrame = frame;
+	for (const btFemRigidPoses& poses : ctx.m_rigidPoses)
+		if (poses.m_object == rigid.m_object) startFrame = poses.m_limited;
 	for (int leaf : nodes)
 	{
 		const int node = A.m_surface->getNodes()[size_t(leaf)];
@@ -167,12 +173,6 @@ void rigidPair(btFemStepContext& ctx, int pairIndex, const std::vector<Eigen::Ve
 			btFemRigidDistance start;
 			const Eigen::Vector3d x0 = A.m_x0.segment<3>(3 * node) + ctx.m_h * A.m_v0.segment<3>(3 * node) * ((*A.m_fixed)[size_t(node)] ? 1.0 : 0.0);
 			// It may not go deeper than it started (by 1 % of dhat at most); touching (d = 0) counts as inside.
-			// Against the pose the rigid body started the solve at when it moves with it (its
-			// current pose may have been pushed over where the node started).
-			// (ctx.m_rigidPoses outlives the solve's rounds: the volume stage after it sees the same start.)
-			btTransform startFrame = frame;
-			for (const btFemRigidPoses& poses : ctx.m_rigidPoses)
-				if (poses.m_object == rigid.m_object) startFrame = poses.m_limited;
 			if (btFemRigidSignedDistance(shape, startFrame, x0, start) && start.m_distance <= 0) p.m_offset = start.m_distance - 0.01 * dhat;
 			out.push_back(p);
 		}
