@@ -155,11 +155,11 @@ TEST(FemContactOverlap, SurfaceRefitWithPositionsOfAnotherMeshThrows)
 	EXPECT_EQ(surface.getNumMeshNodes(), mesh.getNumNodes());
 	Eigen::VectorXd x(3 * mesh.getNumNodes());
 	for (int i = 0; i < mesh.getNumNodes(); ++i) x.segment<3>(3 * i) = Eigen::Vector3d(mesh.getNode(i).x(), mesh.getNode(i).y(), mesh.getNode(i).z());
-	EXPECT_NO_THROW(surface.refit(x, x, 1e-3, 1e-3));
+	EXPECT_NO_THROW(surface.refit(x, x, 1e-3));
 	const Eigen::VectorXd shorter = x.head(x.size() - 3);
-	EXPECT_THROW(surface.refit(shorter, shorter, 1e-3, 1e-3), btFemError);
-	EXPECT_THROW(surface.refit(x, shorter, 1e-3, 1e-3), btFemError);
-	EXPECT_NO_THROW(surface.refit(x, x, 1e-3, 1e-3));  // still usable
+	EXPECT_THROW(surface.refit(shorter, shorter, 1e-3), btFemError);
+	EXPECT_THROW(surface.refit(x, shorter, 1e-3), btFemError);
+	EXPECT_NO_THROW(surface.refit(x, x, 1e-3));  // still usable
 }
 
 // A body removed from the world and a new one created at the same address (here in the same

@@ -6,11 +6,9 @@
 
 namespace
 {
-btVector3 toBullet(const Eigen::Vector3d& v) { return btVector3(btScalar(v.x()), btScalar(v.y()), btScalar(v.z())); }
-
-/// Bounds of `count` nodes at both ends of the substep, grown by `reach` (rounded outward so the
-/// float box always contains the double positions).
-btDbvtVolume sweptVolume(const int* nodes, int count, const Eigen::VectorXd& x0, const Eigen::VectorXd& x, double reach)
+/// Bounds of `count` nodes at both ends of the motion, grown by `reach` (and by a hair more, so
+/// a primitive exactly `reach` away still overlaps after rounding).
+btFemBvh::Box sweptBox(const int* nodes, int count, const Eigen::VectorXd& x0, const Eigen::VectorXd& x, double reach)
 {
 	Eigen::Vector3d lo = x0.segment<3>(3 * nodes[0]), hi = lo;
 	for (int k = 0; k < count; ++k)
@@ -19,32 +17,26 @@ btDbvtVolume sweptVolume(const int* nodes, int count, const Eigen::VectorXd& x0,
 		lo = lo.cwiseMin(a).cwiseMin(b);
 		hi = hi.cwiseMax(a).cwiseMax(b);
 	}
-	const Eigen::Vector3d grow = Eigen::Vector3d::Constant(reach) + 1e-6 * (hi - lo).cwiseAbs() + 1e-7 * hi.cwiseAbs().cwiseMax(lo.cwiseAbs());
-	return btDbvtVolume::FromMM(toBullet(lo - grow), toBullet(hi + grow));
+	const Eigen::Vector3d grow = Eigen::Vector3d::Constant(reach) + 1e-9 * (hi - lo) + 1e-12 * hi.cwiseAbs().cwiseMax(lo.cwiseAbs());
+	return btFemBvh::Box(lo - grow, hi + grow);
 }
 
 template <class Primitive>
-void refitTree(btDbvt& tree, std::vector<btDbvtNode*>& leaves, const std::vector<Primitive>& prims, const Eigen::VectorXd& x0,
-			   const Eigen::VectorXd& x, double reach, double fatMargin)
+void refitTree(btFemBvh& tree, std::vector<btFemBvh::Box>& boxes, const std::vector<Primitive>& prims, const Eigen::VectorXd& x0, const Eigen::VectorXd& x,
+			   double reach)
 {
-	const bool build = leaves.empty();
-	if (build) leaves.resize(prims.size());
-	for (size_t i = 0; i < prims.size(); ++i)
-	{
-		btDbvtVolume volume = sweptVolume(prims[i].data(), int(prims[i].size()), x0, x, reach);
-		if (build)
-		{
-			volume.Expand(btVector3(btScalar(fatMargin), btScalar(fatMargin), btScalar(fatMargin)));
-			leaves[i] = tree.insert(volume, reinterpret_cast<void*>(intptr_t(i)));
-		}
-		else
-			tree.update(leaves[i], volume, btScalar(fatMargin));  // re-inserts only when it left its fat box
-	}
+	boxes.resize(prims.size());
+	for (size_t i = 0; i < prims.size(); ++i) boxes[i] = sweptBox(prims[i].data(), int(prims[i].size()), x0, x, reach);
+	// Built once, from the first motion: the primitives never change, only where they are.
+	if (tree.getNumLeaves() != int(prims.size()) || (tree.empty() && !prims.empty()))
+		tree.build(boxes);
+	else
+		tree.refit(boxes);
 }
 }  // namespace
 
 btFemSurface::btFemSurface(const btFemTetMesh& mesh)
-	: m_triangles(mesh.getBoundaryTriangles()), m_numMeshNodes(mesh.getNumNodes()), m_nodeTree(new btDbvt), m_triangleTree(new btDbvt), m_edgeTree(new btDbvt)
+	: m_triangles(mesh.getBoundaryTriangles()), m_numMeshNodes(mesh.getNumNodes())
 {
 	for (const btFemTetMesh::Triangle& t : m_triangles)
 		for (int k = 0; k < 3; ++k)
@@ -65,7 +57,7 @@ btFemSurface::btFemSurface(const btFemTetMesh& mesh)
 
 btFemSurface::~btFemSurface() = default;
 
-void btFemSurface::refit(const Eigen::VectorXd& x0, const Eigen::VectorXd& x, double reach, double fatMargin)
+void btFemSurface::refit(const Eigen::VectorXd& x0, const Eigen::VectorXd& x, double reach)
 {
 	// The leaves index nodes of the mesh this surface was built from; positions of any other node
 	// count would be read out of range (see the note in btFemDeformableNarrowPhase.cpp).
@@ -73,7 +65,7 @@ void btFemSurface::refit(const Eigen::VectorXd& x0, const Eigen::VectorXd& x, do
 	if (x0.size() != n || x.size() != n)
 		throw btFemError("btFemSurface::refit: positions of " + std::to_string(x.size() / 3) + " and " + std::to_string(x0.size() / 3) +
 						 " nodes for a contact surface built for a mesh of " + std::to_string(m_numMeshNodes) + " nodes");
-	refitTree(*m_nodeTree, m_nodeLeaves, m_nodePrims, x0, x, reach, fatMargin);
-	refitTree(*m_triangleTree, m_triangleLeaves, m_triangles, x0, x, reach, fatMargin);
-	refitTree(*m_edgeTree, m_edgeLeaves, m_edges, x0, x, reach, fatMargin);
+	refitTree(m_nodeTree, m_boxes, m_nodePrims, x0, x, reach);
+	refitTree(m_triangleTree, m_boxes, m_triangles, x0, x, reach);
+	refitTree(m_edgeTree, m_boxes, m_edges, x0, x, reach);
 }

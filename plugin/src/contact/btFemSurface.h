@@ -2,14 +2,13 @@
 #define BT_FEM_SURFACE_H
 
 // Boundary of one FEM body for contact: surface nodes, outward triangles, unique edges, and a
-// btDbvt over each, refit every substep to the swept bounds (start -> end of the substep).
+// bounding-volume hierarchy over each, refit to the swept bounds of every motion searched.
 
 #include "BulletFEM/btFemTetMesh.h"
+#include "btFemBvh.h"
 
-#include <BulletCollision/BroadphaseCollision/btDbvt.h>
 #include <Eigen/Core>
 #include <array>
-#include <memory>
 #include <vector>
 
 class btFemSurface
@@ -28,18 +27,14 @@ public:
 	/// Nodes of the mesh the surface was built from: refit() takes positions of exactly this many.
 	int getNumMeshNodes() const { return m_numMeshNodes; }
 
-	/// Swept leaf bounds: each leaf covers its primitive at x0 and at x, grown by `reach`. Leaves
-	/// are stored fat (grown by a further `fatMargin`) so most substeps update few of them.
+	/// Swept leaf bounds: each leaf covers its primitive at x0 and at x, grown by `reach`.
 	/// Throws btFemError when x0 or x is not of getNumMeshNodes() nodes (a surface of another mesh).
-	void refit(const Eigen::VectorXd& x0, const Eigen::VectorXd& x, double reach, double fatMargin);
+	void refit(const Eigen::VectorXd& x0, const Eigen::VectorXd& x, double reach);
 
-	// Non-const: btDbvt's traversals use the tree's own stack.
-	btDbvt& getNodeTree() { return *m_nodeTree; }
-	btDbvt& getTriangleTree() { return *m_triangleTree; }
-	btDbvt& getEdgeTree() { return *m_edgeTree; }
-
-	/// The primitive index stored in a leaf.
-	static int leafIndex(const btDbvtNode* leaf) { return int(reinterpret_cast<intptr_t>(leaf->data)); }
+	/// Leaves index getNodes(), getTriangles() and getEdges().
+	const btFemBvh& getNodeTree() const { return m_nodeTree; }
+	const btFemBvh& getTriangleTree() const { return m_triangleTree; }
+	const btFemBvh& getEdgeTree() const { return m_edgeTree; }
 
 private:
 	std::vector<int> m_nodes;                      ///< mesh indices of boundary nodes
@@ -48,8 +43,8 @@ private:
 	std::vector<std::array<int, 2>> m_edges;       ///< unique boundary edges
 	double m_meanEdge = 0;
 	int m_numMeshNodes = 0;
-	std::unique_ptr<btDbvt> m_nodeTree, m_triangleTree, m_edgeTree;
-	std::vector<btDbvtNode*> m_nodeLeaves, m_triangleLeaves, m_edgeLeaves;
+	btFemBvh m_nodeTree, m_triangleTree, m_edgeTree;
+	std::vector<btFemBvh::Box> m_boxes;            ///< refit scratch
 };
 
 #endif

@@ -7,18 +7,6 @@
 
 namespace
 {
-struct LeafPairs : btDbvt::ICollide
-{
-	std::vector<std::pair<int, int>>* m_out = nullptr;
-	void Process(const btDbvtNode* a, const btDbvtNode* b) override { m_out->emplace_back(btFemSurface::leafIndex(a), btFemSurface::leafIndex(b)); }
-};
-
-struct Leaves : btDbvt::ICollide
-{
-	std::vector<int>* m_out = nullptr;
-	void Process(const btDbvtNode* leaf) override { m_out->push_back(btFemSurface::leafIndex(leaf)); }
-};
-
 /// Step mass of a node for the barrier's stiffness; 0 stands for immovable (fixed).
 double nodeMass(const btFemStepBody& b, int node) { return b.m_stepMass[size_t(node)]; }
 
@@ -63,9 +51,7 @@ void femPair(btFemStepContext& ctx, int pairIndex, int a, int b, std::vector<btF
 	btFemStepBody& A = ctx.m_bodies[size_t(a)];
 	btFemStepBody& B = ctx.m_bodies[size_t(b)];
 	std::vector<std::pair<int, int>> leaves;
-	LeafPairs collector;
-	collector.m_out = &leaves;
-	A.m_surface->getNodeTree().collideTT(A.m_surface->getNodeTree().m_root, B.m_surface->getTriangleTree().m_root, collector);
+	A.m_surface->getNodeTree().query(B.m_surface->getTriangleTree(), leaves);
 	for (const auto& [nodeLeaf, triangle] : leaves)
 	{
 		btFemContactPrimitive p;
@@ -95,9 +81,7 @@ void edgePairs(btFemStepContext& ctx, int pairIndex, std::vector<btFemContactPri
 	btFemStepBody& A = ctx.m_bodies[size_t(pair.m_a)];
 	btFemStepBody& B = ctx.m_bodies[size_t(pair.m_b)];
 	std::vector<std::pair<int, int>> leaves;
-	LeafPairs collector;
-	collector.m_out = &leaves;
-	A.m_surface->getEdgeTree().collideTT(A.m_surface->getEdgeTree().m_root, B.m_surface->getEdgeTree().m_root, collector);
+	A.m_surface->getEdgeTree().query(B.m_surface->getEdgeTree(), leaves);
 	for (const auto& [ea, eb] : leaves)
 	{
 		btFemContactPrimitive p;
@@ -138,13 +122,9 @@ void rigidPair(btFemStepContext& ctx, int pairIndex, const std::vector<Eigen::Ve
 		shape->getBoundingSphere(centre, radius);
 		sweep = d.head<3>().norm() + d.tail<3>().norm() * (double(radius) + double(centre.length()));
 	}
-	const btScalar g = btScalar(dhat + sweep);
-	const btVector3 grow(g, g, g);
+	const Eigen::Vector3d grow = Eigen::Vector3d::Constant(dhat + sweep);
 	std::vector<int> nodes;
-	Leaves collector;
-	collector.m_out = &nodes;
-	A.m_surface->getNodeTree().collideTV(A.m_surface->getNodeTree().m_root, btDbvtVolume::FromMM(lo - grow, hi + grow), collector);
-	std::sort(nodes.begin(), nodes.end());
+	A.m_surface->getNodeTree().query(btFemBvh::Box(toEigen(lo) - grow, toEigen(hi) + grow), nodes);
 	const bool signedDistance = btFemHasSignedDistance(shape);
 	// A node "starts inside" against the pose the rigid body started the solve at: a dynamic one
 	// moves with the solve, and its current pose may have been pushed over where the node started.
@@ -190,13 +170,10 @@ void rigidPair(btFemStepContext& ctx, int pairIndex, const std::vector<Eigen::Ve
 	std::vector<Eigen::Vector3d> corners;
 	btFemRigidCorners(shape, frame, corners);
 	std::vector<int> triangles;
-	collector.m_out = &triangles;
 	for (const Eigen::Vector3d& corner : corners)
 	{
 		triangles.clear();
-		const btVector3 c = toBullet(corner);
-		A.m_surface->getTriangleTree().collideTV(A.m_surface->getTriangleTree().m_root, btDbvtVolume::FromMM(c - grow, c + grow), collector);
-		std::sort(triangles.begin(), triangles.end());
+		A.m_surface->getTriangleTree().query(btFemBvh::Box(corner - grow, corner + grow), triangles);
 		for (int triangle : triangles)
 		{
 			btFemContactPrimitive p;
@@ -234,7 +211,7 @@ void btFemFindCandidates(btFemStepContext& ctx, const std::vector<Eigen::VectorX
 		if (!b.m_inContact) continue;
 		end = displacement[i].size() ? Eigen::VectorXd(b.m_x + displacement[i]) : b.m_x;
 		// Half the reach per side: two leaves grown by dhat / 2 each overlap when within dhat.
-		b.m_surface->refit(b.m_x, end, 0.5 * reach[i], 0.0);
+		b.m_surface->refit(b.m_x, end, 0.5 * reach[i]);
 	}
 	for (size_t k = 0; k < ctx.m_pairs.size(); ++k)
 	{

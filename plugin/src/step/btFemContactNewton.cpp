@@ -367,8 +367,10 @@ void Newton::buildPreconditioner()
 	// The group's exact Newton matrix is refactorised when the last PCG needed more than a few
 	// iterations with the one in hand: the barriers' curvature changes by orders of magnitude as
 	// the gaps close, and a stale factorisation then stops being a good preconditioner. While it
-	// still is, reusing it saves the factorisation (the dominant cost of a Newton step).
-	const int kRefreshAfterCgIterations = 15;
+	// still is, reusing it saves the factorisation (the dominant cost of a Newton step). Four:
+	// measured in instructions on the plates scenes, 15 cost 10-16 % more, refactorising every
+	// iteration 6-11 % more.
+	const int kRefreshAfterCgIterations = 4;
 	if (!m_triedLastFactor)
 	{
 		m_triedLastFactor = true;
