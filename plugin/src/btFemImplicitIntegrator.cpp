@@ -144,15 +144,27 @@ void btFemImplicitIntegrator::solveUnconstrained(const btFemBodyStateView& state
 	btFemCgResult cg;
 	// A body whose last solve needed the fallback goes straight to it (its conditioning does not
 	// change from one step to the next); every kDirectRetry-th step gives CG another try.
-	if (directAllowed && m_directStreak > 0 && m_directStreak % kDirectRetry != 0 && solveDirect(state.m_fixed, m_forceScale, settings, cg))
+	// A small body may be cheaper to solve exactly (m_directSolveMaxNodes); the choice is kept
+	// until a periodic CG try measures again.
+	const bool mayChoose = numNodes <= settings.m_directSolveMaxNodes;
+	bool solved = false;
+	if (mayChoose && m_preferDirect && ++m_directChoices % kProbeCgEvery != 0)
+	{
+		solved = solveDirect(state.m_fixed, m_forceScale, settings, cg);
+		if (solved) m_directStreak = 0;  // the chosen method, not a fallback
+	}
+	if (!solved && directAllowed && m_directStreak > 0 && m_directStreak % kDirectRetry != 0 && solveDirect(state.m_fixed, m_forceScale, settings, cg))
 		++m_directStreak;
-	else
+	else if (!solved)
 	{
 		cg = btFemSolveCg(m_matrix, m_rhs, m_deltaV, state.m_fixed, options, m_cg);
 		if (!cg.m_converged && directAllowed && solveDirect(state.m_fixed, m_forceScale, settings, cg))
 			++m_directStreak;
 		else
+		{
 			m_directStreak = 0;
+			if (mayChoose && cg.m_converged) chooseSolver(cg.m_iterations, state.m_fixed);
+		}
 	}
 	stats.m_directFallback = m_directStreak > 0;
 	m_lastSolvesConverged = cg.m_converged ? std::min(m_lastSolvesConverged + 1, 3) : 0;
@@ -162,6 +174,17 @@ void btFemImplicitIntegrator::solveUnconstrained(const btFemBodyStateView& state
 	stats.m_coarseDofs = cg.m_coarseDofs;
 	stats.m_cgSetupSeconds = cg.m_setupSeconds;
 	stats.m_solveSeconds = secondsSince(start);
+}
+
+void btFemImplicitIntegrator::chooseSolver(int iterations, const std::vector<unsigned char>& fixed)
+{
+	m_meanCgIterations = m_meanCgIterations < 0 ? iterations : 0.5 * (m_meanCgIterations + iterations);
+	// One CG iteration: the block matrix-vector product (9 multiply-adds a stored block), the
+	// block Jacobi preconditioner and a handful of vector updates (about 24 per node).
+	const btFemSparsityPattern& pattern = m_matrix.pattern();
+	const double perIteration = 9.0 * double(pattern.m_column.size()) + 24.0 * double(pattern.m_diagonal.size());
+	const double direct = btFemDirectOperationCount(m_matrix, fixed, m_direct);
+	m_preferDirect = direct > 0 && direct < m_meanCgIterations * perIteration;
 }
 
 void btFemImplicitIntegrator::commit(btFemBodyStateView state, double h, const Eigen::VectorXd& deltaV)

@@ -70,6 +70,8 @@ public:
 private:
 	/// The direct fallback (btFemSolveDirect) into m_deltaV; false if it failed (cg untouched).
 	bool solveDirect(const std::vector<unsigned char>& fixed, double referenceNorm, const btFemSolverSettings& settings, btFemCgResult& cg);
+	/// After a converged CG solve of `iterations`: whether the direct solve would have cost less.
+	void chooseSolver(int iterations, const std::vector<unsigned char>& fixed);
 	/// Smallest diagonal mass entry of the step matrix, min_i m_i (1 + h alpha_i): bounds A from below.
 	double minStepMass(double h) const;
 	/// A = massCoeff * M + massDampingCoeff * alpha M + sum_t (stiffCoeff + dampCoeff beta_t) K'_t; also
@@ -84,6 +86,10 @@ private:
 	btFemDirectSolveWorkspace m_direct;   ///< direct fallback scratch
 	int m_directStreak = 0;               ///< consecutive steps solved by the direct fallback
 	static constexpr int kDirectRetry = 16; ///< after this many direct steps in a row, CG is tried again
+	bool m_preferDirect = false;          ///< the direct solve costs less than CG on this body (m_directSolveMaxNodes)
+	int m_directChoices = 0;              ///< steps solved directly by that choice (every kProbeCgEvery-th tries CG)
+	static constexpr int kProbeCgEvery = 32;
+	double m_meanCgIterations = -1;       ///< running mean of converged CG solves' iterations (-1: none yet)
 	Eigen::VectorXd m_rhs;                ///< right-hand side
 	Eigen::VectorXd m_forces;             ///< total force
 	Eigen::VectorXd m_dampingForce;       ///< (beta + h) K' v

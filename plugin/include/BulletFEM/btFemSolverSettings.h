@@ -25,6 +25,13 @@ struct btFemSolverSettings
 	/// preconditioners (the Bullet bunny: 400 iterations at residual 1e-4 every step); a direct
 	/// solve of a few thousand nodes costs about what those iterations did. 0 disables it.
 	int m_directFallbackMaxNodes = 5000;
+	/// A body of at most this many nodes solves its step by whichever costs fewer operations:
+	/// CG (its iterations as measured on this body, times the cost of one) or the block sparse
+	/// LDL^T factorisation (its fill, from the symbolic analysis). A stiff small body needs tens
+	/// of CG iterations, which cost more than factorising; a soft or large one few, or its
+	/// factor fills in. Bodies solved directly give CG a try every so often, to re-measure.
+	/// 0: always CG (the direct solve then only serves as its fallback).
+	int m_directSolveMaxNodes = 2000;
 	/// Threads of the solver stages (0: all hardware threads). Any count gives bit-identical
 	/// results; meshes under ~2,000 nodes always run on one thread.
 	int m_numThreads = 1;

@@ -6,27 +6,27 @@
 
 namespace
 {
-/// Bounds of `count` nodes at both ends of the motion, grown by `reach` (and by a hair more, so
-/// a primitive exactly `reach` away still overlaps after rounding).
-btFemBvh::Box sweptBox(const int* nodes, int count, const Eigen::VectorXd& x0, const Eigen::VectorXd& x, double reach)
+/// Bounds of one node at both ends of the motion, grown by `reach` (and by a hair more, so a
+/// primitive exactly `reach` away still overlaps after rounding).
+btFemBvh::Box sweptNodeBox(int node, const Eigen::VectorXd& x0, const Eigen::VectorXd& x, double reach)
 {
-	Eigen::Vector3d lo = x0.segment<3>(3 * nodes[0]), hi = lo;
-	for (int k = 0; k < count; ++k)
-	{
-		const Eigen::Vector3d a = x0.segment<3>(3 * nodes[k]), b = x.segment<3>(3 * nodes[k]);
-		lo = lo.cwiseMin(a).cwiseMin(b);
-		hi = hi.cwiseMax(a).cwiseMax(b);
-	}
+	const Eigen::Vector3d a = x0.segment<3>(3 * node), b = x.segment<3>(3 * node);
+	const Eigen::Vector3d lo = a.cwiseMin(b), hi = a.cwiseMax(b);
 	const Eigen::Vector3d grow = Eigen::Vector3d::Constant(reach) + 1e-9 * (hi - lo) + 1e-12 * hi.cwiseAbs().cwiseMax(lo.cwiseAbs());
 	return btFemBvh::Box(lo - grow, hi + grow);
 }
 
+/// A primitive's box: the union of its nodes' boxes.
 template <class Primitive>
-void refitTree(btFemBvh& tree, std::vector<btFemBvh::Box>& boxes, const std::vector<Primitive>& prims, const Eigen::VectorXd& x0, const Eigen::VectorXd& x,
-			   double reach)
+void refitTree(btFemBvh& tree, std::vector<btFemBvh::Box>& boxes, const std::vector<Primitive>& prims, const std::vector<btFemBvh::Box>& nodeBoxes)
 {
 	boxes.resize(prims.size());
-	for (size_t i = 0; i < prims.size(); ++i) boxes[i] = sweptBox(prims[i].data(), int(prims[i].size()), x0, x, reach);
+	for (size_t i = 0; i < prims.size(); ++i)
+	{
+		btFemBvh::Box box = nodeBoxes[size_t(prims[i][0])];
+		for (size_t k = 1; k < prims[i].size(); ++k) box.extend(nodeBoxes[size_t(prims[i][k])]);
+		boxes[i] = box;
+	}
 	// Built once, from the first motion: the primitives never change, only where they are.
 	if (tree.getNumLeaves() != int(prims.size()) || (tree.empty() && !prims.empty()))
 		tree.build(boxes);
@@ -65,7 +65,9 @@ void btFemSurface::refit(const Eigen::VectorXd& x0, const Eigen::VectorXd& x, do
 	if (x0.size() != n || x.size() != n)
 		throw btFemError("btFemSurface::refit: positions of " + std::to_string(x.size() / 3) + " and " + std::to_string(x0.size() / 3) +
 						 " nodes for a contact surface built for a mesh of " + std::to_string(m_numMeshNodes) + " nodes");
-	refitTree(m_nodeTree, m_boxes, m_nodePrims, x0, x, reach);
-	refitTree(m_triangleTree, m_boxes, m_triangles, x0, x, reach);
-	refitTree(m_edgeTree, m_boxes, m_edges, x0, x, reach);
+	m_nodeBoxes.resize(size_t(m_numMeshNodes));
+	for (int node : m_nodes) m_nodeBoxes[size_t(node)] = sweptNodeBox(node, x0, x, reach);
+	refitTree(m_nodeTree, m_boxes, m_nodePrims, m_nodeBoxes);
+	refitTree(m_triangleTree, m_boxes, m_triangles, m_nodeBoxes);
+	refitTree(m_edgeTree, m_boxes, m_edges, m_nodeBoxes);
 }

@@ -44,7 +44,8 @@ private:
 	double m_meanEdge = 0;
 	int m_numMeshNodes = 0;
 	btFemBvh m_nodeTree, m_triangleTree, m_edgeTree;
-	std::vector<btFemBvh::Box> m_boxes;            ///< refit scratch
+	std::vector<btFemBvh::Box> m_boxes;            ///< refit scratch: primitive boxes
+	std::vector<btFemBvh::Box> m_nodeBoxes;        ///< refit scratch: swept box per mesh node (surface nodes only)
 };
 
 #endif

@@ -667,7 +667,8 @@ void Newton::chooseFirstGuess()
 		btFemFindCandidates(m_ctx, m_disp, m_prims);
 		m_ctx.m_stats.m_detectSeconds += std::chrono::duration<double>(Clock::now() - detectBegin).count();
 		const double alpha = stepBound(m_prims, m_disp);
-		double phi = contactEnergy(m_prims, m_disp, alpha);
+		const double barrier = contactEnergy(m_prims, m_disp, alpha);
+		double phi = barrier;
 		for (size_t b : m_group)
 		{
 			const btFemStepBody& body = m_ctx.m_bodies[b];
@@ -682,6 +683,9 @@ void Newton::chooseFirstGuess()
 		m_startPrims = m_prims;
 		m_freeReached = t == 0 && alpha == 1;
 		for (size_t k : m_rigidGroup) m_freeReached = m_freeReached && rigidOf(k).m_target.isZero();  // held short of its own pose
+		// Every body's own solution, reached with no barrier active, minimises Phi (the barriers
+		// are >= 0 and the quadratic part is smallest there): no other target can beat it.
+		if (m_freeReached && barrier == 0) break;
 	}
 	if (!std::isfinite(bestPhi))
 	{

@@ -58,10 +58,13 @@ int btFemGroupFactorization::dof(int body, int node) const
 
 void btFemGroupFactorization::add(int row, int col, const Eigen::MatrixXd& block)
 {
-	// Lower triangle only; a block on the diagonal contributes its own lower half.
-	for (int r = 0; r < int(block.rows()); ++r)
-		for (int c = 0; c < int(block.cols()); ++c)
-			if (col + c <= row + r) m_triplets.emplace_back(row + r, col + c, block(r, c));
+	// Lower triangle only: the blocks above the diagonal are the transposes of those below.
+	for (int br = 0; br < int(block.rows()) / 3; ++br)
+		for (int bc = 0; bc < int(block.cols()) / 3; ++bc)
+		{
+			const int r = row / 3 + br, c = col / 3 + bc;
+			if (c <= r) m_triplets.push_back({r, c, block.block<3, 3>(3 * br, 3 * bc)});
+		}
 }
 
 void btFemGroupFactorization::addRigid(size_t entry, const Eigen::Matrix<double, 6, 6>& M)
@@ -110,26 +113,29 @@ bool btFemGroupFactorization::factorize()
 {
 	m_valid = false;
 	if (m_numDofs == 0) return false;
-	m_matrix.resize(m_numDofs, m_numDofs);
-	m_matrix.setFromTriplets(m_triplets.begin(), m_triplets.end());  // sums duplicates
-	m_matrix.makeCompressed();
+	// Sum the blocks added at the same place, in (column, row) order.
+	std::sort(m_triplets.begin(), m_triplets.end(),
+			  [](const BlockTriplet& a, const BlockTriplet& b) { return a.m_col < b.m_col || (a.m_col == b.m_col && a.m_row < b.m_row); });
+	m_entries.clear();
+	std::vector<Eigen::Matrix3d> values;
+	for (const BlockTriplet& t : m_triplets)
+	{
+		if (!m_entries.empty() && m_entries.back().m_row == t.m_row && m_entries.back().m_col == t.m_col)
+			values.back() += t.m_value;
+		else
+		{
+			m_entries.push_back({t.m_row, t.m_col});
+			values.push_back(t.m_value);
+		}
+	}
 	// The ordering and symbolic analysis only depend on the pattern: redo them when the set of
 	// contacts (or the group) changed it.
-	const int* outer = m_matrix.outerIndexPtr();
-	const int* inner = m_matrix.innerIndexPtr();
-	const bool samePattern = m_analysedOuter.size() == size_t(m_numDofs + 1) && std::equal(outer, outer + m_numDofs + 1, m_analysedOuter.begin()) &&
-							 m_analysedInner.size() == size_t(m_matrix.nonZeros()) && std::equal(inner, inner + m_matrix.nonZeros(), m_analysedInner.begin());
-	if (!samePattern)
-	{
-		m_ldlt.analyzePattern(m_matrix);
-		if (m_ldlt.info() != Eigen::Success) return false;
-		m_analysedOuter.assign(outer, outer + m_numDofs + 1);
-		m_analysedInner.assign(inner, inner + m_matrix.nonZeros());
-	}
-	m_ldlt.factorize(m_matrix);
+	const int numBlocks = m_numDofs / 3;
+	if (!m_ldlt.samePattern(numBlocks, m_entries) && !m_ldlt.analyze(numBlocks, m_entries)) return false;
+	for (size_t i = 0; i < values.size(); ++i) m_ldlt.value(int(i)) = values[i];
+	// The Newton matrix is SPD; a pivot that is not means inverted elements made A indefinite.
+	m_valid = m_ldlt.factorize();
 	++m_numFactorizations;
-	// The Newton matrix is SPD; a non-positive pivot means inverted elements made A indefinite.
-	m_valid = m_ldlt.info() == Eigen::Success && (m_ldlt.vectorD().array() > 0).all();
 	return m_valid;
 }
 
@@ -140,7 +146,7 @@ void btFemGroupFactorization::apply(const std::vector<Eigen::VectorXd>& r, std::
 		for (size_t i = 0; i < m_freeDof[g].size(); ++i)
 			if (m_freeDof[g][i] >= 0) m_rhs.segment<3>(m_freeDof[g][i]) = r[m_group[g]].segment<3>(3 * Eigen::Index(i));
 	for (size_t k = 0; k < m_rigids.size(); ++k) m_rhs.segment<6>(m_rigidDof[k]) = r[m_rigids[k]];
-	m_solution = m_ldlt.solve(m_rhs);
+	m_ldlt.solve(m_rhs, m_solution);
 	for (size_t k = 0; k < m_rigids.size(); ++k) z[m_rigids[k]] = m_solution.segment<6>(m_rigidDof[k]);
 	for (size_t g = 0; g < m_group.size(); ++g)
 		for (size_t i = 0; i < m_freeDof[g].size(); ++i)

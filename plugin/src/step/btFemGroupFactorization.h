@@ -11,11 +11,10 @@
 // from one substep to the next, so last substep's factorisation is usually still a good
 // preconditioner, and the solve refactorises only when PCG says it is not.
 
+#include "btFemBlockLdlt.h"
 #include "btFemBlockMatrix.h"
 #include "contact/btFemContactPrimitive.h"
 
-#include <Eigen/SparseCholesky>
-#include <Eigen/SparseCore>
 #include <array>
 #include <vector>
 
@@ -46,7 +45,14 @@ public:
 	int numFactorizations() const { return m_numFactorizations; }
 
 private:
+	/// A 3x3 block of the lower triangle, at block (row, col).
+	struct BlockTriplet
+	{
+		int m_row, m_col;
+		Eigen::Matrix3d m_value;
+	};
 	int dof(int body, int node) const;  ///< first free DOF of the node, -1 if fixed or outside the group
+	/// Adds `block` at DOF (row, col), a multiple of 3 each: its 3x3 blocks on or below the diagonal.
 	void add(int row, int col, const Eigen::MatrixXd& block);
 
 	std::vector<size_t> m_group;                   ///< stage indices of the group's bodies (this substep's)
@@ -57,10 +63,9 @@ private:
 	std::vector<size_t> m_rigids;                  ///< vector entries of the rigid bodies in the assembly
 	std::vector<int> m_rigidDof;                   ///< their first DOF (after every body's)
 	int m_numDofs = 0;                             ///< free DOFs of the group
-	std::vector<Eigen::Triplet<double>> m_triplets; ///< lower-triangle entries added since begin()
-	Eigen::SparseMatrix<double> m_matrix;          ///< their sum
-	Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower> m_ldlt; ///< its factorisation
-	std::vector<int> m_analysedOuter, m_analysedInner; ///< pattern the symbolic analysis was done for
+	std::vector<BlockTriplet> m_triplets;          ///< lower-triangle blocks added since begin()
+	std::vector<btFemBlockLdlt::Entry> m_entries;  ///< their pattern, duplicates summed
+	btFemBlockLdlt m_ldlt;                         ///< the factorisation (analysed for the last pattern)
 	Eigen::VectorXd m_rhs, m_solution;             ///< gathered r, M^-1 r
 	bool m_valid = false;                          ///< a factorisation is there to apply
 	int m_numFactorizations = 0;                   ///< numeric factorisations so far (statistics)
