@@ -22,6 +22,10 @@ if(BULLETFEM_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+# Where `cmake --install` puts the shipped scenes and meshes (femplan looks there too).
+include(GNUInstallDirs)
+set(BULLETFEM_DATA_DIR "${CMAKE_INSTALL_DATADIR}/BulletFEM")
+
 # Bullet, Eigen: the plugin's public dependencies (see cmake/BulletFEMDependencies.cmake).
 include(BulletFEMDependencies)
 
@@ -37,7 +41,9 @@ if(BULLETFEM_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
 
-# ---- install / export: find_package(BulletFEM) gives BulletFEM::BulletFEM ----
+# ---- install / export ----
+# find_package(BulletFEM) gives BulletFEM::BulletFEM; COMPONENTS Planner adds BulletFEM::Planner
+# (cmake/BulletFEMConfig.cmake.in). Each has its own export set, so the core never needs OMPL.
 include(CMakePackageConfigHelpers)
 include(GNUInstallDirs)
 set(BULLETFEM_CMAKE_DIR "${CMAKE_INSTALL_LIBDIR}/cmake/BulletFEM")
@@ -49,4 +55,8 @@ write_basic_package_version_file("${CMAKE_CURRENT_BINARY_DIR}/BulletFEMConfigVer
 install(FILES "${CMAKE_CURRENT_BINARY_DIR}/BulletFEMConfig.cmake"
               "${CMAKE_CURRENT_BINARY_DIR}/BulletFEMConfigVersion.cmake"
               cmake/BulletFEMDependencies.cmake
+              cmake/BulletFEMPlannerComponent.cmake
         DESTINATION "${BULLETFEM_CMAKE_DIR}")
+# The shipped scenes and meshes, for femplan (bin/femplan finds ../share/BulletFEM/scenes) and
+# for applications: scenes name their meshes relative to themselves (../meshes/...).
+install(DIRECTORY data/scenes data/meshes DESTINATION "${BULLETFEM_DATA_DIR}")

@@ -40,9 +40,3 @@ if(NOT TARGET BulletFEM::Bullet)
     INTERFACE_LINK_LIBRARIES "${_bt_libs}"
     INTERFACE_COMPILE_DEFINITIONS "${BULLET_DEFINITIONS}")
 endif()
-
-# assimp: surface mesh import/export (mesh I/O, issue 5). Linked privately, but BulletFEM is a
-# static library, so a downstream link needs the assimp::assimp target too.
-if(NOT TARGET assimp::assimp)
-  find_dependency(assimp)
-endif()

@@ -17,9 +17,11 @@ target_link_libraries(BulletFEMPlanner PUBLIC BulletFEM::BulletFEM PRIVATE Bulle
 target_compile_options(BulletFEMPlanner PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra>)
 set_target_properties(BulletFEMPlanner PROPERTIES EXPORT_NAME Planner)
 
-install(TARGETS BulletFEMPlanner EXPORT BulletFEMTargets
+# Its own export set: find_package(BulletFEM COMPONENTS Planner) loads it (and OMPL) on demand.
+install(TARGETS BulletFEMPlanner EXPORT BulletFEMPlannerTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY include/BulletFEM DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT BulletFEMPlannerTargets NAMESPACE BulletFEM:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/BulletFEM)
 install(FILES ${PROJECT_SOURCE_DIR}/cmake/BulletFEMPlannerDependencies.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/BulletFEM)
 

@@ -10,9 +10,8 @@ target_include_directories(BulletFEM
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(BulletFEM PUBLIC BulletFEM::Bullet Eigen3::Eigen)
-# Surface import/export (io/, issue 5). PRIVATE: no assimp header is public; a static BulletFEM
-# still needs it at link time, which BulletFEMDependencies.cmake provides downstream.
-target_link_libraries(BulletFEM PRIVATE assimp::assimp)
+# Surface import/export (io/, issue 5), through assimp: no assimp header is public.
+include(BulletFEMAssimpLink)
 # OpenMP (g++'s libgomp) runs the solver stages on several threads; without it they run on one.
 if(TARGET OpenMP::OpenMP_CXX)
   target_link_libraries(BulletFEM PUBLIC OpenMP::OpenMP_CXX)

@@ -20,8 +20,9 @@ class btFemVolumeConstraint;
 
 /// A corotational (stiffness-warped) tetrahedral FEM body living in a btFemDynamicsWorld.
 ///
-/// It is a btCollisionObject whose world transform stays identity: node positions are in world
-/// coordinates. Its AABB follows the nodes so that Bullet's broadphase pairs it with others.
+/// It is a btCollisionObject whose world transform stays the identity: node positions are in
+/// world coordinates. Where code written for btRigidBody reads getWorldTransform(), read
+/// getCenterOfMassTransform() (centre of mass and best-fit rotation) instead. Its AABB follows the nodes so that Bullet's broadphase pairs it with others.
 /// State is kept in double precision in flat arrays (3 doubles a node); the Bullet-facing
 /// accessors convert to btScalar.
 ///
@@ -95,6 +96,13 @@ public:
 	btScalar getElasticEnergy() const;
 	btScalar getKineticEnergy() const;
 	btVector3 getCenterOfMass() const;
+	/// The body seen as a rigid body, like btRigidBody::getCenterOfMassTransform(): origin at
+	/// the current centre of mass, basis the rotation of the affine map that best fits the rest
+	/// shape onto the current one (mass-weighted least squares; a stretch is no rotation). It
+	/// maps an offset from the rest centre of mass
+	/// to world space; a body placed by transform(T) reads T back while undeformed if its rest
+	/// centre of mass is at the origin. (getWorldTransform() is the identity, see above.)
+	btTransform getCenterOfMassTransform() const;
 	btVector3 getLinearMomentum() const;
 	/// Per-tet corotated strain energy at the current positions (J).
 	void computeTetEnergies(std::vector<double>& energies) const;
