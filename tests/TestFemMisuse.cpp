@@ -75,6 +75,21 @@ TEST(FemMisuse, RemovingTwiceOrAfterRemoveCollisionObject)
 	expectError([&] { world.m_world.removeFemBody(&body); }, {"not in this world"});
 }
 
+// Issue 13, defect 12: Bullet's generic addCollisionObject would put the body in the broadphase
+// but never step it; the world refuses and names the call to make instead.
+TEST(FemMisuse, AddCollisionObjectOfAnFemBodySaysToCallAddFemBody)
+{
+	FemTestWorld world(btVector3(0, -10, 0));
+	btFemBody body(btFemTetMesh::box(btVector3(0.1f, 0.1f, 0.1f), 1), btFemMaterial());
+	body.setName("generic");
+	btCollisionObject* object = &body;
+	expectError([&] { world.m_world.addCollisionObject(object); }, {"addCollisionObject", "'generic'", "addFemBody"});
+	EXPECT_EQ(world.m_world.getNumFemBodies(), 0);
+	EXPECT_EQ(world.m_world.getNumCollisionObjects(), 0);
+	EXPECT_NO_THROW(world.m_world.addFemBody(&body));  // the refused call left nothing behind
+	world.m_world.removeFemBody(&body);
+}
+
 TEST(FemMisuse, EveryNodeAccessorChecksTheIndex)
 {
 	btFemBody body(btFemTetMesh::box(btVector3(0.1f, 0.1f, 0.1f), 1), btFemMaterial());
