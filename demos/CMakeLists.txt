@@ -24,12 +24,20 @@ target_link_libraries(BulletFEMScene PUBLIC BulletFEM::BulletFEM nlohmann_json::
 
 if(TARGET BulletFEM::Planner)
   # A scene run (femplan run / table1): planner, follower, metrics, frames, plots.
-  add_library(BulletFEMSceneRunner STATIC scene/SceneRunner.cpp)
+  add_library(BulletFEMSceneRunner STATIC scene/SceneRunner.cpp scene/SceneOutputFolder.cpp)
   target_link_libraries(BulletFEMSceneRunner PUBLIC BulletFEMScene BulletFEMRender BulletFEM::Planner)
 
-  # femplan: the command-line tool (mesh-info, convert, run, table1).
-  add_executable(femplan femplan.cpp FemplanRun.cpp)
-  target_link_libraries(femplan PRIVATE BulletFEMSceneRunner BulletFEM::BulletFEM)
+  # femplan: the command-line tool (mesh-info, convert, run, table1), options parsed by CLI11.
+  find_package(CLI11 2 REQUIRED)
+  add_executable(femplan femplan.cpp FemplanMesh.cpp FemplanRun.cpp FemplanSceneSearch.cpp)
+  target_link_libraries(femplan PRIVATE BulletFEMSceneRunner BulletFEM::BulletFEM CLI11::CLI11)
+  # Scene search (FemplanSceneSearch.h): the source tree's scenes for the build tree's femplan,
+  # PREFIX/share/BulletFEM/scenes for an installed PREFIX/bin/femplan.
+  file(RELATIVE_PATH _femplan_scenes_from_bin "/${CMAKE_INSTALL_BINDIR}" "/${BULLETFEM_DATA_DIR}/scenes")
+  target_compile_definitions(femplan PRIVATE BULLETFEM_BUILD_TREE_EXE_DIR="$<TARGET_FILE_DIR:femplan>"
+                                             BULLETFEM_SOURCE_SCENES_DIR="${PROJECT_SOURCE_DIR}/data/scenes"
+                                             BULLETFEM_INSTALLED_SCENES_FROM_BIN="${_femplan_scenes_from_bin}")
+  install(TARGETS femplan RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 else()
   message(STATUS "BULLETFEM_BUILD_PLANNER is off: femplan (which plans guide paths) is not built")
 endif()

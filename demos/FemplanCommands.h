@@ -1,12 +1,28 @@
 #ifndef BULLETFEM_DEMOS_FEMPLAN_COMMANDS_H
 #define BULLETFEM_DEMOS_FEMPLAN_COMMANDS_H
 
-#include <string>
-#include <vector>
+// femplan's subcommands. Each add* function registers one CLI11 subcommand with its typed,
+// checked options on `app` and returns what runs it once the command line has been parsed.
+#include <functional>
 
-/// femplan run SCENE.json --out DIR [--no-render] [--duration S] [--quiet]
-int femplanRun(std::vector<std::string> args);
-/// femplan table1 [--scenes DIR] [--out FILE.md]: the paper's Table I beside ours.
-int femplanTable1(std::vector<std::string> args);
+namespace CLI
+{
+class App;
+}
+
+struct FemplanCommand
+{
+	CLI::App* m_app;            ///< the subcommand: true (operator bool) when it was given
+	std::function<int()> m_run; ///< runs it with the parsed options; returns the exit status
+};
+
+/// femplan mesh-info FILE [--edge H] (demos/FemplanMesh.cpp)
+FemplanCommand addMeshInfoCommand(CLI::App& app);
+/// femplan convert IN OUT [--edge H] (demos/FemplanMesh.cpp)
+FemplanCommand addConvertCommand(CLI::App& app);
+/// femplan run SCENE --out DIR [--no-render] [--duration S] [--quiet] [--vtk] (demos/FemplanRun.cpp)
+FemplanCommand addRunCommand(CLI::App& app);
+/// femplan table1 [--scenes DIR] [--out FILE.md]: the paper's Table I beside ours (demos/FemplanRun.cpp)
+FemplanCommand addTable1Command(CLI::App& app);
 
 #endif

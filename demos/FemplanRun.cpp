@@ -1,42 +1,20 @@
 // femplan run and femplan table1 (the paper's experiments, section IV and Table I).
 #include "FemplanCommands.h"
+#include "FemplanOptions.h"
+#include "FemplanSceneSearch.h"
 
 #include "scene/SceneRunner.h"
 
 #include <BulletFEM/btFemError.h>
 
+#include <CLI/CLI.hpp>
 #include <cstdio>
-#include <cstdlib>
 #include <fstream>
+#include <memory>
 #include <sstream>
 
 namespace
 {
-/// Removes "name VALUE" from args; returns VALUE or `fallback`.
-std::string takeOption(std::vector<std::string>& args, const std::string& name, const std::string& fallback)
-{
-	for (size_t i = 0; i < args.size(); ++i)
-		if (args[i] == name)
-		{
-			if (i + 1 >= args.size()) throw btFemError(name + " needs a value");
-			const std::string value = args[i + 1];
-			args.erase(args.begin() + long(i), args.begin() + long(i) + 2);
-			return value;
-		}
-	return fallback;
-}
-
-bool takeFlag(std::vector<std::string>& args, const std::string& name)
-{
-	for (size_t i = 0; i < args.size(); ++i)
-		if (args[i] == name)
-		{
-			args.erase(args.begin() + long(i));
-			return true;
-		}
-	return false;
-}
-
 std::string cpuName()
 {
 	std::ifstream in("/proc/cpuinfo");
@@ -45,39 +23,68 @@ std::string cpuName()
 		if (line.rfind("model name", 0) == 0) return line.substr(line.find(':') + 2);
 	return "unknown CPU";
 }
-}  // namespace
 
-int femplanRun(std::vector<std::string> args)
+struct RunArguments
 {
-	SceneRunOptions options;
-	options.m_outDir = takeOption(args, "--out", "");
-	options.m_render = !takeFlag(args, "--no-render");
-	options.m_quiet = takeFlag(args, "--quiet");
-	const std::string duration = takeOption(args, "--duration", "");
-	if (!duration.empty()) options.m_duration = std::atof(duration.c_str());
-	if (args.size() != 1 || options.m_outDir.empty()) throw btFemError("usage: femplan run SCENE.json --out DIR [--no-render] [--duration S] [--quiet]");
-	const SceneDescription scene = loadSceneFile(args[0]);
-	const nlohmann::json metrics = runScene(scene, options);
-	if (!options.m_quiet)
-	{
-		std::printf("%s: %d tets, planning %.1f ms (%s), %s after %.2f s simulated, %.0f frames/s (physics only), max penetration %.2e m\n",
-					scene.m_name.c_str(), metrics["tets_total"].get<int>(), 1000 * metrics["planning"]["time_s"].get<double>(),
-					metrics["planning"]["found"].get<bool>() ? "found" : "not found",
-					metrics.contains("outcome") && metrics["outcome"]["goal_reached"].get<bool>() ? "goal reached" : "goal NOT reached",
-					metrics.contains("simulation") ? metrics["simulation"]["sim_time_s"].get<double>() : 0.0,
-					metrics.contains("simulation") ? metrics["simulation"]["frames_per_s"].get<double>() : 0.0,
-					metrics.contains("contact") ? metrics["contact"]["max_penetration_m"].get<double>() : 0.0);
-		for (const auto& failure : metrics["failures"]) std::printf("  FAILED: %s\n", failure.get<std::string>().c_str());
-		std::printf("outputs in %s (metrics.json, series.csv, plots.png%s)\n", options.m_outDir.c_str(), options.m_render ? ", frames/" : "");
-	}
-	return metrics["passed"].get<bool>() ? 0 : 1;
+	std::string m_scene;
+	double m_duration = -1;  ///< < 0: the scene's
+	SceneRunOptions m_options;
+	bool m_noRender = false;
+};
+
+/// The one-line summary of a run, and where its outputs are.
+void printSummary(const SceneDescription& scene, const SceneRunOptions& options, const nlohmann::json& metrics)
+{
+	const bool simulated = metrics.contains("simulation");
+	std::printf("%s: %d tets, planning %.1f ms (%s), %s after %.2f s simulated, %.0f frames/s (physics only), max penetration %.2e m\n",
+				scene.m_name.c_str(), metrics["tets_total"].get<int>(), 1000 * metrics["planning"]["time_s"].get<double>(),
+				metrics["planning"]["found"].get<bool>() ? "found" : "not found",
+				simulated && metrics["outcome"]["goal_reached"].get<bool>() ? "goal reached" : "goal NOT reached",
+				simulated ? metrics["simulation"]["sim_time_s"].get<double>() : 0.0, simulated ? metrics["simulation"]["frames_per_s"].get<double>() : 0.0,
+				simulated ? metrics["contact"]["max_penetration_m"].get<double>() : 0.0);
+	for (const auto& failure : metrics["failures"]) std::printf("  FAILED: %s\n", failure.get<std::string>().c_str());
+	// Without a guide path nothing is simulated: metrics.json is the only output.
+	const std::string outputs = !simulated ? "metrics.json" : std::string("metrics.json, series.csv, plots.png") + (options.m_render ? ", frames/" : "") + (options.m_writeVtk ? ", vtk/" : "");
+	std::printf("outputs in %s (%s)\n", options.m_outDir.c_str(), outputs.c_str());
 }
 
-int femplanTable1(std::vector<std::string> args)
+int runSceneCommand(const RunArguments& arguments)
 {
-	const std::string directory = takeOption(args, "--scenes", "data/scenes");
-	const std::string out = takeOption(args, "--out", "");
-	if (!args.empty()) throw btFemError("usage: femplan table1 [--scenes DIR] [--out FILE.md]");
+	SceneRunOptions options = arguments.m_options;
+	options.m_render = !arguments.m_noRender;
+	options.m_duration = arguments.m_duration;
+	const SceneDescription scene = loadSceneFile(femplanFindScene(arguments.m_scene));
+	const nlohmann::json metrics = runScene(scene, options);
+	if (!options.m_quiet) printSummary(scene, options, metrics);
+	return metrics["passed"].get<bool>() ? 0 : 1;
+}
+}  // namespace
+
+FemplanCommand addRunCommand(CLI::App& app)
+{
+	auto arguments = std::make_shared<RunArguments>();
+	CLI::App* command = app.add_subcommand("run", "plan, simulate and render a scene (docs/scene-format.md); exit 0 when it passes its checks");
+	command->add_option("SCENE", arguments->m_scene, "a scene file, or the name of a shipped scene (spheres, parallel_plates, ...)")->required();
+	command->add_option("--out", arguments->m_options.m_outDir,
+						"output folder: metrics.json, series.csv, plots.png, frames/, video.mp4; the previous run's outputs there are deleted first")
+		->required();
+	command->add_flag("--no-render", arguments->m_noRender, "no frames, no video");
+	command->add_option("--duration", arguments->m_duration, "simulated seconds at most, instead of the scene's duration")->check(femplanPositive("duration (s)"));
+	command->add_flag("--quiet", arguments->m_options.m_quiet, "no progress and no summary");
+	command->add_flag("--vtk", arguments->m_options.m_writeVtk, "also write DIR/vtk/series.pvd and one .vtu a frame (ParaView)");
+	return {command, [arguments] { return runSceneCommand(*arguments); }};
+}
+
+namespace
+{
+/// The scene file of a Table I row: in --scenes DIR when given, else where femplan run finds it.
+std::string table1Scene(const std::string& directory, const std::string& name)
+{
+	return directory.empty() ? femplanFindScene(name) : directory + "/" + name + ".json";
+}
+
+int printTable1(const std::string& directory, const std::string& out)
+{
 	struct Row
 	{
 		const char* m_scene;
@@ -100,7 +107,7 @@ int femplanTable1(std::vector<std::string> args)
 		SceneRunOptions options;
 		options.m_render = false;
 		options.m_quiet = true;
-		const nlohmann::json m = runScene(loadSceneFile(directory + "/" + row.m_scene + ".json"), options);
+		const nlohmann::json m = runScene(loadSceneFile(table1Scene(directory, row.m_scene)), options);
 		const bool simulated = m.contains("simulation");
 		const double fps = simulated ? m["simulation"]["frames_per_s"].get<double>() : 0;
 		char line[512];
@@ -112,6 +119,26 @@ int femplanTable1(std::vector<std::string> args)
 		allPassed = allPassed && m["passed"].get<bool>();
 	}
 	std::printf("%s", table.str().c_str());
-	if (!out.empty()) std::ofstream(out) << table.str();
+	if (!out.empty())
+	{
+		std::ofstream file(out);
+		file << table.str();
+		if (!file.flush()) throw btFemError("cannot write " + out);
+	}
 	return allPassed ? 0 : 1;
+}
+}  // namespace
+
+FemplanCommand addTable1Command(CLI::App& app)
+{
+	struct Table1Arguments
+	{
+		std::string m_scenes, m_out;
+	};
+	auto arguments = std::make_shared<Table1Arguments>();
+	CLI::App* command = app.add_subcommand("table1", "the paper's Table I beside ours (no rendering); exit 0 when every scene passes");
+	command->add_option("--scenes", arguments->m_scenes, "folder of the scene files (default: the shipped scenes, found as for femplan run)")
+		->check(CLI::ExistingDirectory);
+	command->add_option("--out", arguments->m_out, "also write the table to this Markdown file");
+	return {command, [arguments] { return printTable1(arguments->m_scenes, arguments->m_out); }};
 }

@@ -1,141 +1,110 @@
-// femplan: the BulletFEM command-line tool. One subcommand a function; `femplan help` lists them.
+// femplan: the BulletFEM command-line tool. Each subcommand registers its options with CLI11
+// (FemplanCommands.h); this file parses the command line and runs the one given.
 //   femplan mesh-info FILE [--edge H]     quality report of a tet mesh, or of a surface (tetrahedralized with --edge)
 //   femplan convert IN OUT [--edge H]     tet mesh format conversion, or surface -> tet mesh (--edge)
-// Later issues add `femplan run SCENE` and more: add a row to kCommands.
+//   femplan run SCENE --out DIR ...       plan, simulate, render a scene (docs/scene-format.md)
+//   femplan table1 [--scenes DIR] ...     the paper's Table I beside ours
+//   femplan help [COMMAND]                the list, or one command's options
+// Exit status: 0 success, 1 the command failed (a one-line message on stderr), 2 a usage error.
 #include "FemplanCommands.h"
 
-#include <BulletFEM/BulletFEM.h>
-
+#include <CLI/CLI.hpp>
 #include <cstdio>
-#include <cstdlib>
-#include <cstring>
+#include <exception>
 #include <string>
 #include <vector>
 
 namespace
 {
-using Args = std::vector<std::string>;
+const int kUsageError = 2;
 
-bool isSurfaceFile(const std::string& path)
+/// femplan help [COMMAND]: the same text as femplan --help, or femplan COMMAND --help.
+int printHelp(CLI::App& app, const std::string& commandName)
 {
-	static const char* kSurface[] = {".obj", ".stl", ".ply", ".off", ".gltf", ".glb", ".dae", ".3ds", ".fbx"};
-	std::string lower = path;
-	for (char& c : lower) c = char(std::tolower((unsigned char)c));
-	for (const char* ext : kSurface)
-		if (lower.size() > std::strlen(ext) && lower.compare(lower.size() - std::strlen(ext), std::strlen(ext), ext) == 0) return true;
-	return false;
-}
-
-/// Removes "--edge H" from args; returns H or 0 when absent.
-double takeEdgeOption(Args& args)
-{
-	for (size_t i = 0; i < args.size(); ++i)
-		if (args[i] == "--edge")
-		{
-			if (i + 1 >= args.size()) throw btFemError("--edge needs a length");
-			char* end = nullptr;
-			const double h = std::strtod(args[i + 1].c_str(), &end);
-			if (*end != '\0' || !(h > 0)) throw btFemError("--edge needs a positive length, got '" + args[i + 1] + "'");
-			args.erase(args.begin() + long(i), args.begin() + long(i) + 2);
-			return h;
-		}
-	return 0;
-}
-
-/// A tet mesh from any input: tet formats directly, surfaces through the mesher.
-btFemTetMesh loadAny(const std::string& path, double edge)
-{
-	if (!isSurfaceFile(path))
+	// Not app.help(): after a parse it describes the command given, here `help` itself.
+	if (commandName.empty())
 	{
-		btFemMeshLoadReport report;
-		btFemTetMesh mesh = btFemTetMesh::load(path, report);
-		std::printf("%s", report.summary().c_str());
-		return mesh;
+		std::printf("%s", app.get_formatter()->make_help(&app, app.get_name(), CLI::AppFormatMode::Normal).c_str());
+		return 0;
 	}
-	btFemSurfaceMesh surface = btFemSurfaceMesh::load(path);
-	const btFemSurfaceTopology topo = surface.computeTopology();
-	std::printf("%s: surface, %d vertices (%d welded), %d triangles (%d collapsed dropped), %d edges, %d open, %d non-manifold, %d components\n", path.c_str(),
-				surface.getNumVertices(), surface.getNumWeldedVertices(), surface.getNumTriangles(), surface.getNumCollapsedTriangles(), topo.m_numEdges,
-				topo.m_numOpenEdges, topo.m_numNonManifoldEdges, topo.m_numComponents);
-	if (topo.isClosedManifold()) std::printf("  enclosed volume %.6g\n", std::abs(surface.computeEnclosedVolume()));
-	if (edge <= 0) throw btFemError(path + ": a surface; give --edge H to tetrahedralize it");
-	btFemStuffingSettings settings;
-	settings.m_edgeLength = edge;
-	btFemStuffingReport r;
-	btFemTetMesh mesh = btFemIsosurfaceStuffing::mesh(surface, settings, &r);
-	std::printf("isosurface stuffing, h = %g: lattice %dx%dx%d, %d vertices warped, %d tets in %.1f ms, volume %.6g (%+.3f %% of the surface's)\n", edge,
-				r.m_latticeCells[0], r.m_latticeCells[1], r.m_latticeCells[2], r.m_numWarpedVertices, r.m_numOutputTets, 1000 * r.m_seconds, r.m_meshVolume,
-				100 * (r.m_meshVolume / r.m_surfaceVolume - 1));
-	return mesh;
+	for (CLI::App* command : app.get_subcommands({}))
+		if (command->get_name() == commandName)
+		{
+			std::printf("%s", command->help(app.get_name()).c_str());
+			return 0;
+		}
+	std::fprintf(stderr, "femplan help: unknown command '%s'\n", commandName.c_str());
+	return kUsageError;
 }
 
-int meshInfo(Args args)
+/// The subcommand named by argv[1], or nullptr ("femplan bogus" reads better than CLI11's
+/// "A subcommand is required").
+CLI::App* namedCommand(CLI::App& app, int argc, char** argv)
 {
-	const double edge = takeEdgeOption(args);
-	if (args.size() != 1) throw btFemError("usage: femplan mesh-info FILE [--edge H]");
-	const btFemTetMesh mesh = loadAny(args[0], edge);
-	std::printf("%s", btFemComputeMeshQuality(mesh, 5).format().c_str());
-	return 0;
+	if (argc < 2 || argv[1][0] == '-') return nullptr;
+	for (CLI::App* command : app.get_subcommands({}))
+		if (command->get_name() == argv[1]) return command;
+	return nullptr;
 }
 
-int convert(Args args)
+int usageError(CLI::App& app, int argc, char** argv, const std::string& message)
 {
-	const double edge = takeEdgeOption(args);
-	if (args.size() != 2) throw btFemError("usage: femplan convert IN OUT [--edge H]");
-	const btFemTetMesh mesh = loadAny(args[0], edge);
-	mesh.save(args[1]);
-	std::printf("wrote %s: %d nodes, %d tets\n", args[1].c_str(), mesh.getNumNodes(), mesh.getNumTets());
-	return 0;
+	CLI::App* command = namedCommand(app, argc, argv);
+	const std::string name = command ? "femplan " + command->get_name() : std::string("femplan");
+	std::fprintf(stderr, "%s: %s\nRun '%s --help' for the options.\n", name.c_str(), message.c_str(), name.c_str());
+	return kUsageError;
 }
 
-struct Command
+/// Runs a parsed command; any failure is one line on stderr and exit status 1, never an abort.
+int runCommand(const FemplanCommand& command)
 {
-	const char* name;
-	int (*run)(Args);
-	const char* help;
-};
-
-int help(Args);
-
-const Command kCommands[] = {
-	{"mesh-info", meshInfo, "FILE [--edge H]    quality report of a tet mesh (.node/.ele .msh .vtk .mesh) or a surface (tetrahedralized with --edge)"},
-	{"convert", convert, "IN OUT [--edge H]    convert a tet mesh, or tetrahedralize a surface, into .node .msh .vtk .vtu .mesh"},
-	{"run", femplanRun, "SCENE.json --out DIR [--no-render] [--duration S] [--quiet]   plan, simulate, render (docs/scene-format.md)"},
-	{"table1", femplanTable1, "[--scenes DIR] [--out FILE.md]   the paper's Table I beside ours (no rendering)"},
-	{"help", help, "                   this list"},
-};
-
-int help(Args)
-{
-	std::printf("usage: femplan COMMAND [ARGS]\n");
-	for (const Command& c : kCommands) std::printf("  %-10s %s\n", c.name, c.help);
-	return 0;
+	try
+	{
+		return command.m_run();
+	}
+	catch (const std::exception& e)
+	{
+		std::fflush(stdout);
+		std::fprintf(stderr, "femplan %s: %s\n", command.m_app->get_name().c_str(), e.what());
+		return 1;
+	}
 }
 }  // namespace
 
 int main(int argc, char** argv)
 {
+	// Line-buffered even into a pipe or a file, so that progress lines arrive as they are
+	// printed, not all at exit (a C stdout is fully buffered unless it is a terminal).
+	std::setvbuf(stdout, nullptr, _IOLBF, BUFSIZ);
+
+	CLI::App app("femplan: plans and simulates BulletFEM scenes, inspects and converts tet meshes.", "femplan");
+	app.require_subcommand(1);
+	const std::vector<FemplanCommand> commands = {addMeshInfoCommand(app), addConvertCommand(app), addRunCommand(app), addTable1Command(app)};
+	std::string helpTopic;
+	CLI::App* help = app.add_subcommand("help", "this list, or one command's options (femplan help run)");
+	help->add_option("COMMAND", helpTopic, "the command to describe");
+
 	if (argc < 2)
 	{
-		help({});
-		return 2;
+		std::printf("%s", app.help().c_str());
+		return kUsageError;
 	}
-	const std::string name = argv[1];
-	for (const Command& c : kCommands)
-		if (name == c.name)
-		{
-			try
-			{
-				return c.run(Args(argv + 2, argv + argc));
-			}
-			catch (const btFemError& e)
-			{
-				std::fflush(stdout);
-				std::fprintf(stderr, "femplan %s: %s\n", c.name, e.what());
-				return 1;
-			}
-		}
-	std::fprintf(stderr, "femplan: unknown command '%s'\n", name.c_str());
-	help({});
-	return 2;
+	if (argv[1][0] != '-' && !namedCommand(app, argc, argv)) return usageError(app, argc, argv, "unknown command '" + std::string(argv[1]) + "'");
+	try
+	{
+		app.parse(argc, argv);
+	}
+	catch (const CLI::CallForHelp&)
+	{
+		std::printf("%s", app.help().c_str());  // the given command's, or the list
+		return 0;
+	}
+	catch (const CLI::ParseError& e)
+	{
+		return usageError(app, argc, argv, e.what());
+	}
+	if (*help) return printHelp(app, helpTopic);
+	for (const FemplanCommand& command : commands)
+		if (*command.m_app) return runCommand(command);
+	return usageError(app, argc, argv, "no command given");
 }

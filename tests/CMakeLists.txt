@@ -19,6 +19,13 @@ foreach(src ${BULLETFEM_TEST_SOURCES})
     if(TARGET BulletFEMSceneRunner)
       bulletfem_test(${name} BulletFEMSceneRunner)
     endif()
+  elseif(name MATCHES "^TestFemplan")
+    # The femplan executable, run as a user would (issue 13).
+    if(TARGET femplan)
+      bulletfem_test(${name} BulletFEMScene)  # for its nlohmann_json
+      target_compile_definitions(${name} PRIVATE FEMPLAN_EXE="$<TARGET_FILE:femplan>")
+      add_dependencies(${name} femplan)
+    endif()
   elseif(name MATCHES "^TestPlanner")
     # The guide-path planner and follower tests need BulletFEM::Planner (skipped when it is not built).
     if(TARGET BulletFEM::Planner)
@@ -31,19 +38,39 @@ endforeach()
 add_subdirectory(bench)
 add_subdirectory(stress)
 
-# find_package(BulletFEM) from an installed tree gives BulletFEM::BulletFEM with Bullet and Eigen.
-add_test(NAME FemPackage.DownstreamFindPackage
-         COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/downstream
-                 -P ${CMAKE_CURRENT_SOURCE_DIR}/downstream/run_downstream.cmake)
-# no_asan: the sanitizer pass (tools/run-tests.sh) skips it; its downstream build links without -fsanitize.
-set_tests_properties(FemPackage.DownstreamFindPackage PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE LABELS no_asan)
+# Downstream projects against the package installed into a scratch prefix
+# (tests/downstream/run_downstream.cmake). no_asan: the sanitizer pass (tools/run-tests.sh) skips
+# them; their downstream builds link without -fsanitize.
+function(bulletfem_downstream_test name)
+  add_test(NAME ${name} COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DNAME=${name} ${ARGN}
+                                -P ${CMAKE_CURRENT_SOURCE_DIR}/downstream/run_downstream.cmake)
+  set_tests_properties(${name} PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE LABELS no_asan)
+endfunction()
 
-# The same for BulletFEM::Planner: the installed package must bring OMPL along.
+# find_package(BulletFEM) gives BulletFEM::BulletFEM with Bullet and Eigen, and needs nothing
+# else: OMPL and assimp's CMake package are made unfindable.
+bulletfem_downstream_test(FemPackage.DownstreamFindPackage -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/downstream
+                          -DDISABLE_PACKAGES=ompl,assimp)
+# The README's "Use BulletFEM in your Bullet application" example, exactly as printed there: the
+# cube falls onto the ground plane and rests there: centre 0.1 m above it give or take its sag,
+# less than 1 cm sideways.
+bulletfem_downstream_test(FemPackage.ReadmeSnippet -DREADME=${PROJECT_SOURCE_DIR}/README.md -DPROGRAM=hello_fem
+                          "-DEXPECT_OUTPUT=cube at -?0\\.00[0-9]* 0\\.(09|10)[0-9]* -?0\\.00[0-9]*")
+
+# find_package(BulletFEM COMPONENTS Planner): BulletFEM::Planner, bringing OMPL along; without
+# OMPL, a readable error saying what is missing.
 if(TARGET BulletFEM::Planner)
-  add_test(NAME PlannerPackage.DownstreamFindPackage
-           COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}/planner/downstream
-                   -P ${CMAKE_CURRENT_SOURCE_DIR}/downstream/run_downstream.cmake)
-  set_tests_properties(PlannerPackage.DownstreamFindPackage PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE LABELS no_asan)
+  bulletfem_downstream_test(PlannerPackage.DownstreamFindPackage -DSOURCE_DIR=${PROJECT_SOURCE_DIR}/planner/downstream)
+  bulletfem_downstream_test(PlannerPackage.MissingOmplIsAReadableError -DSOURCE_DIR=${PROJECT_SOURCE_DIR}/planner/downstream
+                            -DDISABLE_PACKAGES=ompl "-DEXPECT_CONFIGURE_ERROR=component Planner: it needs OMPL >= 1\\.5.*libompl-dev")
+endif()
+
+# cmake --install puts bin/femplan and share/BulletFEM/{scenes,meshes} in place; the installed
+# femplan finds the installed scenes by name.
+if(TARGET femplan)
+  add_test(NAME FemplanPackage.InstalledFemplanFindsItsScenes
+           COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/downstream/run_installed_femplan.cmake)
+  set_tests_properties(FemplanPackage.InstalledFemplanFindsItsScenes PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE LABELS no_asan)
 endif()
 
 # Mesh I/O (issue 5): libFuzzer over every tet reader, built with clang in its own tree and run

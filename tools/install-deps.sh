@@ -9,6 +9,7 @@
 #   meshes:    libassimp-dev
 #   tests:     libgtest-dev libbenchmark-dev
 #   scenes:    nlohmann-json3-dev (scene JSON files)
+#   femplan:   libcli11-dev (command-line options)
 #   rendering: libegl-dev libopengl-dev libgl-dev libgl1-mesa-dri libegl-mesa0 libpng-dev;
 #              libfreetype-dev fonts-dejavu-core (legend and plot text); ffmpeg (videos)
 set -euo pipefail
@@ -20,6 +21,7 @@ PACKAGES=(
   libassimp-dev
   libgtest-dev libbenchmark-dev
   nlohmann-json3-dev
+  libcli11-dev
   libegl-dev libopengl-dev libgl-dev libgl1-mesa-dri libegl-mesa0 libpng-dev
   libfreetype-dev fonts-dejavu-core
 )

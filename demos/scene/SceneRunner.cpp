@@ -1,5 +1,6 @@
 // femplan run: guide path -> simulation with the follower -> metrics, series, frames, plots.
 #include "SceneRunner.h"
+#include "SceneOutputFolder.h"
 #include "SceneWorld.h"
 
 #include "render/Plot.h"
@@ -107,6 +108,7 @@ public:
 		{
 			metrics["passed"] = false;
 			metrics["failures"] = json::array({"planning: " + plan.error});
+			writeMetrics(metrics);  // the failure, in place of any earlier run's metrics
 			return metrics;
 		}
 		m_path = plan.path;
@@ -400,7 +402,15 @@ private:
 						  int(std::lround(m_scene.m_render.m_fps)), m_options.m_outDir.c_str(), m_options.m_outDir.c_str());
 			metrics["video"] = std::system(command) == 0 ? m_options.m_outDir + "/video.mp4" : "ffmpeg failed";
 		}
-		std::ofstream(m_options.m_outDir + "/metrics.json") << metrics.dump(2) << "\n";
+		writeMetrics(metrics);
+	}
+
+	void writeMetrics(const json& metrics) const
+	{
+		if (m_options.m_outDir.empty()) return;
+		std::ofstream out(m_options.m_outDir + "/metrics.json");
+		out << metrics.dump(2) << "\n";
+		if (!out.flush()) throw btFemError("cannot write " + m_options.m_outDir + "/metrics.json");
 	}
 
 	void writeSeries() const
@@ -468,6 +478,7 @@ private:
 
 json runScene(const SceneDescription& scene, const SceneRunOptions& options)
 {
+	if (!options.m_outDir.empty()) prepareSceneOutputFolder(options.m_outDir);
 	Runner runner(scene, options);
 	return runner.run();
 }

@@ -13,6 +13,7 @@ struct SceneRunOptions
 {
 	std::string m_outDir;        ///< where frames, metrics.json, series.csv, plots.png go ("" = nothing written)
 	bool m_render = true;        ///< frames (and video when ffmpeg is installed)
+	bool m_writeVtk = false; ///< femplan run --vtk: write DIR/vtk/series.pvd
 	bool m_progress = true;      ///< progress bar on a terminal, plain lines otherwise
 	double m_duration = -1;      ///< override of the scene's duration (s), < 0: the scene's
 	bool m_quiet = false;        ///< no progress output at all (tests)
@@ -23,7 +24,8 @@ struct SceneRunOptions
 
 /// Plans the guide path, simulates until the goal or the duration, checks the acceptance
 /// criteria and returns metrics.json's content. "passed" says whether the goal was reached
-/// with no failed check.
+/// with no failed check. With an output folder, the previous run's outputs there are deleted
+/// first (SceneOutputFolder.h), and metrics.json is written even when no guide path is found.
 nlohmann::json runScene(const SceneDescription& scene, const SceneRunOptions& options);
 
 #endif

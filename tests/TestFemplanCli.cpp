@@ -1,0 +1,277 @@
+// femplan as a user meets it (issue 13): help, option checks, output folders, scene search,
+// progress on a pipe. Each test runs the femplan executable the way a shell would.
+// BULLETFEM_FEMPLAN=/path/to/femplan runs the same tests against another build of it.
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <sys/wait.h>
+#include <unistd.h>
+#include <vector>
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+namespace
+{
+struct Result
+{
+	int m_status = -1;    ///< exit status as a shell reports it (134: aborted)
+	std::string m_output; ///< stdout and stderr together
+};
+
+std::string femplanPath()
+{
+	const char* other = std::getenv("BULLETFEM_FEMPLAN");
+	return other ? other : FEMPLAN_EXE;
+}
+
+std::string quoted(const std::string& s) { return "'" + s + "'"; }
+
+/// Runs `femplan ARGS` in `folder` (the test's current folder when empty).
+Result femplan(const std::string& args, const fs::path& folder = fs::path())
+{
+	const std::string command = (folder.empty() ? std::string() : "cd " + quoted(folder.string()) + " && ") + quoted(femplanPath()) + " " + args + " 2>&1";
+	Result result;
+	std::FILE* pipe = ::popen(command.c_str(), "r");
+	if (!pipe) return result;
+	char buffer[4096];
+	size_t n;
+	while ((n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) result.m_output.append(buffer, n);
+	const int status = ::pclose(pipe);
+	result.m_status = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+	return result;
+}
+
+/// A fresh folder for one test, deleted afterwards.
+class ScratchFolder
+{
+public:
+	ScratchFolder()
+	{
+		const ::testing::TestInfo* test = ::testing::UnitTest::GetInstance()->current_test_info();
+		m_path = fs::temp_directory_path() / ("femplan-cli-" + std::string(test->name()) + "-" + std::to_string(::getpid()));
+		fs::remove_all(m_path);
+		fs::create_directories(m_path);
+	}
+	~ScratchFolder() { fs::remove_all(m_path); }
+	const fs::path& path() const { return m_path; }
+
+private:
+	fs::path m_path;
+};
+
+std::string sceneFile(const std::string& name) { return std::string(BULLETFEM_SOURCE_DIR) + "/data/scenes/" + name + ".json"; }
+
+json readJson(const fs::path& path)
+{
+	std::ifstream in(path);
+	return json::parse(in);
+}
+
+void writeText(const fs::path& path, const std::string& text)
+{
+	fs::create_directories(path.parent_path());
+	std::ofstream(path) << text;
+}
+
+std::string readText(const fs::path& path)
+{
+	std::ifstream in(path);
+	std::stringstream s;
+	s << in.rdbuf();
+	return s.str();
+}
+
+bool contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
+
+/// spheres.json with its goal moved to `goal`: the planner cannot reach it.
+fs::path spheresWithGoal(const fs::path& folder, const json& goal)
+{
+	json scene = readJson(sceneFile("spheres"));
+	scene["goal"] = goal;
+	const fs::path path = folder / "unreachable.json";
+	std::ofstream(path) << scene.dump(2);
+	return path;
+}
+}  // namespace
+
+// Defect 5: --help and -h were "unknown command" (exit 2); `femplan run --help` a usage error.
+TEST(FemplanCli, HelpExitsZeroForTheToolAndEveryCommand)
+{
+	for (const char* args : {"--help", "-h", "help"})
+	{
+		const Result r = femplan(args);
+		EXPECT_EQ(r.m_status, 0) << args << ":\n" << r.m_output;
+		for (const char* command : {"mesh-info", "convert", "run", "table1"}) EXPECT_TRUE(contains(r.m_output, command)) << args << ":\n" << r.m_output;
+	}
+	const std::pair<const char*, const char*> commands[] = {{"run", "--duration"}, {"mesh-info", "--edge"}, {"convert", "--edge"}, {"table1", "--scenes"}};
+	for (const auto& [command, option] : commands)
+		for (const char* flag : {"--help", "-h"})
+		{
+			const Result r = femplan(std::string(command) + " " + flag);
+			EXPECT_EQ(r.m_status, 0) << command << " " << flag << ":\n" << r.m_output;
+			EXPECT_TRUE(contains(r.m_output, option)) << command << " " << flag << ":\n" << r.m_output;
+		}
+	const Result r = femplan("help run");
+	EXPECT_EQ(r.m_status, 0) << r.m_output;
+	EXPECT_TRUE(contains(r.m_output, "--out")) << r.m_output;
+}
+
+TEST(FemplanCli, UsageErrorsExitTwoWithAMessage)
+{
+	const std::pair<const char*, const char*> cases[] = {{"bogus", "unknown command 'bogus'"},
+														 {"run", "SCENE is required"},
+														 {"run spheres", "--out is required"},
+														 {"run spheres --out x --frobnicate", "--frobnicate"},
+														 {"mesh-info", "FILE is required"}};
+	for (const auto& [args, message] : cases)
+	{
+		const Result r = femplan(args);
+		EXPECT_EQ(r.m_status, 2) << args << ":\n" << r.m_output;
+		EXPECT_TRUE(contains(r.m_output, message)) << args << ":\n" << r.m_output;
+	}
+}
+
+// Defect 6: --duration abc, -1, 0 and nan were silently ignored (the scene's duration ran).
+TEST(FemplanCli, BadNumbersAreRejectedBeforeAnythingRuns)
+{
+	ScratchFolder scratch;
+	for (const char* value : {"abc", "-1", "0", "nan", "inf", "1s"})
+	{
+		const fs::path out = scratch.path() / "out";
+		const Result r = femplan("run " + quoted(sceneFile("spheres")) + " --out " + quoted(out.string()) + " --no-render --duration " + value);
+		EXPECT_EQ(r.m_status, 2) << value << ":\n" << r.m_output;
+		EXPECT_TRUE(contains(r.m_output, "--duration")) << value << ":\n" << r.m_output;
+		EXPECT_TRUE(contains(r.m_output, std::string("'") + value + "'")) << value << ":\n" << r.m_output;
+		EXPECT_FALSE(fs::exists(out)) << value << ": the run started anyway";
+		fs::remove_all(out);
+	}
+	const Result edge = femplan("mesh-info " + quoted(std::string(BULLETFEM_SOURCE_DIR) + "/data/meshes/bullet3/surfaces/bunny.obj") + " --edge nan");
+	EXPECT_EQ(edge.m_status, 2) << edge.m_output;
+	EXPECT_TRUE(contains(edge.m_output, "--edge")) << edge.m_output;
+}
+
+// Defect 3: an output folder that cannot be written aborted (uncaught exception, exit 134).
+TEST(FemplanCli, UnwritableOutputFolderIsAOneLineError)
+{
+	ScratchFolder scratch;
+	writeText(scratch.path() / "a_file", "not a folder\n");
+	std::vector<fs::path> outs = {scratch.path() / "a_file" / "out"};  // unwritable even for root
+	if (::geteuid() != 0)
+	{
+		fs::create_directories(scratch.path() / "read_only");
+		fs::permissions(scratch.path() / "read_only", fs::perms::owner_read | fs::perms::owner_exec);
+		outs.push_back(scratch.path() / "read_only");
+	}
+	for (const fs::path& out : outs)
+	{
+		const Result r = femplan("run " + quoted(sceneFile("spheres")) + " --out " + quoted(out.string()) + " --duration 0.05 --quiet");
+		EXPECT_EQ(r.m_status, 1) << out << ":\n" << r.m_output;
+		EXPECT_EQ(std::count(r.m_output.begin(), r.m_output.end(), '\n'), 1) << out << ":\n" << r.m_output;
+		EXPECT_TRUE(contains(r.m_output, "cannot write the output folder")) << r.m_output;
+		EXPECT_TRUE(contains(r.m_output, out.string())) << r.m_output;
+	}
+	if (fs::exists(scratch.path() / "read_only")) fs::permissions(scratch.path() / "read_only", fs::perms::owner_all);
+}
+
+// Defect 1: a planning failure printed "outputs in DIR" but wrote nothing, and an earlier
+// run's metrics.json there still said passed: true.
+TEST(FemplanCli, PlanningFailureWritesMetricsSayingSo)
+{
+	ScratchFolder scratch;
+	const json outside = {0, 2.5, 0};              // above bounds.max.y = 0.9
+	const json insideObstacle = {-0.19, 0, -0.19}; // the centre of sphere_a
+	for (const json& goal : {outside, insideObstacle})
+	{
+		const fs::path out = scratch.path() / "out";
+		writeText(out / "metrics.json", "{\"passed\": true}\n");
+		const Result r = femplan("run " + quoted(spheresWithGoal(scratch.path(), goal).string()) + " --out " + quoted(out.string()) + " --no-render");
+		EXPECT_EQ(r.m_status, 1) << goal << ":\n" << r.m_output;
+		ASSERT_TRUE(fs::exists(out / "metrics.json")) << r.m_output;
+		const json metrics = readJson(out / "metrics.json");
+		ASSERT_TRUE(metrics.contains("planning")) << metrics.dump(2);
+		EXPECT_FALSE(metrics["planning"]["found"].get<bool>()) << metrics.dump(2);
+		EXPECT_FALSE(metrics["planning"]["error"].get<std::string>().empty()) << metrics.dump(2);
+		EXPECT_FALSE(metrics["passed"].get<bool>()) << metrics.dump(2);
+		ASSERT_EQ(metrics["failures"].size(), 1u) << metrics.dump(2);
+		EXPECT_TRUE(contains(metrics["failures"][0].get<std::string>(), metrics["planning"]["error"].get<std::string>())) << metrics.dump(2);
+		EXPECT_TRUE(contains(r.m_output, "outputs in " + out.string() + " (metrics.json)")) << r.m_output;
+	}
+}
+
+// Defect 2: an earlier, longer run's frames stayed in DIR/frames/ (and went into the new video).
+// femplan deletes what it wrote itself before a run, and keeps everything else.
+TEST(FemplanCli, ARunDeletesThePreviousRunsOutputsOnly)
+{
+	ScratchFolder scratch;
+	const fs::path out = scratch.path() / "out";
+	for (const char* stale : {"frames/frame_0999.png", "video.mp4", "plots.png", "series.csv", "vtk/series.pvd", "vtk/frame_0999.vtu"})
+		writeText(out / stale, "stale\n");
+	writeText(out / "notes.txt", "mine\n");
+	writeText(out / "frames" / "notes.txt", "mine\n");
+	const Result r = femplan("run " + quoted(sceneFile("spheres")) + " --out " + quoted(out.string()) + " --no-render --duration 0.05 --quiet");
+	EXPECT_EQ(r.m_status, 1) << r.m_output;  // the goal is not reached in 0.05 s
+	for (const char* stale : {"frames/frame_0999.png", "video.mp4", "vtk/series.pvd", "vtk/frame_0999.vtu"}) EXPECT_FALSE(fs::exists(out / stale)) << stale;
+	for (const char* rewritten : {"plots.png", "series.csv", "metrics.json"})
+	{
+		EXPECT_TRUE(fs::exists(out / rewritten)) << rewritten;
+		EXPECT_NE(readText(out / rewritten), "stale\n") << rewritten;
+	}
+	EXPECT_EQ(readText(out / "notes.txt"), "mine\n");
+	EXPECT_EQ(readText(out / "frames" / "notes.txt"), "mine\n");
+}
+
+// Defect 4: with stdout a pipe, the progress lines all arrived at exit.
+TEST(FemplanCli, ProgressLinesArriveWhileTheRunIsGoing)
+{
+	ScratchFolder scratch;
+	const std::string command = quoted(femplanPath()) + " run " + quoted(sceneFile("spheres")) + " --out " + quoted((scratch.path() / "out").string()) +
+								" --no-render --duration 1.5";
+	using Clock = std::chrono::steady_clock;
+	const Clock::time_point start = Clock::now();
+	std::FILE* pipe = ::popen(command.c_str(), "r");
+	ASSERT_NE(pipe, nullptr);
+	char line[1024];
+	double firstProgress = -1;
+	while (std::fgets(line, sizeof line, pipe))
+		if (firstProgress < 0 && contains(line, "10%")) firstProgress = std::chrono::duration<double>(Clock::now() - start).count();
+	const double end = std::chrono::duration<double>(Clock::now() - start).count();
+	::pclose(pipe);
+	ASSERT_GE(firstProgress, 0) << "no 10% progress line";
+	// The 10 % line is printed after a tenth of the simulation; unflushed, it came with the last.
+	EXPECT_GT(end - firstProgress, 0.3 * end) << "10% line at " << firstProgress << " s, exit at " << end << " s";
+}
+
+// Defect 10 and the install (issue 13): shipped scenes are found by name from any folder.
+TEST(FemplanCli, RunFindsAShippedSceneByNameFromAnyFolder)
+{
+	ScratchFolder scratch;
+	const Result r = femplan("run spheres --out out --no-render --duration 0.05 --quiet", scratch.path());
+	EXPECT_EQ(r.m_status, 1) << r.m_output;  // the goal is not reached in 0.05 s
+	ASSERT_TRUE(fs::exists(scratch.path() / "out" / "metrics.json")) << r.m_output;
+	EXPECT_EQ(readJson(scratch.path() / "out" / "metrics.json")["scene"], "spheres");
+
+	const Result missing = femplan("run no_such_scene --out out", scratch.path());
+	EXPECT_EQ(missing.m_status, 1) << missing.m_output;
+	EXPECT_TRUE(contains(missing.m_output, "scene 'no_such_scene' not found")) << missing.m_output;
+	EXPECT_TRUE(contains(missing.m_output, "data/scenes/no_such_scene.json")) << missing.m_output;
+}
+
+TEST(FemplanCli, Table1RunsFromAnyFolder)
+{
+	ScratchFolder scratch;
+	const Result r = femplan("table1 --out table.md", scratch.path());
+	EXPECT_EQ(r.m_status, 0) << r.m_output;
+	const std::string table = readText(scratch.path() / "table.md");
+	for (const char* row : {"| Parallel Plates |", "| Parallel Plates (soft robot) |", "| Offset Plates |", "| Spheres |"})
+		EXPECT_TRUE(contains(table, row)) << row << " missing:\n" << table;
+	EXPECT_FALSE(contains(table, "NOT reached")) << table;
+}
