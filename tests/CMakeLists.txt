@@ -23,7 +23,7 @@ foreach(src ${BULLETFEM_TEST_SOURCES})
     # The femplan executable, run as a user would (issue 13).
     if(TARGET femplan)
       bulletfem_test(${name} BulletFEMScene)  # for its nlohmann_json
-      target_compile_definitions(${name} PRIVATE FEMPLAN_EXE="$<TARGET_FILE:femplan>")
+      target_compile_definitions(${name} PRIVATE FEMPLAN_EXE="$<TARGET_FILE:femplan>" $<$<BOOL:${BULLETFEM_SANITIZE}>:BULLETFEM_SANITIZED=1>)
       add_dependencies(${name} femplan)
     endif()
   elseif(name MATCHES "^TestPlanner")

@@ -267,6 +267,10 @@ TEST(FemplanCli, RunFindsAShippedSceneByNameFromAnyFolder)
 
 TEST(FemplanCli, Table1RunsFromAnyFolder)
 {
+#ifdef BULLETFEM_SANITIZED
+	// Its four scene runs are SceneRuns' coarse ones, which the sanitizer pass already runs.
+	GTEST_SKIP() << "four full scene runs: not repeated in the sanitizer pass";
+#endif
 	ScratchFolder scratch;
 	const Result r = femplan("table1 --out table.md", scratch.path());
 	EXPECT_EQ(r.m_status, 0) << r.m_output;
