@@ -78,7 +78,6 @@ int main(int argc, char** argv)
 	std::setvbuf(stdout, nullptr, _IOLBF, BUFSIZ);
 
 	CLI::App app("femplan: plans and simulates BulletFEM scenes, inspects and converts tet meshes.", "femplan");
-	app.require_subcommand(1);
 	const std::vector<FemplanCommand> commands = {addMeshInfoCommand(app), addConvertCommand(app), addRunCommand(app), addTable1Command(app)};
 	std::string helpTopic;
 	CLI::App* help = app.add_subcommand("help", "this list, or one command's options (femplan help run)");
