@@ -78,6 +78,7 @@ int main(int argc, char** argv)
 	std::setvbuf(stdout, nullptr, _IOLBF, BUFSIZ);
 
 	CLI::App app("femplan: plans and simulates BulletFEM scenes, inspects and converts tet meshes.", "femplan");
+	app.require_subcommand(0, 1);  // one command at most: in `femplan help run`, run is help's argument
 	const std::vector<FemplanCommand> commands = {addMeshInfoCommand(app), addConvertCommand(app), addRunCommand(app), addTable1Command(app)};
 	std::string helpTopic;
 	CLI::App* help = app.add_subcommand("help", "this list, or one command's options (femplan help run)");
