@@ -18,13 +18,14 @@ target_link_libraries(render_smoke PRIVATE BulletFEMRender BulletFEM::BulletFEM)
 
 # Scene files (JSON, docs/scene-format.md) -> a live btFemDynamicsWorld.
 find_package(nlohmann_json 3 REQUIRED)
-add_library(BulletFEMScene STATIC scene/JsonReader.cpp scene/SceneLoader.cpp scene/SceneWorld.cpp)
+add_library(BulletFEMScene STATIC scene/JsonReader.cpp scene/SceneLoader.cpp scene/SceneRigidBodyLoader.cpp scene/SceneRigidShape.cpp
+            scene/SceneWorld.cpp)
 target_include_directories(BulletFEMScene PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(BulletFEMScene PUBLIC BulletFEM::BulletFEM nlohmann_json::nlohmann_json)
 
 if(TARGET BulletFEM::Planner)
   # A scene run (femplan run / table1): planner, follower, metrics, frames, plots.
-  add_library(BulletFEMSceneRunner STATIC scene/SceneRunner.cpp)
+  add_library(BulletFEMSceneRunner STATIC scene/SceneRunner.cpp scene/SceneStartCheck.cpp scene/SceneVtkOutput.cpp)
   target_link_libraries(BulletFEMSceneRunner PUBLIC BulletFEMScene BulletFEMRender BulletFEM::Planner)
 
   # femplan: the command-line tool (mesh-info, convert, run, table1).

@@ -53,6 +53,7 @@ int femplanRun(std::vector<std::string> args)
 	options.m_outDir = takeOption(args, "--out", "");
 	options.m_render = !takeFlag(args, "--no-render");
 	options.m_quiet = takeFlag(args, "--quiet");
+	options.m_writeVtk = takeFlag(args, "--vtk");
 	const std::string duration = takeOption(args, "--duration", "");
 	if (!duration.empty()) options.m_duration = std::atof(duration.c_str());
 	if (args.size() != 1 || options.m_outDir.empty()) throw btFemError("usage: femplan run SCENE.json --out DIR [--no-render] [--duration S] [--quiet]");
@@ -68,7 +69,8 @@ int femplanRun(std::vector<std::string> args)
 					metrics.contains("simulation") ? metrics["simulation"]["frames_per_s"].get<double>() : 0.0,
 					metrics.contains("contact") ? metrics["contact"]["max_penetration_m"].get<double>() : 0.0);
 		for (const auto& failure : metrics["failures"]) std::printf("  FAILED: %s\n", failure.get<std::string>().c_str());
-		std::printf("outputs in %s (metrics.json, series.csv, plots.png%s)\n", options.m_outDir.c_str(), options.m_render ? ", frames/" : "");
+		std::printf("outputs in %s (metrics.json, series.csv, plots.png%s%s)\n", options.m_outDir.c_str(), options.m_render ? ", frames/" : "",
+					options.m_writeVtk ? ", vtk/series.pvd" : "");
 	}
 	return metrics["passed"].get<bool>() ? 0 : 1;
 }

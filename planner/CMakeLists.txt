@@ -12,7 +12,9 @@ add_library(BulletFEMPlanner ${BULLETFEM_PLANNER_SOURCES})
 add_library(BulletFEM::Planner ALIAS BulletFEMPlanner)
 target_include_directories(BulletFEMPlanner
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
-  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src
+  # btFemRigidObstacle uses the rigid contact's signed distance (plugin/src/contact, not public).
+          ${PROJECT_SOURCE_DIR}/plugin/src)
 target_link_libraries(BulletFEMPlanner PUBLIC BulletFEM::BulletFEM PRIVATE BulletFEM::OMPL)
 target_compile_options(BulletFEMPlanner PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra>)
 set_target_properties(BulletFEMPlanner PROPERTIES EXPORT_NAME Planner)

@@ -62,6 +62,18 @@ TEST(SceneFiles, ErrorsNameTheKeyPath)
 	expectError(kMinimal, "\"goal\": [0, 0.5, 0]", "\"goal\": [0, 1e999, 0]", "not valid JSON");  // found by the fuzzer
 }
 
+// Defect 9 (issue 13): a value btScalar cannot hold reached btFemBody::transform, whose message
+// named neither the file nor the key; material errors named the object, not the key.
+TEST(SceneFiles, OutOfRangeNumbersAndMaterialErrorsNameTheKey)
+{
+	expectError(kMinimal, "\"goal\": [0, 0.5, 0]", "\"goal\": [0, 0.5, 0], \"gravity\": [0, -1e39, 0]", "gravity: ");
+	std::string placed = kMinimal;
+	placed.replace(placed.find("\"material\""), 0, "\"position\": [1e39, 0, 0], ");
+	expectError(placed, "\"radius\": 0.1", "\"radius\": 0.1", "bodies[0].position: ");
+	expectError(kMinimal, "\"poisson_ratio\": 0.3", "\"poisson_ratio\": 0.5", "bodies[0].material.poisson_ratio: Poisson ratio = 0.5 is invalid");
+	expectError(kMinimal, "\"density\": 1000", "\"density\": 1000, \"mass_damping\": 1e39", "bodies[0].material.mass_damping: ");
+}
+
 TEST(SceneFiles, AFixedRegionWithoutNodesIsAnError)
 {
 	std::string text = kMinimal;

@@ -1,9 +1,11 @@
 // The paper's experiments run end to end (no rendering): goal reached, nothing penetrates,
 // volumes kept, and who deforms matches the stiffness ratio (Figs. 1-4).
 #include "scene/SceneRunner.h"
+#include "scene/SceneWorld.h"
 
 #include <gtest/gtest.h>
 #include <algorithm>
+#include <chrono>
 #include <string>
 
 namespace
@@ -30,6 +32,70 @@ void expectAccepted(const nlohmann::json& m)
 
 double strain(const nlohmann::json& m, const char* body) { return m["deformation"]["peak_rms_strain"][body].get<double>(); }
 }  // namespace
+
+// Defect 11 (issue 13): the limit came from the robot's deformed bounding box at the end of the
+// run. It must be 1e-3 of the robot's rest size, whatever the run did to the robot.
+TEST(SceneRuns, PenetrationLimitIsTakenFromTheRobotsRestSize)
+{
+	const SceneDescription scene = loadSceneFile(std::string(BULLETFEM_SOURCE_DIR) + "/data/scenes/parallel_plates_soft_robot.json");
+	size_t robot = 0;
+	while (!scene.m_bodies[robot].m_robot) ++robot;
+	const btFemTetMesh rest = SceneWorld::buildMesh(scene, robot);  // the sphere is not rotated: the placement keeps its box
+	btVector3 lo = rest.getNode(0), hi = lo;
+	for (int i = 1; i < rest.getNumNodes(); ++i) lo.setMin(rest.getNode(i)), hi.setMax(rest.getNode(i));
+	const double expected = 1e-3 * double((hi - lo).length());
+	SceneRunOptions options;
+	options.m_render = false;
+	options.m_quiet = true;
+	options.m_duration = 2.0;  // in the gap, squeezed
+	const nlohmann::json m = runScene(scene, options);
+	EXPECT_NEAR(m["checks"]["penetration_limit_m"].get<double>(), expected, 1e-9 * expected);
+}
+
+namespace
+{
+const char* kRobotInsideWall = R"({
+  "name": "inside", "bounds": {"min": [-1, -1, -1], "max": [1, 1, 1]}, "duration": 2,
+  "bodies": [{"name": "probe", "robot": true, "mesh": {"generator": "sphere", "radius": 0.1, "resolution": 3}, "position": [POS, 0, 0],
+              "material": {"youngs_modulus": 1e4, "poisson_ratio": 0.3, "density": 1000}},
+             {"name": "wall", "mesh": {"generator": "box", "half_extents": [0.1, 0.3, 0.3], "cells": [2, 4, 4]}, "position": [0.2, 0, 0],
+              "fixed": [{"min": [0, -1, -1], "max": [0.4, 1, 1]}],
+              "material": {"youngs_modulus": 1e4, "poisson_ratio": 0.3, "density": 1000}}],
+  "goal": [-0.6, 0, 0]
+})";
+
+void expectStartsInsideError(const std::string& position)
+{
+	std::string text = kRobotInsideWall;
+	text.replace(text.find("POS"), 3, position);
+	const SceneDescription scene = parseScene(text, "inside.json");
+	SceneRunOptions options;
+	options.m_render = false;
+	options.m_quiet = true;
+	const auto start = std::chrono::steady_clock::now();
+	try
+	{
+		runScene(scene, options);
+		FAIL() << "a robot placed inside 'wall' (x = " << position << ") was accepted";
+	}
+	catch (const btFemError& e)
+	{
+		const std::string what = e.what();
+		EXPECT_NE(what.find("inside.json"), std::string::npos) << what;
+		EXPECT_NE(what.find("'probe'"), std::string::npos) << what;
+		EXPECT_NE(what.find("'wall'"), std::string::npos) << what;
+	}
+	EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 1.0) << "reported only after simulating";
+}
+}  // namespace
+
+// Defect 7 (issue 13): a robot placed inside an obstacle was planned and simulated for the whole
+// duration; the failure named only the symptoms. It is an error naming both, before simulating.
+TEST(SceneRuns, RobotPlacedInsideAnObstacleIsAnErrorNamingBoth)
+{
+	expectStartsInsideError("0.2");   // the robot's centre inside the wall
+	expectStartsInsideError("0.05");  // half of it inside: the control point is outside the (shrunk) wall
+}
 
 TEST(SceneRuns, ParallelPlatesStiffRobotBendsThePlates)
 {

@@ -3,23 +3,46 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 
 namespace
 {
 const Rgb kInk{0.15f, 0.15f, 0.15f}, kGrid{0.88f, 0.88f, 0.88f};
 
-std::string formatTick(double v)
+/// v with `digits` significant digits: exponent notation for very small and large magnitudes.
+std::string formatTick(double v, int digits)
 {
-	char text[32];
+	char text[48];
 	if (v != 0 && (std::abs(v) < 1e-2 || std::abs(v) >= 1e4))
-		std::snprintf(text, sizeof text, "%.1e", v);
+		std::snprintf(text, sizeof text, "%.*e", digits - 1, v);
 	else
-		std::snprintf(text, sizeof text, "%.3g", v);
+		std::snprintf(text, sizeof text, "%.*g", digits, v);
 	return text;
 }
 
+/// Labels that tell every tick apart and read back as their values (within 1 % of a step):
+/// ticks 1e-7 apart around 1 need nine digits, where three would print "1" for all of them.
+std::vector<std::string> tickLabels(const std::vector<double>& values)
+{
+	const double step = values.size() > 1 ? values[1] - values[0] : 0;
+	std::vector<std::string> labels;
+	for (int digits = 2; digits <= 17; ++digits)
+	{
+		labels.clear();
+		bool readable = true;
+		for (double v : values)
+		{
+			labels.push_back(formatTick(v, digits));
+			readable = readable && std::abs(std::strtod(labels.back().c_str(), nullptr) - v) <= 0.01 * step;
+			readable = readable && (labels.size() < 2 || labels[labels.size() - 2] != labels.back());
+		}
+		if (readable) break;
+	}
+	return labels;
+}
+
 /// About five round tick values covering [lo, hi].
-std::vector<double> ticks(double lo, double hi)
+std::vector<double> tickValues(double lo, double hi)
 {
 	const double span = hi - lo;
 	const double raw = span / 5, magnitude = std::pow(10.0, std::floor(std::log10(raw)));
@@ -31,8 +54,9 @@ std::vector<double> ticks(double lo, double hi)
 
 void drawPanel(Image& image, const PlotPanel& panel, int x0, int y0, int width, int height)
 {
-	const int left = x0 + 70, right = x0 + width - 15, top = y0 + 34, bottom = y0 + height - 42;
-	image.drawText(x0 + 10, y0 + 20, panel.m_title, kInk, 15);
+	const PlotPanelLayout layout = plotPanelLayout(x0, y0, width, height);
+	const int left = layout.m_left, right = layout.m_right, top = layout.m_top, bottom = layout.m_bottom;
+	image.drawText(layout.m_titleX, layout.m_titleBaseline, panel.m_title, kInk, layout.m_titleSize);
 	if (panel.m_x.empty() || right <= left || bottom <= top) return;
 	auto transform = [&](double v) { return panel.m_logY ? std::log10(v) : v; };
 	double xlo = panel.m_x.front(), xhi = panel.m_x.back(), ylo = 1e300, yhi = -1e300;
@@ -51,22 +75,21 @@ void drawPanel(Image& image, const PlotPanel& panel, int x0, int y0, int width, 
 	if (xhi <= xlo) xhi = xlo + 1;
 	auto px = [&](double x) { return float(left + (x - xlo) / (xhi - xlo) * (right - left)); };
 	auto py = [&](double y) { return float(bottom - (y - ylo) / (yhi - ylo) * (bottom - top)); };
-	for (double t : ticks(ylo, yhi))
+	for (const PlotTick& tick : plotTicks(ylo, yhi))
 	{
-		image.drawLine(float(left), py(t), float(right), py(t), kGrid, 1);
-		const std::string label = panel.m_logY ? "1e" + formatTick(t) : formatTick(t);
-		image.drawText(left - 6 - Image::textWidth(label, 11), int(py(t)) + 4, label, kInk, 11);
+		image.drawLine(float(left), py(tick.m_value), float(right), py(tick.m_value), kGrid, 1);
+		const std::string label = panel.m_logY ? "1e" + tick.m_label : tick.m_label;
+		image.drawText(left - 6 - Image::textWidth(label, 11), int(py(tick.m_value)) + 4, label, kInk, 11);
 	}
-	for (double t : ticks(xlo, xhi))
+	for (const PlotTick& tick : plotTicks(xlo, xhi))
 	{
-		image.drawLine(px(t), float(bottom), px(t), float(bottom + 4), kInk, 1);
-		const std::string label = formatTick(t);
-		image.drawText(int(px(t)) - Image::textWidth(label, 11) / 2, bottom + 17, label, kInk, 11);
+		image.drawLine(px(tick.m_value), float(bottom), px(tick.m_value), float(bottom + 4), kInk, 1);
+		image.drawText(int(px(tick.m_value)) - Image::textWidth(tick.m_label, 11) / 2, bottom + 17, tick.m_label, kInk, 11);
 	}
 	image.drawLine(float(left), float(bottom), float(right), float(bottom), kInk, 1.2f);
 	image.drawLine(float(left), float(top), float(left), float(bottom), kInk, 1.2f);
 	image.drawText((left + right) / 2 - Image::textWidth(panel.m_xLabel, 12) / 2, bottom + 34, panel.m_xLabel, kInk, 12);
-	image.drawText(x0 + 8, top - 8, panel.m_yLabel, kInk, 11);
+	image.drawText(layout.m_unitX, layout.m_unitBaseline, panel.m_yLabel, kInk, layout.m_unitSize);
 	int legendY = top + 14;
 	for (const PlotSeries& s : panel.m_series)
 	{
@@ -82,6 +105,31 @@ void drawPanel(Image& image, const PlotPanel& panel, int x0, int y0, int width, 
 	}
 }
 }  // namespace
+
+std::vector<PlotTick> plotTicks(double lo, double hi)
+{
+	const std::vector<double> values = tickValues(lo, hi);
+	const std::vector<std::string> labels = tickLabels(values);
+	std::vector<PlotTick> out;
+	for (size_t i = 0; i < values.size(); ++i) out.push_back({values[i], labels[i]});
+	return out;
+}
+
+PlotPanelLayout plotPanelLayout(int x0, int y0, int width, int height)
+{
+	PlotPanelLayout l;
+	l.m_left = x0 + 70;
+	l.m_right = x0 + width - 15;
+	l.m_top = y0 + 48;  // room for the title and, below it, the unit label
+	l.m_bottom = y0 + height - 42;
+	l.m_titleX = x0 + 10;
+	l.m_titleBaseline = y0 + 20;
+	l.m_titleSize = 15;
+	l.m_unitX = x0 + 8;
+	l.m_unitBaseline = y0 + 40;  // under the title (baseline y0 + 20, 15 px): they used to overlap
+	l.m_unitSize = 11;
+	return l;
+}
 
 Rgb plotColor(int i)
 {

@@ -1,7 +1,22 @@
 #include "JsonReader.h"
 
 #include <cmath>
+#include <limits>
 #include <sstream>
+
+namespace
+{
+/// Every number of a scene ends up in a btScalar: one beyond its range would become inf there,
+/// far from the key that held it.
+bool fitsScalar(double d) { return std::isfinite(d) && std::abs(d) <= double(std::numeric_limits<btScalar>::max()); }
+
+std::string scalarRange()
+{
+	std::ostringstream out;
+	out << "must be finite and within +-" << double(std::numeric_limits<btScalar>::max()) << " (btScalar)";
+	return out.str();
+}
+}  // namespace
 
 JsonReader::JsonReader(const nlohmann::json& object, std::string file, std::string path)
 	: m_object(object), m_file(std::move(file)), m_path(std::move(path))
@@ -45,7 +60,7 @@ double JsonReader::number(const std::string& key)
 	const nlohmann::json& v = value(key);
 	if (!v.is_number()) fail(key, "expected a number");
 	const double d = v.get<double>();
-	if (!std::isfinite(d)) fail(key, "must be finite");
+	if (!fitsScalar(d)) fail(key, scalarRange() + " (got " + v.dump() + ")");
 	return d;
 }
 
@@ -103,7 +118,8 @@ btVector3 JsonReader::vector3(const std::string& key)
 	double c[3];
 	for (size_t i = 0; i < 3; ++i)
 	{
-		if (!v[i].is_number() || !std::isfinite(v[i].get<double>())) fail(key, "expected an array of 3 finite numbers");
+		if (!v[i].is_number()) fail(key, "expected an array of 3 finite numbers");
+		if (!fitsScalar(v[i].get<double>())) fail(key, "component " + std::to_string(i) + " " + scalarRange() + " (got " + v[i].dump() + ")");
 		c[i] = v[i].get<double>();
 	}
 	return btVector3(btScalar(c[0]), btScalar(c[1]), btScalar(c[2]));

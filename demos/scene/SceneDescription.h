@@ -43,6 +43,34 @@ struct SceneBody
 	btVector3 m_color{0.7f, 0.7f, 0.7f};      ///< render colour
 };
 
+/// The collision shape of a rigid body (its local frame; the body's pose places it).
+struct SceneRigidShape
+{
+	std::string m_type;                        ///< "plane", "box", "sphere", "capsule" or "mesh"
+	btVector3 m_normal{0, 1, 0};               ///< plane: unit normal; the solid is on the other side
+	double m_offset = 0;                       ///< plane: normal . x = offset on the plane
+	btVector3 m_halfExtents{0.5f, 0.5f, 0.5f}; ///< box
+	double m_radius = 0.5;                     ///< sphere, capsule
+	double m_height = 1;                       ///< capsule: distance between the two cap centres, along local y
+	std::string m_file;                        ///< mesh: surface or tet mesh file, relative to the scene file; its convex hull collides
+	double m_scale = 1;                        ///< mesh: uniform scale
+};
+
+/// One Bullet rigid body: static (mass 0), kinematic (mass 0, prescribed velocity) or dynamic.
+struct SceneRigidBody
+{
+	std::string m_name;                        ///< unique among all bodies
+	SceneRigidShape m_shape;                   ///< geometry
+	double m_mass = 0;                         ///< kg; 0: static or kinematic
+	btVector3 m_position{0, 0, 0};             ///< placement translation
+	btVector3 m_rotationDegrees{0, 0, 0};      ///< placement rotation, XYZ Euler angles (degrees)
+	double m_friction = 0.5;                   ///< Coulomb friction coefficient
+	double m_restitution = 0;                  ///< in [0, 1]
+	btVector3 m_color{0.55f, 0.55f, 0.6f};     ///< render colour
+	bool m_kinematic = false;                  ///< moved at m_velocity, not by forces
+	btVector3 m_velocity{0, 0, 0};             ///< kinematic: constant linear velocity (m/s)
+};
+
 /// Guide-path planning settings.
 struct ScenePlanner
 {
@@ -95,6 +123,7 @@ struct SceneDescription
 	double m_cgTolerance = 1e-6;        ///< solver
 	int m_maxCgIterations = 400;        ///< solver
 	std::vector<SceneBody> m_bodies;    ///< robot and obstacles
+	std::vector<SceneRigidBody> m_rigidBodies; ///< Bullet rigid bodies (ground, instruments, bones)
 	btVector3 m_goal;                   ///< robot control-point goal
 	ScenePlanner m_planner;             ///< guide path
 	SceneFollower m_follower;           ///< path following

@@ -1,6 +1,7 @@
 // Scene JSON -> SceneDescription (schema: docs/scene-format.md).
 #include "JsonReader.h"
 #include "SceneDescription.h"
+#include "SceneRigidBodyLoader.h"
 
 #include <fstream>
 #include <set>
@@ -43,16 +44,31 @@ SceneMesh readMesh(JsonReader r)
 	return m;
 }
 
+/// Checks one field of a material with btFemMaterial's own rule, so that the message names the
+/// key ("bodies[0].material.poisson_ratio: Poisson ratio = 0.5 is invalid ...").
+template <class Field>
+void validateMaterialKey(const JsonReader& r, const std::string& key, Field field, btScalar value)
+{
+	btFemMaterial probe;  // the defaults are valid: only `field` can fail
+	probe.*field = value;
+	probe.validate(r.file() + ": " + r.keyPath(key));
+}
+
 btFemMaterial readMaterial(JsonReader r)
 {
 	btFemMaterial m;
 	m.m_youngsModulus = btScalar(r.positive("youngs_modulus"));
+	validateMaterialKey(r, "youngs_modulus", &btFemMaterial::m_youngsModulus, m.m_youngsModulus);
 	m.m_poissonRatio = btScalar(r.number("poisson_ratio"));
+	validateMaterialKey(r, "poisson_ratio", &btFemMaterial::m_poissonRatio, m.m_poissonRatio);
 	m.m_density = btScalar(r.positive("density"));
+	validateMaterialKey(r, "density", &btFemMaterial::m_density, m.m_density);
 	m.m_massDamping = btScalar(r.nonNegative("mass_damping", 0));
+	validateMaterialKey(r, "mass_damping", &btFemMaterial::m_massDamping, m.m_massDamping);
 	m.m_stiffnessDamping = btScalar(r.nonNegative("stiffness_damping", 0));
+	validateMaterialKey(r, "stiffness_damping", &btFemMaterial::m_stiffnessDamping, m.m_stiffnessDamping);
 	r.finish();
-	m.validate(r.file() + ": " + r.path());
+	m.validate(r.file() + ": " + r.path());  // and together (nothing today depends on two fields)
 	return m;
 }
 
@@ -196,6 +212,16 @@ SceneDescription parseScene(const std::string& text, const std::string& file)
 		robots += s.m_bodies.back().m_robot ? 1 : 0;
 	}
 	if (robots != 1) r.fail("bodies", "exactly one body must have \"robot\": true (found " + std::to_string(robots) + ")");
+	if (r.has("rigid_bodies"))
+	{
+		const nlohmann::json& rigid = r.array("rigid_bodies");
+		for (size_t i = 0; i < rigid.size(); ++i)
+		{
+			s.m_rigidBodies.push_back(readRigidBody(r.element(rigid, i, "rigid_bodies")));
+			if (!names.insert(s.m_rigidBodies.back().m_name).second)
+				throw btFemError(file + ": rigid_bodies[" + std::to_string(i) + "].name: duplicate body name '" + s.m_rigidBodies.back().m_name + "'");
+		}
+	}
 	s.m_goal = r.vector3("goal");
 	if (r.has("planner")) s.m_planner = readPlanner(r.child("planner"));
 	if (r.has("follower")) s.m_follower = readFollower(r.child("follower"));

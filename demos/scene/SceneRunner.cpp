@@ -1,5 +1,8 @@
 // femplan run: guide path -> simulation with the follower -> metrics, series, frames, plots.
 #include "SceneRunner.h"
+#include "SceneRigidShape.h"
+#include "SceneStartCheck.h"
+#include "SceneVtkOutput.h"
 #include "SceneWorld.h"
 
 #include "render/Plot.h"
@@ -47,14 +50,6 @@ btFemGuidePathSettings plannerSettings(const ScenePlanner& p)
 	return s;
 }
 
-/// Size of the robot: the diagonal of its rest AABB.
-double robotSize(btFemBody& robot)
-{
-	btVector3 lo, hi;
-	robot.getAabb(lo, hi);
-	return double((hi - lo).length());
-}
-
 /// Per-frame record (series.csv, plots.png).
 struct FrameRecord
 {
@@ -78,7 +73,8 @@ Eigen::Vector3f heat(double t)
 class Runner
 {
 public:
-	Runner(const SceneDescription& scene, const SceneRunOptions& options) : m_scene(scene), m_options(options), m_world(scene)
+	Runner(const SceneDescription& scene, const SceneRunOptions& options)
+		: m_scene(scene), m_options(options), m_world(scene), m_penetrationLimit(1e-3 * robotRestSize(m_world.robot()))
 	{
 		if (m_options.m_numThreads >= 0)
 			for (int i = 0; i < m_world.getNumBodies(); ++i) m_world.body(i).getSolverSettings().m_numThreads = m_options.m_numThreads;
@@ -98,7 +94,10 @@ public:
 		metrics["tets_total"] = m_world.totalTets();
 		metrics["nodes_total"] = m_world.totalNodes();
 		btFemBody& robot = m_world.robot();
+		checkRobotStartsFree(m_world, m_penetrationLimit);
 		btFemGuidePathPlanner planner(&robot, m_world.obstacles(), m_scene.m_boundsMin, m_scene.m_boundsMax, plannerSettings(m_scene.m_planner));
+		// Rigid bodies are solid for the guide path: never shrunk.
+		for (int i = 0; i < m_world.getNumRigidBodies(); ++i) planner.addRigidObstacle(&m_world.rigidBody(i), m_world.rigidDescription(i).m_name);
 		const btFemGuidePathResult plan = planner.plan(m_scene.m_goal);
 		json path = json::array();
 		for (const btVector3& p : plan.path) path.push_back({p.x(), p.y(), p.z()});
@@ -135,17 +134,20 @@ private:
 		std::vector<double> peakElastic(size_t(numBodies), 0), maxVolumeChange(size_t(numBodies), 0);
 		double maxPenetration = 0, physicsSeconds = 0, femSeconds = 0, contactSeconds = 0, timeToGoal = -1;
 		int maxContacts = 0;
+		std::string deepest;
 		int maxCg = 0, cgNotConverged = 0;
 		bool nan = false;
 		std::string nanMessage;
 		long steps = 0;
 		double nextFrame = 0;
 		if (!m_options.m_outDir.empty() && m_options.m_render) startRenderer();
+		if (!m_options.m_outDir.empty() && m_options.m_writeVtk) m_vtk.reset(new SceneVtkOutput(m_options.m_outDir + "/vtk"));
 		recordFrame(0, follower);
 		nextFrame += framePeriod;
 		for (; steps < maxSteps; ++steps)
 		{
 			const auto start = Clock::now();
+			m_world.moveKinematicBodies(double(steps + 1) * h);
 			try
 			{
 				world.stepSimulation(btScalar(h), 1, btScalar(h));
@@ -184,6 +186,7 @@ private:
 				maxVolumeChange[size_t(i)] = std::max(maxVolumeChange[size_t(i)], std::abs(double(b.getVolume()) / b.getRestVolume() - 1));
 			}
 			const btFemPenetrationResult penetration = btFemMeasurePenetration(world);
+			if (penetration.m_depth > maxPenetration) deepest = penetrationPair(penetration);
 			maxPenetration = std::max(maxPenetration, penetration.m_depth);
 			if (t + 1e-9 >= nextFrame)
 			{
@@ -217,7 +220,8 @@ private:
 		metrics["outcome"] = {{"goal_reached", follower.goalReached()},
 							  {"time_to_goal_s", timeToGoal >= 0 ? json(timeToGoal) : json(nullptr)},
 							  {"final_distance_m", double((controlPoint - m_scene.m_goal).length())}};
-		metrics["contact"] = {{"max_penetration_m", maxPenetration}, {"max_contacts", maxContacts}};
+		metrics["contact"] = {{"max_penetration_m", maxPenetration}, {"max_contacts", maxContacts}, {"deepest", deepest}};
+		metrics["rigid_bodies"] = rigidBodyMetrics();
 		json volume = json::object(), energy = json::object(), strain = json::object();
 		for (int i = 0; i < numBodies; ++i)
 		{
@@ -237,7 +241,7 @@ private:
 		// Acceptance checks (issue: goal, penetration < 1e-3 robot size, volume < 1 %, no NaN).
 		json failures = json::array();
 		if (!follower.goalReached()) failures.push_back("goal not reached within " + std::to_string(duration) + " s");
-		const double penetrationLimit = 1e-3 * robotSize(robot);
+		const double penetrationLimit = m_penetrationLimit;
 		if (maxPenetration > penetrationLimit)
 			failures.push_back("max penetration " + std::to_string(maxPenetration) + " m above " + std::to_string(penetrationLimit) + " m");
 		for (int i = 0; i < numBodies; ++i)
@@ -268,6 +272,36 @@ private:
 		r.m_contacts = world.getContactStats().m_numContacts;
 		m_records.push_back(r);
 		if (m_renderer) renderFrame(int(m_records.size()) - 1);
+		if (m_vtk) m_vtk->writeFrame(t, m_world, m_path);
+	}
+
+	/// "A in B": which bodies the deepest penetrating node belongs to and is in.
+	std::string penetrationPair(const btFemPenetrationResult& r)
+	{
+		return (r.m_body ? r.m_body->getName() : std::string("?")) + " in " + objectName(r.m_other);
+	}
+
+	std::string objectName(const btCollisionObject* object)
+	{
+		if (const btFemBody* fem = btFemBody::upcast(object)) return fem->getName();
+		for (int i = 0; i < m_world.getNumRigidBodies(); ++i)
+			if (&m_world.rigidBody(i) == object) return m_world.rigidDescription(i).m_name;
+		return "?";
+	}
+
+	json rigidBodyMetrics()
+	{
+		json out = json::object();
+		for (int i = 0; i < m_world.getNumRigidBodies(); ++i)
+		{
+			const SceneRigidBody& d = m_world.rigidDescription(i);
+			const btVector3 p = m_world.rigidBody(i).getWorldTransform().getOrigin();
+			out[d.m_name] = {{"shape", d.m_shape.m_type},
+							 {"motion", d.m_kinematic ? "kinematic" : d.m_mass > 0 ? "dynamic" : "static"},
+							 {"final_position", {p.x(), p.y(), p.z()}},
+							 {"moved_m", double((p - d.m_position).length())}};
+		}
+		return out;
 	}
 
 	void progress(double t, double duration)
@@ -332,6 +366,7 @@ private:
 				colors.push_back(toEigen(m_world.bodyDescription(i).m_color));
 			m_renderer->addMesh(SceneRenderer::makeSurface(positions, body.getMesh().getBoundaryTriangles(), colors));
 		}
+		const bool hasGround = addRigidMeshes();
 		int shrunkIndex = 0;
 		for (int i = 0; i < m_world.getNumBodies() && !m_shrunk.empty(); ++i)
 		{
@@ -349,9 +384,12 @@ private:
 		const float size = (boundsMax - boundsMin).norm();
 		m_renderer->addMesh(SceneRenderer::makeTube(tube, 0.004f * size, Eigen::Vector3f(0.1f, 0.45f, 0.95f)));
 		const Eigen::Vector3f up = toEigen(settings.m_up).normalized();
-		Eigen::Vector3f floorCenter = 0.5f * (boundsMin + boundsMax);
-		floorCenter -= up * (up.dot(floorCenter - boundsMin));
-		m_renderer->addMesh(SceneRenderer::makeFloor(floorCenter, up, size, Eigen::Vector3f(0.85f, 0.85f, 0.85f)));
+		if (!hasGround)  // a backdrop at the bottom of the bounds; a scene's ground plane replaces it
+		{
+			Eigen::Vector3f floorCenter = 0.5f * (boundsMin + boundsMax);
+			floorCenter -= up * (up.dot(floorCenter - boundsMin));
+			m_renderer->addMesh(SceneRenderer::makeFloor(floorCenter, up, size, Eigen::Vector3f(0.85f, 0.85f, 0.85f)));
+		}
 		RenderCamera camera;
 		camera.m_eye = toEigen(settings.m_eye);
 		camera.m_target = toEigen(settings.m_target);
@@ -365,11 +403,30 @@ private:
 		image.writePng(m_options.m_outDir + name);
 	}
 
+	/// The rigid bodies at their current poses; true if one of them is a plane (the ground).
+	bool addRigidMeshes()
+	{
+		bool ground = false;
+		for (int i = 0; i < m_world.getNumRigidBodies(); ++i)
+		{
+			const btRigidBody& body = m_world.rigidBody(i);
+			const SceneRigidSurface surface = rigidSurface(*body.getCollisionShape(), body.getWorldTransform(), m_scene);
+			std::vector<Eigen::Vector3f> positions;
+			for (const btVector3& v : surface.m_vertices) positions.push_back(toEigen(v));
+			RenderMesh mesh = SceneRenderer::makeSurface(positions, surface.m_triangles, {toEigen(m_world.rigidDescription(i).m_color)});
+			const bool plane = body.getCollisionShape()->getShapeType() == STATIC_PLANE_PROXYTYPE;
+			mesh.m_castsShadow = !plane;
+			ground = ground || plane;
+			m_renderer->addMesh(std::move(mesh));
+		}
+		return ground;
+	}
+
 	void drawLegend(Image& image, int index)
 	{
 		const FrameRecord& r = m_records[size_t(index)];
 		const Rgb ink{0.1f, 0.1f, 0.1f};
-		image.fillRect(8, 8, 330, 40 + 20 * (m_world.getNumBodies() + 2), {1, 1, 1}, 0.75f);
+		image.fillRect(8, 8, 330, 40 + 20 * (m_world.getNumBodies() + m_world.getNumRigidBodies() + 2), {1, 1, 1}, 0.75f);
 		image.drawText(18, 32, m_scene.m_name, ink, 18);
 		char line[128];
 		std::snprintf(line, sizeof line, "t = %.2f s   frame %d   goal distance %.3f m", r.m_time, index, r.m_distanceToGoal);
@@ -380,6 +437,14 @@ private:
 			const SceneBody& d = m_world.bodyDescription(i);
 			image.fillRect(18, y - 11, 32, y + 1, toRgb(d.m_color));
 			std::snprintf(line, sizeof line, "%s  E = %.3g Pa  W = %.3g J", d.m_name.c_str(), double(d.m_material.m_youngsModulus), r.m_elastic[size_t(i)]);
+			image.drawText(40, y, line, ink, 13);
+		}
+		for (int i = 0; i < m_world.getNumRigidBodies(); ++i, y += 20)
+		{
+			const SceneRigidBody& d = m_world.rigidDescription(i);
+			image.fillRect(18, y - 11, 32, y + 1, toRgb(d.m_color));
+			std::snprintf(line, sizeof line, "%s  rigid %s, %s", d.m_name.c_str(), d.m_shape.m_type.c_str(),
+						  d.m_kinematic ? "kinematic" : d.m_mass > 0 ? "dynamic" : "static");
 			image.drawText(40, y, line, ink, 13);
 		}
 		image.fillRect(18, y - 7, 32, y - 3, {0.1f, 0.45f, 0.95f});
@@ -416,7 +481,12 @@ private:
 			std::snprintf(buffer, sizeof buffer, "%.6f", r.m_time);
 			out << buffer << "," << r.m_controlPoint.x() << "," << r.m_controlPoint.y() << "," << r.m_controlPoint.z() << "," << r.m_distanceToGoal;
 			for (double e : r.m_elastic) out << "," << e;
-			for (double v : r.m_volumeRatio) out << "," << v;
+			// The constraint holds volumes to ~1e-7: six digits would print "1" throughout.
+			for (double v : r.m_volumeRatio)
+			{
+				std::snprintf(buffer, sizeof buffer, "%.12f", v);
+				out << "," << buffer;
+			}
 			out << "," << r.m_penetration << "," << r.m_cgIterations << "," << r.m_contacts << "\n";
 		}
 	}
@@ -425,7 +495,7 @@ private:
 	{
 		PlotPanel distance{"Distance of the control point to the goal", "time (s)", "m", {}, {}, false};
 		PlotPanel energy{"Elastic energy", "time (s)", "J", {}, {}, false};
-		PlotPanel volume{"Volume ratio V / V0", "time (s)", "", {}, {}, false};
+		PlotPanel volume{"Volume change V / V0 - 1", "time (s)", "", {}, {}, false};
 		PlotPanel penetration{"Penetration (solver-independent)", "time (s)", "m", {}, {}, false};
 		PlotSeries d{"control point", {}, plotColor(0)};
 		PlotSeries p{"deepest node", {}, plotColor(1)};
@@ -443,7 +513,7 @@ private:
 			for (size_t i = 0; i < energies.size(); ++i)
 			{
 				energies[i].m_y.push_back(r.m_elastic[i]);
-				volumes[i].m_y.push_back(r.m_volumeRatio[i]);
+				volumes[i].m_y.push_back(r.m_volumeRatio[i] - 1);  // the deviation itself: ticks near 1 cannot show 1e-7
 			}
 		}
 		distance.m_series = {d};
@@ -460,7 +530,9 @@ private:
 	SceneWorld m_world;
 	std::vector<btVector3> m_path;
 	std::vector<std::vector<Eigen::Vector3d>> m_shrunk;
+	double m_penetrationLimit;  ///< 1e-3 of the robot's rest size (m)
 	std::unique_ptr<SceneRenderer> m_renderer;
+	std::unique_ptr<SceneVtkOutput> m_vtk;
 	std::vector<FrameRecord> m_records;
 	int m_lastPercent = -1;
 };

@@ -17,6 +17,7 @@ struct SceneRunOptions
 	double m_duration = -1;      ///< override of the scene's duration (s), < 0: the scene's
 	bool m_quiet = false;        ///< no progress output at all (tests)
 	int m_numThreads = -1;       ///< solver threads of every body (0: all hardware threads), < 0: the bodies' default
+	bool m_writeVtk = false;     ///< ParaView output: DIR/vtk/series.pvd and one .vtu a frame (docs/scene-format.md)
 	/// When set, receives every body's final node positions (scene order), for determinism checks.
 	std::vector<Eigen::VectorXd>* m_finalPositions = nullptr;
 };

@@ -1,4 +1,5 @@
 #include "SceneWorld.h"
+#include "SceneRigidShape.h"
 
 #include <cmath>
 
@@ -10,12 +11,6 @@ std::string directoryOf(const std::string& path)
 	return slash == std::string::npos ? std::string(".") : path.substr(0, slash);
 }
 
-btQuaternion eulerXyzDegrees(const btVector3& degrees)
-{
-	const btScalar k = btScalar(M_PI / 180);
-	const btQuaternion qx(btVector3(1, 0, 0), degrees.x() * k), qy(btVector3(0, 1, 0), degrees.y() * k), qz(btVector3(0, 0, 1), degrees.z() * k);
-	return qz * qy * qx;  // X first, then Y, then Z
-}
 }  // namespace
 
 btFemTetMesh SceneWorld::buildMesh(const SceneDescription& scene, size_t bodyIndex)
@@ -37,6 +32,13 @@ SceneWorld::SceneWorld(const SceneDescription& scene) : m_scene(scene)
 	m_solver.reset(new btSequentialImpulseConstraintSolver());
 	m_world.reset(new btFemDynamicsWorld(m_dispatcher.get(), m_broadphase.get(), m_solver.get(), m_configuration.get()));
 	m_world->setGravity(scene.m_gravity);
+	addFemBodies();
+	addRigidBodies();
+}
+
+void SceneWorld::addFemBodies()
+{
+	const SceneDescription& scene = m_scene;
 	for (size_t i = 0; i < scene.m_bodies.size(); ++i)
 	{
 		const SceneBody& d = scene.m_bodies[i];
@@ -45,13 +47,13 @@ SceneWorld::SceneWorld(const SceneDescription& scene) : m_scene(scene)
 		try
 		{
 			body.reset(new btFemBody(buildMesh(scene, i), d.m_material));
+			body->setName(d.m_name);
+			body->transform(btTransform(sceneRotation(d.m_rotationDegrees), d.m_position));
 		}
 		catch (const btFemError& e)
 		{
 			throw btFemError(where + ": " + e.what());
 		}
-		body->setName(d.m_name);
-		body->transform(btTransform(eulerXyzDegrees(d.m_rotationDegrees), d.m_position));
 		for (size_t k = 0; k < d.m_fixed.size(); ++k)
 			if (body->fixNodesInAabb(d.m_fixed[k].m_min, d.m_fixed[k].m_max) == 0)
 				throw btFemError(where + ": fixed[" + std::to_string(k) + "] contains no node of the placed body");
@@ -67,8 +69,46 @@ SceneWorld::SceneWorld(const SceneDescription& scene) : m_scene(scene)
 	}
 }
 
+void SceneWorld::addRigidBodies()
+{
+	for (size_t i = 0; i < m_scene.m_rigidBodies.size(); ++i)
+	{
+		const SceneRigidBody& d = m_scene.m_rigidBodies[i];
+		std::unique_ptr<btCollisionShape> shape = buildRigidShape(m_scene, i);
+		btVector3 inertia(0, 0, 0);
+		if (d.m_mass > 0) shape->calculateLocalInertia(btScalar(d.m_mass), inertia);
+		btRigidBody::btRigidBodyConstructionInfo info(btScalar(d.m_mass), nullptr, shape.get(), inertia);
+		info.m_friction = btScalar(d.m_friction);
+		info.m_restitution = btScalar(d.m_restitution);
+		info.m_startWorldTransform = btTransform(sceneRotation(d.m_rotationDegrees), d.m_position);
+		auto body = std::make_unique<btRigidBody>(info);
+		if (d.m_kinematic)
+		{
+			body->setCollisionFlags(body->getCollisionFlags() | btCollisionObject::CF_KINEMATIC_OBJECT);
+			body->setActivationState(DISABLE_DEACTIVATION);
+		}
+		m_world->addRigidBody(body.get());
+		m_rigidStartPoses.push_back(info.m_startWorldTransform);
+		m_rigidShapes.push_back(std::move(shape));
+		m_rigidBodies.push_back(std::move(body));
+	}
+}
+
+void SceneWorld::moveKinematicBodies(double t)
+{
+	for (size_t i = 0; i < m_rigidBodies.size(); ++i)
+	{
+		const SceneRigidBody& d = m_scene.m_rigidBodies[i];
+		if (!d.m_kinematic) continue;
+		btTransform pose = m_rigidStartPoses[i];
+		pose.setOrigin(pose.getOrigin() + btScalar(t) * d.m_velocity);
+		m_rigidBodies[i]->setWorldTransform(pose);
+	}
+}
+
 SceneWorld::~SceneWorld()
 {
+	for (auto& body : m_rigidBodies) m_world->removeRigidBody(body.get());
 	for (auto& body : m_bodies) m_world->removeFemBody(body.get());
 }
 

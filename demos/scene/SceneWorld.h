@@ -24,6 +24,13 @@ public:
 	int robotIndex() const { return m_robot; }
 	btFemBody& robot() { return *m_bodies[size_t(m_robot)]; }
 	std::vector<btFemBody*> obstacles();
+	int getNumRigidBodies() const { return int(m_rigidBodies.size()); }
+	btRigidBody& rigidBody(int i) { return *m_rigidBodies[size_t(i)]; }
+	const SceneRigidBody& rigidDescription(int i) const { return m_scene.m_rigidBodies[size_t(i)]; }
+	/// Puts every kinematic rigid body where its velocity has taken it at time t (s). Call it
+	/// before the step that ends at t: Bullet takes a kinematic body's velocity from the change
+	/// of its pose over the step.
+	void moveKinematicBodies(double t);
 	int totalTets() const;
 	int totalNodes() const;
 
@@ -31,6 +38,9 @@ public:
 	static btFemTetMesh buildMesh(const SceneDescription& scene, size_t bodyIndex);
 
 private:
+	void addFemBodies();
+	void addRigidBodies();
+
 	SceneDescription m_scene;
 	std::unique_ptr<btDefaultCollisionConfiguration> m_configuration;
 	std::unique_ptr<btCollisionDispatcher> m_dispatcher;
@@ -39,6 +49,9 @@ private:
 	std::unique_ptr<btFemDynamicsWorld> m_world;
 	std::vector<std::unique_ptr<btFemBody>> m_bodies;
 	int m_robot = -1;
+	std::vector<std::unique_ptr<btCollisionShape>> m_rigidShapes;
+	std::vector<std::unique_ptr<btRigidBody>> m_rigidBodies;
+	std::vector<btTransform> m_rigidStartPoses; ///< placement, for kinematic motion
 };
 
 #endif

@@ -3,8 +3,9 @@
 #include <algorithm>
 
 btFemFreeSpace::btFemFreeSpace(const Eigen::Vector3d& boundsMin, const Eigen::Vector3d& boundsMax,
-							   std::vector<const btFemShrunkObstacle*> obstacles, double clearance)
-	: m_boundsMin(boundsMin), m_boundsMax(boundsMax), m_obstacles(std::move(obstacles)), m_clearance(clearance)
+							   std::vector<const btFemShrunkObstacle*> obstacles, std::vector<const btFemRigidObstacle*> rigid,
+							   double clearance)
+	: m_boundsMin(boundsMin), m_boundsMax(boundsMax), m_obstacles(std::move(obstacles)), m_rigid(std::move(rigid)), m_clearance(clearance)
 {
 }
 
@@ -17,6 +18,8 @@ int btFemFreeSpace::blockingObstacle(const Eigen::Vector3d& p) const
 {
 	for (size_t i = 0; i < m_obstacles.size(); ++i)
 		if (m_obstacles[i]->contains(p, m_clearance)) return int(i);
+	for (size_t i = 0; i < m_rigid.size(); ++i)
+		if (m_rigid[i]->contains(p, m_clearance)) return int(m_obstacles.size() + i);
 	return -1;
 }
 
@@ -31,6 +34,13 @@ bool btFemFreeSpace::isSegmentFree(const Eigen::Vector3d& a, const Eigen::Vector
 		double t = 2;
 		if (!obstacle->intersectsSegment(a, b, lastFree ? &t : nullptr, m_clearance))
 			continue;
+		if (!lastFree) return false;
+		first = std::min(first, t);
+	}
+	for (const btFemRigidObstacle* obstacle : m_rigid)
+	{
+		double t = 2;
+		if (!obstacle->intersectsSegment(a, b, lastFree ? &t : nullptr, m_clearance)) continue;
 		if (!lastFree) return false;
 		first = std::min(first, t);
 	}

@@ -1,12 +1,13 @@
 #ifndef BT_FEM_FREE_SPACE_H
 #define BT_FEM_FREE_SPACE_H
 
+#include <BulletFEM/btFemRigidObstacle.h>
 #include <BulletFEM/btFemShrunkObstacle.h>
 
 #include <Eigen/Core>
 #include <vector>
 
-/// The guide path's free space: a box minus the shrunk obstacles, with a clearance.
+/// The guide path's free space: a box minus the shrunk obstacles and the rigid ones, with a clearance.
 ///
 /// The search keeps `clearance` (a few micrometres, see btFemGuidePathPlanner.cpp) away from every
 /// shrunk tet, so that rounding the planned waypoints to btScalar cannot put them, or the segments
@@ -15,10 +16,11 @@ class btFemFreeSpace
 {
 public:
 	btFemFreeSpace(const Eigen::Vector3d& boundsMin, const Eigen::Vector3d& boundsMax, std::vector<const btFemShrunkObstacle*> obstacles,
-				   double clearance);
+				   std::vector<const btFemRigidObstacle*> rigid, double clearance);
 
 	bool inBounds(const Eigen::Vector3d& p) const;
-	/// Index of an obstacle containing p (within the clearance), or -1.
+	/// Index of an obstacle containing p (within the clearance), or -1: shrunk obstacles first,
+	/// then the rigid ones (index - number of shrunk obstacles).
 	int blockingObstacle(const Eigen::Vector3d& p) const;
 	bool isFree(const Eigen::Vector3d& p) const { return inBounds(p) && blockingObstacle(p) < 0; }
 	/// True if the whole segment is free; otherwise `lastFree` (if given) receives a parameter in
@@ -28,6 +30,7 @@ public:
 private:
 	Eigen::Vector3d m_boundsMin, m_boundsMax;       ///< the scene box
 	std::vector<const btFemShrunkObstacle*> m_obstacles; ///< not owned
+	std::vector<const btFemRigidObstacle*> m_rigid;      ///< not owned
 	double m_clearance;                             ///< kept from every tet (m)
 };
 

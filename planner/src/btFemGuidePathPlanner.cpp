@@ -169,11 +169,18 @@ void btFemGuidePathPlanner::updateObstacles()
 		m_shrunk.push_back(std::make_unique<btFemShrunkObstacle>(*obstacle, shrinker.computeShrink(*obstacle, m_robotYoungsModulus)));
 }
 
+void btFemGuidePathPlanner::addRigidObstacle(const btCollisionObject* object, const std::string& name)
+{
+	m_rigid.push_back(std::make_unique<btFemRigidObstacle>(object, name));
+}
+
 bool btFemGuidePathPlanner::isPointFree(const btVector3& p) const
 {
 	const Eigen::Vector3d q = toEigen(p);
 	if ((q.array() < toEigen(m_boundsMin).array()).any() || (q.array() > toEigen(m_boundsMax).array()).any()) return false;
 	for (const auto& obstacle : m_shrunk)
+		if (obstacle->contains(q)) return false;
+	for (const auto& obstacle : m_rigid)
 		if (obstacle->contains(q)) return false;
 	return true;
 }
@@ -182,6 +189,8 @@ bool btFemGuidePathPlanner::isSegmentFree(const btVector3& a, const btVector3& b
 {
 	if (!isPointFree(a) || !isPointFree(b)) return false;
 	for (const auto& obstacle : m_shrunk)
+		if (obstacle->intersectsSegment(toEigen(a), toEigen(b))) return false;
+	for (const auto& obstacle : m_rigid)
 		if (obstacle->intersectsSegment(toEigen(a), toEigen(b))) return false;
 	return true;
 }
@@ -207,14 +216,23 @@ double searchClearance(const btVector3& boundsMin, const btVector3& boundsMax)
 }
 }  // namespace
 
-std::string btFemGuidePathPlanner::describeBlocked(const btVector3& p) const
+btFemFreeSpace btFemGuidePathPlanner::freeSpace() const
 {
 	std::vector<const btFemShrunkObstacle*> obstacles;
 	for (const auto& o : m_shrunk) obstacles.push_back(o.get());
-	const btFemFreeSpace space(toEigen(m_boundsMin), toEigen(m_boundsMax), obstacles, searchClearance(m_boundsMin, m_boundsMax));
+	std::vector<const btFemRigidObstacle*> rigid;
+	for (const auto& o : m_rigid) rigid.push_back(o.get());
+	return btFemFreeSpace(toEigen(m_boundsMin), toEigen(m_boundsMax), obstacles, rigid, searchClearance(m_boundsMin, m_boundsMax));
+}
+
+std::string btFemGuidePathPlanner::describeBlocked(const btVector3& p) const
+{
+	const btFemFreeSpace space = freeSpace();
 	if (!space.inBounds(toEigen(p))) return formatPoint(p) + " is outside the bounds " + formatPoint(m_boundsMin) + " - " + formatPoint(m_boundsMax);
 	const int blocking = space.blockingObstacle(toEigen(p));
 	if (blocking < 0) return "";
+	if (blocking >= int(m_shrunk.size()))
+		return formatPoint(p) + " is inside rigid obstacle '" + m_rigid[size_t(blocking) - m_shrunk.size()]->getName() + "'";
 	const std::string& name = m_shrunk[size_t(blocking)]->getName();
 	return formatPoint(p) + " is inside the solid (unshrinkable) part of obstacle " +
 		   (name.empty() ? "#" + std::to_string(blocking) : "'" + name + "'");
@@ -263,11 +281,9 @@ btFemGuidePathResult btFemGuidePathPlanner::search(const btVector3& start, const
 	}
 	space->setBounds(bounds);
 	auto si = std::make_shared<ob::SpaceInformation>(space);
-	std::vector<const btFemShrunkObstacle*> obstacles;
-	for (const auto& o : m_shrunk) obstacles.push_back(o.get());
-	const btFemFreeSpace freeSpace(toEigen(m_boundsMin), toEigen(m_boundsMax), obstacles, searchClearance(m_boundsMin, m_boundsMax));
-	si->setStateValidityChecker(std::make_shared<btFemStateValidityChecker>(si, freeSpace));
-	si->setMotionValidator(std::make_shared<btFemMotionValidator>(si, freeSpace));
+	const btFemFreeSpace region = freeSpace();
+	si->setStateValidityChecker(std::make_shared<btFemStateValidityChecker>(si, region));
+	si->setMotionValidator(std::make_shared<btFemMotionValidator>(si, region));
 	si->setup();
 
 	auto pdef = std::make_shared<ob::ProblemDefinition>(si);

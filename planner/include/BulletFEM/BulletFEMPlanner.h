@@ -4,6 +4,7 @@
 /// Umbrella header: the guide-path planner and the path follower (BulletFEM::Planner).
 #include "btFemObstacleShrinker.h"
 #include "btFemShrunkObstacle.h"
+#include "btFemRigidObstacle.h"
 #include "btFemControlNode.h"
 #include "btFemGuidePath.h"
 #include "btFemGuidePathPlanner.h"

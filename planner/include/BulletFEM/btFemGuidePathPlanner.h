@@ -2,6 +2,7 @@
 #define BT_FEM_GUIDE_PATH_PLANNER_H
 
 #include "btFemObstacleShrinker.h"
+#include "btFemRigidObstacle.h"
 #include "btFemShrunkObstacle.h"
 
 #include <LinearMath/btVector3.h>
@@ -10,6 +11,8 @@
 #include <vector>
 
 class btFemBody;
+class btCollisionObject;
+class btFemFreeSpace;
 
 /// Settings of btFemGuidePathPlanner.
 struct btFemGuidePathSettings
@@ -104,7 +107,14 @@ public:
 	void updateObstacles();
 	int getNumObstacles() const { return int(m_shrunk.size()); }
 	const btFemShrunkObstacle& getShrunkObstacle(int i) const { return *m_shrunk[size_t(i)]; }
-	/// Inside the bounds and outside every shrunk obstacle.
+	/// Adds a rigid Bullet object (static plane, box, sphere, capsule, convex hull, ...) as a solid
+	/// obstacle at its current pose: never shrunk. Throws btFemError for a shape without an inside
+	/// (btFemRigidObstacle). Not owned; must outlive the planner.
+	void addRigidObstacle(const btCollisionObject* object, const std::string& name);
+	int getNumRigidObstacles() const { return int(m_rigid.size()); }
+	const btFemRigidObstacle& getRigidObstacle(int i) const { return *m_rigid[size_t(i)]; }
+
+	/// Inside the bounds and outside every shrunk and rigid obstacle.
 	bool isPointFree(const btVector3& p) const;
 	/// Every point of the segment is free (exact).
 	bool isSegmentFree(const btVector3& a, const btVector3& b) const;
@@ -118,6 +128,8 @@ public:
 	btFemGuidePathResult plan(const btVector3& start, const btVector3& goal);
 
 private:
+	/// The box minus every shrunk and rigid obstacle, as the search sees it.
+	btFemFreeSpace freeSpace() const;
 	/// Why a point is not free, or empty when it is.
 	std::string describeBlocked(const btVector3& p) const;
 	btFemGuidePathResult search(const btVector3& start, const btVector3& goal) const;
@@ -129,6 +141,7 @@ private:
 	double m_robotYoungsModulus;              ///< volume-weighted mean E of the robot (Pa)
 	int m_controlNode;                        ///< robot node the path starts from
 	std::vector<std::unique_ptr<btFemShrunkObstacle>> m_shrunk; ///< from the last updateObstacles()
+	std::vector<std::unique_ptr<btFemRigidObstacle>> m_rigid;   ///< rigid obstacles, never shrunk
 };
 
 #endif

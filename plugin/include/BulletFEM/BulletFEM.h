@@ -20,6 +20,7 @@
 #include "btFemSurfaceMesh.h"
 #include "btFemIsosurfaceStuffing.h"
 #include "btFemSkin.h"
+#include "btFemVtkFrame.h"
 #include "btFemVtkWriter.h"
 
 #endif

@@ -6,6 +6,7 @@
 
 class btFemBody;
 class btFemDynamicsWorld;
+class btFemVtkFrame;
 
 /// Writes the current state of FEM bodies for ParaView: node positions with the fields
 /// `displacement` (x - X), `velocity` and `fixed`, and per tet `strain_energy` (J) and
@@ -28,6 +29,8 @@ public:
 	/// Writes every body's state at `time` (seconds); bodies are the .pvd's parts, in order.
 	void writeStep(double time, const std::vector<const btFemBody*>& bodies);
 	void writeStep(double time, const btFemDynamicsWorld& world);
+	/// Writes a whole-scene frame (one .vtu, `frame_NNNNNN.vtu`) at `time`, as the series' only part.
+	void writeFrame(double time, const btFemVtkFrame& frame);
 	int getNumSteps() const { return m_numSteps; }
 	const std::string& getDataDirectory() const { return m_dataDir; }
 

@@ -2,6 +2,7 @@
 #include "BulletFEM/btFemVtkWriter.h"
 #include "BulletFEM/btFemBody.h"
 #include "BulletFEM/btFemDynamicsWorld.h"
+#include "BulletFEM/btFemVtkFrame.h"
 #include "io/btFemOutputFile.h"
 #include "io/btFemVtuWriter.h"
 
@@ -105,6 +106,16 @@ void btFemPvdSeries::writeStep(double time, const btFemDynamicsWorld& world)
 {
 	std::vector<const btFemBody*> bodies(world.getFemBodies().begin(), world.getFemBodies().end());
 	writeStep(time, bodies);
+}
+
+void btFemPvdSeries::writeFrame(double time, const btFemVtkFrame& frame)
+{
+	char name[64];
+	std::snprintf(name, sizeof name, "frame_%06d.vtu", m_numSteps);
+	frame.write(m_dataDir + "/" + name);
+	m_entries.push_back({time, 0, m_dataDirName + "/" + name, "scene"});
+	++m_numSteps;
+	writePvd();
 }
 
 void btFemPvdSeries::writePvd() const

@@ -4,6 +4,7 @@
 #include "BulletFEM/btFemTetMesh.h"
 
 #include <Eigen/Core>
+#include <array>
 #include <string>
 #include <vector>
 
@@ -15,11 +16,17 @@ struct btFemVtuField
 	std::vector<double> m_values;  ///< size = components * (points or cells)
 };
 
-/// Everything a VTK unstructured-grid file of a tet body holds.
+/// Everything a VTK unstructured-grid file holds: tets, then triangles (surfaces), then
+/// polylines, in that cell order; cell fields have one value (tuple) per cell of all three.
 struct btFemVtuData
 {
 	std::vector<Eigen::Vector3d> m_points;
 	std::vector<btFemTetMesh::Tet> m_tets;
+	std::vector<std::array<int, 3>> m_triangles;
+	std::vector<std::vector<int>> m_polylines;
+	/// Written as an XML comment at the top of a .vtu (e.g. which part id is which body).
+	std::string m_comment;
+	size_t numCells() const { return m_tets.size() + m_triangles.size() + m_polylines.size(); }
 	std::vector<btFemVtuField> m_pointFields;
 	std::vector<btFemVtuField> m_cellFields;
 };
