@@ -86,13 +86,14 @@ TEST(ScenePlots, SeriesCsvResolvesTheVolumeChange)
 {
 	char dir[] = "/tmp/bulletfem_series_XXXXXX";
 	ASSERT_NE(mkdtemp(dir), nullptr);
-	const SceneDescription scene = loadSceneFile(std::string(BULLETFEM_SOURCE_DIR) + "/data/scenes/offset_plates.json");
+	// At 1 s the robot has pushed sphere_a, whose volume is then 1.2e-7 above its rest volume.
+	const SceneDescription scene = loadSceneFile(std::string(BULLETFEM_SOURCE_DIR) + "/data/scenes/spheres.json");
 	std::vector<Eigen::VectorXd> finalPositions;
 	SceneRunOptions options;
 	options.m_outDir = dir;
 	options.m_render = false;
 	options.m_quiet = true;
-	options.m_duration = 0.5;
+	options.m_duration = 1.0;
 	options.m_finalPositions = &finalPositions;
 	runScene(scene, options);
 	std::ifstream in(std::string(dir) + "/series.csv");

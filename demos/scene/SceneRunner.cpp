@@ -1,5 +1,6 @@
 // femplan run: guide path -> simulation with the follower -> metrics, series, frames, plots.
 #include "SceneRunner.h"
+#include "SceneBodyVolume.h"
 #include "SceneRigidShape.h"
 #include "SceneStartCheck.h"
 #include "SceneVtkOutput.h"
@@ -183,7 +184,7 @@ private:
 				btFemBody& b = m_world.body(i);
 				maxCg = std::max(maxCg, b.getLastStepStats().m_cgIterations);
 				cgNotConverged += b.getLastStepStats().m_cgConverged ? 0 : 1;
-				maxVolumeChange[size_t(i)] = std::max(maxVolumeChange[size_t(i)], std::abs(double(b.getVolume()) / b.getRestVolume() - 1));
+				maxVolumeChange[size_t(i)] = std::max(maxVolumeChange[size_t(i)], std::abs(bodyVolumeRatio(b) - 1));
 			}
 			const btFemPenetrationResult penetration = btFemMeasurePenetration(world);
 			if (penetration.m_depth > maxPenetration) deepest = penetrationPair(penetration);
@@ -264,7 +265,7 @@ private:
 		for (int i = 0; i < m_world.getNumBodies(); ++i)
 		{
 			r.m_elastic.push_back(double(m_world.body(i).getElasticEnergy()));
-			r.m_volumeRatio.push_back(double(m_world.body(i).getVolume()) / m_world.body(i).getRestVolume());
+			r.m_volumeRatio.push_back(bodyVolumeRatio(m_world.body(i)));
 		}
 		r.m_penetration = btFemMeasurePenetration(world).m_depth;
 		r.m_cgIterations = 0;
