@@ -82,6 +82,20 @@ TEST(SceneFiles, AFixedRegionWithoutNodesIsAnError)
 	EXPECT_THROW(SceneWorld world(s), btFemError);
 }
 
+TEST(SceneFiles, OrgansSceneHasTwoMeshOrgansOnAGroundPlane)
+{
+	const SceneDescription s = loadSceneFile(kScenes + "organs.json");
+	ASSERT_EQ(s.m_bodies.size(), 3u);
+	ASSERT_EQ(s.m_rigidBodies.size(), 1u);
+	EXPECT_EQ(s.m_rigidBodies[0].m_shape.m_type, "plane");
+	EXPECT_EQ(s.m_rigidBodies[0].m_mass, 0);
+	EXPECT_LT(s.m_gravity.y(), -9);
+	const SceneWorld world(s);
+	for (int i = 0; i < world.getNumBodies(); ++i)
+		if (i != world.robotIndex()) EXPECT_FALSE(world.bodyDescription(i).m_mesh.m_file.empty()) << "organs are Bullet meshes";
+	EXPECT_LT(world.totalTets(), 2000);  // a quick scene: it runs in the default test suite
+}
+
 TEST(SceneFiles, ShippedScenesMatchThePapersSizes)
 {
 	// Paper Table I: 376 tets for the plate scenes, 1,753 for spheres; within 15 %. The fine

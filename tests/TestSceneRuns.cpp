@@ -6,7 +6,11 @@
 #include <gtest/gtest.h>
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
 #include <string>
+#include <unistd.h>
 
 namespace
 {
@@ -95,6 +99,63 @@ TEST(SceneRuns, RobotPlacedInsideAnObstacleIsAnErrorNamingBoth)
 {
 	expectStartsInsideError("0.2");   // the robot's centre inside the wall
 	expectStartsInsideError("0.05");  // half of it inside: the control point is outside the (shrunk) wall
+}
+
+namespace
+{
+std::vector<std::string> splitCsv(const std::string& line)
+{
+	std::vector<std::string> cells;
+	std::stringstream in(line);
+	for (std::string cell; std::getline(in, cell, ',');) cells.push_back(cell);
+	return cells;
+}
+}  // namespace
+
+// Issue 13: a soft robot pushed between two soft organs that rest under gravity on a rigid
+// ground plane. It reaches the goal, nothing sinks into the ground or the organs, and the organs
+// give way: with the robot between them they hold more elastic energy than settled on their own.
+TEST(SceneRuns, OrgansOnTheGroundLetTheRobotThrough)
+{
+	char dir[] = "/tmp/bulletfem_organs_XXXXXX";
+	ASSERT_NE(mkdtemp(dir), nullptr);
+	SceneRunOptions options;
+	options.m_outDir = dir;
+	options.m_render = false;
+	options.m_quiet = true;
+	const nlohmann::json m = runScene(loadSceneFile(std::string(BULLETFEM_SOURCE_DIR) + "/data/scenes/organs.json"), options);
+	expectAccepted(m);
+	EXPECT_EQ(m["rigid_bodies"]["ground"]["motion"], "static");
+	EXPECT_EQ(m["rigid_bodies"]["ground"]["moved_m"].get<double>(), 0.0);
+
+	std::ifstream in(std::string(dir) + "/series.csv");
+	std::string line;
+	ASSERT_TRUE(std::getline(in, line));
+	const std::vector<std::string> header = splitCsv(line);
+	const auto column = [&](const std::string& name) { return size_t(std::find(header.begin(), header.end(), name) - header.begin()); };
+	std::vector<std::vector<double>> rows;
+	while (std::getline(in, line))
+	{
+		rows.emplace_back();
+		for (const std::string& cell : splitCsv(line)) rows.back().push_back(std::strtod(cell.c_str(), nullptr));
+	}
+	// Settled: t = 1 s, the robot still 10 cm before the organs' middle. Between: the frame whose
+	// control point is nearest the middle (z = 0).
+	const size_t t = column("time_s"), z = column("control_z");
+	ASSERT_LT(z, header.size());
+	size_t settled = 0, between = 0;
+	for (size_t r = 0; r < rows.size(); ++r)
+	{
+		if (std::abs(rows[r][t] - 1.0) < std::abs(rows[settled][t] - 1.0)) settled = r;
+		if (std::abs(rows[r][z]) < std::abs(rows[between][z])) between = r;
+	}
+	for (const char* organ : {"left_organ", "right_organ"})
+	{
+		const size_t e = column(std::string("elastic_J_") + organ);
+		ASSERT_LT(e, header.size()) << organ;
+		EXPECT_GT(rows[between][e], 1.05 * rows[settled][e]) << organ << " at t = " << rows[between][t] << " s vs settled at " << rows[settled][t] << " s";
+	}
+	std::system((std::string("rm -rf '") + dir + "'").c_str());
 }
 
 TEST(SceneRuns, ParallelPlatesStiffRobotBendsThePlates)

@@ -1,0 +1,146 @@
+// rigid_bodies in scene files (issue 13): checked with key paths, built where the file says,
+// coupled with the FEM bodies, moved when kinematic, written to ParaView.
+#include "scene/SceneDescription.h"
+#include "scene/SceneRunner.h"
+#include "scene/SceneWorld.h"
+
+#include <gtest/gtest.h>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+namespace
+{
+const char* kScene = R"({
+  "name": "rigid", "bounds": {"min": [-1, -0.2, -1], "max": [1, 1, 1]}, "gravity": [0, -9.81, 0], "duration": 1,
+  "bodies": [{"name": "ball", "robot": true, "mesh": {"generator": "sphere", "radius": 0.08, "resolution": 3}, "position": [0, 0.09, 0],
+              "material": {"youngs_modulus": 1e5, "poisson_ratio": 0.3, "density": 1000, "mass_damping": 1}}],
+  "rigid_bodies": [{"name": "ground", "shape": {"type": "plane", "normal": [0, 1, 0], "offset": 0}},
+                   {"name": "post", "shape": {"type": "box", "half_extents": [0.05, 0.2, 0.05]}, "position": [0.5, 0.2, 0], "rotation_deg": [0, 45, 0]},
+                   {"name": "pusher", "shape": {"type": "capsule", "radius": 0.03, "height": 0.1}, "position": [-0.5, 0.1, 0.5],
+                    "kinematic": {"velocity": [0.2, 0, 0]}}],
+  "goal": [0, 0.09, -0.3]
+})";
+
+std::string with(const std::string& from, const std::string& to)
+{
+	std::string text = kScene;
+	const size_t at = text.find(from);
+	if (at == std::string::npos) throw std::runtime_error("test scene has no '" + from + "'");
+	return text.replace(at, from.size(), to);
+}
+
+void expectError(const std::string& text, const std::string& fragment)
+{
+	try
+	{
+		SceneWorld world(parseScene(text, "rigid.json"));
+		FAIL() << "expected an error containing: " << fragment;
+	}
+	catch (const btFemError& e)
+	{
+		EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+		EXPECT_NE(std::string(e.what()).find("rigid.json"), std::string::npos) << e.what();
+	}
+}
+
+std::string readFile(const std::string& path)
+{
+	std::ifstream in(path);
+	std::ostringstream text;
+	text << in.rdbuf();
+	return text.str();
+}
+}  // namespace
+
+TEST(SceneRigidBodies, ErrorsNameTheKeyPath)
+{
+	expectError(with("\"type\": \"plane\"", "\"type\": \"cone\""), "rigid_bodies[0].shape.type: unknown shape type 'cone'");
+	expectError(with("\"offset\": 0}}", "\"offset\": 0}, \"mass\": 2}"), "rigid_bodies[0].mass: a plane is static");
+	expectError(with("\"normal\": [0, 1, 0]", "\"normal\": [0, 0, 0]"), "rigid_bodies[0].shape.normal: must not be zero");
+	expectError(with("\"half_extents\": [0.05, 0.2, 0.05]", "\"half_extents\": [0.05, -0.2, 0.05]"), "rigid_bodies[1].shape.half_extents: must all be > 0");
+	expectError(with("\"height\": 0.1", "\"hieght\": 0.1"), "rigid_bodies[2].shape.height: missing required key");
+	expectError(with("\"kinematic\": {", "\"mass\": 1, \"kinematic\": {"), "rigid_bodies[2].mass: a kinematic body has mass 0");
+	expectError(with("\"velocity\": [0.2, 0, 0]", "\"velocity\": [0.2, 0]"), "rigid_bodies[2].kinematic.velocity: expected an array of 3 numbers");
+	expectError(with("\"position\": [0.5, 0.2, 0]", "\"position\": [0.5, 0.2, 0], \"colour\": [1, 0, 0]"), "rigid_bodies[1].colour: unknown key");
+	expectError(with("\"name\": \"post\"", "\"name\": \"ball\""), "rigid_bodies[1].name: duplicate body name 'ball'");
+	expectError(with("\"type\": \"box\", \"half_extents\": [0.05, 0.2, 0.05]", "\"type\": \"mesh\", \"file\": \"nowhere.obj\""), "rigid_bodies[1].shape.file: ");
+}
+
+TEST(SceneRigidBodies, BuiltWhereTheFileSaysAndKinematicOnesMove)
+{
+	SceneWorld world(parseScene(kScene, "rigid.json"));
+	ASSERT_EQ(world.getNumRigidBodies(), 3);
+	const btRigidBody& post = world.rigidBody(1);
+	EXPECT_TRUE(post.isStaticObject());
+	EXPECT_NEAR(post.getWorldTransform().getOrigin().distance(btVector3(0.5f, 0.2f, 0)), 0, 1e-6);
+	// 45 degrees about y: the box's local x axis points along (cos 45, 0, -sin 45).
+	const btVector3 localX = post.getWorldTransform().getBasis().getColumn(0);
+	EXPECT_NEAR(localX.x(), std::sqrt(0.5), 1e-6);
+	EXPECT_NEAR(localX.z(), -std::sqrt(0.5), 1e-6);
+	btRigidBody& pusher = world.rigidBody(2);
+	EXPECT_TRUE(pusher.isKinematicObject());
+	const double h = 1.0 / 60;
+	for (int step = 1; step <= 30; ++step)
+	{
+		world.moveKinematicBodies(step * h);
+		world.world().stepSimulation(btScalar(h), 1, btScalar(h));
+	}
+	EXPECT_NEAR(pusher.getWorldTransform().getOrigin().x(), -0.5 + 0.2 * 30 * h, 1e-5);
+	EXPECT_NEAR(pusher.getLinearVelocity().x(), 0.2, 1e-3);  // Bullet sees the motion as a velocity (contacts, friction)
+}
+
+TEST(SceneRigidBodies, AnFemBallRestsOnTheScenesGroundPlane)
+{
+	SceneWorld world(parseScene(with("\"position\": [0, 0.09, 0]", "\"position\": [0, 0.2, 0]"), "rigid.json"));
+	const double h = 1.0 / 60;
+	double worst = 0;
+	for (int step = 1; step <= 120; ++step)
+	{
+		world.moveKinematicBodies(step * h);
+		world.world().stepSimulation(btScalar(h), 1, btScalar(h));
+		worst = std::max(worst, btFemMeasurePenetration(world.world()).m_depth);
+	}
+	btVector3 lo, hi;
+	world.robot().getAabb(lo, hi);
+	EXPECT_NEAR(lo.y(), 0, 3e-3) << "the ball fell 0.12 m and must rest on the plane y = 0";
+	EXPECT_LT(worst, 1e-4);
+	EXPECT_LT(world.robot().getKineticEnergy(), 1e-4);
+}
+
+TEST(SceneRigidBodies, VtkOutputHoldsEveryBodyAndThePath)
+{
+	char dir[] = "/tmp/bulletfem_vtk_XXXXXX";
+	ASSERT_NE(mkdtemp(dir), nullptr);
+	SceneRunOptions options;
+	options.m_outDir = dir;
+	options.m_render = false;
+	options.m_quiet = true;
+	options.m_writeVtk = true;
+	options.m_duration = 0.2;
+	const SceneDescription scene = parseScene(kScene, "rigid.json");
+	const nlohmann::json m = runScene(scene, options);
+	ASSERT_TRUE(m["planning"]["found"].get<bool>()) << m["planning"]["error"];
+	const std::string pvd = readFile(std::string(dir) + "/vtk/series.pvd");
+	// 30 frames a second over 0.2 s: t = 0 and 6 more.
+	size_t frames = 0;
+	for (size_t at = 0; (at = pvd.find("<DataSet", at)) != std::string::npos; ++at) ++frames;
+	EXPECT_EQ(frames, 7u) << pvd;
+	const std::string vtu = readFile(std::string(dir) + "/vtk/series_data/frame_000006.vtu");
+	for (const char* part : {"part 0: ball", "part 1: ground", "part 2: post", "part 3: pusher", "part 4: guide path"})
+		EXPECT_NE(vtu.find(part), std::string::npos) << part;
+	for (const char* array : {"Name=\"velocity\"", "Name=\"fixed\"", "Name=\"strain_energy_density\"", "Name=\"part\""})
+		EXPECT_NE(vtu.find(array), std::string::npos) << array;
+	// Cell types: tets (10) for the ball, triangles (5) for the rigid bodies, one polyline (4).
+	const size_t types = vtu.find("Name=\"types\"");
+	ASSERT_NE(types, std::string::npos);
+	std::istringstream cells(vtu.substr(vtu.find('>', types) + 1));
+	int tets = 0, triangles = 0, lines = 0;
+	for (int type; cells >> type;) (type == 10 ? tets : type == 5 ? triangles : type == 4 ? lines : tets) += 1;
+	const SceneWorld world(scene);
+	EXPECT_EQ(tets, world.totalTets());
+	EXPECT_EQ(lines, 1);
+	EXPECT_GE(triangles, 2 + 12 + 100);  // plane square, box, capsule
+	std::system((std::string("rm -rf '") + dir + "'").c_str());
+}
