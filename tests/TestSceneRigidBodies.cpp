@@ -144,3 +144,19 @@ TEST(SceneRigidBodies, VtkOutputHoldsEveryBodyAndThePath)
 	EXPECT_GE(triangles, 2 + 12 + 100);  // plane square, box, capsule
 	std::system((std::string("rm -rf '") + dir + "'").c_str());
 }
+
+TEST(SceneRigidBodies, AMeshIsItsConvexHullScaledAndPlaced)
+{
+	const std::string file = std::string(BULLETFEM_SOURCE_DIR) + "/data/meshes/bullet3/bunny.node";
+	std::string text = with("\"type\": \"box\", \"half_extents\": [0.05, 0.2, 0.05]", "\"type\": \"mesh\", \"file\": \"" + file + "\", \"scale\": 0.05");
+	text.replace(text.find("\"rotation_deg\": [0, 45, 0]"), 26, "\"rotation_deg\": [0, 0, 0]");
+	SceneWorld world(parseScene(text, "rigid.json"));
+	const btFemTetMesh bunny = btFemTetMesh::load(file);
+	btVector3 lo = bunny.getNode(0), hi = lo;
+	for (int i = 1; i < bunny.getNumNodes(); ++i) lo.setMin(bunny.getNode(i)), hi.setMax(bunny.getNode(i));
+	btVector3 hullLo, hullHi;
+	world.rigidBody(1).getCollisionShape()->getAabb(world.rigidBody(1).getWorldTransform(), hullLo, hullHi);
+	const btVector3 at(0.5f, 0.2f, 0);
+	EXPECT_LT((hullLo - (at + btScalar(0.05) * lo)).length(), 1e-5);  // margin 0: the hull's box is the mesh's box
+	EXPECT_LT((hullHi - (at + btScalar(0.05) * hi)).length(), 1e-5);
+}

@@ -52,10 +52,12 @@ std::unique_ptr<btCollisionShape> hullShape(const SceneDescription& scene, const
 	}
 	auto hull = std::make_unique<btConvexHullShape>();
 	for (const btVector3& v : vertices) hull->addPoint(v * btScalar(s.m_scale), false);
-	hull->recalcLocalAabb();
-	hull->optimizeConvexHull();
+	// No optimizeConvexHull(): btConvexHullComputer rounds the points to an integer grid (1e-4 of
+	// the size); the support mapping over all points is the exact hull.
 	// The drawn hull is the collision surface: no margin around it (boxes alike, see below).
+	// The cached bounding box includes the margin: recompute it after.
 	hull->setMargin(0);
+	hull->recalcLocalAabb();
 	btVector3 lo, hi;
 	hull->getAabb(btTransform::getIdentity(), lo, hi);
 	if (!((hi - lo).x() > 0 && (hi - lo).y() > 0 && (hi - lo).z() > 0)) throw btFemError(where + ".file: " + path + ": the mesh is flat, its convex hull has no volume");
