@@ -140,7 +140,6 @@ std::unique_ptr<btCollisionShape> buildRigidShape(const SceneDescription& scene,
 {
 	const SceneRigidShape& s = scene.m_rigidBodies[index].m_shape;
 	const std::string where = scene.m_file + ": rigid_bodies[" + std::to_string(index) + "].shape";
-	std::unique_ptr<btCollisionShape> shape;
 	if (s.m_type == "plane") return std::make_unique<btStaticPlaneShape>(s.m_normal, btScalar(s.m_offset));
 	if (s.m_type == "box")
 	{

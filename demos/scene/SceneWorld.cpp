@@ -32,8 +32,18 @@ SceneWorld::SceneWorld(const SceneDescription& scene) : m_scene(scene)
 	m_solver.reset(new btSequentialImpulseConstraintSolver());
 	m_world.reset(new btFemDynamicsWorld(m_dispatcher.get(), m_broadphase.get(), m_solver.get(), m_configuration.get()));
 	m_world->setGravity(scene.m_gravity);
-	addFemBodies();
-	addRigidBodies();
+	try
+	{
+		addFemBodies();
+		addRigidBodies();
+	}
+	catch (...)
+	{
+		// No destructor runs for a constructor that throws: the bodies must leave the world before
+		// the members that own them are destroyed, or the world's destructor reads freed objects.
+		removeBodies();
+		throw;
+	}
 }
 
 void SceneWorld::addFemBodies()
@@ -106,10 +116,14 @@ void SceneWorld::moveKinematicBodies(double t)
 	}
 }
 
-SceneWorld::~SceneWorld()
+SceneWorld::~SceneWorld() { removeBodies(); }
+
+void SceneWorld::removeBodies()
 {
 	for (auto& body : m_rigidBodies) m_world->removeRigidBody(body.get());
 	for (auto& body : m_bodies) m_world->removeFemBody(body.get());
+	m_rigidBodies.clear();
+	m_bodies.clear();
 }
 
 std::vector<btFemBody*> SceneWorld::obstacles()

@@ -40,6 +40,7 @@ public:
 private:
 	void addFemBodies();
 	void addRigidBodies();
+	void removeBodies();
 
 	SceneDescription m_scene;
 	std::unique_ptr<btDefaultCollisionConfiguration> m_configuration;
