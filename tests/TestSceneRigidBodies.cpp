@@ -160,3 +160,26 @@ TEST(SceneRigidBodies, AMeshIsItsConvexHullScaledAndPlaced)
 	EXPECT_LT((hullLo - (at + btScalar(0.05) * lo)).length(), 1e-5);  // margin 0: the hull's box is the mesh's box
 	EXPECT_LT((hullHi - (at + btScalar(0.05) * hi)).length(), 1e-5);
 }
+
+// Defect 7 with a rigid body: a robot that starts inside one is an error naming both.
+TEST(SceneRigidBodies, RobotStartingInsideARigidBodyIsAnErrorNamingBoth)
+{
+	for (const std::string& position : {"[0.5, 0.2, 0]", "[0, 0.05, 0]"})  // in the post; half below the ground
+	{
+		const SceneDescription scene = parseScene(with("\"position\": [0, 0.09, 0]", "\"position\": " + position), "rigid.json");
+		SceneRunOptions options;
+		options.m_render = false;
+		options.m_quiet = true;
+		try
+		{
+			runScene(scene, options);
+			FAIL() << "robot at " << position << " was accepted";
+		}
+		catch (const btFemError& e)
+		{
+			const std::string what = e.what();
+			EXPECT_NE(what.find("robot 'ball' starts inside"), std::string::npos) << what;
+			EXPECT_NE(what.find(position == "[0.5, 0.2, 0]" ? "'post'" : "'ground'"), std::string::npos) << what;
+		}
+	}
+}
