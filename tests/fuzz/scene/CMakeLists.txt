@@ -9,7 +9,8 @@ get_filename_component(ROOT "${CMAKE_CURRENT_SOURCE_DIR}/../../.." ABSOLUTE)
 include(${ROOT}/cmake/BulletFEMDependencies.cmake)
 find_package(nlohmann_json 3 REQUIRED)
 add_executable(FuzzParseScene FuzzParseScene.cpp
-  ${ROOT}/demos/scene/JsonReader.cpp ${ROOT}/demos/scene/SceneLoader.cpp ${ROOT}/plugin/src/btFemMaterial.cpp)
+  ${ROOT}/demos/scene/JsonReader.cpp ${ROOT}/demos/scene/SceneLoader.cpp ${ROOT}/demos/scene/SceneRigidBodyLoader.cpp
+  ${ROOT}/plugin/src/btFemMaterial.cpp)
 target_include_directories(FuzzParseScene PRIVATE ${ROOT}/plugin/include ${ROOT}/demos)
 target_link_libraries(FuzzParseScene PRIVATE BulletFEM::Bullet nlohmann_json::nlohmann_json)
 target_compile_options(FuzzParseScene PRIVATE -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined)
