@@ -62,12 +62,38 @@ TEST(SceneFiles, ErrorsNameTheKeyPath)
 	expectError(kMinimal, "\"goal\": [0, 0.5, 0]", "\"goal\": [0, 1e999, 0]", "not valid JSON");  // found by the fuzzer
 }
 
+// Defect 9 (issue 13): a value btScalar cannot hold reached btFemBody::transform, whose message
+// named neither the file nor the key; material errors named the object, not the key.
+TEST(SceneFiles, OutOfRangeNumbersAndMaterialErrorsNameTheKey)
+{
+	expectError(kMinimal, "\"goal\": [0, 0.5, 0]", "\"goal\": [0, 0.5, 0], \"gravity\": [0, -1e39, 0]", "gravity: ");
+	std::string placed = kMinimal;
+	placed.replace(placed.find("\"material\""), 0, "\"position\": [1e39, 0, 0], ");
+	expectError(placed, "\"radius\": 0.1", "\"radius\": 0.1", "bodies[0].position: ");
+	expectError(kMinimal, "\"poisson_ratio\": 0.3", "\"poisson_ratio\": 0.5", "bodies[0].material.poisson_ratio: Poisson ratio = 0.5 is invalid");
+	expectError(kMinimal, "\"density\": 1000", "\"density\": 1000, \"mass_damping\": 1e39", "bodies[0].material.mass_damping: ");
+}
+
 TEST(SceneFiles, AFixedRegionWithoutNodesIsAnError)
 {
 	std::string text = kMinimal;
 	text.replace(text.find("\"material\""), 0, "\"fixed\": [{\"min\": [5, 5, 5], \"max\": [6, 6, 6]}], ");
 	const SceneDescription s = parseScene(text, "mini.json");
 	EXPECT_THROW(SceneWorld world(s), btFemError);
+}
+
+TEST(SceneFiles, OrgansSceneHasTwoMeshOrgansOnAGroundPlane)
+{
+	const SceneDescription s = loadSceneFile(kScenes + "organs.json");
+	ASSERT_EQ(s.m_bodies.size(), 3u);
+	ASSERT_EQ(s.m_rigidBodies.size(), 1u);
+	EXPECT_EQ(s.m_rigidBodies[0].m_shape.m_type, "plane");
+	EXPECT_EQ(s.m_rigidBodies[0].m_mass, 0);
+	EXPECT_LT(s.m_gravity.y(), -9);
+	const SceneWorld world(s);
+	for (int i = 0; i < world.getNumBodies(); ++i)
+		if (i != world.robotIndex()) EXPECT_FALSE(world.bodyDescription(i).m_mesh.m_file.empty()) << "organs are Bullet meshes";
+	EXPECT_LT(world.totalTets(), 2000);  // a quick scene: it runs in the default test suite
 }
 
 TEST(SceneFiles, ShippedScenesMatchThePapersSizes)

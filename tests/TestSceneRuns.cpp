@@ -1,10 +1,16 @@
 // The paper's experiments run end to end (no rendering): goal reached, nothing penetrates,
 // volumes kept, and who deforms matches the stiffness ratio (Figs. 1-4).
 #include "scene/SceneRunner.h"
+#include "scene/SceneWorld.h"
 
 #include <gtest/gtest.h>
 #include <algorithm>
+#include <chrono>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
 #include <string>
+#include <unistd.h>
 
 namespace
 {
@@ -30,6 +36,127 @@ void expectAccepted(const nlohmann::json& m)
 
 double strain(const nlohmann::json& m, const char* body) { return m["deformation"]["peak_rms_strain"][body].get<double>(); }
 }  // namespace
+
+// Defect 11 (issue 13): the limit came from the robot's deformed bounding box at the end of the
+// run. It must be 1e-3 of the robot's rest size, whatever the run did to the robot.
+TEST(SceneRuns, PenetrationLimitIsTakenFromTheRobotsRestSize)
+{
+	const SceneDescription scene = loadSceneFile(std::string(BULLETFEM_SOURCE_DIR) + "/data/scenes/parallel_plates_soft_robot.json");
+	size_t robot = 0;
+	while (!scene.m_bodies[robot].m_robot) ++robot;
+	const btFemTetMesh rest = SceneWorld::buildMesh(scene, robot);  // the sphere is not rotated: the placement keeps its box
+	btVector3 lo = rest.getNode(0), hi = lo;
+	for (int i = 1; i < rest.getNumNodes(); ++i) lo.setMin(rest.getNode(i)), hi.setMax(rest.getNode(i));
+	const double expected = 1e-3 * double((hi - lo).length());
+	SceneRunOptions options;
+	options.m_render = false;
+	options.m_quiet = true;
+	options.m_duration = 2.0;  // in the gap, squeezed
+	const nlohmann::json m = runScene(scene, options);
+	EXPECT_NEAR(m["checks"]["penetration_limit_m"].get<double>(), expected, 1e-9 * expected);
+}
+
+namespace
+{
+const char* kRobotInsideWall = R"({
+  "name": "inside", "bounds": {"min": [-1, -1, -1], "max": [1, 1, 1]}, "duration": 2,
+  "bodies": [{"name": "probe", "robot": true, "mesh": {"generator": "sphere", "radius": 0.1, "resolution": 3}, "position": [POS, 0, 0],
+              "material": {"youngs_modulus": 1e4, "poisson_ratio": 0.3, "density": 1000}},
+             {"name": "wall", "mesh": {"generator": "box", "half_extents": [0.1, 0.3, 0.3], "cells": [2, 4, 4]}, "position": [0.2, 0, 0],
+              "fixed": [{"min": [0, -1, -1], "max": [0.4, 1, 1]}],
+              "material": {"youngs_modulus": 1e4, "poisson_ratio": 0.3, "density": 1000}}],
+  "goal": [-0.6, 0, 0]
+})";
+
+void expectStartsInsideError(const std::string& position)
+{
+	std::string text = kRobotInsideWall;
+	text.replace(text.find("POS"), 3, position);
+	const SceneDescription scene = parseScene(text, "inside.json");
+	SceneRunOptions options;
+	options.m_render = false;
+	options.m_quiet = true;
+	const auto start = std::chrono::steady_clock::now();
+	try
+	{
+		runScene(scene, options);
+		FAIL() << "a robot placed inside 'wall' (x = " << position << ") was accepted";
+	}
+	catch (const btFemError& e)
+	{
+		const std::string what = e.what();
+		EXPECT_NE(what.find("inside.json"), std::string::npos) << what;
+		EXPECT_NE(what.find("'probe'"), std::string::npos) << what;
+		EXPECT_NE(what.find("'wall'"), std::string::npos) << what;
+	}
+	EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 1.0) << "reported only after simulating";
+}
+}  // namespace
+
+// Defect 7 (issue 13): a robot placed inside an obstacle was planned and simulated for the whole
+// duration; the failure named only the symptoms. It is an error naming both, before simulating.
+TEST(SceneRuns, RobotPlacedInsideAnObstacleIsAnErrorNamingBoth)
+{
+	expectStartsInsideError("0.2");   // the robot's centre inside the wall
+	expectStartsInsideError("0.05");  // half of it inside: the control point is outside the (shrunk) wall
+}
+
+namespace
+{
+std::vector<std::string> splitCsv(const std::string& line)
+{
+	std::vector<std::string> cells;
+	std::stringstream in(line);
+	for (std::string cell; std::getline(in, cell, ',');) cells.push_back(cell);
+	return cells;
+}
+}  // namespace
+
+// Issue 13: a soft robot pushed between two soft organs that rest under gravity on a rigid
+// ground plane. It reaches the goal, nothing sinks into the ground or the organs, and the organs
+// give way: with the robot between them they hold more elastic energy than settled on their own.
+TEST(SceneRuns, OrgansOnTheGroundLetTheRobotThrough)
+{
+	char dir[] = "/tmp/bulletfem_organs_XXXXXX";
+	ASSERT_NE(mkdtemp(dir), nullptr);
+	SceneRunOptions options;
+	options.m_outDir = dir;
+	options.m_render = false;
+	options.m_quiet = true;
+	const nlohmann::json m = runScene(loadSceneFile(std::string(BULLETFEM_SOURCE_DIR) + "/data/scenes/organs.json"), options);
+	expectAccepted(m);
+	EXPECT_EQ(m["rigid_bodies"]["ground"]["motion"], "static");
+	EXPECT_EQ(m["rigid_bodies"]["ground"]["moved_m"].get<double>(), 0.0);
+
+	std::ifstream in(std::string(dir) + "/series.csv");
+	std::string line;
+	ASSERT_TRUE(std::getline(in, line));
+	const std::vector<std::string> header = splitCsv(line);
+	const auto column = [&](const std::string& name) { return size_t(std::find(header.begin(), header.end(), name) - header.begin()); };
+	std::vector<std::vector<double>> rows;
+	while (std::getline(in, line))
+	{
+		rows.emplace_back();
+		for (const std::string& cell : splitCsv(line)) rows.back().push_back(std::strtod(cell.c_str(), nullptr));
+	}
+	// Settled: t = 1 s, the robot still 10 cm before the organs' middle. Between: the frame whose
+	// control point is nearest the middle (z = 0).
+	const size_t t = column("time_s"), z = column("control_z");
+	ASSERT_LT(z, header.size());
+	size_t settled = 0, between = 0;
+	for (size_t r = 0; r < rows.size(); ++r)
+	{
+		if (std::abs(rows[r][t] - 1.0) < std::abs(rows[settled][t] - 1.0)) settled = r;
+		if (std::abs(rows[r][z]) < std::abs(rows[between][z])) between = r;
+	}
+	for (const char* organ : {"left_organ", "right_organ"})
+	{
+		const size_t e = column(std::string("elastic_J_") + organ);
+		ASSERT_LT(e, header.size()) << organ;
+		EXPECT_GT(rows[between][e], 1.05 * rows[settled][e]) << organ << " at t = " << rows[between][t] << " s vs settled at " << rows[settled][t] << " s";
+	}
+	std::system((std::string("rm -rf '") + dir + "'").c_str());
+}
 
 TEST(SceneRuns, ParallelPlatesStiffRobotBendsThePlates)
 {

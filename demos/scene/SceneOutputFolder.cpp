@@ -64,4 +64,5 @@ void prepareSceneOutputFolder(const std::string& folder)
 	for (const char* name : kRunFiles) removeFile(fs::path(folder) / name);
 	removeMatching(fs::path(folder) / "frames", std::regex("frame_[0-9]+\\.png"));
 	removeMatching(fs::path(folder) / "vtk", std::regex(".*\\.vtu|series\\.pvd"));
+	removeMatching(fs::path(folder) / "vtk" / "series_data", std::regex("frame_[0-9]+\\.vtu"));  // btFemPvdSeries's frames
 }

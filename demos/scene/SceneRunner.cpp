@@ -1,10 +1,13 @@
 // femplan run: guide path -> simulation with the follower -> metrics, series, frames, plots.
 #include "SceneRunner.h"
+#include "SceneBodyVolume.h"
 #include "SceneOutputFolder.h"
+#include "SceneFrameRenderer.h"
+#include "SceneStartCheck.h"
+#include "SceneVtkOutput.h"
 #include "SceneWorld.h"
 
 #include "render/Plot.h"
-#include "render/SceneRenderer.h"
 
 #include <BulletFEM/BulletFEMPlanner.h>
 
@@ -22,7 +25,6 @@ namespace
 using Clock = std::chrono::steady_clock;
 using json = nlohmann::json;
 
-Eigen::Vector3f toEigen(const btVector3& v) { return Eigen::Vector3f(v.x(), v.y(), v.z()); }
 Rgb toRgb(const btVector3& v) { return Rgb{v.x(), v.y(), v.z()}; }
 
 void makeDirectory(const std::string& path)
@@ -48,14 +50,6 @@ btFemGuidePathSettings plannerSettings(const ScenePlanner& p)
 	return s;
 }
 
-/// Size of the robot: the diagonal of its rest AABB.
-double robotSize(btFemBody& robot)
-{
-	btVector3 lo, hi;
-	robot.getAabb(lo, hi);
-	return double((hi - lo).length());
-}
-
 /// Per-frame record (series.csv, plots.png).
 struct FrameRecord
 {
@@ -69,17 +63,11 @@ struct FrameRecord
 	int m_contacts;
 };
 
-/// Blue -> red colour ramp of a normalised value.
-Eigen::Vector3f heat(double t)
-{
-	t = std::min(1.0, std::max(0.0, t));
-	return Eigen::Vector3f(float(0.2 + 0.8 * t), float(0.3 + 0.5 * (1 - std::abs(2 * t - 1))), float(0.9 - 0.8 * t));
-}
-
 class Runner
 {
 public:
-	Runner(const SceneDescription& scene, const SceneRunOptions& options) : m_scene(scene), m_options(options), m_world(scene)
+	Runner(const SceneDescription& scene, const SceneRunOptions& options)
+		: m_scene(scene), m_options(options), m_world(scene), m_penetrationLimit(1e-3 * robotRestSize(m_world.robot()))
 	{
 		if (m_options.m_numThreads >= 0)
 			for (int i = 0; i < m_world.getNumBodies(); ++i) m_world.body(i).getSolverSettings().m_numThreads = m_options.m_numThreads;
@@ -99,7 +87,10 @@ public:
 		metrics["tets_total"] = m_world.totalTets();
 		metrics["nodes_total"] = m_world.totalNodes();
 		btFemBody& robot = m_world.robot();
+		checkRobotStartsFree(m_world, m_penetrationLimit);
 		btFemGuidePathPlanner planner(&robot, m_world.obstacles(), m_scene.m_boundsMin, m_scene.m_boundsMax, plannerSettings(m_scene.m_planner));
+		// Rigid bodies are solid for the guide path: never shrunk.
+		for (int i = 0; i < m_world.getNumRigidBodies(); ++i) planner.addRigidObstacle(&m_world.rigidBody(i), m_world.rigidDescription(i).m_name);
 		const btFemGuidePathResult plan = planner.plan(m_scene.m_goal);
 		json path = json::array();
 		for (const btVector3& p : plan.path) path.push_back({p.x(), p.y(), p.z()});
@@ -137,17 +128,20 @@ private:
 		std::vector<double> peakElastic(size_t(numBodies), 0), maxVolumeChange(size_t(numBodies), 0);
 		double maxPenetration = 0, physicsSeconds = 0, femSeconds = 0, contactSeconds = 0, timeToGoal = -1;
 		int maxContacts = 0;
+		std::string deepest;
 		int maxCg = 0, cgNotConverged = 0;
 		bool nan = false;
 		std::string nanMessage;
 		long steps = 0;
 		double nextFrame = 0;
 		if (!m_options.m_outDir.empty() && m_options.m_render) startRenderer();
+		if (!m_options.m_outDir.empty() && m_options.m_writeVtk) m_vtk.reset(new SceneVtkOutput(m_options.m_outDir + "/vtk"));
 		recordFrame(0, follower);
 		nextFrame += framePeriod;
 		for (; steps < maxSteps; ++steps)
 		{
 			const auto start = Clock::now();
+			m_world.moveKinematicBodies(double(steps + 1) * h);
 			try
 			{
 				world.stepSimulation(btScalar(h), 1, btScalar(h));
@@ -183,9 +177,10 @@ private:
 				btFemBody& b = m_world.body(i);
 				maxCg = std::max(maxCg, b.getLastStepStats().m_cgIterations);
 				cgNotConverged += b.getLastStepStats().m_cgConverged ? 0 : 1;
-				maxVolumeChange[size_t(i)] = std::max(maxVolumeChange[size_t(i)], std::abs(double(b.getVolume()) / b.getRestVolume() - 1));
+				maxVolumeChange[size_t(i)] = std::max(maxVolumeChange[size_t(i)], std::abs(bodyVolumeRatio(b) - 1));
 			}
 			const btFemPenetrationResult penetration = btFemMeasurePenetration(world);
+			if (penetration.m_depth > maxPenetration) deepest = penetrationPair(penetration);
 			maxPenetration = std::max(maxPenetration, penetration.m_depth);
 			if (t + 1e-9 >= nextFrame)
 			{
@@ -219,7 +214,8 @@ private:
 		metrics["outcome"] = {{"goal_reached", follower.goalReached()},
 							  {"time_to_goal_s", timeToGoal >= 0 ? json(timeToGoal) : json(nullptr)},
 							  {"final_distance_m", double((controlPoint - m_scene.m_goal).length())}};
-		metrics["contact"] = {{"max_penetration_m", maxPenetration}, {"max_contacts", maxContacts}};
+		metrics["contact"] = {{"max_penetration_m", maxPenetration}, {"max_contacts", maxContacts}, {"deepest", deepest}};
+		metrics["rigid_bodies"] = rigidBodyMetrics();
 		json volume = json::object(), energy = json::object(), strain = json::object();
 		for (int i = 0; i < numBodies; ++i)
 		{
@@ -239,7 +235,7 @@ private:
 		// Acceptance checks (issue: goal, penetration < 1e-3 robot size, volume < 1 %, no NaN).
 		json failures = json::array();
 		if (!follower.goalReached()) failures.push_back("goal not reached within " + std::to_string(duration) + " s");
-		const double penetrationLimit = 1e-3 * robotSize(robot);
+		const double penetrationLimit = m_penetrationLimit;
 		if (maxPenetration > penetrationLimit)
 			failures.push_back("max penetration " + std::to_string(maxPenetration) + " m above " + std::to_string(penetrationLimit) + " m");
 		for (int i = 0; i < numBodies; ++i)
@@ -262,14 +258,50 @@ private:
 		for (int i = 0; i < m_world.getNumBodies(); ++i)
 		{
 			r.m_elastic.push_back(double(m_world.body(i).getElasticEnergy()));
-			r.m_volumeRatio.push_back(double(m_world.body(i).getVolume()) / m_world.body(i).getRestVolume());
+			r.m_volumeRatio.push_back(bodyVolumeRatio(m_world.body(i)));
 		}
 		r.m_penetration = btFemMeasurePenetration(world).m_depth;
 		r.m_cgIterations = 0;
 		for (int i = 0; i < m_world.getNumBodies(); ++i) r.m_cgIterations = std::max(r.m_cgIterations, m_world.body(i).getLastStepStats().m_cgIterations);
 		r.m_contacts = world.getContactStats().m_numContacts;
 		m_records.push_back(r);
-		if (m_renderer) renderFrame(int(m_records.size()) - 1);
+		if (m_renderer)
+		{
+			const int index = int(m_records.size()) - 1;
+			char name[64];
+			std::snprintf(name, sizeof name, "/frames/frame_%04d.png", index);
+			m_renderer->renderFrame({r.m_time, index, r.m_distanceToGoal, r.m_elastic}, m_options.m_outDir + name);
+		}
+		if (m_vtk) m_vtk->writeFrame(t, m_world, m_path);
+	}
+
+	/// "A in B": which bodies the deepest penetrating node belongs to and is in.
+	std::string penetrationPair(const btFemPenetrationResult& r)
+	{
+		return (r.m_body ? r.m_body->getName() : std::string("?")) + " in " + objectName(r.m_other);
+	}
+
+	std::string objectName(const btCollisionObject* object)
+	{
+		if (const btFemBody* fem = btFemBody::upcast(object)) return fem->getName();
+		for (int i = 0; i < m_world.getNumRigidBodies(); ++i)
+			if (&m_world.rigidBody(i) == object) return m_world.rigidDescription(i).m_name;
+		return "?";
+	}
+
+	json rigidBodyMetrics()
+	{
+		json out = json::object();
+		for (int i = 0; i < m_world.getNumRigidBodies(); ++i)
+		{
+			const SceneRigidBody& d = m_world.rigidDescription(i);
+			const btVector3 p = m_world.rigidBody(i).getWorldTransform().getOrigin();
+			out[d.m_name] = {{"shape", d.m_shape.m_type},
+							 {"motion", d.m_kinematic ? "kinematic" : d.m_mass > 0 ? "dynamic" : "static"},
+							 {"final_position", {p.x(), p.y(), p.z()}},
+							 {"moved_m", double((p - d.m_position).length())}};
+		}
+		return out;
 	}
 
 	void progress(double t, double duration)
@@ -292,100 +324,8 @@ private:
 	void startRenderer()
 	{
 		makeDirectory(m_options.m_outDir + "/frames");
-		m_renderer.reset(new SceneRenderer(m_scene.m_render.m_width, m_scene.m_render.m_height, m_scene.m_render.m_msaa));
+		m_renderer.reset(new SceneFrameRenderer(m_scene, m_world, m_path, m_shrunk));
 		if (!m_options.m_quiet) std::printf("rendering with %s\n", m_renderer->getRenderer().c_str());
-	}
-
-	void renderFrame(int index)
-	{
-		const SceneRender& settings = m_scene.m_render;
-		m_renderer->clear();
-		double maxDensity = 1e-12;
-		std::vector<std::vector<double>> densities(size_t(m_world.getNumBodies()));
-		if (settings.m_colorByStrain)
-			for (int i = 0; i < m_world.getNumBodies(); ++i)
-			{
-				btFemBody& body = m_world.body(i);
-				std::vector<double> tetEnergy;
-				body.computeTetEnergies(tetEnergy);
-				std::vector<double>& nodeDensity = densities[size_t(i)];
-				std::vector<double> nodeVolume(size_t(body.getNumNodes()), 0);
-				nodeDensity.assign(size_t(body.getNumNodes()), 0);
-				for (int e = 0; e < body.getNumTets(); ++e)
-					for (int n : body.getSharedSettings().m_tets[size_t(e)].m_nodes)
-					{
-						nodeDensity[size_t(n)] += tetEnergy[size_t(e)];
-						nodeVolume[size_t(n)] += body.getSharedSettings().m_tets[size_t(e)].m_volume;
-					}
-				for (size_t n = 0; n < nodeDensity.size(); ++n)
-				{
-					nodeDensity[n] /= std::max(1e-30, nodeVolume[n]);
-					maxDensity = std::max(maxDensity, nodeDensity[n]);
-				}
-			}
-		for (int i = 0; i < m_world.getNumBodies(); ++i)
-		{
-			btFemBody& body = m_world.body(i);
-			std::vector<Eigen::Vector3f> positions(size_t(body.getNumNodes())), colors;
-			for (int n = 0; n < body.getNumNodes(); ++n) positions[size_t(n)] = toEigen(body.getNodePosition(n));
-			if (settings.m_colorByStrain)
-				for (double d : densities[size_t(i)]) colors.push_back(heat(std::sqrt(d / maxDensity)));
-			else
-				colors.push_back(toEigen(m_world.bodyDescription(i).m_color));
-			m_renderer->addMesh(SceneRenderer::makeSurface(positions, body.getMesh().getBoundaryTriangles(), colors));
-		}
-		int shrunkIndex = 0;
-		for (int i = 0; i < m_world.getNumBodies() && !m_shrunk.empty(); ++i)
-		{
-			if (i == m_world.robotIndex()) continue;
-			std::vector<Eigen::Vector3f> positions;
-			for (const Eigen::Vector3d& p : m_shrunk[size_t(shrunkIndex++)]) positions.push_back(p.cast<float>());
-			RenderMesh mesh = SceneRenderer::makeSurface(positions, m_world.body(i).getMesh().getBoundaryTriangles(), {Eigen::Vector3f(0.3f, 0.3f, 0.3f)});
-			mesh.m_alpha = 0.35f;
-			mesh.m_castsShadow = false;
-			m_renderer->addMesh(std::move(mesh));
-		}
-		std::vector<Eigen::Vector3f> tube;
-		for (const btVector3& p : m_path) tube.push_back(toEigen(p));
-		const Eigen::Vector3f boundsMin = toEigen(m_scene.m_boundsMin), boundsMax = toEigen(m_scene.m_boundsMax);
-		const float size = (boundsMax - boundsMin).norm();
-		m_renderer->addMesh(SceneRenderer::makeTube(tube, 0.004f * size, Eigen::Vector3f(0.1f, 0.45f, 0.95f)));
-		const Eigen::Vector3f up = toEigen(settings.m_up).normalized();
-		Eigen::Vector3f floorCenter = 0.5f * (boundsMin + boundsMax);
-		floorCenter -= up * (up.dot(floorCenter - boundsMin));
-		m_renderer->addMesh(SceneRenderer::makeFloor(floorCenter, up, size, Eigen::Vector3f(0.85f, 0.85f, 0.85f)));
-		RenderCamera camera;
-		camera.m_eye = toEigen(settings.m_eye);
-		camera.m_target = toEigen(settings.m_target);
-		camera.m_up = up;
-		camera.m_fovYDegrees = float(settings.m_fovDegrees);
-		Image image(settings.m_width, settings.m_height);
-		m_renderer->render(camera, toEigen(settings.m_toLight), boundsMin, boundsMax, image);
-		drawLegend(image, index);
-		char name[64];
-		std::snprintf(name, sizeof name, "/frames/frame_%04d.png", index);
-		image.writePng(m_options.m_outDir + name);
-	}
-
-	void drawLegend(Image& image, int index)
-	{
-		const FrameRecord& r = m_records[size_t(index)];
-		const Rgb ink{0.1f, 0.1f, 0.1f};
-		image.fillRect(8, 8, 330, 40 + 20 * (m_world.getNumBodies() + 2), {1, 1, 1}, 0.75f);
-		image.drawText(18, 32, m_scene.m_name, ink, 18);
-		char line[128];
-		std::snprintf(line, sizeof line, "t = %.2f s   frame %d   goal distance %.3f m", r.m_time, index, r.m_distanceToGoal);
-		image.drawText(18, 54, line, ink, 13);
-		int y = 76;
-		for (int i = 0; i < m_world.getNumBodies(); ++i, y += 20)
-		{
-			const SceneBody& d = m_world.bodyDescription(i);
-			image.fillRect(18, y - 11, 32, y + 1, toRgb(d.m_color));
-			std::snprintf(line, sizeof line, "%s  E = %.3g Pa  W = %.3g J", d.m_name.c_str(), double(d.m_material.m_youngsModulus), r.m_elastic[size_t(i)]);
-			image.drawText(40, y, line, ink, 13);
-		}
-		image.fillRect(18, y - 7, 32, y - 3, {0.1f, 0.45f, 0.95f});
-		image.drawText(40, y, "guide path", ink, 13);
 	}
 
 	void writeOutputs(json& metrics)
@@ -426,7 +366,12 @@ private:
 			std::snprintf(buffer, sizeof buffer, "%.6f", r.m_time);
 			out << buffer << "," << r.m_controlPoint.x() << "," << r.m_controlPoint.y() << "," << r.m_controlPoint.z() << "," << r.m_distanceToGoal;
 			for (double e : r.m_elastic) out << "," << e;
-			for (double v : r.m_volumeRatio) out << "," << v;
+			// The constraint holds volumes to ~1e-7: six digits would print "1" throughout.
+			for (double v : r.m_volumeRatio)
+			{
+				std::snprintf(buffer, sizeof buffer, "%.12f", v);
+				out << "," << buffer;
+			}
 			out << "," << r.m_penetration << "," << r.m_cgIterations << "," << r.m_contacts << "\n";
 		}
 	}
@@ -435,7 +380,7 @@ private:
 	{
 		PlotPanel distance{"Distance of the control point to the goal", "time (s)", "m", {}, {}, false};
 		PlotPanel energy{"Elastic energy", "time (s)", "J", {}, {}, false};
-		PlotPanel volume{"Volume ratio V / V0", "time (s)", "", {}, {}, false};
+		PlotPanel volume{"Volume change V / V0 - 1", "time (s)", "", {}, {}, false};
 		PlotPanel penetration{"Penetration (solver-independent)", "time (s)", "m", {}, {}, false};
 		PlotSeries d{"control point", {}, plotColor(0)};
 		PlotSeries p{"deepest node", {}, plotColor(1)};
@@ -453,7 +398,7 @@ private:
 			for (size_t i = 0; i < energies.size(); ++i)
 			{
 				energies[i].m_y.push_back(r.m_elastic[i]);
-				volumes[i].m_y.push_back(r.m_volumeRatio[i]);
+				volumes[i].m_y.push_back(r.m_volumeRatio[i] - 1);  // the deviation itself: ticks near 1 cannot show 1e-7
 			}
 		}
 		distance.m_series = {d};
@@ -470,7 +415,9 @@ private:
 	SceneWorld m_world;
 	std::vector<btVector3> m_path;
 	std::vector<std::vector<Eigen::Vector3d>> m_shrunk;
-	std::unique_ptr<SceneRenderer> m_renderer;
+	double m_penetrationLimit;  ///< 1e-3 of the robot's rest size (m)
+	std::unique_ptr<SceneFrameRenderer> m_renderer;
+	std::unique_ptr<SceneVtkOutput> m_vtk;
 	std::vector<FrameRecord> m_records;
 	int m_lastPercent = -1;
 };
