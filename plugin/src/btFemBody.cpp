@@ -370,8 +370,6 @@ void btFemBody::solveUnconstrained(double h)
 	m_integrator->solveUnconstrained(state, h, m_solverSettings, m_stats);
 }
 
-void btFemBody::skipUnconstrained() { m_integrator->skipUnconstrained(m_solverSettings, m_stats); }
-
 void btFemBody::commitStep(double h, const Eigen::VectorXd& deltaV)
 {
 	btFemBodyStateView state{m_positions, m_velocities, m_stepForces, m_fixed, m_rotations};

@@ -12,7 +12,6 @@ struct btFemBodyAccess
 	static void updateAabb(btFemBody& b) { b.updateAabb(); }
 	static void prepareStep(btFemBody& b, double h, const btVector3& g) { b.prepareStep(h, g); }
 	static void solveUnconstrained(btFemBody& b, double h) { b.solveUnconstrained(h); }
-	static void skipUnconstrained(btFemBody& b) { b.skipUnconstrained(); }
 	static void commitStep(btFemBody& b, double h, const Eigen::VectorXd& dv) { b.commitStep(h, dv); }
 	static void projectVolume(btFemBody& b, const std::vector<unsigned char>* held) { b.projectVolume(held); }
 	static int findNonFiniteStateNode(const btFemBody& b) { return b.findNonFiniteStateNode(); }

@@ -84,7 +84,6 @@ void btFemImplicitIntegrator::prepare(btFemBodyStateView state, double h, const 
 	// One pass over the tets (rotations, corner forces and damping forces, rotated gradients),
 	// then one over the nodes (matrix rows, summed forces). A = (M + h alpha M) + (h^2 + h beta) K'.
 	auto start = Clock::now();
-	m_guessStarted = false;
 	stats.m_numInvertedTets = m_elements.elementPass(&x, &v, state.m_rotations, true, h * h, h, h, threads);
 	stats.m_rotationSeconds = secondsSince(start);
 
@@ -102,10 +101,10 @@ void btFemImplicitIntegrator::prepare(btFemBodyStateView state, double h, const 
 	stats.m_assemblySeconds = secondsSince(start);
 }
 
-void btFemImplicitIntegrator::startGuess(const btFemSolverSettings& settings)
+void btFemImplicitIntegrator::solveUnconstrained(const btFemBodyStateView& state, double h, const btFemSolverSettings& settings, btFemStepStats& stats)
 {
-	if (m_guessStarted) return;
-	m_guessStarted = true;
+	const Eigen::Index numNodes = Eigen::Index(m_shared.m_nodeMass.size());
+	const auto start = Clock::now();
 	if (!settings.m_warmStart || m_deltaV.size() != m_rhs.size())
 	{
 		m_deltaV.setZero(m_rhs.size());
@@ -131,25 +130,6 @@ void btFemImplicitIntegrator::startGuess(const btFemSolverSettings& settings)
 		m_previousDeltaV = m_deltaV;
 	}
 	m_guess = m_deltaV;
-}
-
-void btFemImplicitIntegrator::skipUnconstrained(const btFemSolverSettings& settings, btFemStepStats& stats)
-{
-	startGuess(settings);
-	stats.m_cgIterations = 0;
-	stats.m_cgResidual = 0;
-	stats.m_cgConverged = true;
-	stats.m_directFallback = false;
-	stats.m_coarseDofs = 0;
-	stats.m_cgSetupSeconds = 0;
-	stats.m_solveSeconds = 0;
-}
-
-void btFemImplicitIntegrator::solveUnconstrained(const btFemBodyStateView& state, double h, const btFemSolverSettings& settings, btFemStepStats& stats)
-{
-	const Eigen::Index numNodes = Eigen::Index(m_shared.m_nodeMass.size());
-	const auto start = Clock::now();
-	startGuess(settings);
 	btFemCgOptions options;
 	options.m_maxIterations = settings.m_maxCgIterations;
 	options.m_tolerance = settings.m_cgTolerance;

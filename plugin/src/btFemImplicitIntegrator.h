@@ -38,9 +38,6 @@ public:
 	void prepare(btFemBodyStateView state, double h, const Eigen::Vector3d& gravity, const btFemSolverSettings& settings, btFemStepStats& stats);
 	/// Solves A dv = b for the body alone (warm-started CG, direct fallback) into getDeltaV().
 	void solveUnconstrained(const btFemBodyStateView& state, double h, const btFemSolverSettings& settings, btFemStepStats& stats);
-	/// Leaves the step to the contact solve: getDeltaV() is the warm start (the extrapolated trend
-	/// of the last solutions), and no system is solved. solveUnconstrained may still follow.
-	void skipUnconstrained(const btFemSolverSettings& settings, btFemStepStats& stats);
 	/// v += dv, x += h v (fixed nodes keep their prescribed velocity).
 	static void commit(btFemBodyStateView state, double h, const Eigen::VectorXd& deltaV);
 	/// Replaces the stored solution (the warm start of the next substep) by the coupled one.
@@ -73,8 +70,6 @@ public:
 private:
 	/// The direct fallback (btFemSolveDirect) into m_deltaV; false if it failed (cg untouched).
 	bool solveDirect(const std::vector<unsigned char>& fixed, double referenceNorm, const btFemSolverSettings& settings, btFemCgResult& cg);
-	/// The warm start into m_deltaV and m_guess: once per prepare().
-	void startGuess(const btFemSolverSettings& settings);
 	/// After a converged CG solve of `iterations`: whether the direct solve would have cost less.
 	void chooseSolver(int iterations, const std::vector<unsigned char>& fixed);
 	/// Smallest diagonal mass entry of the step matrix, min_i m_i (1 + h alpha_i): bounds A from below.
@@ -104,7 +99,6 @@ private:
 	Eigen::VectorXd m_extrapolated;       ///< scratch of that extrapolation
 	Eigen::VectorXd m_guess;              ///< the warm start the last solve started from
 	int m_lastSolvesConverged = 0;        ///< how many of the last solves converged in a row (0-3)
-	bool m_guessStarted = false;          ///< startGuess() ran since the last prepare()
 	double m_forceScale = 0;              ///< h (|f_el| + |f|) of the last prepare
 };
 

@@ -152,8 +152,6 @@ private:
 	void prepareStep(double h, const btVector3& gravity);
 	/// Solves that system for the body alone (no contact) into the integrator's getDeltaV().
 	void solveUnconstrained(double h);
-	/// Leaves the substep to the contact solve: the warm start stands in for the body's own solution.
-	void skipUnconstrained();
 	/// v += dv, x += h v; dv becomes the next warm start; consumes the substep forces.
 	void commitStep(double h, const Eigen::VectorXd& deltaV);
 	/// Applies the volume constraint, if on. Nodes flagged in `heldNodes` (one entry per node: the

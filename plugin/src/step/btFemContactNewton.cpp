@@ -655,13 +655,9 @@ void Newton::chooseFirstGuess()
 	resize(m_tmp, false);
 	for (int t = 0; t < 2; ++t)
 	{
-		bool usable = true, sameAsFirst = t > 0;
-		for (size_t b : m_group)
-		{
-			usable = usable && targets[t][b].size() == start[b].size() && targets[t][b].allFinite();
-			sameAsFirst = sameAsFirst && usable && targets[t][b] == targets[0][b];
-		}
-		if (!usable || sameAsFirst) continue;  // (bodies left to this solve have their warm start as both)
+		bool usable = true;
+		for (size_t b : m_group) usable = usable && targets[t][b].size() == start[b].size() && targets[t][b].allFinite();
+		if (!usable) continue;
 		for (size_t b : m_group)
 		{
 			m_dir[b] = targets[t][b] - start[b];
@@ -686,7 +682,6 @@ void Newton::chooseFirstGuess()
 		m_alpha0 = alpha;
 		m_startPrims = m_prims;
 		m_freeReached = t == 0 && alpha == 1;
-		for (size_t b : m_group) m_freeReached = m_freeReached && m_ctx.m_bodies[b].m_freeSolved;  // a warm start is no solution
 		for (size_t k : m_rigidGroup) m_freeReached = m_freeReached && rigidOf(k).m_target.isZero();  // held short of its own pose
 		// Every body's own solution, reached with no barrier active, minimises Phi (the barriers
 		// are >= 0 and the quadratic part is smallest there): no other target can beat it.

@@ -26,7 +26,6 @@ struct btFemBodyContactCache
 	btFemBlockMatrix m_matrix;                ///< A plus the body's own contact blocks (preconditioner)
 	const btFemSparsityPattern* m_matrixPattern = nullptr; ///< pattern m_matrix was reset to
 	btFemDirectSolveWorkspace m_direct;       ///< its factorisation (structure analysed once)
-	bool m_lastInContact = false;             ///< the last substep ended with a contact of this body active
 };
 
 /// One stepped FEM body: its start state, its step system (owned by its integrator) and the
@@ -41,7 +40,6 @@ struct btFemStepBody
 	const std::vector<unsigned char>* m_fixed = nullptr; ///< kinematic nodes (dv = 0)
 	Eigen::VectorXd m_deltaV;                 ///< unknowns: the substep's velocity change (3n)
 	Eigen::VectorXd m_guess;                  ///< extrapolated trend of the last solutions (a first guess in contact)
-	bool m_freeSolved = false;                ///< m_deltaV is the body's own solution (false: its warm start, left to the contact solve)
 	Eigen::VectorXd m_x;                      ///< positions of the current iterate, x0 + h (v0 + dv)
 	std::vector<double> m_stepMass;           ///< per node M (1 + h alpha) + (h^2 + h beta) K diagonal; 0 for fixed (immovable)
 	btFemSurface* m_surface = nullptr;        ///< boundary trees (owned by the world's cache)

@@ -10,7 +10,6 @@
 #include <BulletDynamics/Dynamics/btDiscreteDynamicsWorld.h>
 #include <algorithm>
 #include <chrono>
-#include <limits>
 #include <map>
 #include <tuple>
 
@@ -64,39 +63,13 @@ void btFemGatherBodies(btFemStepContext& ctx, const std::vector<btFemBody*>& bod
 	std::sort(ctx.m_bodies.begin(), ctx.m_bodies.end(), [](const btFemStepBody& a, const btFemStepBody& b) { return a.m_id < b.m_id; });
 }
 
-namespace
-{
-/// Whether the body's own solution x0 + h (v0 + dv) is sure to stay within Bullet's float range
-/// (BT_LARGE_FLOAT) without solving for it: A >= M (1 + h alpha) gives |dv| <= |b| / min_i m_i (1 + h alpha_i).
-/// A body whose forces could throw it further is solved, so the world's check of the
-/// predictions still catches it before it reaches another body.
-bool ownSolutionIsBounded(const btFemStepBody& b, double h)
-{
-	const Eigen::VectorXd& rhs = btFemBodyAccess::integrator(*b.m_body).getRhs();
-	if (!rhs.allFinite() || !b.m_x0.allFinite() || !b.m_v0.allFinite()) return false;
-	const btFemSharedSettings& shared = b.m_body->getSharedSettings();
-	double lowest = std::numeric_limits<double>::infinity();
-	for (size_t i = 0; i < shared.m_nodeMass.size(); ++i) lowest = std::min(lowest, shared.m_nodeMass[i] + h * shared.m_nodeMassDamping[i]);
-	if (!(lowest > 0)) return false;
-	const double reach = b.m_x0.cwiseAbs().maxCoeff() + h * (b.m_v0.cwiseAbs().maxCoeff() + rhs.norm() / lowest);
-	return reach <= 1e-3 * double(BT_LARGE_FLOAT);
-}
-}  // namespace
-
 void btFemPredict(btFemStepContext& ctx)
 {
 	const double h = ctx.m_h;
 	for (btFemStepBody& b : ctx.m_bodies)
 	{
 		btFemBodyAccess::prepareStep(*b.m_body, h, ctx.m_gravity);
-		// A body in a lasting contact gets its step from the coupled solve, which starts from the
-		// trend of its last solutions: its own solve would only be a first guess, and the most
-		// costly part of the prediction. A body that no contact reaches is solved later after all.
-		b.m_freeSolved = !(ctx.m_settings->m_enabled && b.m_cache->m_lastInContact && ownSolutionIsBounded(b, h));
-		if (b.m_freeSolved)
-			btFemBodyAccess::solveUnconstrained(*b.m_body, h);
-		else
-			btFemBodyAccess::skipUnconstrained(*b.m_body);
+		btFemBodyAccess::solveUnconstrained(*b.m_body, h);
 		const btFemImplicitIntegrator& integrator = btFemBodyAccess::integrator(*b.m_body);
 		b.m_matrix = &integrator.getMatrix();
 		b.m_rhs = &integrator.getRhs();
@@ -323,11 +296,11 @@ void btFemLimitRigidMotion(btFemStepContext& ctx, const std::vector<std::pair<bt
 	}
 }
 
-namespace
+void btFemSolveContactRounds(btFemStepContext& ctx)
 {
-/// Solves, with the pairs grown, until no iterate reaches a body the solve does not hold.
-void solveRounds(btFemStepContext& ctx, bool again, const std::vector<Eigen::VectorXd>& freeDv)
-{
+	std::vector<Eigen::VectorXd> freeDv(ctx.m_bodies.size());
+	for (size_t i = 0; i < ctx.m_bodies.size(); ++i) freeDv[i] = ctx.m_bodies[i].m_deltaV;
+	bool again = btFemFindBodyPairs(ctx);
 	const int kMaxRounds = 4;
 	for (int round = 0; again && round < kMaxRounds; ++round)
 	{
@@ -339,42 +312,8 @@ void solveRounds(btFemStepContext& ctx, bool again, const std::vector<Eigen::Vec
 		++ctx.m_stats.m_rounds;
 		again = btFemFindBodyPairs(ctx);  // the iterates' bounds may reach bodies the first sweep did not
 	}
-}
-
-/// Own solves of the bodies btFemPredict left to the contact solve that it did not take in.
-/// True if there were any.
-bool solveLeftBodies(btFemStepContext& ctx, std::vector<Eigen::VectorXd>& freeDv)
-{
-	bool any = false;
-	for (size_t i = 0; i < ctx.m_bodies.size(); ++i)
-	{
-		btFemStepBody& b = ctx.m_bodies[i];
-		if (b.m_freeSolved || b.m_inContact) continue;
-		btFemBodyAccess::solveUnconstrained(*b.m_body, ctx.m_h);
-		b.m_freeSolved = true;
-		b.m_deltaV = btFemBodyAccess::integrator(*b.m_body).getDeltaV();
-		b.m_x = b.m_x0 + ctx.m_h * (b.m_v0 + b.m_deltaV);
-		growBounds(b, b.m_x);
-		freeDv[i] = b.m_deltaV;
-		any = true;
-	}
-	return any;
-}
-}  // namespace
-
-void btFemSolveContactRounds(btFemStepContext& ctx)
-{
-	std::vector<Eigen::VectorXd> freeDv(ctx.m_bodies.size());
-	for (size_t i = 0; i < ctx.m_bodies.size(); ++i) freeDv[i] = ctx.m_bodies[i].m_deltaV;
-	solveRounds(ctx, btFemFindBodyPairs(ctx), freeDv);
-	// A body whose contact ended: its own motion may still reach another body.
-	if (solveLeftBodies(ctx, freeDv)) solveRounds(ctx, btFemFindBodyPairs(ctx), freeDv);
 	int inContact = 0;
-	for (btFemStepBody& b : ctx.m_bodies)
-	{
-		inContact += b.m_inContact ? 1 : 0;
-		b.m_cache->m_lastInContact = b.m_inContact && std::find(b.m_contactNodes.begin(), b.m_contactNodes.end(), 1) != b.m_contactNodes.end();
-	}
+	for (const btFemStepBody& b : ctx.m_bodies) inContact += b.m_inContact ? 1 : 0;
 	ctx.m_stats.m_numBodiesInContact = inContact;
 }
 
