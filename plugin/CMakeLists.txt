@@ -18,6 +18,13 @@ if(TARGET OpenMP::OpenMP_CXX)
 endif()
 target_compile_options(BulletFEM PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra>)
 set_target_properties(BulletFEM PROPERTIES EXPORT_NAME BulletFEM)
+# The sanitizer build runs at -O1 (tools/run-tests.sh). The block factorisation's 3x3 kernels are
+# Eigen fixed-size products that only inline at -O2: at -O1 they were 57 % of an ASan test that
+# then ran past its 600 s limit (FemDeterminism, a 2,500-node slab in contact). Still instrumented.
+if(BULLETFEM_SANITIZE)
+  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/btFemBlockLdlt.cpp ${CMAKE_CURRENT_SOURCE_DIR}/src/contact/btFemBvh.cpp
+                              PROPERTIES COMPILE_OPTIONS "-O2")
+endif()
 
 include(GNUInstallDirs)
 install(TARGETS BulletFEM EXPORT BulletFEMTargets
