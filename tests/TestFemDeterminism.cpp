@@ -59,6 +59,12 @@ void expectIdentical(const Final& a, const Final& b, const char* what)
 
 TEST(FemDeterminism, SameWorldTwiceIsBitIdenticalOnOneAndOnTwoThreads)
 {
+#if defined(__SANITIZE_ADDRESS__)
+	// Four runs of a 2,500-node slab in contact: over the 600 s limit under ASan (the group's
+	// factorisation). The sanitizer pass keeps OneAndTwoThreadsAgreeBitForBit (two of the runs);
+	// the Release pass runs this one.
+	GTEST_SKIP() << "four slab runs: Release pass only";
+#endif
 	const Final one = runOnce(1), again = runOnce(1), two = runOnce(2), twoAgain = runOnce(2);
 	expectIdentical(one, again, "one thread, twice");
 	expectIdentical(two, twoAgain, "two threads, twice");
