@@ -5,6 +5,8 @@
 #include "scene/SceneWorld.h"
 
 #include <Eigen/Geometry>
+#include "SceneTestUtil.h"
+
 #include <gtest/gtest.h>
 #include <cmath>
 #include <cstdlib>
@@ -71,13 +73,6 @@ double meshVolume(const btFemTetMesh& mesh, const Eigen::VectorXd& x)
 	return volume;
 }
 
-std::vector<std::string> splitCsv(const std::string& line)
-{
-	std::vector<std::string> cells;
-	std::stringstream in(line);
-	for (std::string cell; std::getline(in, cell, ',');) cells.push_back(cell);
-	return cells;
-}
 }  // namespace
 
 // series.csv printed the volume ratio with six digits: "1" for a body the constraint holds to

@@ -3,6 +3,8 @@
 #include "scene/SceneRunner.h"
 #include "scene/SceneWorld.h"
 
+#include "SceneTestUtil.h"
+
 #include <gtest/gtest.h>
 #include <algorithm>
 #include <chrono>
@@ -100,17 +102,6 @@ TEST(SceneRuns, RobotPlacedInsideAnObstacleIsAnErrorNamingBoth)
 	expectStartsInsideError("0.2");   // the robot's centre inside the wall
 	expectStartsInsideError("0.05");  // half of it inside: the control point is outside the (shrunk) wall
 }
-
-namespace
-{
-std::vector<std::string> splitCsv(const std::string& line)
-{
-	std::vector<std::string> cells;
-	std::stringstream in(line);
-	for (std::string cell; std::getline(in, cell, ',');) cells.push_back(cell);
-	return cells;
-}
-}  // namespace
 
 // Issue 13: a soft robot pushed between two soft organs that rest under gravity on a rigid
 // ground plane. It reaches the goal, nothing sinks into the ground or the organs, and the organs
