@@ -356,18 +356,28 @@ void btFemBody::stepDynamics(double h, const btVector3& gravity)
 	projectVolume(nullptr);
 }
 
-void btFemBody::prepareStep(double h, const btVector3& gravity)
+void btFemBody::prepareStep(double h, const btVector3& gravity, bool updateRotations)
 {
 	if (!(h > 0) || !std::isfinite(h)) throw btFemError("btFemBody::stepDynamics: time step " + std::to_string(h) + " must be finite and > 0");
 	m_stepForces = m_persistentForces + m_substepForces;
+	m_stepGravity = gravity;
+	m_stats.m_relinearisations = 0;
 	btFemBodyStateView state{m_positions, m_velocities, m_stepForces, m_fixed, m_rotations};
-	m_integrator->prepare(state, h, toEigen(gravity), m_solverSettings, m_stats);
+	m_integrator->prepare(state, h, toEigen(gravity), m_solverSettings, m_stats, updateRotations);
 }
 
 void btFemBody::solveUnconstrained(double h)
 {
 	btFemBodyStateView state{m_positions, m_velocities, m_stepForces, m_fixed, m_rotations};
 	m_integrator->solveUnconstrained(state, h, m_solverSettings, m_stats);
+	m_integrator->refineNonlinear(state, h, toEigen(m_stepGravity), m_solverSettings, m_stats);
+}
+
+void btFemBody::relinearise(double h, const Eigen::VectorXd& x1)
+{
+	btFemBodyStateView state{m_positions, m_velocities, m_stepForces, m_fixed, m_rotations};
+	m_integrator->relinearise(state, x1, h, toEigen(m_stepGravity), m_solverSettings, m_stats);
+	++m_stats.m_relinearisations;
 }
 
 void btFemBody::commitStep(double h, const Eigen::VectorXd& deltaV)

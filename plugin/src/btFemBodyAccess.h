@@ -10,8 +10,10 @@
 struct btFemBodyAccess
 {
 	static void updateAabb(btFemBody& b) { b.updateAabb(); }
-	static void prepareStep(btFemBody& b, double h, const btVector3& g) { b.prepareStep(h, g); }
+	static void prepareStep(btFemBody& b, double h, const btVector3& g, bool updateRotations = true) { b.prepareStep(h, g, updateRotations); }
+	static std::vector<Eigen::Matrix3d>& rotations(btFemBody& b) { return b.m_rotations; }
 	static void solveUnconstrained(btFemBody& b, double h) { b.solveUnconstrained(h); }
+	static void relinearise(btFemBody& b, double h, const Eigen::VectorXd& x1) { b.relinearise(h, x1); }
 	static void commitStep(btFemBody& b, double h, const Eigen::VectorXd& dv) { b.commitStep(h, dv); }
 	static void projectVolume(btFemBody& b, const std::vector<unsigned char>* held) { b.projectVolume(held); }
 	static int findNonFiniteStateNode(const btFemBody& b) { return b.findNonFiniteStateNode(); }

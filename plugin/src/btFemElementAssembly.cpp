@@ -1,5 +1,8 @@
 #include "btFemElementAssembly.h"
 
+#include <Eigen/Geometry>
+#include <cmath>
+
 #include "btFemParallel.h"
 #include "btFemRotation.h"
 #include "btFemTetKernels.h"
@@ -39,8 +42,29 @@ size_t btFemElementAssembly::memoryBytes() const
 	return m_records.size() * sizeof(TetRecord) + (m_nodeTetStart.size() + m_nodeTets.size()) * sizeof(int);
 }
 
+namespace
+{
+/// exp(t w) R, w = skew(Fdot F^-1) the tet's spin (rad/s): the rotation the tet will have after
+/// t if it keeps spinning. A flattened or inverted tet (no reliable F^-1) keeps R.
+Eigen::Matrix3d advanceBySpin(const Eigen::Matrix3d& R, const Eigen::Matrix3d& F, const Eigen::Matrix3d& Fdot, double t)
+{
+	const double det = F.determinant();
+	if (!(det > 1e-2 * F.squaredNorm() * F.norm() / (3.0 * std::sqrt(3.0)))) return R;
+	Eigen::Matrix3d cofactor;  // F^-1 = cofactor^T / det
+	cofactor.col(0) = F.col(1).cross(F.col(2));
+	cofactor.col(1) = F.col(2).cross(F.col(0));
+	cofactor.col(2) = F.col(0).cross(F.col(1));
+	const Eigen::Matrix3d l = Fdot * cofactor.transpose() / det;
+	const Eigen::Vector3d axis = 0.5 * t * Eigen::Vector3d(l(2, 1) - l(1, 2), l(0, 2) - l(2, 0), l(1, 0) - l(0, 1));
+	const double angle = axis.norm();
+	if (!(angle > 1e-12) || !std::isfinite(angle)) return R;
+	return Eigen::AngleAxisd(angle, axis / angle).toRotationMatrix() * R;
+}
+}  // namespace
+
 int btFemElementAssembly::elementPass(const Eigen::VectorXd* x, const Eigen::VectorXd* v, std::vector<Eigen::Matrix3d>& rotations,
-									  bool updateRotations, double stiffCoeff, double stiffDampingCoeff, double h, int threads)
+									  bool updateRotations, double stiffCoeff, double stiffDampingCoeff, double h, int threads,
+									  double spinAhead)
 {
 	const Eigen::Index numTets = Eigen::Index(m_shared.m_tets.size());
 	std::atomic<int> inverted{0};  // an integer count: the order of the additions does not matter
@@ -60,6 +84,7 @@ int btFemElementAssembly::elementPass(const Eigen::VectorXd* x, const Eigen::Vec
 				{
 					if (F.determinant() <= 0) ++count;
 					R = btFemPolarRotation(F, R);
+					if (spinAhead > 0 && v) R = advanceBySpin(R, F, btFemTetKernels::deformationGradient(t, *v), spinAhead);
 				}
 				const Eigen::Matrix3d P = t.m_volume * (R * btFemTetKernels::stress(t, btFemTetKernels::corotatedStrain(R, F)));
 				w.m_elasticForce.noalias() = -P * g;

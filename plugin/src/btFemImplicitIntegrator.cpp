@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <mutex>
 
 namespace
 {
@@ -74,7 +75,7 @@ void btFemImplicitIntegrator::step(btFemBodyStateView state, double h, const Eig
 }
 
 void btFemImplicitIntegrator::prepare(btFemBodyStateView state, double h, const Eigen::Vector3d& gravity, const btFemSolverSettings& settings,
-									  btFemStepStats& stats)
+									  btFemStepStats& stats, bool updateRotations)
 {
 	const Eigen::Index numNodes = Eigen::Index(m_shared.m_nodeMass.size());
 	const Eigen::VectorXd& x = state.m_positions;
@@ -84,7 +85,16 @@ void btFemImplicitIntegrator::prepare(btFemBodyStateView state, double h, const 
 	// One pass over the tets (rotations, corner forces and damping forces, rotated gradients),
 	// then one over the nodes (matrix rows, summed forces). A = (M + h alpha M) + (h^2 + h beta) K'.
 	auto start = Clock::now();
-	stats.m_numInvertedTets = m_elements.elementPass(&x, &v, state.m_rotations, true, h * h, h, h, threads);
+	// With updateRotations, each tet's rotation is advanced by its own spin over the substep: the
+	// step is linearised about where the tets are turning to, so a spinning or swinging body's
+	// rotations lag its solution by O(h^2) instead of O(h) (the forces stay those of x0 under
+	// these rotations; the step system is exact for any R held fixed). Measured: the energy
+	// excess of a fast-spinning sphere (stress seed 158) 20 % -> 0 at m_maxRotationLag = 0.05.
+	// (The polar rotation of the predicted x0 + h v0 did the same for spins, but a body springing
+	// back from a flattened start predicts inverted tets there: seeds 83 and 94 gained 8-21x.)
+	const double spinAhead = h;
+	const int inverted = m_elements.elementPass(&x, &v, state.m_rotations, updateRotations, h * h, h, h, threads, spinAhead);
+	if (updateRotations) stats.m_numInvertedTets = inverted;  // a re-linearisation keeps the start's count
 	stats.m_rotationSeconds = secondsSince(start);
 
 	start = Clock::now();
@@ -103,7 +113,6 @@ void btFemImplicitIntegrator::prepare(btFemBodyStateView state, double h, const 
 
 void btFemImplicitIntegrator::solveUnconstrained(const btFemBodyStateView& state, double h, const btFemSolverSettings& settings, btFemStepStats& stats)
 {
-	const Eigen::Index numNodes = Eigen::Index(m_shared.m_nodeMass.size());
 	const auto start = Clock::now();
 	if (!settings.m_warmStart || m_deltaV.size() != m_rhs.size())
 	{
@@ -130,6 +139,14 @@ void btFemImplicitIntegrator::solveUnconstrained(const btFemBodyStateView& state
 		m_previousDeltaV = m_deltaV;
 	}
 	m_guess = m_deltaV;
+	const btFemCgResult cg = solveLinear(state, h, settings, stats);
+	m_lastSolvesConverged = cg.m_converged ? std::min(m_lastSolvesConverged + 1, 3) : 0;
+	stats.m_solveSeconds = secondsSince(start);
+}
+
+btFemCgResult btFemImplicitIntegrator::solveLinear(const btFemBodyStateView& state, double h, const btFemSolverSettings& settings, btFemStepStats& stats)
+{
+	const Eigen::Index numNodes = Eigen::Index(m_shared.m_nodeMass.size());
 	btFemCgOptions options;
 	options.m_maxIterations = settings.m_maxCgIterations;
 	options.m_tolerance = settings.m_cgTolerance;
@@ -167,13 +184,110 @@ void btFemImplicitIntegrator::solveUnconstrained(const btFemBodyStateView& state
 		}
 	}
 	stats.m_directFallback = m_directStreak > 0;
-	m_lastSolvesConverged = cg.m_converged ? std::min(m_lastSolvesConverged + 1, 3) : 0;
 	stats.m_cgIterations = cg.m_iterations;
 	stats.m_cgResidual = cg.m_residual;
 	stats.m_cgConverged = cg.m_converged;
 	stats.m_coarseDofs = cg.m_coarseDofs;
 	stats.m_cgSetupSeconds = cg.m_setupSeconds;
-	stats.m_solveSeconds = secondsSince(start);
+	return cg;
+}
+
+void btFemImplicitIntegrator::relinearise(btFemBodyStateView state, const Eigen::VectorXd& x1, double h, const Eigen::Vector3d& gravity,
+										  const btFemSolverSettings& settings, btFemStepStats& stats)
+{
+	updateRotations(x1, state.m_rotations, settings.m_numThreads);
+	prepare(state, h, gravity, settings, stats, false);
+}
+
+double btFemImplicitIntegrator::stepQuadratic(const Eigen::VectorXd& deltaV, const std::vector<unsigned char>& fixed)
+{
+	const double curvature = m_matrix.multiplyDot(deltaV, m_scratch, fixed);
+	double linear = 0;
+	for (Eigen::Index i = 0; i < deltaV.size() / 3; ++i)
+		if (!fixed[size_t(i)]) linear += m_rhs.segment<3>(3 * i).dot(deltaV.segment<3>(3 * i));
+	return 0.5 * curvature - linear;
+}
+
+int btFemImplicitIntegrator::refineNonlinear(btFemBodyStateView state, double h, const Eigen::Vector3d& gravity, const btFemSolverSettings& settings,
+											 btFemStepStats& stats)
+{
+	const Eigen::VectorXd x0 = state.m_positions, v0 = state.m_velocities;
+	auto positionsOf = [&](const Eigen::VectorXd& dv) {
+		Eigen::VectorXd x = x0 + h * v0;
+		for (Eigen::Index i = 0; i < x.size() / 3; ++i)
+			if (!state.m_fixed[size_t(i)]) x.segment<3>(3 * i) += h * dv.segment<3>(3 * i);
+		return x;
+	};
+	int made = 0;
+	Eigen::VectorXd current = m_deltaV, x1 = positionsOf(current);
+	for (; made < settings.m_maxRelinearisations; ++made)
+	{
+		if (rotationLag(x1, state.m_rotations, settings.m_numThreads) <= settings.m_maxRotationLag) break;
+		// With the rotations of x1 the step system's gradient at `current` is the exact backward
+		// Euler residual (the warped force is the corotated energy's gradient), and A stays SPD:
+		// its solution is a descent direction of the incremental potential
+		//   Phi(dv) = 1/2 dv^T A dv - b^T dv + Psi(x(dv)) - Psi_R(x(dv)),
+		// whose exact minimiser is the nonlinear backward Euler step.
+		relinearise(state, x1, h, gravity, settings, stats);
+		const double phi0 = stepQuadratic(current, state.m_fixed) + nonlinearEnergyGap(x1, state.m_rotations);
+		m_matrix.multiplyDot(current, m_scratch, state.m_fixed);
+		const Eigen::VectorXd gradient = m_scratch - m_rhs;
+		m_deltaV = current;
+		solveLinear(state, h, settings, stats);
+		Eigen::VectorXd direction = m_deltaV - current;
+		for (Eigen::Index i = 0; i < direction.size() / 3; ++i)
+			if (state.m_fixed[size_t(i)]) direction.segment<3>(3 * i).setZero();
+		const double slope = gradient.dot(direction);
+		if (!(slope < 0)) break;  // already at the minimiser (to the solver's tolerance)
+		double alpha = 1;
+		Eigen::VectorXd trial;
+		for (int halving = 0; halving < 20; ++halving, alpha *= 0.5)
+		{
+			trial = current + alpha * direction;
+			x1 = positionsOf(trial);
+			const double phi = stepQuadratic(trial, state.m_fixed) + nonlinearEnergyGap(x1, state.m_rotations);
+			if (phi <= phi0 + 1e-4 * alpha * slope) break;
+		}
+		current = trial;
+	}
+	m_deltaV = current;
+	stats.m_relinearisations += made;
+	return made;
+}
+
+double btFemImplicitIntegrator::rotationLag(const Eigen::VectorXd& x, const std::vector<Eigen::Matrix3d>& rotations, int threads) const
+{
+	const Eigen::Index numTets = Eigen::Index(m_shared.m_tets.size());
+	const int numThreads = btFemParallel::threadsFor(threads, Eigen::Index(m_shared.m_nodeMass.size()));
+	double lag = 0;  // a maximum: the same whatever order the chunks finish in
+	std::mutex guard;
+	btFemParallel::forRange(numThreads, numTets, [&](Eigen::Index first, Eigen::Index last) {
+		double worst = 0;
+		for (Eigen::Index e = first; e < last; ++e)
+		{
+			// R^T F is symmetric when R is F's polar rotation; its skew part is the rotation
+			// still to come (sin of the angle, for small strain).
+			const Eigen::Matrix3d M = rotations[size_t(e)].transpose() * btFemTetKernels::deformationGradient(m_shared.m_tets[size_t(e)], x);
+			const Eigen::Vector3d axial(M(2, 1) - M(1, 2), M(0, 2) - M(2, 0), M(1, 0) - M(0, 1));
+			worst = std::max(worst, 0.5 * axial.norm());
+		}
+		std::lock_guard<std::mutex> lock(guard);
+		lag = std::max(lag, worst);
+	});
+	return lag;
+}
+
+double btFemImplicitIntegrator::nonlinearEnergyGap(const Eigen::VectorXd& x, const std::vector<Eigen::Matrix3d>& rotations) const
+{
+	double sum = 0;
+	for (size_t e = 0; e < m_shared.m_tets.size(); ++e)
+	{
+		const btFemTetRestData& t = m_shared.m_tets[e];
+		const Eigen::Matrix3d F = btFemTetKernels::deformationGradient(t, x);
+		const Eigen::Matrix3d own = btFemPolarRotation(F, rotations[e]);
+		sum += btFemTetKernels::energy(t, btFemTetKernels::corotatedStrain(own, F)) - btFemTetKernels::energy(t, btFemTetKernels::corotatedStrain(rotations[e], F));
+	}
+	return sum;
 }
 
 void btFemImplicitIntegrator::chooseSolver(int iterations, const std::vector<unsigned char>& fixed)

@@ -35,9 +35,30 @@ public:
 
 	/// Rotations, forces and the step system A dv = b of this substep at the current state
 	/// (the contact solve reads getMatrix() and getRhs()).
-	void prepare(btFemBodyStateView state, double h, const Eigen::Vector3d& gravity, const btFemSolverSettings& settings, btFemStepStats& stats);
+	void prepare(btFemBodyStateView state, double h, const Eigen::Vector3d& gravity, const btFemSolverSettings& settings, btFemStepStats& stats,
+				 bool updateRotations = true);
 	/// Solves A dv = b for the body alone (warm-started CG, direct fallback) into getDeltaV().
 	void solveUnconstrained(const btFemBodyStateView& state, double h, const btFemSolverSettings& settings, btFemStepStats& stats);
+	/// Re-linearises the substep at the positions `x1` of a trial solution: every tet's rotation
+	/// from x1, then the step system A dv = b of the substep's start state with those rotations.
+	/// The system's gradient at x1's dv is then the exact backward Euler residual there.
+	void relinearise(btFemBodyStateView state, const Eigen::VectorXd& x1, double h, const Eigen::Vector3d& gravity,
+					 const btFemSolverSettings& settings, btFemStepStats& stats);
+	/// Newton on the body's incremental potential from the solution in getDeltaV(), for a body
+	/// alone: while a tet's rotation at the solution's positions lags the linearisation's by more
+	/// than m_maxRotationLag, re-linearise there, solve, and backtrack on the nonlinear potential.
+	/// Returns the number of re-linearisations.
+	int refineNonlinear(btFemBodyStateView state, double h, const Eigen::Vector3d& gravity, const btFemSolverSettings& settings,
+						btFemStepStats& stats);
+	/// Largest angle (rad, as its sine) between a tet's rotation in `rotations` and the rotation
+	/// of its deformation at x: |axial part of R^T F|. Zero when the linearisation's rotations are x's own.
+	double rotationLag(const Eigen::VectorXd& x, const std::vector<Eigen::Matrix3d>& rotations, int threads = 1) const;
+	/// Psi(x) - Psi_R(x): the corotated energy at x with x's own rotations, less the energy of the
+	/// linearised model (rotations held at `rotations`). The incremental potential of the substep is
+	/// the step system's quadratic plus this (up to a constant); summed in tet order (deterministic).
+	double nonlinearEnergyGap(const Eigen::VectorXd& x, const std::vector<Eigen::Matrix3d>& rotations) const;
+	/// 1/2 dv^T A dv - b^T dv over the free nodes (the step system's quadratic at dv).
+	double stepQuadratic(const Eigen::VectorXd& deltaV, const std::vector<unsigned char>& fixed);
 	/// v += dv, x += h v (fixed nodes keep their prescribed velocity).
 	static void commit(btFemBodyStateView state, double h, const Eigen::VectorXd& deltaV);
 	/// Replaces the stored solution (the warm start of the next substep) by the coupled one.
@@ -68,6 +89,9 @@ public:
 	size_t memoryBytes() const;
 
 private:
+	/// Solves A dv = b from the current getDeltaV() (CG, or the direct solve when it is the choice
+	/// or CG fails); the warm-start history is not touched.
+	btFemCgResult solveLinear(const btFemBodyStateView& state, double h, const btFemSolverSettings& settings, btFemStepStats& stats);
 	/// The direct fallback (btFemSolveDirect) into m_deltaV; false if it failed (cg untouched).
 	bool solveDirect(const std::vector<unsigned char>& fixed, double referenceNorm, const btFemSolverSettings& settings, btFemCgResult& cg);
 	/// After a converged CG solve of `iterations`: whether the direct solve would have cost less.
@@ -98,6 +122,7 @@ private:
 	Eigen::VectorXd m_previousDeltaV2;
 	Eigen::VectorXd m_extrapolated;       ///< scratch of that extrapolation
 	Eigen::VectorXd m_guess;              ///< the warm start the last solve started from
+	Eigen::VectorXd m_scratch;            ///< A dv products of the nonlinear refinement
 	int m_lastSolvesConverged = 0;        ///< how many of the last solves converged in a row (0-3)
 	double m_forceScale = 0;              ///< h (|f_el| + |f|) of the last prepare
 };

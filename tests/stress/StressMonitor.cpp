@@ -1,5 +1,6 @@
 #include "StressMonitor.h"
 #include "btFemBodyAccess.h"
+#include "btFemTetKernels.h"
 
 #include <algorithm>
 #include <cmath>
@@ -37,6 +38,8 @@ void StressWorst::merge(const StressWorst& o)
 	m_maxCgIterations = std::max(m_maxCgIterations, o.m_maxCgIterations);
 	m_cgNotConverged += o.m_cgNotConverged;
 	m_steps += o.m_steps;
+	m_impossibleStarts += o.m_impossibleStarts;
+	m_energyJudgedFrom = std::max(m_energyJudgedFrom, o.m_energyJudgedFrom);
 }
 
 StressMonitor::StressMonitor(StressScenario& scenario, const StressLimits& limits) : m_scenario(scenario), m_limits(limits) {}
@@ -52,16 +55,54 @@ double StressMonitor::energy() const
 	return e;
 }
 
-std::string StressMonitor::run()
+std::vector<unsigned char> StressMonitor::invertedTets(const btFemBody& body)
+{
+	const btFemSharedSettings& shared = body.getSharedSettings();
+	std::vector<unsigned char> inverted(shared.m_tets.size(), 0);
+	for (size_t e = 0; e < shared.m_tets.size(); ++e)
+		inverted[e] = btFemTetKernels::deformationGradient(shared.m_tets[e], body.getPositions()).determinant() <= 0;
+	return inverted;
+}
+
+bool StressMonitor::statePossible() const
+{
+	for (const auto& body : m_scenario.femBodies())
+	{
+		if (body->isVolumeConstraintEnabled() && std::abs(double(body->getVolume()) / double(body->getRestVolume()) - 1) > m_scenario.volumeTolerance())
+			return false;
+		// Only the tets the case started inverted: a tet that inverts later is the simulation's doing.
+		const auto start = m_invertedAtStart.find(body.get());
+		if (start == m_invertedAtStart.end()) continue;
+		const std::vector<unsigned char> now = invertedTets(*body);
+		for (size_t e = 0; e < now.size(); ++e)
+			if (start->second[e] && now[e]) return false;
+	}
+	return true;
+}
+
+void StressMonitor::takeEnergyBaseline()
 {
 	m_energy0 = energy();
-	for (const auto& body : m_scenario.femBodies())
-		m_volumeError0[body.get()] = std::abs(double(body->getVolume()) / double(body->getRestVolume()) - 1);
+	m_work = 0;
 	double kinetic0 = 0, elastic0 = 0;
 	for (const auto& body : m_scenario.femBodies()) kinetic0 += body->getKineticEnergy(), elastic0 += body->getElasticEnergy();
 	for (const btRigidBody* body : m_scenario.rigidBodies()) kinetic0 += rigidKinetic(*body);
 	m_potential0 = m_energy0 - kinetic0 - elastic0;
 	m_inPlay = kinetic0 + elastic0;
+}
+
+std::string StressMonitor::run()
+{
+	for (const auto& body : m_scenario.femBodies())
+		m_volumeError0[body.get()] = std::abs(double(body->getVolume()) / double(body->getRestVolume()) - 1);
+	for (const auto& body : m_scenario.femBodies())
+	{
+		std::vector<unsigned char> inverted = invertedTets(*body);
+		if (std::find(inverted.begin(), inverted.end(), 1) != inverted.end()) m_invertedAtStart[body.get()] = std::move(inverted);
+	}
+	takeEnergyBaseline();
+	m_judgingEnergy = statePossible();
+	if (!m_judgingEnergy) m_worst.m_impossibleStarts = 1;
 	const btScalar h = btScalar(m_scenario.timeStep());
 	for (int step = 0; step < m_scenario.numSteps(); ++step)
 	{
@@ -121,6 +162,26 @@ std::string StressMonitor::check(int step)
 		if (!finite(body->getCenterOfMassPosition()) || !finite(body->getLinearVelocity()) || !finite(body->getAngularVelocity()))
 			return "step " + std::to_string(step) + ": a rigid body's state is not finite";
 
+	if (!m_judgingEnergy)
+	{
+		// Still off its constraints, or just back on them: the projection did work this step that
+		// no force accounts for, so the baseline is this state.
+		takeEnergyBaseline();
+		if (statePossible())
+		{
+			m_judgingEnergy = true;
+			m_worst.m_energyJudgedFrom = step + 1;
+		}
+	}
+	else if (std::string energyFailure = checkEnergy(step); !energyFailure.empty())
+		return energyFailure;
+	return checkPenetration(step);
+}
+
+std::string StressMonitor::checkEnergy(int step)
+{
+	std::ostringstream out;
+	out.precision(4);
 	// Energy: the scale is what the case has in play, kinetic + elastic at the start plus the
 	// potential and work exchanged so far (so a falling body is judged against its drop).
 	const double e = energy();
@@ -138,7 +199,13 @@ std::string StressMonitor::check(int step)
 			<< " % of the energy in play " << scale << " J (limit " << m_limits.m_energyTolerance * 100 << " %)";
 		return out.str();
 	}
+	return "";
+}
 
+std::string StressMonitor::checkPenetration(int step)
+{
+	std::ostringstream out;
+	out.precision(4);
 	const btFemPenetrationResult p = btFemMeasurePenetration(m_scenario.world());
 	const double depth = p.m_depth / m_scenario.smallestBodySize();
 	m_worst.m_penetration = std::max(m_worst.m_penetration, depth);

@@ -87,7 +87,8 @@ int main(int argc, char** argv)
 		}
 		worst.merge(caseWorst);
 		if (verbose)
-			std::printf("seed %llu: %s | energy %.3g pen %.3g vol %.3g cg %d | %.2f s%s\n", (unsigned long long)s, description.c_str(), caseWorst.m_energyExcess,
+			std::printf("seed %llu: %s | energy %.3g%s pen %.3g vol %.3g cg %d | %.2f s%s\n", (unsigned long long)s, description.c_str(), caseWorst.m_energyExcess,
+						caseWorst.m_impossibleStarts ? (caseWorst.m_energyJudgedFrom > 0 ? " (start off its constraints: judged from step " + std::to_string(caseWorst.m_energyJudgedFrom) + ")" : std::string(" (start off its constraints to the end: not judged)")).c_str() : "",
 						caseWorst.m_penetration, caseWorst.m_volumeError, caseWorst.m_maxCgIterations,
 						std::chrono::duration<double>(std::chrono::steady_clock::now() - caseStart).count(), failure.empty() ? "" : " FAIL");
 		if (!failure.empty())
@@ -102,8 +103,8 @@ int main(int argc, char** argv)
 	std::printf("femstress: seeds %llu..%llu: %ld cases, %ld failed, %ld known skipped, %ld steps, %.1f s\n", (unsigned long long)seed,
 				(unsigned long long)(seed + uint64_t(cases) - 1), cases - skipped, failed, skipped, worst.m_steps, seconds);
 	std::printf("femstress: worst energy excess %.3g of the energy in play (limit %.3g), penetration %.3g of the smallest body size (limit %.3g), "
-				"volume error %.3g, max CG iterations %d, CG-capped solves %ld\n",
+				"volume error %.3g, max CG iterations %d, CG-capped solves %ld; %ld cases started off their constraints (energy judged from the first possible state)\n",
 				worst.m_energyExcess, limits.m_energyTolerance, worst.m_penetration, limits.m_penetrationFraction, worst.m_volumeError, worst.m_maxCgIterations,
-				worst.m_cgNotConverged);
+				worst.m_cgNotConverged, worst.m_impossibleStarts);
 	return failed == 0 ? 0 : 1;
 }

@@ -149,9 +149,12 @@ private:
 	/// Recomputes the node AABB (the world calls it after every substep).
 	void updateAabb();
 	/// Rotations, forces and the backward Euler system of the next substep at the current state.
-	void prepareStep(double h, const btVector3& gravity);
-	/// Solves that system for the body alone (no contact) into the integrator's getDeltaV().
+	void prepareStep(double h, const btVector3& gravity, bool updateRotations = true);
+	/// Solves that system for the body alone (no contact) into the integrator's getDeltaV(),
+	/// re-linearised at its own solution while rotations lag (btFemSolverSettings::m_maxRotationLag).
 	void solveUnconstrained(double h);
+	/// Re-linearises the substep's system at the positions x1 of a trial solution (the contact solve's iterate).
+	void relinearise(double h, const Eigen::VectorXd& x1);
 	/// v += dv, x += h v; dv becomes the next warm start; consumes the substep forces.
 	void commitStep(double h, const Eigen::VectorXd& deltaV);
 	/// Applies the volume constraint, if on. Nodes flagged in `heldNodes` (one entry per node: the
@@ -185,6 +188,7 @@ private:
 	btFemSolverSettings m_solverSettings; ///< CG settings
 	btFemStepStats m_stats;               ///< last substep's statistics
 	btVector3 m_aabbMin, m_aabbMax;       ///< node bounds
+	btVector3 m_stepGravity{0, 0, 0};     ///< gravity of the substep being solved (prepareStep)
 	std::string m_name;                   ///< for messages
 	btFemDynamicsWorld* m_world = nullptr; ///< world holding the body, for the destructor to leave it
 	unsigned long m_id = 0;               ///< stable id (creation order)

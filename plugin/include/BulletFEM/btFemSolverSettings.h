@@ -32,6 +32,15 @@ struct btFemSolverSettings
 	/// factor fills in. Bodies solved directly give CG a try every so often, to re-measure.
 	/// 0: always CG (the direct solve then only serves as its fallback).
 	int m_directSolveMaxNodes = 2000;
+	/// The step is linearised at fixed per-tet rotations (stiffness warping), taken at the inertial
+	/// prediction x0 + h v0. When a tet's rotation at the step's solution differs from those by
+	/// more than this (rad), the lag is no longer small: a large concentrated load then gained up
+	/// to 7x the energy in play in one substep (stress seeds 126, 140). The step is then
+	/// re-linearised at its own solution and solved again, with a backtracking line search on the
+	/// nonlinear incremental potential (Newton on backward Euler's corotated potential), at most
+	/// m_maxRelinearisations times; the contact solve does the same at convergence.
+	double m_maxRotationLag = 0.05;
+	int m_maxRelinearisations = 4;      ///< cap on those re-linearisations per substep (0: the plain linearised step)
 	/// Threads of the solver stages (0: all hardware threads). Any count gives bit-identical
 	/// results; meshes under ~2,000 nodes always run on one thread.
 	int m_numThreads = 1;
@@ -51,6 +60,7 @@ struct btFemStepStats
 	double m_solveSeconds = 0;          ///< time in CG (including the coarse-level setup)
 	double m_cgSetupSeconds = 0;        ///< of which preconditioner setup (block Jacobi, coarse matrix and its factorisation)
 	int m_coarseDofs = 0;               ///< unknowns of the two-level preconditioner's coarse level (0: block Jacobi)
+	int m_relinearisations = 0;         ///< re-linearisations of the step at its own solution (m_maxRotationLag)
 	double m_constraintSeconds = 0;     ///< time in the volume constraint projection
 };
 

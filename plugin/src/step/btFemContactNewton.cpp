@@ -1,4 +1,5 @@
 #include "btFemContactNewton.h"
+#include "btFemBodyAccess.h"
 #include "btFemBlockMatrix.h"
 #include "btFemDirectSolve.h"
 #include "btFemContactCandidates.h"
@@ -68,6 +69,8 @@ private:
 	double stepBound(const std::vector<btFemContactPrimitive>& prims, const Vectors& disp);
 	void finish();
 	void chooseFirstGuess();
+	bool relineariseLagging();
+	double nonlinearGap(size_t b, double alpha);
 
 	btFemStepContext& m_ctx;
 	const btFemContactSettings& m_s;
@@ -91,6 +94,8 @@ private:
 	bool m_useGroup = false;                     ///< precondition with m_groupFactor
 	bool m_triedLastFactor = false;              ///< whether the factorisation kept from an earlier solve was offered
 	int m_lastCg = 0;                            ///< PCG iterations of the last Newton step
+	std::vector<unsigned char> m_nonlinear;      ///< per body: re-linearised in this solve (its line search adds the corotated energy's gap)
+	int m_relinearisations = 0;                  ///< of the group, this solve
 	Vectors m_grad, m_quad, m_dir, m_disp, m_r, m_z, m_p, m_q, m_tmp;
 };
 
@@ -695,6 +700,33 @@ void Newton::chooseFirstGuess()
 	}
 }
 
+bool Newton::relineariseLagging()
+{
+	bool any = false;
+	m_nonlinear.resize(m_ctx.m_bodies.size(), 0);
+	for (size_t b : m_group)
+	{
+		btFemStepBody& body = m_ctx.m_bodies[b];
+		const btFemSolverSettings& settings = body.m_body->getSolverSettings();
+		if (m_relinearisations >= settings.m_maxRelinearisations) continue;
+		const btFemImplicitIntegrator& integrator = btFemBodyAccess::integrator(*body.m_body);
+		if (integrator.rotationLag(body.m_x, body.m_body->getTetRotations(), settings.m_numThreads) <= settings.m_maxRotationLag) continue;
+		btFemBodyAccess::relinearise(*body.m_body, m_h, body.m_x);
+		m_nonlinear[b] = 1;
+		any = true;
+	}
+	if (any) ++m_relinearisations;
+	return any;
+}
+
+double Newton::nonlinearGap(size_t b, double alpha)
+{
+	if (b >= m_nonlinear.size() || !m_nonlinear[b]) return 0;
+	const btFemStepBody& body = m_ctx.m_bodies[b];
+	const Eigen::VectorXd x = body.m_x + alpha * m_disp[b];
+	return btFemBodyAccess::integrator(*body.m_body).nonlinearEnergyGap(x, body.m_body->getTetRotations());
+}
+
 void Newton::solve()
 {
 	btFemContactStats& stats = m_ctx.m_stats;
@@ -755,10 +787,12 @@ void Newton::solve()
 		for (size_t b : m_group) m_ctx.m_bodies[b].m_matrix->multiplyDot(m_dir[b], m_tmp[b], *m_ctx.m_bodies[b].m_fixed);
 		for (size_t k : m_rigidGroup) m_tmp[k] = rigidMass(k) * m_dir[k];
 		const double slopeQuad = dot(m_quad, m_dir), curvature = dot(m_dir, m_tmp), slope = dot(m_grad, m_dir);
-		const double contact0 = contactEnergy(m_prims, m_disp, 0) + frictionEnergy(m_dir, 0);
+		double contact0 = contactEnergy(m_prims, m_disp, 0) + frictionEnergy(m_dir, 0);
+		for (size_t b : m_group) contact0 += nonlinearGap(b, 0);
 		for (int halving = 0; halving < 40; ++halving, alpha *= 0.5)
 		{
-			const double change = alpha * slopeQuad + 0.5 * alpha * alpha * curvature + contactEnergy(m_prims, m_disp, alpha) + frictionEnergy(m_dir, alpha) - contact0;
+			double change = alpha * slopeQuad + 0.5 * alpha * alpha * curvature + contactEnergy(m_prims, m_disp, alpha) + frictionEnergy(m_dir, alpha) - contact0;
+			for (size_t b : m_group) change += nonlinearGap(b, alpha);
 			if (change <= 1e-4 * alpha * slope || !(slope < 0)) break;
 			++stats.m_lineSearchCuts;
 		}
@@ -774,6 +808,10 @@ void Newton::solve()
 		}
 		if (stepSize <= tolerance)
 		{
+			// Converged on the model linearised at the substep's start rotations: where a tet has
+			// turned too far since, re-linearise at this iterate and go on (Newton on the
+			// nonlinear incremental potential; btFemSolverSettings::m_maxRotationLag).
+			if (relineariseLagging()) continue;
 			stats.m_converged = true;
 			break;
 		}
