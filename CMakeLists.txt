@@ -16,6 +16,10 @@ option(BULLETFEM_BUILD_DEMOS "Build the headless demo executables" ON)
 option(BULLETFEM_BUILD_PLANNER "Build the OMPL guide-path planner library" ON)
 option(BULLETFEM_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(BULLETFEM_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+# The bulletfem Python module (plugin/python, docs/python.md): on by default when pybind11 and
+# Python 3 are found (Debian: pybind11-dev python3-dev), off in the sanitizer build (an extension
+# under ASan needs the runtime preloaded into the interpreter).
+include(BulletFEMPython)
 
 if(BULLETFEM_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
@@ -35,6 +39,9 @@ if(BULLETFEM_BUILD_PLANNER AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/planner/CMake
 endif()
 if(BULLETFEM_BUILD_DEMOS)
   add_subdirectory(demos)
+endif()
+if(BULLETFEM_BUILD_PYTHON)
+  add_subdirectory(plugin/python)
 endif()
 if(BULLETFEM_BUILD_TESTS)
   enable_testing()

@@ -1,0 +1,28 @@
+# Finds Python 3 and pybind11 for the bulletfem module and sets BULLETFEM_BUILD_PYTHON.
+# The interpreter defaults to Debian's /usr/bin/python3 (not the first python3 on PATH, which may
+# be a pyenv or venv one without numpy); pass -DPython3_EXECUTABLE=... to build for another.
+if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python interpreter of the bulletfem module")
+endif()
+set(_bulletfem_python_default OFF)
+if(NOT BULLETFEM_SANITIZE)
+  find_package(Python3 COMPONENTS Interpreter Development.Module QUIET)
+  if(Python3_FOUND)
+    # pybind11 sees Python3_FOUND and uses FindPython3's interpreter (pybind11's "new" mode).
+    set(PYTHON_EXECUTABLE "${Python3_EXECUTABLE}" CACHE FILEPATH "Python interpreter for pybind11")
+    find_package(pybind11 CONFIG QUIET)
+  endif()
+  if(Python3_FOUND AND pybind11_FOUND)
+    set(_bulletfem_python_default ON)
+  endif()
+endif()
+option(BULLETFEM_BUILD_PYTHON "Build the bulletfem Python module (pybind11)" ${_bulletfem_python_default})
+if(BULLETFEM_BUILD_PYTHON AND BULLETFEM_SANITIZE)
+  message(FATAL_ERROR "BULLETFEM_BUILD_PYTHON is not supported with BULLETFEM_SANITIZE (the extension would need the ASan runtime preloaded)")
+endif()
+if(BULLETFEM_BUILD_PYTHON AND NOT (Python3_FOUND AND pybind11_FOUND))
+  message(FATAL_ERROR "BULLETFEM_BUILD_PYTHON needs Python 3 (python3-dev) and pybind11 (pybind11-dev); see tools/install-deps.sh")
+endif()
+if(NOT BULLETFEM_BUILD_PYTHON)
+  message(STATUS "bulletfem Python module not built (pybind11-dev / python3-dev missing, sanitizer build, or BULLETFEM_BUILD_PYTHON=OFF)")
+endif()

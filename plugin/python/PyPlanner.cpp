@@ -1,0 +1,114 @@
+// bulletfem.plan_guide_path: btFemGuidePathPlanner (OMPL) for Python.
+#include "PyArrays.h"
+#include "PyBindings.h"
+#include "PyWorld.h"
+
+#include <BulletFEM/btFemGuidePathPlanner.h>
+
+#include <pybind11/stl.h>
+
+namespace bulletfem_py
+{
+namespace
+{
+const char* statusName(btFemGuidePathStatus status)
+{
+	switch (status)
+	{
+		case btFemGuidePathStatus::Found: return "found";
+		case btFemGuidePathStatus::InvalidStart: return "invalid_start";
+		case btFemGuidePathStatus::InvalidGoal: return "invalid_goal";
+		case btFemGuidePathStatus::NoPath: return "no_path";
+	}
+	return "unknown";
+}
+
+/// The obstacles argument split into FEM bodies and rigid bodies (both may be given).
+struct ObstacleLists
+{
+	std::vector<btFemBody*> m_fem;
+	std::vector<std::pair<const btCollisionObject*, std::string>> m_rigid;
+};
+
+ObstacleLists toObstacles(const py::iterable& obstacles)
+{
+	ObstacleLists out;
+	for (const py::handle item : obstacles)
+	{
+		if (py::isinstance<PyBody>(item))
+			out.m_fem.push_back(&item.cast<const PyBody&>().get("plan_guide_path: obstacles"));
+		else if (py::isinstance<PyRigid>(item))
+		{
+			const PyRigid& rigid = item.cast<const PyRigid&>();
+			out.m_rigid.emplace_back(&rigid.get("plan_guide_path: obstacles"), rigid.m_entry->m_name);
+		}
+		else
+			throw py::type_error("plan_guide_path: obstacles must be Body or RigidBody handles, got " + describeShape(item));
+	}
+	return out;
+}
+
+py::dict toDict(const btFemGuidePathResult& result, int controlNode)
+{
+	py::dict out;
+	out["found"] = result.found;
+	out["status"] = statusName(result.status);
+	out["path"] = rowsFromVectors(result.path);
+	out["length"] = result.length;
+	out["planning_time"] = result.planningTime;
+	out["error"] = result.error;
+	out["control_node"] = controlNode;
+	return out;
+}
+
+py::dict planGuidePath(const PyBody& robot, const py::iterable& obstacles, py::object boundsMin, py::object boundsMax, py::object goal,
+					   const std::string& plannerName, unsigned int seed, double timeLimit, bool simplify, double interpolationStep)
+{
+	btFemGuidePathSettings settings;
+	settings.m_plannerName = plannerName;
+	settings.m_seed = seed;
+	settings.m_timeLimit = timeLimit;
+	settings.m_simplify = simplify;
+	settings.m_interpolationStep = interpolationStep;
+	// Everything Python is read here, with the GIL held; the search below sees only C++ data.
+	btFemBody& robotBody = robot.get("plan_guide_path: robot");
+	const ObstacleLists lists = toObstacles(obstacles);
+	const btVector3 lo = toBtVector3(boundsMin, "plan_guide_path: bounds_min");
+	const btVector3 hi = toBtVector3(boundsMax, "plan_guide_path: bounds_max");
+	const btVector3 target = toBtVector3(goal, "plan_guide_path: goal");
+	PyBusyScope busy(*robot.m_world, "plan_guide_path");
+	btFemGuidePathResult result;
+	int controlNode = -1;
+	{
+		py::gil_scoped_release release;
+		btFemGuidePathPlanner planner(&robotBody, lists.m_fem, lo, hi, settings);
+		for (const auto& rigid : lists.m_rigid) planner.addRigidObstacle(rigid.first, rigid.second);
+		controlNode = planner.getControlNode();
+		result = planner.plan(target);
+	}
+	return toDict(result, controlNode);
+}
+}  // namespace
+
+void bindPlanner(py::module_& m)
+{
+	m.def("plan_guide_path", &planGuidePath, py::arg("robot"), py::arg("obstacles"), py::arg("bounds_min"), py::arg("bounds_max"), py::arg("goal"),
+		  py::arg("planner") = "PRM", py::arg("seed") = 1u, py::arg("time_limit") = 1.0, py::arg("simplify") = true, py::arg("interpolation_step") = 0.0,
+		  R"doc(Plans a guide path for a deformable robot among deformable obstacles (paper section III.A).
+
+robot: the Body that moves; it starts from its control node (the node nearest its geometric
+centre). obstacles: Body handles (shrunk by stiffness relative to the robot: softer and longer
+shrinks more; the robot itself is skipped, so world.bodies may be passed) and RigidBody handles
+(solid, never shrunk). bounds_min, bounds_max: the planning box (m). goal: (x, y, z) in m.
+planner: an OMPL geometric planner by name ("PRM", "RRTConnect", "RRTstar", ...). seed > 0 makes
+the result reproducible. time_limit: seconds of search. interpolation_step: waypoint spacing (m;
+0: 1/100 of the bounds diagonal).
+
+Returns a dict: found (bool), status ("found", "invalid_start", "invalid_goal", "no_path"), path
+((K, 3) float64 array from the control point to the goal, empty when not found), length (m),
+planning_time (s), error (empty when found, else what went wrong), control_node. Releases the
+GIL while planning. Bad arguments (planner name, bounds, seed) raise bulletfem.Error.)doc");
+	m.def("available_planners", &btFemGuidePathPlanner::getAvailablePlanners, "The OMPL planner names plan_guide_path accepts.");
+}
+
+}  // namespace bulletfem_py

@@ -1,0 +1,86 @@
+// bulletfem.run_scene and bulletfem.load_scene: femplan's own scene loader and runner
+// (demos/scene), so a run from Python is the run `femplan run` makes.
+#include "PyBindings.h"
+
+#include "scene/SceneRunner.h"
+
+#include <BulletFEM/btFemError.h>
+
+#include <cmath>
+
+namespace bulletfem_py
+{
+namespace
+{
+namespace py = pybind11;
+
+/// metrics.json's content as Python objects: the runner's JSON text through Python's json
+/// module, so the dict is exactly what the file holds.
+py::object toPython(const nlohmann::json& value)
+{
+	return py::module_::import("json").attr("loads")(value.dump());
+}
+
+py::object runScenePy(const std::string& path, py::object out, bool render, py::object duration, bool quiet, int threads)
+{
+	SceneRunOptions options;
+	options.m_outDir = out.is_none() ? std::string() : py::str(out).cast<std::string>();
+	options.m_render = render && !options.m_outDir.empty();  // frames need a folder to go to
+	options.m_quiet = quiet;
+	options.m_progress = !quiet;
+	options.m_numThreads = threads;
+	if (!duration.is_none())
+	{
+		options.m_duration = duration.cast<double>();
+		if (!std::isfinite(options.m_duration) || options.m_duration <= 0)
+			throw py::value_error("run_scene: duration must be finite and > 0 (s), got " + std::to_string(options.m_duration));
+	}
+	nlohmann::json metrics;
+	{
+		py::gil_scoped_release release;  // the scene is C++ only from here on
+		metrics = runScene(loadSceneFile(path), options);
+	}
+	return toPython(metrics);
+}
+
+py::object describeScene(const std::string& path)
+{
+	const SceneDescription scene = loadSceneFile(path);
+	py::dict out;
+	out["name"] = scene.m_name;
+	out["description"] = scene.m_description;
+	py::list bodies;
+	for (const SceneBody& b : scene.m_bodies) bodies.append(b.m_name);
+	out["bodies"] = bodies;
+	out["robot"] = scene.robot().m_name;
+	out["bounds_min"] = py::make_tuple(scene.m_boundsMin.x(), scene.m_boundsMin.y(), scene.m_boundsMin.z());
+	out["bounds_max"] = py::make_tuple(scene.m_boundsMax.x(), scene.m_boundsMax.y(), scene.m_boundsMax.z());
+	out["goal"] = py::make_tuple(scene.m_goal.x(), scene.m_goal.y(), scene.m_goal.z());
+	out["time_step"] = scene.m_timeStep;
+	out["duration"] = scene.m_duration;
+	return out;
+}
+}  // namespace
+
+void bindScene(py::module_& m)
+{
+	m.def("run_scene", &runScenePy, py::arg("path"), py::arg("out") = py::none(), py::arg("render") = false, py::arg("duration") = py::none(),
+		  py::arg("quiet") = true, py::arg("threads") = -1,
+		  R"doc(Runs a scene file exactly as `femplan run` does (the same C++ runner): plans the guide path,
+simulates with the path follower until the goal or the duration, checks the acceptance criteria.
+
+path: a scene JSON file (docs/scene-format.md). out: an output folder; when given, it gets the
+files `femplan run` writes there (metrics.json, series.csv, plots.png, and frames/ when render is
+True); the previous run's outputs there are deleted first. render: frames (needs out). duration:
+simulated seconds at most instead of the scene's (s). quiet: no progress output. threads: solver
+threads of every body (-1: the bodies' default, 0: all hardware threads).
+
+Returns metrics.json's content as a dict ("passed", "planning", "simulation", "outcome", ...).
+A bad scene raises bulletfem.Error with the loader's message (file and key path). Releases the
+GIL while it runs.)doc");
+	m.def("describe_scene", &describeScene, py::arg("path"),
+		  "Loads and validates a scene file (bulletfem.Error naming the file and key path if it is bad) and returns a short "
+		  "summary dict: name, description, bodies, robot, bounds_min, bounds_max, goal, time_step, duration.");
+}
+
+}  // namespace bulletfem_py
