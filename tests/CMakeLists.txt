@@ -92,3 +92,13 @@ if(BULLETFEM_CLANGXX AND TARGET BulletFEMScene)
                    -DBUILD_DIR=${CMAKE_CURRENT_BINARY_DIR}/fuzz-scene -DRUNS=100000 -P ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/scene/run_scene_fuzz.cmake)
   set_tests_properties(SceneFiles.FuzzParseScene PROPERTIES LABELS slow TIMEOUT 1800)
 endif()
+
+# The bulletfem Python module (issue 15): the pytest suite in tests/python, against the module in
+# build/python and the C++ demos it compares with (beam_sag, femplan). no_asan: the sanitizer
+# build has no Python module (an extension under ASan needs the runtime preloaded).
+if(TARGET bulletfem)
+  add_test(NAME Python.Pytest
+           COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties(Python.Pytest PROPERTIES TIMEOUT 300 LABELS no_asan
+    ENVIRONMENT "PYTHONPATH=$<TARGET_FILE_DIR:bulletfem>;BULLETFEM_BUILD_DIR=${PROJECT_BINARY_DIR};MPLBACKEND=Agg;OMP_NUM_THREADS=1")
+endif()

@@ -12,6 +12,8 @@
 #   femplan:   libcli11-dev (command-line options)
 #   rendering: libegl-dev libopengl-dev libgl-dev libgl1-mesa-dri libegl-mesa0 libpng-dev;
 #              libfreetype-dev fonts-dejavu-core (legend and plot text); ffmpeg (videos)
+#   python:    pybind11-dev python3-dev (the bulletfem module), python3-numpy (its arrays),
+#              python3-pytest (tests/python), python3-matplotlib (demos/python plots)
 set -euo pipefail
 
 PACKAGES=(
@@ -24,6 +26,7 @@ PACKAGES=(
   libcli11-dev
   libegl-dev libopengl-dev libgl-dev libgl1-mesa-dri libegl-mesa0 libpng-dev
   libfreetype-dev fonts-dejavu-core
+  pybind11-dev python3-dev python3-numpy python3-pytest python3-matplotlib
 )
 if [ "${1:-}" = "--with-video" ]; then PACKAGES+=(ffmpeg); fi
 

@@ -6,6 +6,12 @@ cd "$(dirname "$0")/.."
 tools/install-deps.sh --with-video
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
 cmake --build build -j"$(nproc)"
+# The bulletfem Python module into the interpreter's site directory for local packages (Debian:
+# /usr/local/lib/python3.11/dist-packages, on /usr/bin/python3's sys.path): `python3 -c "import
+# bulletfem"` then works in any new shell, no PYTHONPATH (docs/python.md; a venv: see there).
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+$SUDO cmake --install build --component python
 ./build/demos/femplan run data/scenes/parallel_plates.json --out out/parallel_plates
 echo "Images: out/parallel_plates/frames/frame_NNNN.png, out/parallel_plates/plots.png, video out/parallel_plates/video.mp4;"
 echo "metrics: out/parallel_plates/metrics.json and series.csv"

@@ -58,6 +58,17 @@ py::object describeScene(const std::string& path)
 	out["goal"] = py::make_tuple(scene.m_goal.x(), scene.m_goal.y(), scene.m_goal.z());
 	out["time_step"] = scene.m_timeStep;
 	out["duration"] = scene.m_duration;
+	py::dict planner;
+	planner["name"] = scene.m_planner.m_name;
+	planner["seed"] = scene.m_planner.m_seed;
+	planner["time_limit"] = scene.m_planner.m_timeLimit;
+	out["planner"] = planner;
+	py::dict follower;
+	follower["max_distance"] = scene.m_follower.m_maxDistance;
+	follower["acceleration"] = scene.m_follower.m_acceleration;
+	follower["max_speed"] = scene.m_follower.m_maxSpeed;
+	follower["goal_tolerance"] = scene.m_follower.m_goalTolerance;
+	out["follower"] = follower;
 	return out;
 }
 }  // namespace
@@ -80,7 +91,8 @@ A bad scene raises bulletfem.Error with the loader's message (file and key path)
 GIL while it runs.)doc");
 	m.def("describe_scene", &describeScene, py::arg("path"),
 		  "Loads and validates a scene file (bulletfem.Error naming the file and key path if it is bad) and returns a short "
-		  "summary dict: name, description, bodies, robot, bounds_min, bounds_max, goal, time_step, duration.");
+		  "summary dict: name, description, bodies, robot, bounds_min, bounds_max, goal, time_step, duration, planner (name, seed, "
+		  "time_limit), follower (max_distance, acceleration, max_speed, goal_tolerance).");
 }
 
 }  // namespace bulletfem_py

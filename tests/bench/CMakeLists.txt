@@ -29,3 +29,9 @@ endif()
 # Contact stage vs FEM solve per step on a spheres-like scene (issue 3).
 add_executable(bench_fem_contact bench_fem_contact.cpp)
 target_link_libraries(bench_fem_contact PRIVATE BulletFEM::BulletFEM benchmark::benchmark)
+# The C++ reference of the Python binding overhead benchmark (issue 15): steps a scene world as
+# femplan does; tests/bench/python/bench_binding_overhead.py runs it beside the same from Python.
+if(TARGET BulletFEMScene AND TARGET BulletFEM::Planner)
+  add_executable(bench_scene_step bench_scene_step.cpp)
+  target_link_libraries(bench_scene_step PRIVATE BulletFEMScene BulletFEM::Planner)
+endif()

@@ -1,0 +1,59 @@
+"""run_scene: femplan's own scene runner, returning metrics.json's content."""
+import json
+import subprocess
+
+import pytest
+
+import bulletfem as bf
+from conftest import executable
+
+
+def key_tree(value):
+    """The nested key structure of a JSON value (lists by their first element)."""
+    if isinstance(value, dict):
+        return {k: key_tree(v) for k, v in value.items()}
+    if isinstance(value, list) and value and isinstance(value[0], dict):
+        return [key_tree(value[0])]
+    return None
+
+
+def test_run_scene_returns_metrics_json(scenes, scratch):
+    scene = str(scenes / "parallel_plates.json")
+    metrics = bf.run_scene(scene, out=str(scratch / "py"), duration=0.25)
+    on_disk = json.loads((scratch / "py" / "metrics.json").read_text())
+    assert metrics == on_disk
+    for key in ("passed", "planning", "simulation", "outcome", "failures", "tets_total"):
+        assert key in metrics
+    assert metrics["planning"]["found"]
+    assert (scratch / "py" / "series.csv").exists()
+    # The same keys as femplan run writes.
+    subprocess.run([executable("demos/femplan"), "run", scene, "--out", str(scratch / "cpp"), "--no-render", "--quiet", "--duration", "0.25"],
+                   check=False, timeout=300)
+    cpp = json.loads((scratch / "cpp" / "metrics.json").read_text())
+    assert key_tree(metrics) == key_tree(cpp)
+    assert sorted(p.name for p in (scratch / "py").iterdir()) == sorted(p.name for p in (scratch / "cpp").iterdir())
+
+
+def test_run_scene_without_output_folder(scenes):
+    metrics = bf.run_scene(str(scenes / "parallel_plates.json"), duration=0.1)
+    assert metrics["simulation"]["sim_time_s"] == pytest.approx(0.1, abs=1 / 60)
+
+
+def test_world_from_scene(scenes):
+    world = bf.World.from_scene(str(scenes / "parallel_plates.json"))
+    names = [b.name for b in world.bodies]
+    assert names == ["robot", "left_plate", "right_plate"]
+    assert world.gravity == (0, 0, 0)
+    world.step(1 / 60)
+    with pytest.raises(bf.Error, match="scene"):
+        world.remove_body(world.bodies[0])
+
+
+def test_describe_scene(scenes):
+    summary = bf.describe_scene(str(scenes / "parallel_plates.json"))
+    assert summary["robot"] == "robot" and len(summary["bodies"]) == 3
+
+
+def test_bad_duration(scenes):
+    with pytest.raises(ValueError, match="duration"):
+        bf.run_scene(str(scenes / "parallel_plates.json"), duration=-1)
