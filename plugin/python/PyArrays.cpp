@@ -102,6 +102,8 @@ py::array_t<double> rowsFromVectors(const std::vector<btVector3>& points)
 	return out;
 }
 
+std::string toPath(const py::handle& object) { return py::module_::import("os").attr("fspath")(object).cast<std::string>(); }
+
 py::tuple tupleOf(const btVector3& v) { return py::make_tuple(double(v.x()), double(v.y()), double(v.z())); }
 
 }  // namespace bulletfem_py

@@ -38,6 +38,9 @@ py::array_t<double> rowsFromFlat(const Eigen::VectorXd& flat);
 py::array_t<double> rowsFromVectors(const std::vector<btVector3>& points);
 py::tuple tupleOf(const btVector3& v);
 
+/// A file path from a str or any os.PathLike (pathlib.Path), through os.fspath.
+std::string toPath(const py::handle& object);
+
 }  // namespace bulletfem_py
 
 #endif

@@ -4,6 +4,7 @@
 #include "PyWorld.h"
 
 #include <pybind11/stl.h>
+#include <functional>
 
 namespace bulletfem_py
 {
@@ -186,7 +187,7 @@ velocity). stiffness_damping: beta in seconds, >= 0 (damps the strain rate). Out
 non-finite values raise bulletfem.Error naming the field.
 )doc")
 		.def(py::init([](double e, double nu, double rho, double alpha, double beta) {
-				 btFemMaterial material(btScalar(e), btScalar(nu), btScalar(rho), btScalar(alpha), btScalar(beta));
+				 const btFemMaterial material{btScalar(e), btScalar(nu), btScalar(rho), btScalar(alpha), btScalar(beta)};
 				 material.validate("Material");
 				 return material;
 			 }),

@@ -105,12 +105,12 @@ half_extents: (hx, hy, hz) in metres, > 0. cells: an int (the same on every axis
 					py::arg("resolution"),
 					R"doc(A ball of `radius` metres centred at the origin: a resolution^3 Kuhn-split cube mapped
 radially onto concentric spheres (boundary nodes lie exactly on the sphere).)doc")
-		.def_static("load", [](const std::string& path) { return btFemTetMesh::load(path); }, py::arg("path"),
+		.def_static("load", [](py::object path) { return btFemTetMesh::load(toPath(path)); }, py::arg("path"),
 					R"doc(Reads a tet mesh file; the format follows the extension: .node/.ele (TetGen), .msh (Gmsh
 2.x / 4.1 ASCII), .vtk (VTK legacy ASCII), .mesh (MEDIT). Non-tet elements are skipped, inverted
 tets reoriented, unreferenced nodes dropped. A malformed file raises bulletfem.Error naming the
 file, the line and what was expected (docs/mesh-io.md).)doc")
-		.def_static("from_surface_file", [](const std::string& path, double edgeLength) { return btFemTetMesh::fromSurfaceFile(path, btScalar(edgeLength)); },
+		.def_static("from_surface_file", [](py::object path, double edgeLength) { return btFemTetMesh::fromSurfaceFile(toPath(path), btScalar(edgeLength)); },
 					py::arg("path"), py::arg("edge_length"),
 					R"doc(Loads a closed, manifold surface (OBJ, STL, PLY, glTF, OFF, ...) and fills it with tets by
 isosurface stuffing on a lattice of spacing `edge_length` metres. Open or non-manifold surfaces
@@ -135,7 +135,7 @@ integer array of node indices. Raises bulletfem.Error naming the offending tet.)
 		.def_property_readonly("num_reoriented_tets", &btFemTetMesh::getNumReorientedTets,
 							   "Tets whose node order was flipped to positive orientation during validation.")
 		.def("volume", [](const btFemTetMesh& mesh) { return double(mesh.computeVolume()); }, "Total rest volume, the sum of tet volumes (m^3).")
-		.def("save", &btFemTetMesh::save, py::arg("path"),
+		.def("save", [](const btFemTetMesh& mesh, py::object path) { mesh.save(toPath(path)); }, py::arg("path"),
 			 "Writes the mesh; the format follows the extension: .node/.ele (TetGen), .msh (Gmsh 4.1), .vtk, .vtu, .mesh (MEDIT).")
 		.def(
 			"translated",

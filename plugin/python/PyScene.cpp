@@ -1,5 +1,6 @@
 // bulletfem.run_scene and bulletfem.load_scene: femplan's own scene loader and runner
 // (demos/scene), so a run from Python is the run `femplan run` makes.
+#include "PyArrays.h"
 #include "PyBindings.h"
 
 #include "scene/SceneRunner.h"
@@ -12,8 +13,6 @@ namespace bulletfem_py
 {
 namespace
 {
-namespace py = pybind11;
-
 /// metrics.json's content as Python objects: the runner's JSON text through Python's json
 /// module, so the dict is exactly what the file holds.
 py::object toPython(const nlohmann::json& value)
@@ -21,10 +20,11 @@ py::object toPython(const nlohmann::json& value)
 	return py::module_::import("json").attr("loads")(value.dump());
 }
 
-py::object runScenePy(const std::string& path, py::object out, bool render, py::object duration, bool quiet, int threads)
+py::object runScenePy(py::object pathObject, py::object out, bool render, py::object duration, bool quiet, int threads)
 {
+	const std::string path = toPath(pathObject);
 	SceneRunOptions options;
-	options.m_outDir = out.is_none() ? std::string() : py::str(out).cast<std::string>();
+	options.m_outDir = out.is_none() ? std::string() : toPath(out);
 	options.m_render = render && !options.m_outDir.empty();  // frames need a folder to go to
 	options.m_quiet = quiet;
 	options.m_progress = !quiet;
@@ -43,9 +43,9 @@ py::object runScenePy(const std::string& path, py::object out, bool render, py::
 	return toPython(metrics);
 }
 
-py::object describeScene(const std::string& path)
+py::object describeScene(py::object path)
 {
-	const SceneDescription scene = loadSceneFile(path);
+	const SceneDescription scene = loadSceneFile(toPath(path));
 	py::dict out;
 	out["name"] = scene.m_name;
 	out["description"] = scene.m_description;

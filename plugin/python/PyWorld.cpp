@@ -24,9 +24,9 @@ std::shared_ptr<PyWorldCore> makeWorld(py::object gravity)
 	return core;
 }
 
-std::shared_ptr<PyWorldCore> loadSceneWorld(const std::string& path)
+std::shared_ptr<PyWorldCore> loadSceneWorld(py::object path)
 {
-	return std::make_shared<PyWorldCore>(std::make_unique<SceneWorld>(loadSceneFile(path)));
+	return std::make_shared<PyWorldCore>(std::make_unique<SceneWorld>(loadSceneFile(toPath(path))));
 }
 
 PyBody addBody(const WorldPtr& world, const btFemTetMesh& mesh, const btFemMaterial& material, const std::string& name, py::object position,
@@ -83,7 +83,7 @@ py::dict penetration(const WorldPtr& world)
 	const btFemPenetrationResult r = btFemMeasurePenetration(world->world());
 	py::dict out;
 	out["depth"] = r.m_depth;
-	out["body"] = r.m_body ? py::cast(r.m_body->getName()) : py::none();
+	out["body"] = r.m_body ? py::object(py::str(r.m_body->getName())) : py::object(py::none());
 	out["node"] = r.m_node;
 	out["point"] = tupleOf(r.m_point);
 	out["num_penetrating_nodes"] = r.m_numPenetratingNodes;

@@ -33,14 +33,34 @@ def counted_during(call):
     return counted, elapsed
 
 
+def rate(call):
+    counted, elapsed = counted_during(call)
+    return counted / elapsed, elapsed
+
+
+# The counter's rate while the main thread waits in a call, as a fraction of its rate while the main
+# thread sleeps. Released GIL: about 1 (less on a loaded machine). Held in C++: the counter only
+# runs in the few milliseconds around the call (measured: 0.04). The threshold between them:
+RELEASED_FRACTION = 0.25
+
+
+def baseline_rate():
+    return rate(lambda: time.sleep(0.2))[0]
+
+
+def test_the_measure_tells_a_held_gil():
+    """Control: a C++ call that keeps the GIL (building a 15,625-cell mesh) stops the counter."""
+    held, elapsed = rate(lambda: bf.TetMesh.box((1, 1, 1), 25))
+    assert elapsed > 0.05
+    assert held < RELEASED_FRACTION * baseline_rate()
+
+
 def test_step_releases_the_gil():
     world = bf.World(gravity=(0, 0, -9.81))
     world.add_body(bf.TetMesh.box((0.2, 0.2, 0.2), 8), bf.Material(1e6, 0.3, 1000))
-    counted, elapsed = counted_during(lambda: world.step(20 / 60, 20, 1 / 60))
+    during, elapsed = rate(lambda: world.step(20 / 60, 20, 1 / 60))
     assert elapsed > 0.05, "the step must be long enough to measure"
-    # Holding the GIL, the thread could count only in the interpreter's switch interval (5 ms)
-    # slices before the call; released, it counts the whole time (millions of increments a second).
-    assert counted > 20000, f"{counted} increments in {elapsed:.2f} s"
+    assert during > RELEASED_FRACTION * baseline_rate(), f"{during:.0f} increments/s in {elapsed:.2f} s"
 
 
 def test_plan_releases_the_gil():
@@ -48,11 +68,11 @@ def test_plan_releases_the_gil():
     # A wall across the whole box between start and goal: no path, so the search runs its full limit.
     wall = world.add_rigid_box((1.0, 0.02, 1.0), 0.0, (0, 0.5, 0), name="wall")
     result = {}
-    counted, elapsed = counted_during(lambda: result.update(bf.plan_guide_path(
+    during, elapsed = rate(lambda: result.update(bf.plan_guide_path(
         robot, obstacles + [wall], plates.BOUNDS_MIN, plates.BOUNDS_MAX, plates.GOAL, time_limit=0.3)))
     assert not result["found"] and result["status"] == "no_path"
     assert elapsed >= 0.25
-    assert counted > 20000, f"{counted} increments in {elapsed:.2f} s"
+    assert during > RELEASED_FRACTION * baseline_rate(), f"{during:.0f} increments/s in {elapsed:.2f} s"
 
 
 def test_using_a_world_while_it_steps_is_an_error():
