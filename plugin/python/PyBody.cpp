@@ -47,8 +47,9 @@ py::dict solveStatic(const PyBody& handle, py::object gravity, bool corotational
 	settings.m_maxIterations = maxIterations;
 	const btVector3 g = toBtVector3(gravity, "Body.solve_static: gravity");
 	btFemStaticResult result;
+	PyBusyScope busy(*handle.m_world, "Body.solve_static");
 	{
-		py::gil_scoped_release release;  // the body is not shared with Python while this runs
+		py::gil_scoped_release release;  // the world is marked busy: no other thread touches the body
 		result = body.solveStatic(g, settings);
 	}
 	py::dict out;

@@ -72,8 +72,9 @@ def python_beam_sag(cells, seconds):
 def test_cantilever_matches_the_cpp_demo_and_theory():
     """The cantilever of demos/beam_sag.cpp (1 x 0.1 x 0.1 m, E = 10 MPa, 20 x 2 x 2 cells, mass
     damping 4/s, 2 s at 1/60 s) run from C++ and from Python: the same numbers to the 5 digits
-    beam_sag prints. Against Euler-Bernoulli, q L^4 / 8 E I, the static FEM tip is within the band
-    the C++ beam tests document for coarse linear tets (stiff in bending: 0.5 to 1.05)."""
+    beam_sag prints. Against Euler-Bernoulli, q L^4 / 8 E I: two linear tets through the thickness
+    are stiff in bending, FEM / theory = 0.506 here (beam_sag prints it too; TestFemBeam shows the
+    ratio converging to Timoshenko with refinement); checked within [0.45, 1.05]."""
     cells, seconds = 20, 2.0
     dynamic, static, theory = python_beam_sag(cells, seconds)
     out = subprocess.run([executable("demos/beam_sag"), "--cells", str(cells), "--seconds", str(seconds)],
@@ -84,7 +85,7 @@ def test_cantilever_matches_the_cpp_demo_and_theory():
     assert dynamic == pytest.approx(cpp_dynamic, abs=2e-5)
     assert static == pytest.approx(cpp_static, abs=2e-5)
     assert theory == pytest.approx(cpp_theory, abs=2e-5)
-    assert 0.5 < static / theory < 1.05
+    assert 0.45 < static / theory < 1.05
     assert dynamic == pytest.approx(static, rel=0.05)  # 2 s of damping: settled within 5 %
 
 

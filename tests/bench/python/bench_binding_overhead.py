@@ -66,6 +66,16 @@ def cpp_run(executable, scene, steps):
     return json.loads(out.strip().splitlines()[-1])
 
 
+def cpu_name():
+    try:
+        for line in open("/proc/cpuinfo"):
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
 def load_average():
     try:
         return os.getloadavg()
@@ -98,7 +108,7 @@ def main(argv=None):
     read_median = median([x for r in python_rounds for x in r["read_positions_s"]])
     result = {
         "scene": args.scene, "steps": args.steps, "rounds": args.rounds, "nodes": python_rounds[0]["nodes"],
-        "machine": {"cpu": platform.processor() or platform.machine(), "cores": os.cpu_count(), "load_before": load_before, "load_after": load_average()},
+        "machine": {"cpu": cpu_name(), "cores": os.cpu_count(), "load_before": load_before, "load_after": load_average()},
         "in_process": {"median_cpp_step_s": inside_median, "median_overhead_s": overhead_median,
                        "overhead_percent": 100 * overhead_median / inside_median},
         "across_processes": {"python_median_step_s": python_best, "cpp_median_step_s": cpp_best,
