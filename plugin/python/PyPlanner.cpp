@@ -6,6 +6,8 @@
 #include <BulletFEM/btFemGuidePathPlanner.h>
 
 #include <pybind11/stl.h>
+#include <algorithm>
+#include <memory>
 
 namespace bulletfem_py
 {
@@ -28,6 +30,12 @@ struct ObstacleLists
 {
 	std::vector<btFemBody*> m_fem;
 	std::vector<std::pair<const btCollisionObject*, std::string>> m_rigid;
+	std::vector<PyWorldCore*> m_worlds;  ///< every world an obstacle is in (usually the robot's)
+
+	void addWorld(PyWorldCore* world)
+	{
+		if (std::find(m_worlds.begin(), m_worlds.end(), world) == m_worlds.end()) m_worlds.push_back(world);
+	}
 };
 
 ObstacleLists toObstacles(const py::iterable& obstacles)
@@ -36,11 +44,16 @@ ObstacleLists toObstacles(const py::iterable& obstacles)
 	for (const py::handle item : obstacles)
 	{
 		if (py::isinstance<PyBody>(item))
-			out.m_fem.push_back(&item.cast<const PyBody&>().get("plan_guide_path: obstacles"));
+		{
+			const PyBody& body = item.cast<const PyBody&>();
+			out.m_fem.push_back(&body.get("plan_guide_path: obstacles"));
+			out.addWorld(body.m_world.get());
+		}
 		else if (py::isinstance<PyRigid>(item))
 		{
 			const PyRigid& rigid = item.cast<const PyRigid&>();
 			out.m_rigid.emplace_back(&rigid.get("plan_guide_path: obstacles"), rigid.m_entry->m_name);
+			out.addWorld(rigid.m_world.get());
 		}
 		else
 			throw py::type_error("plan_guide_path: obstacles must be Body or RigidBody handles, got " + describeShape(item));
@@ -72,11 +85,14 @@ py::dict planGuidePath(const PyBody& robot, const py::iterable& obstacles, py::o
 	settings.m_interpolationStep = interpolationStep;
 	// Everything Python is read here, with the GIL held; the search below sees only C++ data.
 	btFemBody& robotBody = robot.get("plan_guide_path: robot");
-	const ObstacleLists lists = toObstacles(obstacles);
+	ObstacleLists lists = toObstacles(obstacles);
+	lists.addWorld(robot.m_world.get());
 	const btVector3 lo = toBtVector3(boundsMin, "plan_guide_path: bounds_min");
 	const btVector3 hi = toBtVector3(boundsMax, "plan_guide_path: bounds_max");
 	const btVector3 target = toBtVector3(goal, "plan_guide_path: goal");
-	PyBusyScope busy(*robot.m_world, "plan_guide_path");
+	// Every world involved is busy while the search reads its bodies without the GIL.
+	std::vector<std::unique_ptr<PyBusyScope>> busy;
+	for (PyWorldCore* world : lists.m_worlds) busy.push_back(std::make_unique<PyBusyScope>(*world, "plan_guide_path"));
 	btFemGuidePathResult result;
 	int controlNode = -1;
 	{

@@ -142,3 +142,14 @@ def test_mesh_round_trip(scratch):
     rebuilt = bf.TetMesh.from_arrays(mesh.nodes, mesh.tets)
     assert rebuilt.volume() == pytest.approx(mesh.volume(), rel=1e-6)
     assert mesh.tets.shape == (48, 4) and mesh.nodes.shape == (30, 3)
+
+
+def test_surface_file_is_filled_with_tets(scratch):
+    """A closed unit cube surface (OBJ), filled by isosurface stuffing: the volume comes back."""
+    corners = [(x, y, z) for x in (0, 1) for y in (0, 1) for z in (0, 1)]
+    faces = [(1, 2, 4), (1, 4, 3), (5, 7, 8), (5, 8, 6), (1, 5, 6), (1, 6, 2), (3, 4, 8), (3, 8, 7), (1, 3, 7), (1, 7, 5), (2, 6, 8), (2, 8, 4)]
+    path = scratch / "cube.obj"
+    path.write_text("".join(f"v {x} {y} {z}\n" for x, y, z in corners) + "".join(f"f {a} {b} {c}\n" for a, b, c in faces))
+    mesh = bf.TetMesh.from_surface_file(str(path), 0.25)
+    assert mesh.num_tets > 50
+    assert mesh.volume() == pytest.approx(1.0, rel=0.05)
