@@ -97,6 +97,7 @@ py::dict planGuidePath(const PyBody& robot, const py::iterable& obstacles, py::o
 	int controlNode = -1;
 	{
 		py::gil_scoped_release release;
+		const std::lock_guard<std::mutex> serialised(plannerMutex());
 		btFemGuidePathPlanner planner(&robotBody, lists.m_fem, lo, hi, settings);
 		for (const auto& rigid : lists.m_rigid) planner.addRigidObstacle(rigid.first, rigid.second);
 		controlNode = planner.getControlNode();
@@ -105,6 +106,12 @@ py::dict planGuidePath(const PyBody& robot, const py::iterable& obstacles, py::o
 	return toDict(result, controlNode);
 }
 }  // namespace
+
+std::mutex& plannerMutex()
+{
+	static std::mutex mutex;
+	return mutex;
+}
 
 void bindPlanner(py::module_& m)
 {
@@ -123,7 +130,8 @@ the result reproducible. time_limit: seconds of search. interpolation_step: wayp
 Returns a dict: found (bool), status ("found", "invalid_start", "invalid_goal", "no_path"), path
 ((K, 3) float64 array from the control point to the goal, empty when not found), length (m),
 planning_time (s), error (empty when found, else what went wrong), control_node. Releases the
-GIL while planning. Bad arguments (planner name, bounds, seed) raise bulletfem.Error.)doc");
+GIL while planning; plans in several threads run one after the other (OMPL's seed and log level
+are process-global). Bad arguments (planner name, bounds, seed) raise bulletfem.Error.)doc");
 	m.def("available_planners", &btFemGuidePathPlanner::getAvailablePlanners, "The OMPL planner names plan_guide_path accepts.");
 }
 

@@ -38,6 +38,7 @@ py::object runScenePy(py::object pathObject, py::object out, bool render, py::ob
 	nlohmann::json metrics;
 	{
 		py::gil_scoped_release release;  // the scene is C++ only from here on
+		const std::lock_guard<std::mutex> serialised(plannerMutex());  // it plans (OMPL's globals)
 		metrics = runScene(loadSceneFile(path), options);
 	}
 	return toPython(metrics);
@@ -88,7 +89,8 @@ threads of every body (-1: the bodies' default, 0: all hardware threads).
 
 Returns metrics.json's content as a dict ("passed", "planning", "simulation", "outcome", ...).
 A bad scene raises bulletfem.Error with the loader's message (file and key path). Releases the
-GIL while it runs.)doc");
+GIL while it runs; runs in several threads (and plan_guide_path calls) go one at a time, since
+the run plans and OMPL's seed and log level are process-global.)doc");
 	m.def("describe_scene", &describeScene, py::arg("path"),
 		  "Loads and validates a scene file (bulletfem.Error naming the file and key path if it is bad) and returns a short "
 		  "summary dict: name, description, bodies, robot, bounds_min, bounds_max, goal, time_step, duration, planner (name, seed, "

@@ -91,3 +91,22 @@ def test_using_a_world_while_it_steps_is_an_error():
         pytest.skip("the step ended before the check (machine too fast for this timing)")
     assert "busy" in str(raised)
     assert body.positions.shape == (729, 3)  # fine again afterwards
+
+
+def test_two_worlds_step_in_parallel_threads_as_in_sequence():
+    def falling_cube():
+        world = bf.World(gravity=(0, 0, -9.81))
+        world.add_static_plane((0, 0, 1), 0)
+        body = world.add_body(bf.TetMesh.box((0.1, 0.1, 0.1), 4), bf.Material(5e4, 0.3, 1000), position=(0, 0, 0.12))
+        return world, body
+
+    reference_world, reference = falling_cube()
+    reference_world.step(0.5, 30, 1 / 60)
+    pairs = [falling_cube() for _ in range(2)]
+    threads = [threading.Thread(target=lambda w=w: w.step(0.5, 30, 1 / 60)) for w, _ in pairs]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    for _, body in pairs:
+        assert (body.positions == reference.positions).all()
