@@ -29,10 +29,16 @@ if(TARGET BulletFEM::Planner)
               scene/SceneStartCheck.cpp scene/SceneVtkOutput.cpp)
   target_link_libraries(BulletFEMSceneRunner PUBLIC BulletFEMScene BulletFEMRender BulletFEM::Planner)
 
-  # femplan: the command-line tool (mesh-info, convert, run, table1), options parsed by CLI11.
+  # Sweeps (femplan sweep, issue 16): SWEEP.json, variants, job lists for GNU parallel / Slurm,
+  # summaries. A library of its own so that tests/TestFemplanSweep.cpp can test its parts.
+  add_library(BulletFEMSweep STATIC sweep/SweepKeyPath.cpp sweep/SweepSpec.cpp sweep/SweepVariants.cpp sweep/SweepJobs.cpp
+              sweep/SweepCollect.cpp sweep/SweepPlot.cpp)
+  target_link_libraries(BulletFEMSweep PUBLIC BulletFEMScene BulletFEMRender)
+
+  # femplan: the command-line tool (mesh-info, convert, run, table1, sweep), options parsed by CLI11.
   find_package(CLI11 2 REQUIRED)
-  add_executable(femplan femplan.cpp FemplanMesh.cpp FemplanRun.cpp FemplanSceneSearch.cpp)
-  target_link_libraries(femplan PRIVATE BulletFEMSceneRunner BulletFEM::BulletFEM CLI11::CLI11)
+  add_executable(femplan femplan.cpp FemplanMesh.cpp FemplanRun.cpp FemplanSceneSearch.cpp FemplanSweep.cpp)
+  target_link_libraries(femplan PRIVATE BulletFEMSceneRunner BulletFEMSweep BulletFEM::BulletFEM CLI11::CLI11)
   # Scene search (FemplanSceneSearch.h): the source tree's scenes for the build tree's femplan,
   # PREFIX/share/BulletFEM/scenes for an installed PREFIX/bin/femplan.
   file(RELATIVE_PATH _femplan_scenes_from_bin "/${CMAKE_INSTALL_BINDIR}" "/${BULLETFEM_DATA_DIR}/scenes")

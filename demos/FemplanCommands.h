@@ -24,5 +24,9 @@ FemplanCommand addConvertCommand(CLI::App& app);
 FemplanCommand addRunCommand(CLI::App& app);
 /// femplan table1 [--scenes DIR] [--out FILE.md]: the paper's Table I beside ours (demos/FemplanRun.cpp)
 FemplanCommand addTable1Command(CLI::App& app);
+/// femplan sweep SWEEP.json --out DIR [--jobs N] [--resume] [--emit slurm] (demos/FemplanSweep.cpp)
+FemplanCommand addSweepCommand(CLI::App& app);
+/// femplan sweep-collect DIR: aggregate a sweep folder (demos/FemplanSweep.cpp)
+FemplanCommand addSweepCollectCommand(CLI::App& app);
 
 #endif

@@ -4,6 +4,8 @@
 //   femplan convert IN OUT [--edge H]     tet mesh format conversion, or surface -> tet mesh (--edge)
 //   femplan run SCENE --out DIR ...       plan, simulate, render a scene (docs/scene-format.md)
 //   femplan table1 [--scenes DIR] ...     the paper's Table I beside ours
+//   femplan sweep SWEEP.json --out DIR    scene variants run by GNU parallel or Slurm (docs/sweeps.md)
+//   femplan sweep-collect DIR             a sweep folder's summary (after a Slurm array)
 //   femplan help [COMMAND]                the list, or one command's options
 // Exit status: 0 success, 1 the command failed (a one-line message on stderr), 2 a usage error.
 #include "FemplanCommands.h"
@@ -79,7 +81,8 @@ int main(int argc, char** argv)
 
 	CLI::App app("femplan: plans and simulates BulletFEM scenes, inspects and converts tet meshes.", "femplan");
 	app.require_subcommand(0, 1);  // one command at most: in `femplan help run`, run is help's argument
-	const std::vector<FemplanCommand> commands = {addMeshInfoCommand(app), addConvertCommand(app), addRunCommand(app), addTable1Command(app)};
+	const std::vector<FemplanCommand> commands = {addMeshInfoCommand(app), addConvertCommand(app), addRunCommand(app), addTable1Command(app),
+												  addSweepCommand(app), addSweepCollectCommand(app)};
 	std::string helpTopic;
 	CLI::App* help = app.add_subcommand("help", "this list, or one command's options (femplan help run)");
 	help->add_option("COMMAND", helpTopic, "the command to describe");
