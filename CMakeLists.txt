@@ -59,4 +59,4 @@ install(FILES "${CMAKE_CURRENT_BINARY_DIR}/BulletFEMConfig.cmake"
         DESTINATION "${BULLETFEM_CMAKE_DIR}")
 # The shipped scenes and meshes, for femplan (bin/femplan finds ../share/BulletFEM/scenes) and
 # for applications: scenes name their meshes relative to themselves (../meshes/...).
-install(DIRECTORY data/scenes data/meshes DESTINATION "${BULLETFEM_DATA_DIR}")
+install(DIRECTORY data/scenes data/meshes data/sweeps DESTINATION "${BULLETFEM_DATA_DIR}")

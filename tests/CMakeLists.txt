@@ -25,6 +25,9 @@ foreach(src ${BULLETFEM_TEST_SOURCES})
       bulletfem_test(${name} BulletFEMScene)  # for its nlohmann_json
       target_compile_definitions(${name} PRIVATE FEMPLAN_EXE="$<TARGET_FILE:femplan>" $<$<BOOL:${BULLETFEM_SANITIZE}>:BULLETFEM_SANITIZED=1>)
       add_dependencies(${name} femplan)
+      if(name STREQUAL "TestFemplanSweep")
+        target_link_libraries(${name} PRIVATE BulletFEMSweep)  # its parts, unit-tested (issue 16)
+      endif()
     endif()
   elseif(name MATCHES "^TestPlanner")
     # The guide-path planner and follower tests need BulletFEM::Planner (skipped when it is not built).
@@ -91,4 +94,14 @@ if(BULLETFEM_CLANGXX AND TARGET BulletFEMScene)
            COMMAND ${CMAKE_COMMAND} -DCLANGXX=${BULLETFEM_CLANGXX} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
                    -DBUILD_DIR=${CMAKE_CURRENT_BINARY_DIR}/fuzz-scene -DRUNS=100000 -P ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/scene/run_scene_fuzz.cmake)
   set_tests_properties(SceneFiles.FuzzParseScene PROPERTIES LABELS slow TIMEOUT 1800)
+endif()
+
+# Sweeps (issue 16): the emitted Slurm job array, run by a one-node Slurm started on localhost
+# (tests/slurm/run_slurm_sweep_test.sh), gives the same summary as GNU parallel. Exit 77 (skipped,
+# with the reason) when the Slurm daemons cannot start here. no_asan: it runs the Release femplan
+# only; RUN_SERIAL: it takes both cores for half a minute.
+if(TARGET femplan)
+  add_test(NAME FemplanSweep.SlurmArrayMatchesParallel
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm/run_slurm_sweep_test.sh $<TARGET_FILE:femplan> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(FemplanSweep.SlurmArrayMatchesParallel PROPERTIES LABELS "slurm;no_asan" SKIP_RETURN_CODE 77 TIMEOUT 600 RUN_SERIAL TRUE)
 endif()

@@ -12,6 +12,8 @@
 #   femplan:   libcli11-dev (command-line options)
 #   rendering: libegl-dev libopengl-dev libgl-dev libgl1-mesa-dri libegl-mesa0 libpng-dev;
 #              libfreetype-dev fonts-dejavu-core (legend and plot text); ffmpeg (videos)
+#   sweeps:    parallel (femplan sweep --jobs N runs the jobs with GNU parallel); slurm-wlm munge
+#              (the `slurm` test runs the emitted job array on a one-node Slurm on localhost)
 set -euo pipefail
 
 PACKAGES=(
@@ -24,6 +26,7 @@ PACKAGES=(
   libcli11-dev
   libegl-dev libopengl-dev libgl-dev libgl1-mesa-dri libegl-mesa0 libpng-dev
   libfreetype-dev fonts-dejavu-core
+  parallel slurm-wlm munge
 )
 if [ "${1:-}" = "--with-video" ]; then PACKAGES+=(ffmpeg); fi
 
