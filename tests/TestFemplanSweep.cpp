@@ -84,11 +84,12 @@ TEST(FemplanSweep, KeyPathsPatchTheSceneByBodyName)
 	setSweepKeyPath(scene, "follower.acceleration", 6);
 	setSweepKeyPath(scene, "bodies[1].fixed[0].min[0]", -0.7);
 	setSweepKeyPath(scene, "follower.goal_tolerance", 0.04); // present in the scene
-	setSweepKeyPath(scene, "solver.max_cg_iterations", 300); // absent: a key left at its default
+	setSweepKeyPath(scene, "planner.interpolation_step", 0.01); // absent: a key left at its default
 	EXPECT_EQ(scene["bodies"][1]["material"]["youngs_modulus"], 7e7);
 	EXPECT_EQ(scene["bodies"][2]["position"][0], 0.4);
 	EXPECT_EQ(scene["follower"]["acceleration"], 6);
 	EXPECT_EQ(scene["bodies"][1]["fixed"][0]["min"][0], -0.7);
+	EXPECT_EQ(scene["planner"]["interpolation_step"], 0.01);
 	EXPECT_NO_THROW(parseScene(scene.dump(), "patched.json"));
 }
 
@@ -323,7 +324,9 @@ TEST(FemplanSweep, ResumeAfterAKillRunsOnlyTheVariantsNotDone)
 	EXPECT_EQ(summary["with_verdict"], 6) << summary.dump(2);
 	for (int i = 1; i <= 6; ++i) EXPECT_TRUE(fs::exists(dir / "runs" / ("v000" + std::to_string(i)) / "metrics.json")) << i;
 	// A progress line a job: "[k/K] NAME passed|failed (...)".
-	EXPECT_TRUE(contains(output, "[" + std::to_string(6 - done.size()) + "/" + std::to_string(6 - done.size()) + "] v0006 ")) << output;
+	const std::string todo = std::to_string(6 - done.size());
+	EXPECT_TRUE(contains(output, "[" + todo + "/" + todo + "] v000")) << output;
+	EXPECT_TRUE(contains(output, "/" + todo + "] v0006 failed (failed checks: goal not reached")) << output;
 	EXPECT_TRUE(fs::exists(dir / "summary.png"));
 	const std::string csv = readText((dir / "summary.csv").string());
 	EXPECT_TRUE(contains(csv, "name,follower.acceleration,goal_reached,time_to_goal_s,max_penetration_m,frames_per_s,passed,exit_code")) << csv;

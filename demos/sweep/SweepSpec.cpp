@@ -2,6 +2,8 @@
 
 #include "SweepKeyPath.h"
 
+#include "scene/SceneDescription.h"
+
 #include <BulletFEM/btFemError.h>
 
 #include <cmath>
@@ -155,6 +157,28 @@ SweepParameter readParameter(const std::string& name, const ordered_json& entry,
 	return p;
 }
 
+/// A value the parameter takes (its first, or its distribution's centre), for trying a key.
+double representative(const SweepValues& v) { return v.m_kind == SweepValues::List ? v.m_list.front() : v.m_kind == SweepValues::Uniform ? 0.5 * (v.m_a + v.m_b) : v.m_a; }
+
+/// A key absent from the scene (left at its default) must be one the loader knows: a typo at the
+/// end of a path would otherwise only fail every variant.
+void checkAbsentKeyIsKnown(const nlohmann::json& scene, const nlohmann::json::json_pointer& pointer, const SweepParameter& p, const SweepTarget& t,
+						   const std::string& where, const SpecError& fail)
+{
+	if (scene.contains(pointer)) return;
+	nlohmann::json trial = scene;
+	trial[pointer] = t.m_scale * representative(p.m_values) + t.m_offset;
+	try
+	{
+		parseScene(trial.dump(), "scene");
+	}
+	catch (const btFemError& e)
+	{
+		const std::string message = e.what();
+		if (message.find("unknown key") != std::string::npos) fail(where, "not in the scene, and not a key the scene loader knows (" + message + ")");
+	}
+}
+
 /// Every target exists in the scene as a number, and no number is set by two parameters.
 void checkTargets(const std::vector<SweepParameter>& parameters, const nlohmann::json& scene, const SpecError& fail)
 {
@@ -172,6 +196,7 @@ void checkTargets(const std::vector<SweepParameter>& parameters, const nlohmann:
 			{
 				fail(where, std::string("not in the scene: ") + e.what());
 			}
+			checkAbsentKeyIsKnown(scene, pointer, p, t, where, fail);
 			if (!pointers.insert(pointer.to_string()).second) fail(where, "this scene number (" + pointer.to_string() + ") is already set by another parameter");
 		}
 }

@@ -95,12 +95,20 @@ if [ $up -ne 1 ]; then
 fi
 echo "slurm up: $(sinfo -h -N -o '%N %T %c CPUs')"
 
-# The small sweep: four short variants of the soft-robot scene.
+# The small sweep: the squeeze grid's corners (gap 0.18 / 0.10 m x push 3 / 10 m/s^2), 3 s at most
+# each: the narrow gap with the weak push does not get through, the others do.
 SWEEP="$TMP/small_sweep.json"
 cat > "$SWEEP" << JSON
 {"scene": "$SOURCE_DIR/data/scenes/parallel_plates_soft_robot.json",
- "vary": {"follower.acceleration": [6, 15], "bodies[left_plate].material.youngs_modulus": [5e7, 1e8]},
- "run_args": ["--no-render", "--quiet", "--duration", "0.4"], "timeout_s": 120}
+ "vary": {"gap": {"values": [0.18, 0.10], "sets": {
+            "bodies[left_plate].position[0]": {"scale": -0.5, "offset": -0.27},
+            "bodies[left_plate].fixed[0].min[0]": {"scale": -0.5, "offset": -0.55},
+            "bodies[left_plate].fixed[0].max[0]": {"scale": -0.5, "offset": -0.53},
+            "bodies[right_plate].position[0]": {"scale": 0.5, "offset": 0.27},
+            "bodies[right_plate].fixed[0].min[0]": {"scale": 0.5, "offset": 0.53},
+            "bodies[right_plate].fixed[0].max[0]": {"scale": 0.5, "offset": 0.55}}},
+          "follower.acceleration": [3, 10]},
+ "run_args": ["--no-render", "--quiet", "--duration", "3"], "timeout_s": 120}
 JSON
 
 "$FEMPLAN" sweep "$SWEEP" --out "$TMP/parallel" --jobs 2 || fail "femplan sweep --jobs 2 failed"
