@@ -4,12 +4,21 @@
 #include "render/Plot.h"
 
 #include <algorithm>
+#include <cstdio>
 
 namespace
 {
 const Rgb kInk{0.15f, 0.15f, 0.15f};
 
-std::string groupLabel(const SweepGroup& g) { return g.m_bin ? sweepNumber(g.m_lo) + " - " + sweepNumber(g.m_hi) : sweepNumber(g.m_lo); }
+/// Short labels (3 significant digits): a bin of random draws would print 10 digits a bound.
+std::string shortNumber(double v)
+{
+	char text[32];
+	std::snprintf(text, sizeof text, "%.3g", v);
+	return text;
+}
+
+std::string groupLabel(const SweepGroup& g) { return g.m_bin ? shortNumber(g.m_lo) + " - " + shortNumber(g.m_hi) : sweepNumber(g.m_lo); }
 
 /// Red at 0 through yellow to green at 1.
 Rgb rateColor(double rate)
@@ -63,8 +72,8 @@ void drawSuccessMap(const std::string& path, const std::vector<std::string>& par
 	const int left = 200, top = 90, right = 60, bottom = 110;
 	Image image(1100, 800);
 	const int cellW = (image.width() - left - right) / int(columns.size()), cellH = (image.height() - top - bottom) / int(rows.size());
-	image.drawText(20, 30, "Success map: " + parameters[0] + " x " + parameters[1] + " (cell: successes / runs)", kInk, 17);
-	image.drawText(20, 55, "colour: success rate, red 0 - yellow 0.5 - green 1; grey: no run", kInk, 12);
+	image.drawText(20, 28, "Success map (cell: successes / runs; colour: success rate, red 0 - yellow 0.5 - green 1, grey: no run)", kInk, 15);
+	image.drawText(20, 50, "rows: " + parameters[0] + ";  columns: " + parameters[1], kInk, 13);
 	for (size_t r = 0; r < rows.size(); ++r)
 		for (size_t c = 0; c < columns.size(); ++c)
 		{
