@@ -89,6 +89,11 @@ int runSweepCommand(const SweepArguments& a)
 	if (!a.m_quiet)
 		std::printf("sweep: %zu variants of %s in %s; %zu to run%s\n", variants.size(), spec.m_sceneFile.c_str(), layout.m_dir.c_str(), lines.size(),
 					a.m_resume ? (" (" + std::to_string(variants.size() - lines.size()) + " already have a metrics.json)").c_str() : "");
+	if (a.m_emit == "slurm" && lines.empty())
+	{
+		std::printf("every variant has a metrics.json: nothing to submit; %s sweep-collect %s writes the summary\n", femplan.c_str(), layout.m_dir.c_str());
+		return 0;
+	}
 	if (a.m_emit == "slurm")
 	{
 		writeSweepSbatch(spec, layout, lines, femplan);

@@ -332,8 +332,8 @@ TEST(FemplanSweep, ResumeAfterAKillRunsOnlyTheVariantsNotDone)
 	EXPECT_TRUE(contains(csv, "name,follower.acceleration,goal_reached,time_to_goal_s,max_penetration_m,frames_per_s,passed,exit_code")) << csv;
 }
 
-// A variant that fails (here: the loader rejects its drawn value) is recorded with its reason
-// and does not stop the others; --emit slurm writes the array script without running anything.
+// A variant that fails (here: the loader rejects its value; then a timeout) is recorded with its
+// reason and does not stop the others; --emit slurm writes the array script without running anything.
 TEST(FemplanSweep, FailedVariantIsRecordedAndSlurmScriptIsAnArrayOverJobsTxt)
 {
 	if (!haveParallel()) GTEST_SKIP() << "GNU parallel is not installed (tools/install-deps.sh installs it)";
@@ -347,6 +347,13 @@ TEST(FemplanSweep, FailedVariantIsRecordedAndSlurmScriptIsAnArrayOverJobsTxt)
 	EXPECT_TRUE(contains(csv, "v0002,0.5,,,,,false,1,\"exit 1: femplan run:")) << csv;
 	EXPECT_TRUE(contains(csv, "poisson_ratio: Poisson ratio = 0.5 is invalid")) << csv;
 	EXPECT_TRUE(contains(readText(log), "v0002 failed (exit 1")) << readText(log);
+
+	// A run past timeout_s is killed by the job line's `timeout` (exit status 124).
+	const fs::path slow = scratch.m_path / "slow.json";
+	std::ofstream(slow) << R"({"scene": ")" << kSoftRobot << R"(", "vary": {"follower.acceleration": [3]}, "timeout_s": 0.05})";
+	EXPECT_EQ(shell("'" FEMPLAN_EXE "' sweep '" + slow.string() + "' --out '" + (scratch.m_path / "slow").string() + "' --jobs 1 > '" + log + "' 2>&1"), 0) << readText(log);
+	EXPECT_TRUE(contains(readText((scratch.m_path / "slow/summary.csv").string()), "v0001,3,,,,,false,124,timeout after 0.05 s"))
+		<< readText((scratch.m_path / "slow/summary.csv").string());
 
 	const fs::path slurmDir = scratch.m_path / "slurm";
 	EXPECT_EQ(shell("'" FEMPLAN_EXE "' sweep '" + sweep.string() + "' --out '" + slurmDir.string() + "' --emit slurm > '" + log + "' 2>&1"), 0) << readText(log);
