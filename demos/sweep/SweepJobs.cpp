@@ -1,5 +1,7 @@
 #include "SweepJobs.h"
 
+#include "SweepCollect.h"
+
 #include <BulletFEM/btFemError.h>
 
 #include <cerrno>
@@ -14,8 +16,6 @@
 #include <sys/wait.h>
 #include <thread>
 #include <unistd.h>
-
-#include "SweepCollect.h"
 
 namespace fs = std::filesystem;
 
