@@ -26,4 +26,7 @@ echo "--jobs 1: wall ${wall1} s, cpu ${cpu1} s   (load $(cut -d' ' -f1-3 /proc/l
 read -r wall2 cpu2 < <(measure 2)
 echo "--jobs 2: wall ${wall2} s, cpu ${cpu2} s   (load $(cut -d' ' -f1-3 /proc/loadavg))"
 awk -v a="$wall1" -v b="$wall2" 'BEGIN {printf "speed-up (wall, jobs 1 / jobs 2): %.2fx (target >= 1.7x)\n", a / b}'
+# Cores the sweep actually got (CPU / wall): 2 jobs can only beat 1 by as many cores as the
+# machine's other work leaves them; near 1.0 for --jobs 2 means the second core was busy elsewhere.
+awk -v w1="$wall1" -v c1="$cpu1" -v w2="$wall2" -v c2="$cpu2" 'BEGIN {printf "cores used (cpu / wall): jobs 1 %.2f, jobs 2 %.2f\n", c1 / w1, c2 / w2}'
 for j in 1 2; do echo "jobs $j: $(grep -o '"successes": [0-9]*' "$TMP/jobs$j/summary.json" | head -1) of $(grep -o '"variants": [0-9]*' "$TMP/jobs$j/summary.json")"; done
