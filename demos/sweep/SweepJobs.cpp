@@ -105,12 +105,31 @@ void writeSweepJobs(const SweepSpec& spec, const std::vector<SweepVariant>& vari
 	writeFile(layout.manifestFile(), m.dump(2) + "\n");
 }
 
+namespace
+{
+/// A run's metrics.json that is complete: a run killed while writing it leaves a file that
+/// exists but does not parse, and is run again.
+bool hasCompleteMetrics(const std::string& file)
+{
+	std::ifstream in(file);
+	if (!in) return false;
+	try
+	{
+		return nlohmann::json::parse(in).contains("passed");
+	}
+	catch (const nlohmann::json::exception&)
+	{
+		return false;
+	}
+}
+}  // namespace
+
 std::vector<int> sweepJobsToRun(const std::vector<SweepVariant>& variants, const SweepLayout& layout, bool resume)
 {
 	std::vector<int> lines;
 	for (size_t i = 0; i < variants.size(); ++i)
 	{
-		if (resume && fs::exists(layout.metricsFile(variants[i].m_name))) continue;
+		if (resume && hasCompleteMetrics(layout.metricsFile(variants[i].m_name))) continue;
 		// A stale exit_code of an interrupted earlier try must not stand for this run.
 		fs::remove(layout.exitCodeFile(variants[i].m_name));
 		lines.push_back(int(i) + 1);

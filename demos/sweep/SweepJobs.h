@@ -35,7 +35,8 @@ std::string sweepJobLine(const SweepSpec& spec, const SweepLayout& layout, const
 /// already there must describe the same variants (else a btFemError: another sweep's folder).
 void writeSweepJobs(const SweepSpec& spec, const std::vector<SweepVariant>& variants, const SweepLayout& layout, const std::string& femplan, bool resume);
 
-/// 1-based lines of jobs.txt still to run: all, or with resume those without a metrics.json.
+/// 1-based lines of jobs.txt still to run: all, or with resume those without a complete
+/// metrics.json (one that parses: a run killed while writing it is run again).
 std::vector<int> sweepJobsToRun(const std::vector<SweepVariant>& variants, const SweepLayout& layout, bool resume);
 
 /// DIR/sweep.sbatch: a job array over the given jobs.txt lines ("1-K", or "3,5-7" on resume).
