@@ -246,6 +246,8 @@ int runSweepWithParallel(const SweepSpec& spec, const std::vector<SweepVariant>&
 	{
 		const int in = ::open(layout.todoFile().c_str(), O_RDONLY);
 		if (in < 0 || ::dup2(in, 0) < 0) ::_exit(126);
+		// The job lines are POSIX sh; parallel would otherwise use the user's login shell (csh, fish, ...).
+		::setenv("PARALLEL_SHELL", "/bin/sh", 1);
 		::execlp("parallel", "parallel", "--will-cite", "--jobs", slots.c_str(), "--joblog", layout.joblogFile().c_str(), "--timeout", backstop.c_str(), (char*)nullptr);
 		std::fprintf(stderr, "femplan sweep: cannot run GNU parallel (%s): install it (Debian: apt-get install parallel), or use --emit slurm\n", std::strerror(errno));
 		::_exit(127);
