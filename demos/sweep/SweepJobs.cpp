@@ -257,7 +257,7 @@ int runSweepWithParallel(const SweepSpec& spec, const std::vector<SweepVariant>&
 	while (::waitpid(pid, &status, WNOHANG) == 0)
 	{
 		progress.poll();
-		std::this_thread::sleep_for(std::chrono::milliseconds(50)); // the progress lag; after the last job, the sweep's
+		std::this_thread::sleep_for(std::chrono::milliseconds(50)); // the lag of a progress line, and of the end of the sweep
 	}
 	progress.poll();
 	if (WIFEXITED(status) && WEXITSTATUS(status) == 127) throw btFemError("GNU parallel is not installed (Debian: apt-get install parallel); or use --emit slurm");
