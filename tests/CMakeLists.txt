@@ -99,9 +99,10 @@ endif()
 # Sweeps (issue 16): the emitted Slurm job array, run by a one-node Slurm started on localhost
 # (tests/slurm/run_slurm_sweep_test.sh), gives the same summary as GNU parallel. Exit 77 (skipped,
 # with the reason) when the Slurm daemons cannot start here. no_asan: it runs the Release femplan
-# only; RUN_SERIAL: it takes both cores for half a minute.
+# only. Not RUN_SERIAL: of its ~15 s, about 3 s are CPU (eight short runs), the rest is waiting for
+# the daemons and the scheduler, which other tests can use.
 if(TARGET femplan)
   add_test(NAME FemplanSweep.SlurmArrayMatchesParallel
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm/run_slurm_sweep_test.sh $<TARGET_FILE:femplan> ${PROJECT_SOURCE_DIR})
-  set_tests_properties(FemplanSweep.SlurmArrayMatchesParallel PROPERTIES LABELS "slurm;no_asan" SKIP_RETURN_CODE 77 TIMEOUT 600 RUN_SERIAL TRUE)
+  set_tests_properties(FemplanSweep.SlurmArrayMatchesParallel PROPERTIES LABELS "slurm;no_asan" SKIP_RETURN_CODE 77 TIMEOUT 600)
 endif()
