@@ -217,6 +217,57 @@ TEST(FemplanSweep, ValidationNamesTheKeyPath)
 	for (const auto& [text, what] : cases) EXPECT_TRUE(contains(specError(text), what)) << text << "\n  gave: " << specError(text);
 }
 
+TEST(FemplanSweep, OutcomesSayWhyAVariantHasNoVerdict)
+{
+	const fs::path dir = fs::temp_directory_path() / ("femplan-sweep-outcomes-" + std::to_string(::getpid()));
+	const SweepLayout layout{dir.string()};
+	auto run = [&](const std::string& name, const std::string& exitCode, const std::string& metrics, const std::string& log) {
+		fs::create_directories(layout.runDir(name));
+		if (!exitCode.empty()) std::ofstream(layout.exitCodeFile(name)) << exitCode << "\n";
+		if (!metrics.empty()) std::ofstream(layout.metricsFile(name)) << metrics;
+		if (!log.empty()) std::ofstream(layout.logFile(name)) << log;
+		return readSweepOutcome(layout, name, 300);
+	};
+	EXPECT_EQ(run("crash", "139", "", "").m_reason, "signal 11 (SIGSEGV)");
+	EXPECT_EQ(run("slow", "124", "", "").m_reason, "timeout after 300 s");
+	EXPECT_EQ(run("error", "1", "", "progress\nfemplan run: x.json: goal: expected an array\n").m_reason, "exit 1: femplan run: x.json: goal: expected an array");
+	EXPECT_EQ(run("never", "", "", "").m_reason, "not run (no exit_code, no metrics.json)");
+	EXPECT_EQ(run("cut", "137", "{\"passed\": tr", "").m_reason, "signal 9 (SIGKILL)"); // killed while writing metrics.json
+	const SweepOutcome failed = run("failed", "1", R"({"passed": false, "failures": ["goal not reached within 8 s"], "outcome": {"goal_reached": false, "time_to_goal_s": null}})", "");
+	EXPECT_TRUE(failed.m_hasMetrics);
+	EXPECT_FALSE(failed.success());
+	EXPECT_EQ(failed.m_reason, "failed checks: goal not reached within 8 s");
+	EXPECT_EQ(failed.m_timeToGoal, -1);
+	fs::remove_all(dir);
+}
+
+TEST(FemplanSweep, SummaryGroupsValuesOrQuantileBinsWithWilsonIntervals)
+{
+	std::vector<SweepOutcome> outcomes;
+	for (int i = 0; i < 20; ++i)
+	{
+		SweepOutcome o;
+		o.m_name = "v" + std::to_string(i);
+		o.m_values = {double(i % 2), 0.1 * i}; // 2 distinct values; 20 distinct values
+		o.m_hasMetrics = true;
+		o.m_passed = o.m_goalReached = i >= 4; // 16 of 20
+		outcomes.push_back(o);
+	}
+	const ordered_json summary = sweepSummary({"a", "b"}, outcomes);
+	EXPECT_EQ(summary["overall"]["successes"], 16);
+	EXPECT_NEAR(summary["overall"]["wilson95"][0].get<double>(), wilsonInterval(16, 20).first, 1e-12);
+	const ordered_json& a = summary["per_parameter"]["a"]["groups"];
+	ASSERT_EQ(a.size(), 2u);
+	EXPECT_EQ(a[0]["value"], 0);
+	EXPECT_EQ(a[0]["successes"], 8); // i = 4, 6, ..., 18
+	const ordered_json& b = summary["per_parameter"]["b"]["groups"];
+	ASSERT_EQ(b.size(), 5u); // quantile bins of 4
+	EXPECT_EQ(b[0]["n"], 4);
+	EXPECT_EQ(b[0]["successes"], 0);
+	EXPECT_EQ(b[1]["successes"], 4);
+	EXPECT_NEAR(b[0]["range"][1].get<double>(), 0.3, 1e-12);
+}
+
 // --- Through the femplan executable --------------------------------------------------------
 
 namespace
