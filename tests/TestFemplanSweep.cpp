@@ -99,6 +99,7 @@ TEST(FemplanSweep, BadKeyPathsAreErrorsNamingThePath)
 	const std::pair<const char*, const char*> cases[] = {
 		{"bodies[middle_plate].material.youngs_modulus", "no element named 'middle_plate'"},
 		{"bodies[left_plate].position[3]", "index 3 out of range"},
+		{"bodies[left_plate].position[99999999999999999999]", "out of range"},
 		{"bodies[robot].name", "expected a number"},
 		{"follower.nonexistent.x", "no key 'nonexistent'"},
 		{"bodies[left_plate].material", "expected a number"},

@@ -21,10 +21,11 @@ std::string bracketContent(const std::string& keyPath, size_t& i)
 	return content;
 }
 
-SweepKeyStep bracketStep(const std::string& content)
+SweepKeyStep bracketStep(const std::string& keyPath, const std::string& content)
 {
 	bool digits = true;
 	for (char c : content) digits = digits && std::isdigit(static_cast<unsigned char>(c));
+	if (digits && content.size() > 9) keyPathError(keyPath, "index " + content + " out of range");
 	if (digits) return {SweepKeyStep::Index, "", std::stoul(content)};
 	return {SweepKeyStep::Named, content, 0};
 }
@@ -68,7 +69,7 @@ std::vector<SweepKeyStep> parseSweepKeyPath(const std::string& keyPath)
 		if (keyPath[i] == '[')
 		{
 			if (steps.empty()) keyPathError(keyPath, "starts with '[': expected a key first");
-			steps.push_back(bracketStep(bracketContent(keyPath, i)));
+			steps.push_back(bracketStep(keyPath, bracketContent(keyPath, i)));
 			continue;
 		}
 		if (keyPath[i] == '.')
