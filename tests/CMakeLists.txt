@@ -25,6 +25,9 @@ foreach(src ${BULLETFEM_TEST_SOURCES})
       bulletfem_test(${name} BulletFEMScene)  # for its nlohmann_json
       target_compile_definitions(${name} PRIVATE FEMPLAN_EXE="$<TARGET_FILE:femplan>" $<$<BOOL:${BULLETFEM_SANITIZE}>:BULLETFEM_SANITIZED=1>)
       add_dependencies(${name} femplan)
+      if(name STREQUAL "TestFemplanSweep")
+        target_link_libraries(${name} PRIVATE BulletFEMSweep)  # its parts, unit-tested (issue 16)
+      endif()
     endif()
   elseif(name MATCHES "^TestPlanner")
     # The guide-path planner and follower tests need BulletFEM::Planner (skipped when it is not built).
@@ -101,4 +104,15 @@ if(TARGET bulletfem)
            COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
   set_tests_properties(Python.Pytest PROPERTIES TIMEOUT 300 LABELS no_asan
     ENVIRONMENT "PYTHONPATH=$<TARGET_FILE_DIR:bulletfem>;BULLETFEM_BUILD_DIR=${PROJECT_BINARY_DIR};MPLBACKEND=Agg;OMP_NUM_THREADS=1")
+endif()
+
+# Sweeps (issue 16): the emitted Slurm job array, run by a one-node Slurm started on localhost
+# (tests/slurm/run_slurm_sweep_test.sh), gives the same summary as GNU parallel. Exit 77 (skipped,
+# with the reason) when the Slurm daemons cannot start here. no_asan: it runs the Release femplan
+# only. Not RUN_SERIAL: of its ~15 s, about 3 s are CPU (eight short runs), the rest is waiting for
+# the daemons and the scheduler, which other tests can use.
+if(TARGET femplan)
+  add_test(NAME FemplanSweep.SlurmArrayMatchesParallel
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm/run_slurm_sweep_test.sh $<TARGET_FILE:femplan> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(FemplanSweep.SlurmArrayMatchesParallel PROPERTIES LABELS "slurm;no_asan" SKIP_RETURN_CODE 77 TIMEOUT 600)
 endif()

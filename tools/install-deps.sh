@@ -14,6 +14,8 @@
 #              libfreetype-dev fonts-dejavu-core (legend and plot text); ffmpeg (videos)
 #   python:    pybind11-dev python3-dev (the bulletfem module), python3-numpy (its arrays),
 #              python3-pytest (tests/python), python3-matplotlib (demos/python plots)
+#   sweeps:    parallel (femplan sweep --jobs N runs the jobs with GNU parallel); slurm-wlm munge
+#              (the `slurm` test runs the emitted job array on a one-node Slurm on localhost)
 set -euo pipefail
 
 PACKAGES=(
@@ -27,6 +29,7 @@ PACKAGES=(
   libegl-dev libopengl-dev libgl-dev libgl1-mesa-dri libegl-mesa0 libpng-dev
   libfreetype-dev fonts-dejavu-core
   pybind11-dev python3-dev python3-numpy python3-pytest python3-matplotlib
+  parallel slurm-wlm munge
 )
 if [ "${1:-}" = "--with-video" ]; then PACKAGES+=(ffmpeg); fi
 
