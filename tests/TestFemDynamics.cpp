@@ -157,3 +157,71 @@ TEST(FemDynamics, StableAtLargeStepOverStiffnessRange)
 		EXPECT_LT(beam.getKineticEnergy(), 1e-2 * beam.getTotalMass() * 9.81 * 0.5) << "E=" << E;
 	}
 }
+
+namespace
+{
+/// Total (kinetic + elastic) energy of a cube spun at `omega` rad/s about a body diagonal, after
+/// `steps` substeps of length h, with the given re-linearisation cap; `worst` gets the largest
+/// energy seen relative to the start.
+double spinEnergyRatio(double omega, int maxRelinearisations, int steps, double& worst)
+{
+	FemTestWorld world;
+	btFemBody cube(btFemTetMesh::box(btVector3(0.1f, 0.1f, 0.1f), 3), btFemMaterial(1e5f, 0.3f, 1000));
+	cube.getSolverSettings().m_cgTolerance = 1e-10;
+	cube.getSolverSettings().m_maxRelinearisations = maxRelinearisations;
+	const btVector3 axis = btVector3(1, 1, 1).normalized();
+	for (int i = 0; i < cube.getNumNodes(); ++i) cube.setNodeVelocity(i, btScalar(omega) * axis.cross(cube.getNodePosition(i)));
+	world.m_world.addFemBody(&cube);
+	const double initial = totalEnergy(cube);
+	worst = 1;
+	for (int step = 0; step < steps; ++step)
+	{
+		world.step(1, kH);
+		worst = std::max(worst, totalEnergy(cube) / initial);
+	}
+	return totalEnergy(cube) / initial;
+}
+}  // namespace
+
+TEST(FemDynamics, FastSpinGainsNoEnergy)
+{
+	// A free, undamped body spinning at 15 rad/s turns 0.25 rad a substep. Exact backward Euler on
+	// the corotated potential only dissipates; a step linearised at the rotations of the
+	// substep's start does not (measured: +23 % in 60 substeps). Two mechanisms keep it from
+	// gaining, each enough on its own for a rigid spin: the rotations advanced by each tet's spin
+	// (checked alone, with re-linearisation off) and the re-linearisation where rotations lag.
+	for (int maxRelinearisations : {0, 4})
+	{
+		double worst = 0;
+		spinEnergyRatio(15.0, maxRelinearisations, 60, worst);
+		EXPECT_LE(worst, 1 + 1e-6) << "re-linearisations allowed: " << maxRelinearisations;
+	}
+}
+
+TEST(FemDynamics, ConcentratedLoadDoesNoMoreWorkThanItIsGiven)
+{
+	// A soft cube pulled at one corner node by 20x its weight, no gravity, undamped: elastic plus
+	// kinetic energy never exceeds the work f . (x - x0) done on that node (backward Euler on a
+	// potential dissipates). The single-node load turns the tets around the corner by up to a
+	// radian a substep, far outside the linearisation.
+	FemTestWorld world;
+	btFemBody cube(btFemTetMesh::box(btVector3(0.1f, 0.1f, 0.1f), 3), btFemMaterial(3e4f, 0.3f, 1000));
+	cube.getSolverSettings().m_cgTolerance = 1e-10;
+	world.m_world.addFemBody(&cube);
+	int corner = 0;
+	for (int i = 0; i < cube.getNumNodes(); ++i)
+		if (cube.getNodePosition(i).dot(btVector3(1, 1, 1)) > cube.getNodePosition(corner).dot(btVector3(1, 1, 1))) corner = i;
+	const btVector3 force = btVector3(1, 1, 1).normalized() * (20 * 9.81f * cube.getTotalMass());
+	const btVector3 start = cube.getNodePosition(corner);
+	double maxRatio = 0;
+	for (int step = 0; step < 30; ++step)
+	{
+		cube.addNodeForce(corner, force);
+		world.step(1, kH);
+		const double work = double(force.dot(cube.getNodePosition(corner) - start));
+		ASSERT_GT(work, 0) << "step " << step;
+		maxRatio = std::max(maxRatio, totalEnergy(cube) / work);
+	}
+	std::printf("concentrated load: max (K + U) / W = %.4f\n", maxRatio);
+	EXPECT_LE(maxRatio, 1.0 + 1e-3);
+}
