@@ -3,6 +3,7 @@
 #include "scene/SceneWorld.h"
 
 #include <gtest/gtest.h>
+#include <cmath>
 #include <string>
 
 namespace
@@ -50,7 +51,7 @@ TEST(SceneFiles, ErrorsNameTheKeyPath)
 	expectError(kMinimal, "\"radius\": 0.1", "\"radius\": \"big\"", "bodies[0].mesh.radius: expected a number");
 	expectError(kMinimal, "\"generator\": \"sphere\"", "\"generator\": \"torus\"", "bodies[0].mesh.generator: unknown generator");
 	expectError(kMinimal, "\"goal\": [0, 0.5, 0]", "\"goal\": [0, 0.5]", "goal: expected an array of 3 numbers");
-	expectError(kMinimal, "\"robot\": true", "\"robot\": false", "exactly one body must have \"robot\": true");
+	expectError(kMinimal, "\"robot\": true", "\"robot\": false", "at least one body must have \"robot\": true");
 	expectError(kMinimal, "\"max\": [1, 1, 1]", "\"max\": [1, -2, 1]", "bounds: min must be below max");
 	expectError(kMinimal, "\"goal\"", "\"gaol\"", "missing required key");
 	expectError("[1, 2]", "1, 2", "1", "top level: expected a JSON object");
@@ -94,6 +95,49 @@ TEST(SceneFiles, OrgansSceneHasTwoMeshOrgansOnAGroundPlane)
 	for (int i = 0; i < world.getNumBodies(); ++i)
 		if (i != world.robotIndex()) EXPECT_FALSE(world.bodyDescription(i).m_mesh.m_file.empty()) << "organs are Bullet meshes";
 	EXPECT_LT(world.totalTets(), 2000);  // a quick scene: it runs in the default test suite
+}
+
+namespace
+{
+// Issue 17: two robots, each with its own goal; `EXTRA` is replaced by the test.
+const char* kTwoRobots = R"({
+  "name": "two", "bounds": {"min": [-1, -1, -1], "max": [1, 1, 1]},
+  "bodies": [{"name": "a", "robot": true, "mesh": {"generator": "sphere", "radius": 0.1, "resolution": 2}, "position": [-0.5, 0, 0],
+              "material": {"youngs_modulus": 1e5, "poisson_ratio": 0.3, "density": 1000}, "goal": [-0.5, 0.5, 0],
+              "limits": {"max_force": 2, "max_strain": 0.1}, "follower": {"max_speed": 0.2}},
+             {"name": "b", "robot": true, "mesh": {"generator": "sphere", "radius": 0.1, "resolution": 2}, "position": [0.5, 0, 0],
+              "material": {"youngs_modulus": 1e5, "poisson_ratio": 0.3, "density": 1000}, "goal": [0.5, 0.5, 0]}]
+})";
+}  // namespace
+
+TEST(SceneFiles, SeveralRobotsWithTheirOwnGoalsFollowersAndLimits)
+{
+	const SceneDescription s = parseScene(kTwoRobots, "mini.json");
+	ASSERT_EQ(s.robotIndices(), (std::vector<int>{0, 1}));
+	EXPECT_EQ(s.goalOf(0), btVector3(-0.5f, 0.5f, 0));
+	EXPECT_EQ(s.goalOf(1), btVector3(0.5f, 0.5f, 0));
+	EXPECT_DOUBLE_EQ(s.m_bodies[0].m_limits.m_maxForce, 2);
+	EXPECT_DOUBLE_EQ(s.m_bodies[0].m_limits.m_maxStrain, 0.1);
+	EXPECT_FALSE(std::isfinite(s.m_bodies[1].m_limits.m_maxForce));  // unlimited unless given
+	EXPECT_DOUBLE_EQ(s.followerOf(0).m_maxSpeed, 0.2);
+	EXPECT_DOUBLE_EQ(s.followerOf(1).m_maxSpeed, SceneFollower().m_maxSpeed);  // the top-level follower
+	// One robot: the top-level goal, as before; or the robot's own.
+	EXPECT_EQ(parseScene(kMinimal, "mini.json").goalOf(0), btVector3(0, 0.5f, 0));
+}
+
+TEST(SceneFiles, BadRobotsAreErrorsNamingTheKey)
+{
+	expectError(kTwoRobots, "\"name\": \"b\"", "\"name\": \"a\"", "bodies[1].name: duplicate robot name 'a'");
+	expectError(kTwoRobots, ", \"goal\": [0.5, 0.5, 0]", "", "bodies[1].goal: missing required key");
+	expectError(kTwoRobots, "\"max_force\": 2", "\"max_force\": 0", "bodies[0].limits.max_force: must be > 0");
+	expectError(kTwoRobots, "\"max_force\": 2", "\"max_force\": -1", "bodies[0].limits.max_force: must be > 0");
+	expectError(kTwoRobots, "\"max_strain\": 0.1", "\"max_strain\": 0", "bodies[0].limits.max_strain: must be > 0");
+	expectError(kTwoRobots, "\"max_strain\": 0.1", "\"max_strain\": 0.1, \"max_torque\": 1", "bodies[0].limits.max_torque: unknown key");
+	expectError(kTwoRobots, "\"follower\": {\"max_speed\": 0.2}", "\"follower\": {\"max_speed\": -1}", "bodies[0].follower.max_speed: must be > 0");
+	// A goal on a body that is not a robot.
+	expectError(kMinimal, "}]", "}, {\"name\": \"wall\", \"mesh\": {\"generator\": \"box\", \"half_extents\": [0.1,0.1,0.1], \"cells\": [1,1,1]}, "
+								"\"position\": [0.5, 0, 0], \"goal\": [0, 0, 0], \"material\": {\"youngs_modulus\": 1e5, \"poisson_ratio\": 0.3, \"density\": 1000}}]",
+				"bodies[1].goal: only a body with \"robot\": true");
 }
 
 TEST(SceneFiles, ShippedScenesMatchThePapersSizes)

@@ -5,6 +5,7 @@
 #include <LinearMath/btVector3.h>
 
 #include <array>
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -26,6 +27,22 @@ struct SceneFixedRegion
 	btVector3 m_min, m_max; ///< corners
 };
 
+/// Path-follower settings (paper III.B).
+struct SceneFollower
+{
+	double m_maxDistance = 0.05;    ///< d_max (m)
+	double m_acceleration = 2.0;    ///< m/s^2
+	double m_maxSpeed = 0.5;        ///< v_max (m/s)
+	double m_goalTolerance = 0.02;  ///< m
+};
+
+/// What one robot can do (issue 17): the force it can apply and the strain it can withstand.
+struct SceneRobotLimits
+{
+	double m_maxForce = HUGE_VAL;   ///< cap of the magnitude of the summed control force (N)
+	double m_maxStrain = HUGE_VAL;  ///< RMS strain above which the follower backs off
+};
+
 /// One FEM body.
 struct SceneBody
 {
@@ -41,6 +58,12 @@ struct SceneBody
 	bool m_volumeConstraint = true;           ///< keep volume with the constraint
 	int m_volumeRegions = 1;                  ///< constraint regions
 	btVector3 m_color{0.7f, 0.7f, 0.7f};      ///< render colour
+	// Robots only (issue 17):
+	bool m_hasGoal = false;                   ///< "goal" given on the body
+	btVector3 m_goal{0, 0, 0};                ///< its own goal (else the top-level one)
+	bool m_hasFollower = false;               ///< "follower" given on the body
+	SceneFollower m_follower;                 ///< its own follower (else the top-level one)
+	SceneRobotLimits m_limits;                ///< "limits"
 };
 
 /// The collision shape of a rigid body (its local frame; the body's pose places it).
@@ -86,15 +109,6 @@ struct ScenePlanner
 	double m_rigidStiffnessRatio = 100.0;    ///< E_obstacle / E_robot at and above which nothing shrinks
 };
 
-/// Path-follower settings (paper III.B).
-struct SceneFollower
-{
-	double m_maxDistance = 0.05;    ///< d_max (m)
-	double m_acceleration = 2.0;    ///< m/s^2
-	double m_maxSpeed = 0.5;        ///< v_max (m/s)
-	double m_goalTolerance = 0.02;  ///< m
-};
-
 /// Rendering settings.
 struct SceneRender
 {
@@ -124,12 +138,20 @@ struct SceneDescription
 	int m_maxCgIterations = 400;        ///< solver
 	std::vector<SceneBody> m_bodies;    ///< robot and obstacles
 	std::vector<SceneRigidBody> m_rigidBodies; ///< Bullet rigid bodies (ground, instruments, bones)
-	btVector3 m_goal;                   ///< robot control-point goal
+	bool m_hasGoal = false;             ///< top-level "goal" given
+	btVector3 m_goal{0, 0, 0};          ///< control-point goal of a robot without its own
 	ScenePlanner m_planner;             ///< guide path
 	SceneFollower m_follower;           ///< path following
 	SceneRender m_render;               ///< pictures
 
+	/// The first robot (the only one in a one-robot scene).
 	const SceneBody& robot() const;
+	/// Indices into m_bodies of every robot, in scene order.
+	std::vector<int> robotIndices() const;
+	/// The goal of body i (a robot): its own or the top-level one.
+	btVector3 goalOf(int i) const;
+	/// The follower of body i (a robot): its own or the top-level one.
+	const SceneFollower& followerOf(int i) const;
 };
 
 /// Reads and validates a scene file; every error names the file and the key path.

@@ -19,9 +19,9 @@ Eigen::Vector3f heat(double t)
 }
 }  // namespace
 
-SceneFrameRenderer::SceneFrameRenderer(const SceneDescription& scene, SceneWorld& world, const std::vector<btVector3>& guidePath,
+SceneFrameRenderer::SceneFrameRenderer(const SceneDescription& scene, SceneWorld& world, const std::vector<std::vector<btVector3>>& guidePaths,
 									   const std::vector<std::vector<Eigen::Vector3d>>& shrunk)
-	: m_scene(scene), m_world(world), m_guidePath(guidePath), m_shrunk(shrunk), m_renderer(scene.m_render.m_width, scene.m_render.m_height, scene.m_render.m_msaa)
+	: m_scene(scene), m_world(world), m_guidePaths(guidePaths), m_shrunk(shrunk), m_renderer(scene.m_render.m_width, scene.m_render.m_height, scene.m_render.m_msaa)
 {
 }
 
@@ -34,9 +34,12 @@ void SceneFrameRenderer::renderFrame(const SceneFrameInfo& info, const std::stri
 	addShrunkMeshes();
 	const Eigen::Vector3f boundsMin = toEigen(m_scene.m_boundsMin), boundsMax = toEigen(m_scene.m_boundsMax);
 	const float size = (boundsMax - boundsMin).norm();
-	std::vector<Eigen::Vector3f> tube;
-	for (const btVector3& p : m_guidePath) tube.push_back(toEigen(p));
-	m_renderer.addMesh(SceneRenderer::makeTube(tube, 0.004f * size, Eigen::Vector3f(0.1f, 0.45f, 0.95f)));
+	for (size_t k = 0; k < m_guidePaths.size(); ++k)
+	{
+		std::vector<Eigen::Vector3f> tube;
+		for (const btVector3& p : m_guidePaths[k]) tube.push_back(toEigen(p));
+		if (!tube.empty()) m_renderer.addMesh(SceneRenderer::makeTube(tube, 0.004f * size, pathColor(k)));
+	}
 	const Eigen::Vector3f up = toEigen(settings.m_up).normalized();
 	if (!hasGround)  // a backdrop at the bottom of the bounds; a scene's ground plane replaces it
 	{
@@ -98,7 +101,7 @@ void SceneFrameRenderer::addShrunkMeshes()
 	int shrunkIndex = 0;
 	for (int i = 0; i < m_world.getNumBodies() && !m_shrunk.empty(); ++i)
 	{
-		if (i == m_world.robotIndex()) continue;
+		if (m_world.isRobot(i)) continue;
 		std::vector<Eigen::Vector3f> positions;
 		for (const Eigen::Vector3d& p : m_shrunk[size_t(shrunkIndex++)]) positions.push_back(p.cast<float>());
 		RenderMesh mesh = SceneRenderer::makeSurface(positions, m_world.body(i).getMesh().getBoundaryTriangles(), {Eigen::Vector3f(0.3f, 0.3f, 0.3f)});
@@ -126,10 +129,17 @@ bool SceneFrameRenderer::addRigidMeshes()
 	return ground;
 }
 
+Eigen::Vector3f SceneFrameRenderer::pathColor(size_t k) const
+{
+	if (m_world.robotIndices().size() == 1) return Eigen::Vector3f(0.1f, 0.45f, 0.95f);
+	// The robot's own colour, a little darker so that the tube shows against the robot.
+	return 0.8f * toEigen(m_world.bodyDescription(m_world.robotIndices()[k]).m_color);
+}
+
 void SceneFrameRenderer::drawLegend(Image& image, const SceneFrameInfo& r)
 {
 	const Rgb ink{0.1f, 0.1f, 0.1f};
-	image.fillRect(8, 8, 330, 40 + 20 * (m_world.getNumBodies() + m_world.getNumRigidBodies() + 2), {1, 1, 1}, 0.75f);
+	image.fillRect(8, 8, 400, 40 + 20 * (m_world.getNumBodies() + m_world.getNumRigidBodies() + int(m_guidePaths.size()) + 1), {1, 1, 1}, 0.75f);
 	image.drawText(18, 32, m_scene.m_name, ink, 18);
 	char line[128];
 	std::snprintf(line, sizeof line, "t = %.2f s   frame %d   goal distance %.3f m", r.m_time, r.m_index, r.m_distanceToGoal);
@@ -139,7 +149,10 @@ void SceneFrameRenderer::drawLegend(Image& image, const SceneFrameInfo& r)
 	{
 		const SceneBody& d = m_world.bodyDescription(i);
 		image.fillRect(18, y - 11, 32, y + 1, toRgb(d.m_color));
-		std::snprintf(line, sizeof line, "%s  E = %.3g Pa  W = %.3g J", d.m_name.c_str(), double(d.m_material.m_youngsModulus), r.m_elastic[size_t(i)]);
+		const std::vector<int>& robots = m_world.robotIndices();
+		const size_t k = size_t(std::find(robots.begin(), robots.end(), i) - robots.begin());
+		const char* state = robots.size() < 2 || k >= robots.size() || k >= r.m_arrived.size() ? "" : r.m_arrived[k] ? "  robot, arrived" : "  robot, on its way";
+		std::snprintf(line, sizeof line, "%s  E = %.3g Pa  W = %.3g J%s", d.m_name.c_str(), double(d.m_material.m_youngsModulus), r.m_elastic[size_t(i)], state);
 		image.drawText(40, y, line, ink, 13);
 	}
 	for (int i = 0; i < m_world.getNumRigidBodies(); ++i, y += 20)
@@ -150,6 +163,11 @@ void SceneFrameRenderer::drawLegend(Image& image, const SceneFrameInfo& r)
 					  d.m_kinematic ? "kinematic" : d.m_mass > 0 ? "dynamic" : "static");
 		image.drawText(40, y, line, ink, 13);
 	}
-	image.fillRect(18, y - 7, 32, y - 3, {0.1f, 0.45f, 0.95f});
-	image.drawText(40, y, "guide path", ink, 13);
+	for (size_t k = 0; k < m_guidePaths.size(); ++k, y += 20)
+	{
+		const Eigen::Vector3f c = pathColor(k);
+		image.fillRect(18, y - 7, 32, y - 3, {c.x(), c.y(), c.z()});
+		const std::string label = m_guidePaths.size() == 1 ? "guide path" : "guide path of " + m_world.bodyDescription(m_world.robotIndices()[k]).m_name;
+		image.drawText(40, y, label, ink, 13);
+	}
 }

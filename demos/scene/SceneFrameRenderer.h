@@ -16,17 +16,20 @@ struct SceneFrameInfo
 	int m_index;                   ///< frame number
 	double m_distanceToGoal;       ///< of the control point (m)
 	std::vector<double> m_elastic; ///< elastic energy per FEM body (J), scene order
+	std::vector<bool> m_arrived;   ///< per robot (SceneWorld::robotIndices order): at its goal
 };
 
 /// The pictures of femplan run: every FEM body (coloured by body or by strain-energy density),
 /// every rigid body at its pose (a plane as the ground, where it is; without one, a floor at the
-/// bottom of the bounds), the shrunk obstacles when the scene asks, the guide path as a tube, and
-/// a legend. The path and shrunk obstacles are read at each frame (they are planned after this
+/// bottom of the bounds), the shrunk obstacles when the scene asks, each robot's guide path as a
+/// tube (one robot: blue; several: each in its robot's colour), and a legend that names each
+/// robot and, with several, whether it has arrived. The path and shrunk obstacles are read at each frame (they are planned after this
 /// is made).
 class SceneFrameRenderer
 {
 public:
-	SceneFrameRenderer(const SceneDescription& scene, SceneWorld& world, const std::vector<btVector3>& guidePath,
+	/// `guidePaths`: one per robot, in SceneWorld::robotIndices order.
+	SceneFrameRenderer(const SceneDescription& scene, SceneWorld& world, const std::vector<std::vector<btVector3>>& guidePaths,
 					   const std::vector<std::vector<Eigen::Vector3d>>& shrunk);
 	const std::string& getRenderer() const { return m_renderer.getRenderer(); }
 	/// Renders the world's current state and writes it as a PNG.
@@ -41,10 +44,12 @@ private:
 	/// The rigid bodies at their current poses; true if one of them is a plane (the ground).
 	bool addRigidMeshes();
 	void drawLegend(Image& image, const SceneFrameInfo& info);
+	/// The colour of robot k's guide path.
+	Eigen::Vector3f pathColor(size_t k) const;
 
 	const SceneDescription& m_scene;
 	SceneWorld& m_world;
-	const std::vector<btVector3>& m_guidePath;                    ///< the runner's, not owned
+	const std::vector<std::vector<btVector3>>& m_guidePaths;      ///< the runner's, not owned
 	const std::vector<std::vector<Eigen::Vector3d>>& m_shrunk;    ///< the runner's, not owned
 	SceneRenderer m_renderer;
 };

@@ -72,6 +72,39 @@ btFemMaterial readMaterial(JsonReader r)
 	return m;
 }
 
+SceneFollower readFollower(JsonReader r)
+{
+	SceneFollower f;
+	f.m_maxDistance = r.positive("max_distance", f.m_maxDistance);
+	f.m_acceleration = r.positive("acceleration", f.m_acceleration);
+	f.m_maxSpeed = r.positive("max_speed", f.m_maxSpeed);
+	f.m_goalTolerance = r.positive("goal_tolerance", f.m_goalTolerance);
+	r.finish();
+	return f;
+}
+
+SceneRobotLimits readLimits(JsonReader r)
+{
+	SceneRobotLimits l;
+	l.m_maxForce = r.positive("max_force", l.m_maxForce);
+	l.m_maxStrain = r.positive("max_strain", l.m_maxStrain);
+	r.finish();
+	return l;
+}
+
+/// The keys only a robot has: its goal, follower and limits (issue 17).
+void readRobotKeys(JsonReader& r, SceneBody& b)
+{
+	for (const char* key : {"goal", "follower", "limits"})
+		if (!b.m_robot && r.has(key)) r.fail(key, "only a body with \"robot\": true has a " + std::string(key));
+	if (!b.m_robot) return;
+	b.m_hasGoal = r.has("goal");
+	if (b.m_hasGoal) b.m_goal = r.vector3("goal");
+	b.m_hasFollower = r.has("follower");
+	if (b.m_hasFollower) b.m_follower = readFollower(r.child("follower"));
+	if (r.has("limits")) b.m_limits = readLimits(r.child("limits"));
+}
+
 SceneBody readBody(JsonReader r)
 {
 	SceneBody b;
@@ -99,6 +132,7 @@ SceneBody readBody(JsonReader r)
 	b.m_volumeConstraint = r.boolean("volume_constraint", true);
 	b.m_volumeRegions = r.integer("volume_regions", 1, 10000, 1);
 	b.m_color = r.vector3("color", btVector3(0.7f, 0.7f, 0.7f));
+	readRobotKeys(r, b);
 	r.finish();
 	return b;
 }
@@ -123,17 +157,6 @@ ScenePlanner readPlanner(JsonReader r)
 	}
 	r.finish();
 	return p;
-}
-
-SceneFollower readFollower(JsonReader r)
-{
-	SceneFollower f;
-	f.m_maxDistance = r.positive("max_distance", f.m_maxDistance);
-	f.m_acceleration = r.positive("acceleration", f.m_acceleration);
-	f.m_maxSpeed = r.positive("max_speed", f.m_maxSpeed);
-	f.m_goalTolerance = r.positive("goal_tolerance", f.m_goalTolerance);
-	r.finish();
-	return f;
 }
 
 SceneRender readRender(JsonReader r)
@@ -166,6 +189,33 @@ const SceneBody& SceneDescription::robot() const
 		if (b.m_robot) return b;
 	throw btFemError(m_file + ": no body has \"robot\": true");
 }
+
+std::vector<int> SceneDescription::robotIndices() const
+{
+	std::vector<int> out;
+	for (size_t i = 0; i < m_bodies.size(); ++i)
+		if (m_bodies[i].m_robot) out.push_back(int(i));
+	return out;
+}
+
+btVector3 SceneDescription::goalOf(int i) const { return m_bodies[size_t(i)].m_hasGoal ? m_bodies[size_t(i)].m_goal : m_goal; }
+
+const SceneFollower& SceneDescription::followerOf(int i) const
+{
+	return m_bodies[size_t(i)].m_hasFollower ? m_bodies[size_t(i)].m_follower : m_follower;
+}
+
+namespace
+{
+/// Several robots: each needs its own goal (a shared one would put them on one spot).
+void checkRobotGoals(const SceneDescription& s, int robots)
+{
+	for (int i : s.robotIndices())
+		if (!s.m_bodies[size_t(i)].m_hasGoal && (robots > 1 || !s.m_hasGoal))
+			throw btFemError(s.m_file + ": bodies[" + std::to_string(i) + "].goal: missing required key (robot '" + s.m_bodies[size_t(i)].m_name +
+							 "'" + (robots > 1 ? ": a scene with several robots needs a goal on every robot)" : ")"));
+}
+}  // namespace
 
 SceneDescription parseScene(const std::string& text, const std::string& file)
 {
@@ -202,16 +252,19 @@ SceneDescription parseScene(const std::string& text, const std::string& file)
 	}
 	const nlohmann::json& bodies = r.array("bodies");
 	if (bodies.empty()) r.fail("bodies", "must list at least the robot");
-	std::set<std::string> names;
+	std::set<std::string> names, robotNames;
 	int robots = 0;
 	for (size_t i = 0; i < bodies.size(); ++i)
 	{
 		s.m_bodies.push_back(readBody(r.element(bodies, i, "bodies")));
-		if (!names.insert(s.m_bodies.back().m_name).second)
-			throw btFemError(file + ": bodies[" + std::to_string(i) + "].name: duplicate body name '" + s.m_bodies.back().m_name + "'");
-		robots += s.m_bodies.back().m_robot ? 1 : 0;
+		const SceneBody& b = s.m_bodies.back();
+		if (!names.insert(b.m_name).second)
+			throw btFemError(file + ": bodies[" + std::to_string(i) + "].name: duplicate " + (b.m_robot && robotNames.count(b.m_name) ? "robot" : "body") +
+							 " name '" + b.m_name + "'");
+		if (b.m_robot) robotNames.insert(b.m_name);
+		robots += b.m_robot ? 1 : 0;
 	}
-	if (robots != 1) r.fail("bodies", "exactly one body must have \"robot\": true (found " + std::to_string(robots) + ")");
+	if (robots < 1) r.fail("bodies", "at least one body must have \"robot\": true (found 0)");
 	if (r.has("rigid_bodies"))
 	{
 		const nlohmann::json& rigid = r.array("rigid_bodies");
@@ -222,7 +275,10 @@ SceneDescription parseScene(const std::string& text, const std::string& file)
 				throw btFemError(file + ": rigid_bodies[" + std::to_string(i) + "].name: duplicate body name '" + s.m_rigidBodies.back().m_name + "'");
 		}
 	}
-	s.m_goal = r.vector3("goal");
+	s.m_hasGoal = r.has("goal") || robots == 1;  // one robot: the top-level goal, as before issue 17
+	if (robots == 1 && s.robot().m_hasGoal) s.m_hasGoal = r.has("goal");
+	if (s.m_hasGoal) s.m_goal = r.vector3("goal");
+	checkRobotGoals(s, robots);
 	if (r.has("planner")) s.m_planner = readPlanner(r.child("planner"));
 	if (r.has("follower")) s.m_follower = readFollower(r.child("follower"));
 	if (r.has("render")) s.m_render = readRender(r.child("render"));

@@ -50,6 +50,14 @@ btFemGuidePathSettings plannerSettings(const ScenePlanner& p)
 	return s;
 }
 
+/// The rest size of the smallest robot: the penetration limit must hold for each of them.
+double smallestRobotSize(SceneWorld& world)
+{
+	double size = HUGE_VAL;
+	for (int i : world.robotIndices()) size = std::min(size, robotRestSize(world.body(i)));
+	return size;
+}
+
 /// Per-frame record (series.csv, plots.png).
 struct FrameRecord
 {
@@ -61,13 +69,15 @@ struct FrameRecord
 	double m_penetration;
 	int m_cgIterations;
 	int m_contacts;
+	std::vector<double> m_robotDistance; ///< per robot, to its goal (m)
+	std::vector<bool> m_arrived;         ///< per robot
 };
 
 class Runner
 {
 public:
 	Runner(const SceneDescription& scene, const SceneRunOptions& options)
-		: m_scene(scene), m_options(options), m_world(scene), m_penetrationLimit(1e-3 * robotRestSize(m_world.robot()))
+		: m_scene(scene), m_options(options), m_world(scene), m_penetrationLimit(1e-3 * smallestRobotSize(m_world))
 	{
 		if (m_options.m_numThreads >= 0)
 			for (int i = 0; i < m_world.getNumBodies(); ++i) m_world.body(i).getSolverSettings().m_numThreads = m_options.m_numThreads;
@@ -86,41 +96,132 @@ public:
 		metrics["scene"] = m_scene.m_name;
 		metrics["tets_total"] = m_world.totalTets();
 		metrics["nodes_total"] = m_world.totalNodes();
-		btFemBody& robot = m_world.robot();
 		checkRobotStartsFree(m_world, m_penetrationLimit);
-		btFemGuidePathPlanner planner(&robot, m_world.obstacles(), m_scene.m_boundsMin, m_scene.m_boundsMax, plannerSettings(m_scene.m_planner));
-		// Rigid bodies are solid for the guide path: never shrunk.
-		for (int i = 0; i < m_world.getNumRigidBodies(); ++i) planner.addRigidObstacle(&m_world.rigidBody(i), m_world.rigidDescription(i).m_name);
-		const btFemGuidePathResult plan = planner.plan(m_scene.m_goal);
-		json path = json::array();
-		for (const btVector3& p : plan.path) path.push_back({p.x(), p.y(), p.z()});
-		metrics["planning"] = {{"found", plan.found}, {"time_s", plan.planningTime}, {"length_m", plan.length}, {"path", path}, {"error", plan.error}};
-		if (!plan.found)
+		std::vector<std::vector<btFemPathFollowerWait>> waits(m_world.robotIndices().size());
+		if (!(m_world.robotIndices().size() == 1 ? planOne(metrics) : planSeveral(metrics, waits)))
 		{
 			metrics["passed"] = false;
-			metrics["failures"] = json::array({"planning: " + plan.error});
+			metrics["failures"] = json::array({"planning: " + metrics["planning"]["error"].get<std::string>()});
 			writeMetrics(metrics);  // the failure, in place of any earlier run's metrics
 			return metrics;
 		}
-		m_path = plan.path;
-		if (m_scene.m_render.m_showShrunk)
-			for (int i = 0; i < planner.getNumObstacles(); ++i) m_shrunk.push_back(planner.getShrunkObstacle(i).getNodes());
-
-		btFemPathFollowerSettings followerSettings;
-		followerSettings.m_goalTolerance = m_scene.m_follower.m_goalTolerance;
-		btFemPathFollower follower(&robot, plan.path, btScalar(m_scene.m_follower.m_maxDistance), btScalar(m_scene.m_follower.m_acceleration),
-								   btScalar(m_scene.m_follower.m_maxSpeed), followerSettings);
-		m_world.world().addAction(&follower);
-		simulate(follower, metrics);
-		m_world.world().removeAction(&follower);
+		m_path = m_paths.front();
+		for (size_t k = 0; k < m_world.robotIndices().size(); ++k) m_followers.push_back(makeFollower(k, waits[k]));
+		for (auto& f : m_followers) m_world.world().addAction(f.get());
+		simulate(metrics);
+		for (auto& f : m_followers) m_world.world().removeAction(f.get());
 		return metrics;
 	}
 
 private:
-	void simulate(btFemPathFollower& follower, json& metrics)
+	/// One robot: btFemGuidePathPlanner, exactly as before issue 17.
+	bool planOne(json& metrics)
+	{
+		btFemBody& robot = m_world.robot();
+		btFemGuidePathPlanner planner(&robot, m_world.obstacles(), m_scene.m_boundsMin, m_scene.m_boundsMax, plannerSettings(m_scene.m_planner));
+		// Rigid bodies are solid for the guide path: never shrunk.
+		for (int i = 0; i < m_world.getNumRigidBodies(); ++i) planner.addRigidObstacle(&m_world.rigidBody(i), m_world.rigidDescription(i).m_name);
+		const btFemGuidePathResult plan = planner.plan(m_scene.goalOf(m_world.robotIndex()));
+		metrics["planning"] = {{"found", plan.found}, {"time_s", plan.planningTime}, {"length_m", plan.length}, {"path", pathJson(plan.path)}, {"error", plan.error}};
+		if (!plan.found) return false;
+		m_paths = {plan.path};
+		if (m_scene.m_render.m_showShrunk)
+			for (int i = 0; i < planner.getNumObstacles(); ++i) m_shrunk.push_back(planner.getShrunkObstacle(i).getNodes());
+		return true;
+	}
+
+	/// Several robots: btFemMultiRobotPlanner (priority = scene order, wait and yield).
+	bool planSeveral(json& metrics, std::vector<std::vector<btFemPathFollowerWait>>& waits)
+	{
+		btFemMultiRobotSettings settings;
+		settings.m_guide = plannerSettings(m_scene.m_planner);
+		settings.m_timeLimit = std::max(10.0, 2 * m_scene.m_planner.m_timeLimit * double(m_world.robotIndices().size()));
+		btFemMultiRobotPlanner planner(m_world.obstacles(), m_scene.m_boundsMin, m_scene.m_boundsMax, settings);
+		for (int i = 0; i < m_world.getNumRigidBodies(); ++i) planner.addRigidObstacle(&m_world.rigidBody(i), m_world.rigidDescription(i).m_name);
+		for (int i : m_world.robotIndices()) planner.addRobot(&m_world.body(i), m_scene.goalOf(i), m_scene.followerOf(i).m_maxSpeed);
+		const btFemMultiRobotResult plan = planner.plan();
+		json robots = json::object();
+		double length = 0;
+		for (const btFemRobotPlan& p : plan.m_robots)
+		{
+			robots[p.m_name] = {{"length_m", p.m_length}, {"start_delay_s", p.m_startDelay}, {"priority", p.m_priority}, {"path", pathJson(p.m_path)}};
+			length += p.m_length;
+		}
+		metrics["planning"] = {{"found", plan.m_found},
+							   {"time_s", plan.m_planningTime},
+							   {"length_m", length},
+							   {"path", plan.m_robots.empty() ? json::array() : pathJson(plan.m_robots.front().m_path)},
+							   {"error", plan.m_error},
+							   {"robots", robots}};
+		if (!plan.m_found) return false;
+		for (size_t k = 0; k < plan.m_robots.size(); ++k)
+		{
+			m_paths.push_back(plan.m_robots[k].m_path);
+			waits[k] = plan.m_robots[k].m_waits;
+		}
+		return true;
+	}
+
+	static json pathJson(const std::vector<btVector3>& path)
+	{
+		json out = json::array();
+		for (const btVector3& p : path) out.push_back({p.x(), p.y(), p.z()});
+		return out;
+	}
+
+	/// Robot k's follower: its own or the scene's settings, its limits and its waits.
+	std::unique_ptr<btFemPathFollower> makeFollower(size_t k, const std::vector<btFemPathFollowerWait>& waits)
+	{
+		const int i = m_world.robotIndices()[k];
+		const SceneFollower& f = m_scene.followerOf(i);
+		btFemPathFollowerSettings settings;
+		settings.m_goalTolerance = f.m_goalTolerance;
+		settings.m_maxForce = m_scene.m_bodies[size_t(i)].m_limits.m_maxForce;
+		settings.m_maxStrain = m_scene.m_bodies[size_t(i)].m_limits.m_maxStrain;
+		settings.m_waits = waits;
+		return std::make_unique<btFemPathFollower>(&m_world.body(i), m_paths[k], btScalar(f.m_maxDistance), btScalar(f.m_acceleration),
+												   btScalar(f.m_maxSpeed), settings);
+	}
+
+	bool allArrived() const
+	{
+		for (const auto& f : m_followers)
+			if (!f->goalReached()) return false;
+		return true;
+	}
+
+	/// RMS strain of a body: the strain whose energy E eps^2 V / 2 is its elastic energy.
+	double rmsStrain(int i)
+	{
+		return std::sqrt(2 * double(m_world.body(i).getElasticEnergy()) /
+						 (double(m_world.bodyDescription(i).m_material.m_youngsModulus) * m_world.body(i).getRestVolume()));
+	}
+
+	/// outcome.robots.NAME (issue 17).
+	json robotOutcomes(const std::vector<double>& timeToGoal, const std::vector<double>& peakForce, const std::vector<double>& peakStrain)
+	{
+		json out = json::object();
+		for (size_t k = 0; k < m_followers.size(); ++k)
+		{
+			const btFemPathFollower& f = *m_followers[k];
+			const int i = m_world.robotIndices()[k];
+			const btVector3 c = f.getRobot()->getNodePosition(f.getControlNode());
+			out[m_world.bodyDescription(i).m_name] = {{"goal_reached", f.goalReached()},
+													   {"time_to_goal_s", timeToGoal[k] >= 0 ? json(timeToGoal[k]) : json(nullptr)},
+													   {"final_distance_m", double((c - m_scene.goalOf(i)).length())},
+													   {"peak_force_N", peakForce[k]},
+													   {"peak_rms_strain", peakStrain[k]}};
+		}
+		return out;
+	}
+
+	void simulate(json& metrics)
 	{
 		btFemDynamicsWorld& world = m_world.world();
+		btFemPathFollower& follower = *m_followers.front();
 		btFemBody& robot = m_world.robot();
+		const size_t numRobots = m_followers.size();
+		std::vector<double> robotTimeToGoal(numRobots, -1), peakForce(numRobots, 0), peakStrain(numRobots, 0);
 		const double h = m_scene.m_timeStep, duration = m_options.m_duration > 0 ? m_options.m_duration : m_scene.m_duration;
 		const long maxSteps = long(std::ceil(duration / h - 1e-9));
 		const double framePeriod = 1.0 / m_scene.m_render.m_fps;
@@ -136,7 +237,7 @@ private:
 		double nextFrame = 0;
 		if (!m_options.m_outDir.empty() && m_options.m_render) startRenderer();
 		if (!m_options.m_outDir.empty() && m_options.m_writeVtk) m_vtk.reset(new SceneVtkOutput(m_options.m_outDir + "/vtk"));
-		recordFrame(0, follower);
+		recordFrame(0);
 		nextFrame += framePeriod;
 		for (; steps < maxSteps; ++steps)
 		{
@@ -182,21 +283,27 @@ private:
 			const btFemPenetrationResult penetration = btFemMeasurePenetration(world);
 			if (penetration.m_depth > maxPenetration) deepest = penetrationPair(penetration);
 			maxPenetration = std::max(maxPenetration, penetration.m_depth);
+			for (size_t k = 0; k < numRobots; ++k)
+			{
+				peakForce[k] = std::max(peakForce[k], m_followers[k]->getLastForce());
+				peakStrain[k] = std::max(peakStrain[k], rmsStrain(m_world.robotIndices()[k]));
+				if (robotTimeToGoal[k] < 0 && m_followers[k]->goalReached()) robotTimeToGoal[k] = t;
+			}
 			if (t + 1e-9 >= nextFrame)
 			{
-				recordFrame(t, follower);
+				recordFrame(t);
 				for (int i = 0; i < numBodies; ++i) peakElastic[size_t(i)] = std::max(peakElastic[size_t(i)], m_records.back().m_elastic[size_t(i)]);
 				nextFrame += framePeriod;
 			}
 			progress(t, duration);
-			if (follower.goalReached())
+			if (allArrived())
 			{
 				timeToGoal = t;
 				++steps;
 				break;
 			}
 		}
-		if (m_records.back().m_time < double(steps) * h - 1e-9) recordFrame(double(steps) * h, follower);
+		if (m_records.back().m_time < double(steps) * h - 1e-9) recordFrame(double(steps) * h);
 		for (int i = 0; i < numBodies; ++i) peakElastic[size_t(i)] = std::max(peakElastic[size_t(i)], m_records.back().m_elastic[size_t(i)]);
 		if (m_options.m_progress && !m_options.m_quiet && isatty(STDOUT_FILENO)) std::printf("\n");
 
@@ -211,9 +318,15 @@ private:
 								 {"realtime_factor", physicsSeconds > 0 ? simTime / physicsSeconds : 0.0},
 								 {"fem_solve_s", femSeconds},
 								 {"contact_s", contactSeconds}};
-		metrics["outcome"] = {{"goal_reached", follower.goalReached()},
+		// Several robots: the goal is reached when every robot has arrived, at the last arrival;
+		// final_distance_m is the largest of the robots'.
+		double finalDistance = double((controlPoint - m_scene.goalOf(m_world.robotIndex())).length());
+		const json robots = robotOutcomes(robotTimeToGoal, peakForce, peakStrain);
+		for (const auto& r : robots.items()) finalDistance = std::max(finalDistance, r.value()["final_distance_m"].get<double>());
+		metrics["outcome"] = {{"goal_reached", allArrived()},
 							  {"time_to_goal_s", timeToGoal >= 0 ? json(timeToGoal) : json(nullptr)},
-							  {"final_distance_m", double((controlPoint - m_scene.m_goal).length())}};
+							  {"final_distance_m", finalDistance},
+							  {"robots", robots}};
 		metrics["contact"] = {{"max_penetration_m", maxPenetration}, {"max_contacts", maxContacts}, {"deepest", deepest}};
 		metrics["rigid_bodies"] = rigidBodyMetrics();
 		json volume = json::object(), energy = json::object(), strain = json::object();
@@ -234,7 +347,10 @@ private:
 
 		// Acceptance checks (issue: goal, penetration < 1e-3 robot size, volume < 1 %, no NaN).
 		json failures = json::array();
-		if (!follower.goalReached()) failures.push_back("goal not reached within " + std::to_string(duration) + " s");
+		if (numRobots == 1 && !follower.goalReached()) failures.push_back("goal not reached within " + std::to_string(duration) + " s");
+		for (size_t k = 0; numRobots > 1 && k < numRobots; ++k)
+			if (!m_followers[k]->goalReached())
+				failures.push_back("robot '" + m_followers[k]->getRobot()->getName() + "' did not reach its goal within " + std::to_string(duration) + " s");
 		const double penetrationLimit = m_penetrationLimit;
 		if (maxPenetration > penetrationLimit)
 			failures.push_back("max penetration " + std::to_string(maxPenetration) + " m above " + std::to_string(penetrationLimit) + " m");
@@ -248,13 +364,21 @@ private:
 		writeOutputs(metrics);
 	}
 
-	void recordFrame(double t, const btFemPathFollower& follower)
+	void recordFrame(double t)
 	{
 		btFemDynamicsWorld& world = m_world.world();
+		const btFemPathFollower& follower = *m_followers.front();
 		FrameRecord r;
 		r.m_time = t;
 		r.m_controlPoint = m_world.robot().getNodePosition(follower.getControlNode());
-		r.m_distanceToGoal = double((r.m_controlPoint - m_scene.m_goal).length());
+		r.m_distanceToGoal = double((r.m_controlPoint - m_scene.goalOf(m_world.robotIndex())).length());
+		for (size_t k = 0; k < m_followers.size(); ++k)
+		{
+			const btFemPathFollower& f = *m_followers[k];
+			const int i = m_world.robotIndices()[k];
+			r.m_robotDistance.push_back(double((f.getRobot()->getNodePosition(f.getControlNode()) - m_scene.goalOf(i)).length()));
+			r.m_arrived.push_back(f.goalReached());
+		}
 		for (int i = 0; i < m_world.getNumBodies(); ++i)
 		{
 			r.m_elastic.push_back(double(m_world.body(i).getElasticEnergy()));
@@ -270,7 +394,7 @@ private:
 			const int index = int(m_records.size()) - 1;
 			char name[64];
 			std::snprintf(name, sizeof name, "/frames/frame_%04d.png", index);
-			m_renderer->renderFrame({r.m_time, index, r.m_distanceToGoal, r.m_elastic}, m_options.m_outDir + name);
+			m_renderer->renderFrame({r.m_time, index, r.m_distanceToGoal, r.m_elastic, r.m_arrived}, m_options.m_outDir + name);
 		}
 		if (m_vtk) m_vtk->writeFrame(t, m_world, m_path);
 	}
@@ -324,7 +448,7 @@ private:
 	void startRenderer()
 	{
 		makeDirectory(m_options.m_outDir + "/frames");
-		m_renderer.reset(new SceneFrameRenderer(m_scene, m_world, m_path, m_shrunk));
+		m_renderer.reset(new SceneFrameRenderer(m_scene, m_world, m_paths, m_shrunk));
 		if (!m_options.m_quiet) std::printf("rendering with %s\n", m_renderer->getRenderer().c_str());
 	}
 
@@ -359,7 +483,10 @@ private:
 		out << "time_s,control_x,control_y,control_z,distance_to_goal_m";
 		for (int i = 0; i < m_world.getNumBodies(); ++i) out << ",elastic_J_" << m_world.bodyDescription(i).m_name;
 		for (int i = 0; i < m_world.getNumBodies(); ++i) out << ",volume_ratio_" << m_world.bodyDescription(i).m_name;
-		out << ",penetration_m,cg_iterations,contacts\n";
+		out << ",penetration_m,cg_iterations,contacts";
+		if (m_followers.size() > 1)  // several robots: each one's distance to its goal
+			for (int i : m_world.robotIndices()) out << ",distance_to_goal_m_" << m_world.bodyDescription(i).m_name;
+		out << "\n";
 		char buffer[64];
 		for (const FrameRecord& r : m_records)
 		{
@@ -372,7 +499,9 @@ private:
 				std::snprintf(buffer, sizeof buffer, "%.12f", v);
 				out << "," << buffer;
 			}
-			out << "," << r.m_penetration << "," << r.m_cgIterations << "," << r.m_contacts << "\n";
+			out << "," << r.m_penetration << "," << r.m_cgIterations << "," << r.m_contacts;
+			for (size_t k = 0; m_followers.size() > 1 && k < r.m_robotDistance.size(); ++k) out << "," << r.m_robotDistance[k];
+			out << "\n";
 		}
 	}
 
@@ -413,7 +542,9 @@ private:
 	const SceneDescription& m_scene;
 	SceneRunOptions m_options;
 	SceneWorld m_world;
-	std::vector<btVector3> m_path;
+	std::vector<btVector3> m_path;                  ///< the first robot's guide path (ParaView output)
+	std::vector<std::vector<btVector3>> m_paths;    ///< every robot's, SceneWorld::robotIndices order
+	std::vector<std::unique_ptr<btFemPathFollower>> m_followers; ///< one per robot, same order
 	std::vector<std::vector<Eigen::Vector3d>> m_shrunk;
 	double m_penetrationLimit;  ///< 1e-3 of the robot's rest size (m)
 	std::unique_ptr<SceneFrameRenderer> m_renderer;

@@ -13,29 +13,29 @@ std::string formatDepth(double depth, double tolerance)
 	return out.str();
 }
 
-[[noreturn]] void failInside(SceneWorld& world, const std::string& other, const std::string& detail)
+[[noreturn]] void failInside(SceneWorld& world, btFemBody& robot, const std::string& other, const std::string& detail)
 {
-	throw btFemError(world.scene().m_file + ": robot '" + world.robot().getName() + "' starts inside '" + other + "' (" + detail +
+	throw btFemError(world.scene().m_file + ": robot '" + robot.getName() + "' starts inside '" + other + "' (" + detail +
 					 "): move them apart");
 }
 
-void checkAgainstFemBodies(SceneWorld& world, double tolerance)
+void checkAgainstFemBodies(SceneWorld& world, int robotIndex, double tolerance)
 {
-	btFemBody& robot = world.robot();
+	btFemBody& robot = world.body(robotIndex);
 	for (int i = 0; i < world.getNumBodies(); ++i)
 	{
-		if (i == world.robotIndex()) continue;
+		if (i == robotIndex) continue;
 		btFemBody& other = world.body(i);
 		const btFemPenetrationResult r = btFemMeasurePenetration(std::vector<btFemBody*>{&robot, &other});
 		if (r.m_depth <= tolerance) continue;
 		const std::string who = r.m_body == &robot ? "a node of '" + robot.getName() + "' is " : "a node of '" + other.getName() + "' is ";
-		failInside(world, other.getName(), who + formatDepth(r.m_depth, tolerance));
+		failInside(world, robot, other.getName(), who + formatDepth(r.m_depth, tolerance));
 	}
 }
 
-void checkAgainstRigidBodies(SceneWorld& world, double tolerance)
+void checkAgainstRigidBodies(SceneWorld& world, int robotIndex, double tolerance)
 {
-	btFemBody& robot = world.robot();
+	btFemBody& robot = world.body(robotIndex);
 	for (int i = 0; i < world.getNumRigidBodies(); ++i)
 	{
 		const btFemRigidObstacle solid(&world.rigidBody(i), world.rigidDescription(i).m_name);
@@ -45,15 +45,18 @@ void checkAgainstRigidBodies(SceneWorld& world, double tolerance)
 			const btVector3 p = robot.getNodePosition(n);
 			deepest = std::max(deepest, -solid.signedDistance(Eigen::Vector3d(p.x(), p.y(), p.z())));
 		}
-		if (deepest > tolerance) failInside(world, solid.getName(), "a node of '" + robot.getName() + "' is " + formatDepth(deepest, tolerance));
+		if (deepest > tolerance) failInside(world, robot, solid.getName(), "a node of '" + robot.getName() + "' is " + formatDepth(deepest, tolerance));
 	}
 }
 }  // namespace
 
 void checkRobotStartsFree(SceneWorld& world, double tolerance)
 {
-	checkAgainstFemBodies(world, tolerance);
-	checkAgainstRigidBodies(world, tolerance);
+	for (int robot : world.robotIndices())  // every robot, against obstacles and the other robots
+	{
+		checkAgainstFemBodies(world, robot, tolerance);
+		checkAgainstRigidBodies(world, robot, tolerance);
+	}
 }
 
 double robotRestSize(const btFemBody& robot)

@@ -73,7 +73,7 @@ void SceneWorld::addFemBodies()
 		if (d.m_volumeConstraint) body->setVolumeConstraint(true, d.m_volumeRegions, 1e-3);
 		body->getSolverSettings().m_cgTolerance = scene.m_cgTolerance;
 		body->getSolverSettings().m_maxCgIterations = scene.m_maxCgIterations;
-		if (d.m_robot) m_robot = int(i);
+		if (d.m_robot) m_robots.push_back(int(i));
 		m_world->addFemBody(body.get());
 		m_bodies.push_back(std::move(body));
 	}
@@ -130,7 +130,7 @@ std::vector<btFemBody*> SceneWorld::obstacles()
 {
 	std::vector<btFemBody*> out;
 	for (size_t i = 0; i < m_bodies.size(); ++i)
-		if (int(i) != m_robot) out.push_back(m_bodies[i].get());
+		if (!m_scene.m_bodies[i].m_robot) out.push_back(m_bodies[i].get());
 	return out;
 }
 

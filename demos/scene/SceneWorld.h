@@ -21,8 +21,13 @@ public:
 	int getNumBodies() const { return int(m_bodies.size()); }
 	btFemBody& body(int i) { return *m_bodies[size_t(i)]; }
 	const SceneBody& bodyDescription(int i) const { return m_scene.m_bodies[size_t(i)]; }
-	int robotIndex() const { return m_robot; }
-	btFemBody& robot() { return *m_bodies[size_t(m_robot)]; }
+	/// The first robot (the only one in a one-robot scene).
+	int robotIndex() const { return m_robots.front(); }
+	btFemBody& robot() { return *m_bodies[size_t(m_robots.front())]; }
+	/// Every robot's body index, in scene order (issue 17).
+	const std::vector<int>& robotIndices() const { return m_robots; }
+	bool isRobot(int i) const { return m_scene.m_bodies[size_t(i)].m_robot; }
+	/// The bodies that are not robots.
 	std::vector<btFemBody*> obstacles();
 	int getNumRigidBodies() const { return int(m_rigidBodies.size()); }
 	btRigidBody& rigidBody(int i) { return *m_rigidBodies[size_t(i)]; }
@@ -49,7 +54,7 @@ private:
 	std::unique_ptr<btSequentialImpulseConstraintSolver> m_solver;
 	std::unique_ptr<btFemDynamicsWorld> m_world;
 	std::vector<std::unique_ptr<btFemBody>> m_bodies;
-	int m_robot = -1;
+	std::vector<int> m_robots;
 	std::vector<std::unique_ptr<btCollisionShape>> m_rigidShapes;
 	std::vector<std::unique_ptr<btRigidBody>> m_rigidBodies;
 	std::vector<btTransform> m_rigidStartPoses; ///< placement, for kinematic motion

@@ -4,6 +4,7 @@
 #include <BulletFEM/btFemControlNode.h>
 #include <BulletFEM/btFemDynamicsWorld.h>
 #include <BulletFEM/btFemError.h>
+#include <BulletFEM/btFemObstacleShrinker.h>
 
 #include <LinearMath/btIDebugDraw.h>
 #include <algorithm>
@@ -30,6 +31,10 @@ void btFemPathFollowerSettings::validate() const
 	if (!(m_speedBand > 0) || !std::isfinite(m_speedBand)) fail("m_speedBand", m_speedBand, "> 0");
 	if (!std::isfinite(m_cornerSpeedFactor)) fail("m_cornerSpeedFactor", m_cornerSpeedFactor, "finite");
 	if (!(m_brakingFraction > 0 && m_brakingFraction <= 1)) fail("m_brakingFraction", m_brakingFraction, "in (0, 1]");
+	if (!(m_maxForce > 0)) fail("m_maxForce", m_maxForce, "> 0");
+	if (!(m_maxStrain > 0)) fail("m_maxStrain", m_maxStrain, "> 0");
+	for (const btFemPathFollowerWait& w : m_waits)
+		if (!(w.m_s >= 0) || !std::isfinite(w.m_s) || !std::isfinite(w.m_until)) fail("m_waits[].m_s", w.m_s, ">= 0, with a finite m_until");
 }
 
 btFemPathFollower::btFemPathFollower(btFemBody* robot, const std::vector<btVector3>& path, btScalar maxDistance, btScalar acceleration,
@@ -47,6 +52,7 @@ btFemPathFollower::btFemPathFollower(btFemBody* robot, const std::vector<btVecto
 	m_goalTolerance = m_settings.m_goalTolerance > 0 ? m_settings.m_goalTolerance : 0.5 * m_maxDistance;
 	m_searchWindow = m_settings.m_searchWindow > 0 ? m_settings.m_searchWindow : 4 * m_maxDistance;
 	m_controlNode = btFemControlNode::find(*robot);
+	m_youngsModulus = btFemObstacleShrinker::meanYoungsModulus(*robot);
 	computeCornerSpeeds();
 }
 
@@ -75,6 +81,14 @@ double btFemPathFollower::speedLimitAt(double s) const
 	const double brake = m_settings.m_brakingFraction * m_acceleration;
 	const double reach = m_maxSpeed * m_maxSpeed / (2 * brake);  // beyond this no corner matters
 	double limit = m_maxSpeed;
+	// A wait not yet over is a stop: ahead of it the robot brakes as for the goal, at or past it
+	// (and at s = 0 for a start delay) the limit is 0, so the along-path command holds it there.
+	for (const btFemPathFollowerWait& w : m_settings.m_waits)
+	{
+		if (w.m_until <= m_time) continue;
+		const double ahead = w.m_s - s;
+		limit = std::min(limit, ahead <= 0 ? 0.0 : std::sqrt(2 * brake * ahead));
+	}
 	for (int j = 0; j < m_path.getNumWaypoints(); ++j)
 	{
 		const double ahead = m_path.getWaypointS(j) - s;
@@ -133,6 +147,30 @@ Eigen::Vector3d btFemPathFollower::capSpeed(const Eigen::Vector3d& v, const Eige
 	return capped;
 }
 
+double btFemPathFollower::rmsStrain() const
+{
+	const double volume = double(m_robot->getRestVolume());
+	if (!(volume > 0) || !(m_youngsModulus > 0)) return 0;
+	return std::sqrt(std::max(0.0, 2 * double(m_robot->getElasticEnergy()) / (m_youngsModulus * volume)));
+}
+
+Eigen::Vector3d btFemPathFollower::applyLimits(const Eigen::Vector3d& a)
+{
+	Eigen::Vector3d out = a;
+	// Back off while the robot is strained beyond what it can withstand: pushing less lets it
+	// relax instead of forcing its way on.
+	if (std::isfinite(m_settings.m_maxStrain))
+	{
+		m_lastRmsStrain = rmsStrain();
+		if (m_lastRmsStrain > m_settings.m_maxStrain) out *= m_settings.m_maxStrain / m_lastRmsStrain;
+	}
+	const double mass = double(m_robot->getTotalMass());
+	const double force = mass * out.norm();
+	if (force > m_settings.m_maxForce) out *= m_settings.m_maxForce / force;
+	m_lastForce = mass * out.norm();
+	return out;
+}
+
 void btFemPathFollower::updateAction(btCollisionWorld* world, btScalar timeStep)
 {
 	// Forces on a body the world does not step would pile up silently: say so instead.
@@ -155,6 +193,8 @@ void btFemPathFollower::updateAction(btCollisionWorld* world, btScalar timeStep)
 	}
 	else
 		m_lastAcceleration = capSpeed(v, followAcceleration(x, v), h);
+	m_lastAcceleration = applyLimits(m_lastAcceleration);
+	m_time += h;
 	m_robot->addAccelerationForSubstep(toBullet(m_lastAcceleration));
 }
 

@@ -9,5 +9,6 @@
 #include "btFemGuidePath.h"
 #include "btFemGuidePathPlanner.h"
 #include "btFemPathFollower.h"
+#include "btFemMultiRobotPlanner.h"
 
 #endif

@@ -5,9 +5,18 @@
 
 #include <BulletDynamics/Dynamics/btActionInterface.h>
 #include <LinearMath/btVector3.h>
+#include <cmath>
 #include <vector>
 
 class btFemBody;
+
+/// Hold at arc length m_s of the path until the follower's clock reaches m_until (s): how a
+/// robot waits for another one (btFemMultiRobotPlanner). m_s = 0 is a start delay.
+struct btFemPathFollowerWait
+{
+	double m_s = 0;      ///< where (arc length, m)
+	double m_until = 0;  ///< until when (s since the follower's first update)
+};
 
 /// Tuning of btFemPathFollower beyond the paper's three numbers (see docs/planner.md).
 struct btFemPathFollowerSettings
@@ -25,6 +34,16 @@ struct btFemPathFollowerSettings
 	double m_cornerSpeedFactor = 0.5;
 	/// Fraction of the acceleration planned for braking before corners and the goal, in (0, 1].
 	double m_brakingFraction = 0.5;
+	/// Cap of the magnitude of the summed control force (N, > 0; infinite: none): the acceleration
+	/// is scaled down so that total mass * |a| <= m_maxForce (issue 17, "limits.max_force").
+	double m_maxForce = HUGE_VAL;
+	/// RMS strain (sqrt(2 W / (E V)), W the robot's elastic energy, E its mean Young's modulus, V
+	/// its rest volume) above which the follower backs off: the acceleration is scaled by
+	/// m_maxStrain / strain (> 0; infinite: never). Issue 17, "limits.max_strain".
+	double m_maxStrain = HUGE_VAL;
+	/// Holds on the way (wait and yield, btFemMultiRobotPlanner): the speed limit is 0 at each
+	/// wait's arc length until its time has come.
+	std::vector<btFemPathFollowerWait> m_waits;
 
 	/// Throws btFemError naming the bad field.
 	void validate() const;
@@ -76,6 +95,12 @@ public:
 	double getDistanceToPath() const { return m_distance; }
 	/// The acceleration applied in the last update.
 	btVector3 getLastAcceleration() const;
+	/// Magnitude of the summed control force of the last update: total mass * |a| (N).
+	double getLastForce() const { return m_lastForce; }
+	/// The robot's RMS strain at the last update (0 unless m_maxStrain is finite).
+	double getLastRmsStrain() const { return m_lastRmsStrain; }
+	/// Simulated time the follower has run (s): the clock of the waits.
+	double getTime() const { return m_time; }
 	/// The along-path speed limit at arc length s (v_max lowered before corners and the goal).
 	double speedLimitAt(double s) const;
 
@@ -85,6 +110,10 @@ private:
 	Eigen::Vector3d holdAcceleration(const Eigen::Vector3d& v, double h) const;
 	Eigen::Vector3d capSpeed(const Eigen::Vector3d& v, const Eigen::Vector3d& a, double h) const;
 	void computeCornerSpeeds();
+	/// Scales the command down to the robot's limits (max force, strain back-off).
+	Eigen::Vector3d applyLimits(const Eigen::Vector3d& a);
+	/// The robot's RMS strain from its elastic energy.
+	double rmsStrain() const;
 
 	btFemBody* m_robot;                  ///< not owned
 	btFemGuidePath m_path;               ///< arc-length polyline
@@ -97,6 +126,10 @@ private:
 	double m_distance = 0;               ///< last distance to the path
 	Eigen::Vector3d m_lastAcceleration = Eigen::Vector3d::Zero();
 	bool m_goalReached = false;
+	double m_time = 0;                   ///< clock of the waits (s)
+	double m_lastForce = 0;              ///< N
+	double m_lastRmsStrain = 0;
+	double m_youngsModulus = 0;          ///< volume-weighted mean E of the robot (Pa)
 };
 
 #endif

@@ -1,0 +1,130 @@
+#ifndef BT_FEM_MULTI_ROBOT_PLANNER_H
+#define BT_FEM_MULTI_ROBOT_PLANNER_H
+
+#include "btFemGuidePathPlanner.h"
+#include "btFemPathFollower.h"
+
+#include <LinearMath/btVector3.h>
+#include <cmath>
+#include <string>
+#include <vector>
+
+class btFemBody;
+class btCollisionObject;
+
+/// Settings of btFemMultiRobotPlanner (docs/planner.md, "Several robots").
+struct btFemMultiRobotSettings
+{
+	/// Every robot's guide path: planner, seed (robot k of the priority order is searched with
+	/// seed + k, so that the robots do not share one random stream), per-robot time limit, shrink.
+	btFemGuidePathSettings m_guide;
+	/// Wall-clock limit of the whole plan() (s), > 0: checked before each robot is planned.
+	double m_timeLimit = 10;
+	/// Clearance added to the two robots' radii (m), >= 0.
+	double m_margin = 0.03;
+	/// Resolution of the timed schedules (s), > 0.
+	double m_timeStep = 0.05;
+	/// A robot reserves each of its positions from this long before to this long after its
+	/// nominal time there (s), >= 0: the real robot is slower than the nominal one where it pushes
+	/// an obstacle aside, and faster or slower around corners.
+	double m_timeSlack = 1.0;
+	/// Start delays tried: 0, m_delayStep, 2 m_delayStep, ... up to m_maxDelay (s).
+	double m_delayStep = 0.25;
+	double m_maxDelay = 60;
+	/// Nominal speed of a robot along its path: this fraction of its follower's v_max, in (0, 1].
+	double m_speedFraction = 0.7;
+
+	/// Throws btFemError naming the bad field.
+	void validate() const;
+};
+
+/// One robot's part of the plan.
+struct btFemRobotPlan
+{
+	std::string m_name;               ///< the body's name
+	std::vector<btVector3> m_path;    ///< guide path, start (control point) to goal
+	double m_length = 0;              ///< of m_path (m)
+	double m_radius = 0;              ///< largest distance of a node from the control point (m)
+	double m_speed = 0;               ///< nominal speed of the schedule (m/s)
+	double m_startDelay = 0;          ///< holds at its start this long (s): wait and yield
+	double m_arrivalTime = 0;         ///< nominal arrival: delay + length / speed (s)
+	int m_priority = 0;               ///< place in the planning order (0 first)
+	/// The follower's waits that realise the schedule (a start delay is a wait at s = 0).
+	std::vector<btFemPathFollowerWait> m_waits;
+
+	/// Nominal position of the control point at time t (s): at the start until the delay is over,
+	/// then along the path at m_speed, then at the goal.
+	btVector3 positionAt(double t) const;
+};
+
+/// What plan() returns. When !m_found, m_error says which robot failed and why.
+struct btFemMultiRobotResult
+{
+	bool m_found = false;
+	std::vector<btFemRobotPlan> m_robots; ///< in the order the robots were added
+	double m_planningTime = 0;            ///< wall time of plan() (s)
+	std::string m_error;                  ///< empty when found
+};
+
+/// Guide paths for several FEM robots in one deformable world (issue 17, the paper's section V):
+/// prioritized planning with a reservation table in space-time.
+///
+/// Robots are planned one at a time in the order they were added (deterministic; the scene's
+/// order). Robot k's guide path is btFemGuidePathPlanner's among the shrunk obstacles, with two
+/// kinds of solid spheres added: each earlier robot's goal (where it ends up and stays) and each
+/// later robot's start (where it sits until it moves), of radius r_k + r_j + margin about the
+/// control point. In time, robot k then waits: the smallest start delay (0, step, 2 step, ...)
+/// whose timed schedule keeps its control point at least r_k + r_j + margin from every earlier
+/// robot's reserved positions (its nominal position within +-m_timeSlack) is taken. Robots are
+/// never obstacles that get pushed: they wait and yield.
+///
+/// Bodies and rigid objects are not owned and must outlive the planner.
+class btFemMultiRobotPlanner
+{
+public:
+	/// `obstacles`: the FEM bodies that are not robots (shrunk as in btFemGuidePathPlanner).
+	btFemMultiRobotPlanner(const std::vector<btFemBody*>& obstacles, const btVector3& boundsMin, const btVector3& boundsMax,
+						   const btFemMultiRobotSettings& settings = btFemMultiRobotSettings());
+
+	btFemMultiRobotSettings& getSettings() { return m_settings; }
+	const btFemMultiRobotSettings& getSettings() const { return m_settings; }
+	void setSeed(unsigned int seed) { m_settings.m_guide.m_seed = seed; }
+	void setTimeLimit(double seconds) { m_settings.m_timeLimit = seconds; }
+
+	/// Adds a robot; its priority is its place in the order of the calls. maxSpeed: its
+	/// follower's v_max (m/s, > 0). Throws btFemError for a null robot, a robot added twice or
+	/// a robot with every node fixed. Returns its index.
+	int addRobot(btFemBody* robot, const btVector3& goal, double maxSpeed);
+	int getNumRobots() const { return int(m_robots.size()); }
+	/// A solid obstacle for every robot (btFemGuidePathPlanner::addRigidObstacle).
+	void addRigidObstacle(const btCollisionObject* object, const std::string& name);
+
+	/// Plans every robot; deterministic for a seed > 0.
+	btFemMultiRobotResult plan();
+
+	/// Smallest distance minus the required clearance between two schedules over time (m),
+	/// sampled every `timeStep`, each position compared with the other's within +-`slack`:
+	/// >= 0 when the schedules never come closer than r_a + r_b + margin.
+	static double scheduleClearance(const btFemRobotPlan& a, const btFemRobotPlan& b, double margin, double timeStep, double slack);
+
+private:
+	struct Robot
+	{
+		btFemBody* m_body;
+		btVector3 m_goal;
+		double m_maxSpeed;
+	};
+
+	/// Robot k's guide path among the obstacles and the other robots' start and goal spheres.
+	btFemGuidePathResult planPath(int k, const std::vector<btFemRobotPlan>& plans) const;
+	/// The smallest start delay that keeps robot k clear of the robots planned before it.
+	bool findDelay(btFemRobotPlan& plan, const std::vector<btFemRobotPlan>& earlier, std::string& blocker) const;
+
+	std::vector<btFemBody*> m_obstacles;
+	btVector3 m_boundsMin, m_boundsMax;
+	btFemMultiRobotSettings m_settings;
+	std::vector<Robot> m_robots;
+	std::vector<std::pair<const btCollisionObject*, std::string>> m_rigid;
+};
+
+#endif
