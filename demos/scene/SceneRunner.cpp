@@ -183,6 +183,13 @@ private:
 												   btScalar(f.m_maxSpeed), settings);
 	}
 
+	std::vector<btFemBody*> robotBodies()
+	{
+		std::vector<btFemBody*> out;
+		for (int i : m_world.robotIndices()) out.push_back(&m_world.body(i));
+		return out;
+	}
+
 	bool allArrived() const
 	{
 		for (const auto& f : m_followers)
@@ -222,6 +229,7 @@ private:
 		btFemBody& robot = m_world.robot();
 		const size_t numRobots = m_followers.size();
 		std::vector<double> robotTimeToGoal(numRobots, -1), peakForce(numRobots, 0), peakStrain(numRobots, 0);
+		double robotPenetration = 0;  // robots in robots only (max_penetration_m covers them too)
 		const double h = m_scene.m_timeStep, duration = m_options.m_duration > 0 ? m_options.m_duration : m_scene.m_duration;
 		const long maxSteps = long(std::ceil(duration / h - 1e-9));
 		const double framePeriod = 1.0 / m_scene.m_render.m_fps;
@@ -281,6 +289,7 @@ private:
 				maxVolumeChange[size_t(i)] = std::max(maxVolumeChange[size_t(i)], std::abs(bodyVolumeRatio(b) - 1));
 			}
 			const btFemPenetrationResult penetration = btFemMeasurePenetration(world);
+			if (numRobots > 1) robotPenetration = std::max(robotPenetration, btFemMeasurePenetration(robotBodies()).m_depth);
 			if (penetration.m_depth > maxPenetration) deepest = penetrationPair(penetration);
 			maxPenetration = std::max(maxPenetration, penetration.m_depth);
 			for (size_t k = 0; k < numRobots; ++k)
@@ -328,6 +337,7 @@ private:
 							  {"final_distance_m", finalDistance},
 							  {"robots", robots}};
 		metrics["contact"] = {{"max_penetration_m", maxPenetration}, {"max_contacts", maxContacts}, {"deepest", deepest}};
+		if (numRobots > 1) metrics["contact"]["robot_robot_max_penetration_m"] = robotPenetration;
 		metrics["rigid_bodies"] = rigidBodyMetrics();
 		json volume = json::object(), energy = json::object(), strain = json::object();
 		for (int i = 0; i < numBodies; ++i)

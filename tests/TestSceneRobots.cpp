@@ -1,0 +1,82 @@
+// Several robots in one deformable world (issue 17): the shipped scenes arrive without
+// penetrating, the lower-priority robot waits, and a run is deterministic.
+#include "scene/SceneRunner.h"
+
+#include <gtest/gtest.h>
+#include <string>
+
+namespace
+{
+nlohmann::json run(const SceneDescription& scene)
+{
+	SceneRunOptions options;
+	options.m_render = false;
+	options.m_quiet = true;
+	return runScene(scene, options);
+}
+
+SceneDescription shipped(const std::string& name) { return loadSceneFile(std::string(BULLETFEM_SOURCE_DIR) + "/data/scenes/" + name + ".json"); }
+
+/// Every robot arrives, nothing penetrates beyond the limit, and every check passed.
+void expectAllArrived(const nlohmann::json& m, size_t robots)
+{
+	ASSERT_TRUE(m["planning"]["found"].get<bool>()) << m["planning"]["error"];
+	ASSERT_EQ(m["outcome"]["robots"].size(), robots);
+	for (const auto& r : m["outcome"]["robots"].items())
+	{
+		EXPECT_TRUE(r.value()["goal_reached"].get<bool>()) << r.key();
+		EXPECT_LE(r.value()["final_distance_m"].get<double>(), 0.05) << r.key();
+	}
+	EXPECT_TRUE(m["outcome"]["goal_reached"].get<bool>());
+	const double limit = m["checks"]["penetration_limit_m"].get<double>();
+	EXPECT_LE(m["contact"]["max_penetration_m"].get<double>(), limit);
+	EXPECT_LE(m["contact"]["robot_robot_max_penetration_m"].get<double>(), limit);
+	EXPECT_TRUE(m["passed"].get<bool>()) << m["failures"];
+}
+
+/// metrics.json without the wall-clock numbers.
+nlohmann::json withoutTimes(nlohmann::json m)
+{
+	for (const char* key : {"wall_s", "steps_per_s", "frames_per_s", "realtime_factor", "fem_solve_s", "contact_s"}) m["simulation"].erase(key);
+	m["planning"].erase("time_s");
+	return m;
+}
+}  // namespace
+
+TEST(SceneRobots, TwoRobotsSwapThroughOneGapAndBothArrive)
+{
+	const nlohmann::json m = run(shipped("two_robots_swap"));
+	expectAllArrived(m, 2);
+	// The gap takes one robot at a time: the second in scene order waits for the first.
+	EXPECT_EQ(m["planning"]["robots"]["robot_a"]["start_delay_s"].get<double>(), 0);
+	EXPECT_GT(m["planning"]["robots"]["robot_b"]["start_delay_s"].get<double>(), 0);
+	EXPECT_LT(m["outcome"]["robots"]["robot_a"]["time_to_goal_s"].get<double>(), m["outcome"]["robots"]["robot_b"]["time_to_goal_s"].get<double>());
+}
+
+TEST(SceneRobots, SixRobotsCrossTheSoftFieldAndAllArrive)
+{
+	const SceneDescription scene = shipped("crowd");
+	ASSERT_GE(scene.robotIndices().size(), 6u);
+	expectAllArrived(run(scene), scene.robotIndices().size());
+}
+
+TEST(SceneRobots, SameSceneAndSeedGiveTheSamePathsAndMetrics)
+{
+	const SceneDescription scene = shipped("two_robots_swap");
+	const nlohmann::json a = withoutTimes(run(scene)), b = withoutTimes(run(scene));
+	EXPECT_EQ(a["planning"]["robots"].dump(), b["planning"]["robots"].dump());
+	EXPECT_EQ(a.dump(), b.dump());
+}
+
+TEST(SceneRobots, OneRobotSceneKeepsItsMetricsAndGetsItsRobotEntry)
+{
+	const nlohmann::json m = run(shipped("parallel_plates"));
+	ASSERT_TRUE(m["outcome"]["robots"].contains("robot"));
+	const nlohmann::json& r = m["outcome"]["robots"]["robot"];
+	EXPECT_EQ(r["goal_reached"], m["outcome"]["goal_reached"]);
+	EXPECT_EQ(r["time_to_goal_s"], m["outcome"]["time_to_goal_s"]);
+	EXPECT_EQ(r["final_distance_m"], m["outcome"]["final_distance_m"]);
+	EXPECT_GT(r["peak_force_N"].get<double>(), 0);
+	EXPECT_FALSE(m["contact"].contains("robot_robot_max_penetration_m"));  // one robot: the keys of before
+	EXPECT_FALSE(m["planning"].contains("robots"));
+}
