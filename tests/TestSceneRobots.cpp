@@ -80,3 +80,23 @@ TEST(SceneRobots, OneRobotSceneKeepsItsMetricsAndGetsItsRobotEntry)
 	EXPECT_FALSE(m["contact"].contains("robot_robot_max_penetration_m"));  // one robot: the keys of before
 	EXPECT_FALSE(m["planning"].contains("robots"));
 }
+
+// limits.max_force: capped at 1 N (a third of what it takes), the robot of parallel_plates cannot
+// bend the plates apart and stalls at the gap, never pushing harder than 1 N; at 3 N it gets through.
+TEST(SceneRobots, AWeakRobotStallsAtTheGapAndNeverExceedsItsMaxForce)
+{
+	SceneDescription scene = shipped("parallel_plates");
+	const std::vector<int> robots = scene.robotIndices();
+	ASSERT_EQ(robots.size(), 1u);
+	SceneBody& robot = scene.m_bodies[size_t(robots[0])];
+	robot.m_limits.m_maxForce = 1;
+	const nlohmann::json weak = run(scene)["outcome"]["robots"][robot.m_name];
+	EXPECT_FALSE(weak["goal_reached"].get<bool>());
+	EXPECT_LE(weak["peak_force_N"].get<double>(), 1.0);
+	const double gapHeight = 0.3, goalHeight = scene.m_goal.y();
+	EXPECT_GT(weak["final_distance_m"].get<double>(), 0.5 * (goalHeight - gapHeight));  // not past the plates
+	robot.m_limits.m_maxForce = 3;
+	const nlohmann::json strong = run(scene)["outcome"]["robots"][robot.m_name];
+	EXPECT_TRUE(strong["goal_reached"].get<bool>());
+	EXPECT_LE(strong["peak_force_N"].get<double>(), 3.0);
+}

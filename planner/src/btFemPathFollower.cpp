@@ -166,7 +166,8 @@ Eigen::Vector3d btFemPathFollower::applyLimits(const Eigen::Vector3d& a)
 	}
 	const double mass = double(m_robot->getTotalMass());
 	const double force = mass * out.norm();
-	if (force > m_settings.m_maxForce) out *= m_settings.m_maxForce / force;
+	// A hair below the cap, so that rounding never takes the applied force above it.
+	if (force > m_settings.m_maxForce) out *= (1 - 1e-12) * m_settings.m_maxForce / force;
 	m_lastForce = mass * out.norm();
 	return out;
 }
