@@ -100,3 +100,19 @@ TEST(SceneRobots, AWeakRobotStallsAtTheGapAndNeverExceedsItsMaxForce)
 	EXPECT_TRUE(strong["goal_reached"].get<bool>());
 	EXPECT_LE(strong["peak_force_N"].get<double>(), 3.0);
 }
+
+// The schedule is nominal; a robot that is late must not be run into. Capped at 0.3 N, robot_a
+// takes far longer than planned to cross the gap; robot_b's start waits for robot_a's progress
+// (btFemRobotStartGate), not only for its planned delay, so it still goes second.
+TEST(SceneRobots, ALateRobotDelaysTheStartOfTheNextOne)
+{
+	SceneDescription scene = shipped("two_robots_swap");
+	scene.m_bodies[0].m_limits.m_maxForce = 0.3;
+	scene.m_duration = 30;
+	const nlohmann::json m = run(scene);
+	expectAllArrived(m, 2);
+	const nlohmann::json& robots = m["outcome"]["robots"];
+	const double planned = m["planning"]["robots"]["robot_b"]["start_delay_s"].get<double>();
+	EXPECT_GT(robots["robot_a"]["time_to_goal_s"].get<double>(), planned + 2);  // late: its planned arrival is before b's start
+	EXPECT_LT(robots["robot_a"]["time_to_goal_s"].get<double>(), robots["robot_b"]["time_to_goal_s"].get<double>());
+}

@@ -17,6 +17,7 @@
 #include <cstdio>
 #include <fstream>
 #include <memory>
+#include <set>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -158,6 +159,7 @@ private:
 		{
 			m_paths.push_back(plan.m_robots[k].m_path);
 			waits[k] = plan.m_robots[k].m_waits;
+			m_startGates.push_back(plan.m_robots[k].m_startGates);
 		}
 		return true;
 	}
@@ -188,6 +190,35 @@ private:
 		std::vector<btFemBody*> out;
 		for (int i : m_world.robotIndices()) out.push_back(&m_world.body(i));
 		return out;
+	}
+
+	/// A waiting robot starts only when the robots it waits for are as far as their schedules
+	/// have them at its start (btFemRobotStartGate); once it has started it is never held again,
+	/// since a robot stopped on its way could block a passage.
+	void applyStartGates()
+	{
+		for (size_t k = 0; k < m_startGates.size() && k < m_followers.size(); ++k)
+		{
+			btFemPathFollower& f = *m_followers[k];
+			if (m_started.count(k)) continue;
+			bool open = true;
+			for (const btFemRobotStartGate& g : m_startGates[k])
+			{
+				// The follower measures its path in btScalar waypoints: allow for the rounding.
+				const btFemPathFollower& other = *m_followers[size_t(g.m_robot)];
+				open = open && (other.goalReached() || other.getProgress() >= g.m_s - 1e-6);
+			}
+			f.setHeld(!open);
+			if (open && f.getTime() >= startDelay(k)) m_started.insert(k);
+		}
+	}
+
+	double startDelay(size_t k) const
+	{
+		double d = 0;
+		for (const btFemPathFollowerWait& w : m_followers[k]->getSettings().m_waits)
+			if (w.m_s == 0) d = std::max(d, w.m_until);
+		return d;
 	}
 
 	bool allArrived() const
@@ -249,6 +280,7 @@ private:
 		nextFrame += framePeriod;
 		for (; steps < maxSteps; ++steps)
 		{
+			applyStartGates();
 			const auto start = Clock::now();
 			m_world.moveKinematicBodies(double(steps + 1) * h);
 			try
@@ -555,6 +587,8 @@ private:
 	std::vector<btVector3> m_path;                  ///< the first robot's guide path (ParaView output)
 	std::vector<std::vector<btVector3>> m_paths;    ///< every robot's, SceneWorld::robotIndices order
 	std::vector<std::unique_ptr<btFemPathFollower>> m_followers; ///< one per robot, same order
+	std::vector<std::vector<btFemRobotStartGate>> m_startGates;  ///< per robot (several robots only)
+	std::set<size_t> m_started;                                  ///< robots whose start gates have opened
 	std::vector<std::vector<Eigen::Vector3d>> m_shrunk;
 	double m_penetrationLimit;  ///< 1e-3 of the robot's rest size (m)
 	std::unique_ptr<SceneFrameRenderer> m_renderer;

@@ -68,6 +68,8 @@ void btFemMultiRobotSettings::validate() const
 	require(m_speedFraction > 0 && m_speedFraction <= 1, "m_speedFraction", m_speedFraction, "in (0, 1]");
 }
 
+double btFemRobotPlan::progressAt(double t) const { return std::min(m_length, std::max(0.0, t - m_startDelay) * m_speed); }
+
 btVector3 btFemRobotPlan::positionAt(double t) const
 {
 	if (m_path.empty()) return btVector3(0, 0, 0);
@@ -204,6 +206,9 @@ btFemMultiRobotResult btFemMultiRobotPlanner::plan()
 			break;
 		}
 		if (p.m_startDelay > 0) p.m_waits.push_back({0.0, p.m_startDelay});
+		// A robot that waits, waits for the earlier ones to be where their schedules have them.
+		for (size_t j = 0; j < k && p.m_startDelay > 0; ++j)
+			if (result.m_robots[j].progressAt(p.m_startDelay) > 0) p.m_startGates.push_back({int(j), result.m_robots[j].progressAt(p.m_startDelay)});
 	}
 	result.m_found = result.m_error.empty();
 	result.m_planningTime = elapsed();

@@ -80,6 +80,7 @@ double btFemPathFollower::speedLimitAt(double s) const
 	// speed, braking at m_brakingFraction * a: v^2 <= v_corner^2 + 2 a_brake (s_corner - s).
 	const double brake = m_settings.m_brakingFraction * m_acceleration;
 	const double reach = m_maxSpeed * m_maxSpeed / (2 * brake);  // beyond this no corner matters
+	if (m_held) return 0;
 	double limit = m_maxSpeed;
 	// A wait not yet over is a stop: ahead of it the robot brakes as for the goal, at or past it
 	// (and at s = 0 for a start delay) the limit is 0, so the along-path command holds it there.

@@ -38,6 +38,15 @@ struct btFemMultiRobotSettings
 	void validate() const;
 };
 
+/// A start condition in progress rather than time: start only once robot m_robot (index in the
+/// plan) has come m_s along its path, as far as its schedule has it at this robot's start. The
+/// schedule's timing is nominal; the gate keeps the order when an earlier robot is late.
+struct btFemRobotStartGate
+{
+	int m_robot = 0;  ///< an earlier robot
+	double m_s = 0;   ///< arc length it must have reached (m)
+};
+
 /// One robot's part of the plan.
 struct btFemRobotPlan
 {
@@ -51,10 +60,14 @@ struct btFemRobotPlan
 	int m_priority = 0;               ///< place in the planning order (0 first)
 	/// The follower's waits that realise the schedule (a start delay is a wait at s = 0).
 	std::vector<btFemPathFollowerWait> m_waits;
+	/// Progress of the earlier robots this robot's start waits for (in addition to the delay).
+	std::vector<btFemRobotStartGate> m_startGates;
 
 	/// Nominal position of the control point at time t (s): at the start until the delay is over,
 	/// then along the path at m_speed, then at the goal.
 	btVector3 positionAt(double t) const;
+	/// Nominal arc length along the path at time t (m).
+	double progressAt(double t) const;
 };
 
 /// What plan() returns. When !m_found, m_error says which robot failed and why.

@@ -101,6 +101,10 @@ public:
 	double getLastRmsStrain() const { return m_lastRmsStrain; }
 	/// Simulated time the follower has run (s): the clock of the waits.
 	double getTime() const { return m_time; }
+	/// While held, the speed limit is 0 everywhere: the robot brakes and stays (a wait whose end
+	/// is not a time but an event, e.g. another robot's progress).
+	void setHeld(bool held) { m_held = held; }
+	bool isHeld() const { return m_held; }
 	/// The along-path speed limit at arc length s (v_max lowered before corners and the goal).
 	double speedLimitAt(double s) const;
 
@@ -127,6 +131,7 @@ private:
 	Eigen::Vector3d m_lastAcceleration = Eigen::Vector3d::Zero();
 	bool m_goalReached = false;
 	double m_time = 0;                   ///< clock of the waits (s)
+	bool m_held = false;                 ///< setHeld
 	double m_lastForce = 0;              ///< N
 	double m_lastRmsStrain = 0;
 	double m_youngsModulus = 0;          ///< volume-weighted mean E of the robot (Pa)
