@@ -116,3 +116,29 @@ TEST(SceneRobots, ALateRobotDelaysTheStartOfTheNextOne)
 	EXPECT_GT(robots["robot_a"]["time_to_goal_s"].get<double>(), planned + 2);  // late: its planned arrival is before b's start
 	EXPECT_LT(robots["robot_a"]["time_to_goal_s"].get<double>(), robots["robot_b"]["time_to_goal_s"].get<double>());
 }
+
+// Cooperation (issue 17): in helper_robot.json 'weak' (listed first, max_force 1.5 N) cannot bend
+// the plates apart; alone it stalls in the gap. With 'strong' (no limit) in the scene, the
+// planner, from the force estimate and the limits, plans 'strong' first, holds it in the gap, and
+// both arrive, 'weak' never pushing harder than its limit.
+TEST(SceneRobots, AStrongRobotHoldsTheGapOpenForAWeakOne)
+{
+	const SceneDescription scene = shipped("helper_robot");
+	ASSERT_EQ(scene.m_bodies[size_t(scene.robotIndices()[0])].m_name, "weak");  // not ordered by the file
+	const double limit = scene.m_bodies[size_t(scene.robotIndices()[0])].m_limits.m_maxForce;
+
+	SceneDescription alone = scene;
+	alone.m_bodies.erase(alone.m_bodies.begin() + scene.robotIndices()[1]);
+	const nlohmann::json stalled = run(alone)["outcome"]["robots"]["weak"];
+	EXPECT_FALSE(stalled["goal_reached"].get<bool>());
+	EXPECT_LE(stalled["peak_force_N"].get<double>(), limit);
+
+	const nlohmann::json m = run(scene);
+	expectAllArrived(m, 2);
+	EXPECT_LE(m["outcome"]["robots"]["weak"]["peak_force_N"].get<double>(), limit);
+	const nlohmann::json& plan = m["planning"]["robots"];
+	EXPECT_EQ(plan["weak"]["helper"], "strong");
+	EXPECT_EQ(plan["strong"]["helps"], "weak");
+	EXPECT_LT(plan["strong"]["priority"].get<int>(), plan["weak"]["priority"].get<int>());
+	EXPECT_GT(plan["weak"]["needed_force_N"].get<double>(), limit);
+}

@@ -139,13 +139,18 @@ private:
 		settings.m_timeLimit = std::max(10.0, 2 * m_scene.m_planner.m_timeLimit * double(m_world.robotIndices().size()));
 		btFemMultiRobotPlanner planner(m_world.obstacles(), m_scene.m_boundsMin, m_scene.m_boundsMax, settings);
 		for (int i = 0; i < m_world.getNumRigidBodies(); ++i) planner.addRigidObstacle(&m_world.rigidBody(i), m_world.rigidDescription(i).m_name);
-		for (int i : m_world.robotIndices()) planner.addRobot(&m_world.body(i), m_scene.goalOf(i), m_scene.followerOf(i).m_maxSpeed);
+		for (int i : m_world.robotIndices())
+			planner.addRobot(&m_world.body(i), m_scene.goalOf(i), m_scene.followerOf(i).m_maxSpeed, m_scene.m_bodies[size_t(i)].m_limits.m_maxForce);
 		const btFemMultiRobotResult plan = planner.plan();
 		json robots = json::object();
 		double length = 0;
 		for (const btFemRobotPlan& p : plan.m_robots)
 		{
-			robots[p.m_name] = {{"length_m", p.m_length}, {"start_delay_s", p.m_startDelay}, {"priority", p.m_priority}, {"path", pathJson(p.m_path)}};
+			robots[p.m_name] = {{"length_m", p.m_length}, {"start_delay_s", p.m_startDelay}, {"priority", p.m_priority},
+								{"needed_force_N", p.m_neededForce},
+								{"helper", p.m_helper >= 0 ? json(plan.m_robots[size_t(p.m_helper)].m_name) : json(nullptr)},
+								{"helps", p.m_helps >= 0 ? json(plan.m_robots[size_t(p.m_helps)].m_name) : json(nullptr)},
+								{"path", pathJson(p.m_path)}};
 			length += p.m_length;
 		}
 		metrics["planning"] = {{"found", plan.m_found},
@@ -160,6 +165,7 @@ private:
 			m_paths.push_back(plan.m_robots[k].m_path);
 			waits[k] = plan.m_robots[k].m_waits;
 			m_startGates.push_back(plan.m_robots[k].m_startGates);
+			m_plans.push_back(plan.m_robots[k]);
 		}
 		return true;
 	}
@@ -195,12 +201,27 @@ private:
 	/// A waiting robot starts only when the robots it waits for are as far as their schedules
 	/// have them at its start (btFemRobotStartGate); once it has started it is never held again,
 	/// since a robot stopped on its way could block a passage.
-	void applyStartGates()
+	void applyHolds()
 	{
-		for (size_t k = 0; k < m_startGates.size() && k < m_followers.size(); ++k)
+		for (size_t k = 0; k < m_startGates.size() && k < m_followers.size(); ++k) m_followers[k]->setHeld(startGateClosed(k) || holdingForAnother(k));
+	}
+
+	/// A helper that has reached its hold point stays there until the robot it helps has come
+	/// through the passage (or arrived), however long that takes.
+	bool holdingForAnother(size_t k)
+	{
+		const btFemRobotPlan& p = m_plans[k];
+		if (p.m_helps < 0 || m_released.count(k)) return false;
+		const btFemPathFollower& helped = *m_followers[size_t(p.m_helps)];
+		if (helped.goalReached() || helped.getProgress() >= p.m_releaseS) m_released.insert(k);
+		return !m_released.count(k) && m_followers[k]->getProgress() >= p.m_holdS - 1e-6;
+	}
+
+	bool startGateClosed(size_t k)
+	{
 		{
 			btFemPathFollower& f = *m_followers[k];
-			if (m_started.count(k)) continue;
+			if (m_started.count(k)) return false;
 			bool open = true;
 			for (const btFemRobotStartGate& g : m_startGates[k])
 			{
@@ -208,8 +229,8 @@ private:
 				const btFemPathFollower& other = *m_followers[size_t(g.m_robot)];
 				open = open && (other.goalReached() || other.getProgress() >= g.m_s - 1e-6);
 			}
-			f.setHeld(!open);
 			if (open && f.getTime() >= startDelay(k)) m_started.insert(k);
+			return !open;
 		}
 	}
 
@@ -280,7 +301,7 @@ private:
 		nextFrame += framePeriod;
 		for (; steps < maxSteps; ++steps)
 		{
-			applyStartGates();
+			applyHolds();
 			const auto start = Clock::now();
 			m_world.moveKinematicBodies(double(steps + 1) * h);
 			try
@@ -589,6 +610,8 @@ private:
 	std::vector<std::unique_ptr<btFemPathFollower>> m_followers; ///< one per robot, same order
 	std::vector<std::vector<btFemRobotStartGate>> m_startGates;  ///< per robot (several robots only)
 	std::set<size_t> m_started;                                  ///< robots whose start gates have opened
+	std::vector<btFemRobotPlan> m_plans;                         ///< per robot (several robots only)
+	std::set<size_t> m_released;                                 ///< helpers whose helped robot is through
 	std::vector<std::vector<Eigen::Vector3d>> m_shrunk;
 	double m_penetrationLimit;  ///< 1e-3 of the robot's rest size (m)
 	std::unique_ptr<SceneFrameRenderer> m_renderer;

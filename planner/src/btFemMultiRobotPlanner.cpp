@@ -35,6 +35,11 @@ double robotRadius(const btFemBody& robot)
 	return r;
 }
 
+/// Radius of the sphere of the robot's rest volume: how far it reaches into an obstacle it
+/// brushes. (m_radius, the farthest node from the control node, is for keeping robots apart: it
+/// is larger, by the control node's offset from the centre, and would see overlaps that are not.)
+double volumeRadius(const btFemBody& robot) { return std::cbrt(3 * double(robot.getRestVolume()) / (4 * M_PI)); }
+
 double polylineLength(const std::vector<btVector3>& path)
 {
 	double length = 0;
@@ -68,12 +73,52 @@ void btFemMultiRobotSettings::validate() const
 	require(m_speedFraction > 0 && m_speedFraction <= 1, "m_speedFraction", m_speedFraction, "in (0, 1]");
 }
 
-double btFemRobotPlan::progressAt(double t) const { return std::min(m_length, std::max(0.0, t - m_startDelay) * m_speed); }
+namespace
+{
+/// The waits on the way (s > 0), in order along the path.
+std::vector<btFemPathFollowerWait> holdsOnTheWay(const btFemRobotPlan& p)
+{
+	std::vector<btFemPathFollowerWait> holds;
+	for (const btFemPathFollowerWait& w : p.m_waits)
+		if (w.m_s > 0) holds.push_back(w);
+	std::sort(holds.begin(), holds.end(), [](const btFemPathFollowerWait& a, const btFemPathFollowerWait& b) { return a.m_s < b.m_s; });
+	return holds;
+}
+}  // namespace
+
+double btFemRobotPlan::progressAt(double t) const
+{
+	double time = m_startDelay, s = 0;
+	for (const btFemPathFollowerWait& w : holdsOnTheWay(*this))
+	{
+		const double reach = time + (w.m_s - s) / m_speed;
+		if (t <= reach) return std::min(m_length, s + std::max(0.0, t - time) * m_speed);
+		const double leave = std::max(reach, w.m_until);
+		if (t <= leave) return std::min(m_length, w.m_s);
+		time = leave;
+		s = w.m_s;
+	}
+	return std::min(m_length, s + std::max(0.0, t - time) * m_speed);
+}
+
+double btFemRobotPlan::timeAt(double target) const
+{
+	double time = m_startDelay, s = 0;
+	for (const btFemPathFollowerWait& w : holdsOnTheWay(*this))
+	{
+		if (target <= w.m_s) break;
+		time = std::max(time + (w.m_s - s) / m_speed, w.m_until);
+		s = w.m_s;
+	}
+	return time + std::max(0.0, std::min(target, m_length) - s) / m_speed;
+}
+
+void btFemRobotPlan::updateArrival() { m_arrivalTime = m_speed > 0 ? timeAt(m_length) : m_startDelay; }
 
 btVector3 btFemRobotPlan::positionAt(double t) const
 {
 	if (m_path.empty()) return btVector3(0, 0, 0);
-	double s = std::max(0.0, t - m_startDelay) * m_speed;
+	double s = progressAt(t);
 	for (size_t i = 1; i < m_path.size(); ++i)
 	{
 		const double piece = double((m_path[i] - m_path[i - 1]).length());
@@ -92,7 +137,7 @@ btFemMultiRobotPlanner::btFemMultiRobotPlanner(const std::vector<btFemBody*>& ob
 	m_settings.validate();
 }
 
-int btFemMultiRobotPlanner::addRobot(btFemBody* robot, const btVector3& goal, double maxSpeed)
+int btFemMultiRobotPlanner::addRobot(btFemBody* robot, const btVector3& goal, double maxSpeed, double maxForce)
 {
 	if (!robot) throw btFemError("btFemMultiRobotPlanner: null robot");
 	for (const Robot& r : m_robots)
@@ -101,7 +146,9 @@ int btFemMultiRobotPlanner::addRobot(btFemBody* robot, const btVector3& goal, do
 		throw btFemError("btFemMultiRobotPlanner: every node of robot '" + robot->getName() + "' is fixed, so it cannot move along a path");
 	if (!(maxSpeed > 0) || !std::isfinite(maxSpeed))
 		throw btFemError("btFemMultiRobotPlanner: maxSpeed of robot '" + robot->getName() + "' = " + formatNumber(maxSpeed) + " must be > 0");
-	m_robots.push_back({robot, goal, maxSpeed});
+	if (!(maxForce > 0))
+		throw btFemError("btFemMultiRobotPlanner: maxForce of robot '" + robot->getName() + "' = " + formatNumber(maxForce) + " must be > 0");
+	m_robots.push_back({robot, goal, maxSpeed, maxForce});
 	return int(m_robots.size()) - 1;
 }
 
@@ -124,7 +171,7 @@ double btFemMultiRobotPlanner::scheduleClearance(const btFemRobotPlan& a, const 
 	return clearance;
 }
 
-btFemGuidePathResult btFemMultiRobotPlanner::planPath(int k, const std::vector<btFemRobotPlan>& plans) const
+btFemGuidePathResult btFemMultiRobotPlanner::planPath(int k, const std::vector<btFemRobotPlan>& plans, const std::vector<bool>& planned) const
 {
 	btFemBody* robot = m_robots[size_t(k)].m_body;
 	btFemGuidePathSettings guide = m_settings.m_guide;
@@ -137,7 +184,7 @@ btFemGuidePathResult btFemMultiRobotPlanner::planPath(int k, const std::vector<b
 	for (size_t j = 0; j < m_robots.size(); ++j)
 	{
 		if (int(j) == k) continue;
-		const bool earlier = int(j) < k;
+		const bool earlier = planned[j];
 		const btVector3 at = earlier ? m_robots[j].m_goal : plans[j].m_path.front();
 		blockers.push_back(std::make_unique<btFemRobotBlocker>(at, radius + plans[j].m_radius + m_settings.m_margin,
 															   (earlier ? "goal of robot '" : "start of robot '") + plans[j].m_name + "'"));
@@ -146,12 +193,13 @@ btFemGuidePathResult btFemMultiRobotPlanner::planPath(int k, const std::vector<b
 	return planner.plan(m_robots[size_t(k)].m_goal);
 }
 
-bool btFemMultiRobotPlanner::findDelay(btFemRobotPlan& plan, const std::vector<btFemRobotPlan>& earlier, std::string& blocker) const
+bool btFemMultiRobotPlanner::findDelay(btFemRobotPlan& plan, const std::vector<btFemRobotPlan>& earlier, double minDelay, std::string& blocker) const
 {
-	for (double delay = 0; delay <= m_settings.m_maxDelay + 1e-9; delay += m_settings.m_delayStep)
+	const double first = std::max(0.0, m_settings.m_delayStep * std::ceil(minDelay / m_settings.m_delayStep - 1e-9));
+	for (double delay = first; delay <= m_settings.m_maxDelay + first + 1e-9; delay += m_settings.m_delayStep)
 	{
 		plan.m_startDelay = delay;
-		plan.m_arrivalTime = delay + (plan.m_speed > 0 ? plan.m_length / plan.m_speed : 0);
+		plan.updateArrival();
 		blocker.clear();
 		for (const btFemRobotPlan& other : earlier)
 			if (scheduleClearance(plan, other, m_settings.m_margin, m_settings.m_timeStep, m_settings.m_timeSlack) < 0)
@@ -162,6 +210,102 @@ bool btFemMultiRobotPlanner::findDelay(btFemRobotPlan& plan, const std::vector<b
 		if (blocker.empty()) return true;
 	}
 	return false;
+}
+
+std::vector<btFemMultiRobotPlanner::Help> btFemMultiRobotPlanner::findHelpers(std::vector<btFemRobotPlan>& plans) const
+{
+	std::vector<Help> help(m_robots.size());
+	bool limited = false;
+	for (const Robot& r : m_robots) limited = limited || std::isfinite(r.m_maxForce);
+	if (!limited) return help;  // nobody is weak: plan exactly as without limits
+	// Each robot's path alone (no other robot), and the force each obstacle on it needs.
+	std::vector<std::vector<btFemPassageForce>> needs(m_robots.size());
+	const std::vector<bool> nobody(m_robots.size(), true);
+	for (size_t k = 0; k < m_robots.size(); ++k)
+	{
+		const btFemGuidePathResult alone = planPath(int(k), plans, nobody);
+		if (alone.found) needs[k] = btFemEstimatePassageForces(*m_robots[k].m_body, volumeRadius(*m_robots[k].m_body), alone.path, plans[k].m_speed, m_obstacles);
+		for (const btFemPassageForce& f : needs[k]) plans[k].m_neededForce = std::max(plans[k].m_neededForce, f.m_force);
+	}
+	for (size_t k = 0; k < m_robots.size(); ++k)
+		for (const btFemPassageForce& f : needs[k])
+		{
+			if (f.m_force <= m_robots[k].m_maxForce || help[k].m_helper >= 0) continue;
+			for (size_t j = 0; j < m_robots.size() && help[k].m_helper < 0; ++j)
+			{
+				if (j == k || help[j].m_helper >= 0) continue;  // a robot that needs help cannot give it
+				for (const btFemPassageForce& g : needs[j])
+					if (g.m_obstacle == f.m_obstacle && g.m_force <= m_robots[j].m_maxForce) help[k] = {int(j), f.m_obstacle};
+			}
+		}
+	return help;
+}
+
+std::vector<int> btFemMultiRobotPlanner::planningOrder(const std::vector<Help>& help) const
+{
+	std::vector<int> order;
+	std::vector<bool> placed(m_robots.size(), false);
+	for (size_t k = 0; k < m_robots.size(); ++k)
+	{
+		const int helper = help[k].m_helper;
+		if (helper >= 0 && !placed[size_t(helper)]) order.push_back(helper), placed[size_t(helper)] = true;
+		if (!placed[k]) order.push_back(int(k)), placed[k] = true;
+	}
+	return order;
+}
+
+bool btFemMultiRobotPlanner::scheduleRobot(int k, const std::vector<Help>& help, std::vector<btFemRobotPlan>& plans, const std::vector<bool>& planned)
+{
+	btFemRobotPlan& p = plans[size_t(k)];
+	const btFemBody& body = *m_robots[size_t(k)].m_body;
+	// A helper holds in the middle of its overlap with the obstacle: there, wedged in, it keeps the
+	// passage open (the deepest point is no better a choice: the overlap is flat across a plate's
+	// thickness, and the inflated-tet measure overstates it near edges). Until
+	// the helped robot is scheduled, the hold lasts as long as the longest delay.
+	for (size_t w = 0; w < help.size(); ++w)
+	{
+		if (help[w].m_helper != k) continue;
+		const std::vector<btFemBody*> obstacle{m_obstacles[size_t(help[w].m_obstacle)]};
+		const std::vector<btFemPassageForce> f = btFemEstimatePassageForces(body, volumeRadius(body), p.m_path, p.m_speed, obstacle);
+		if (f.empty()) break;
+		p.m_helps = int(w);
+		p.m_holdS = 0.5 * (f.front().m_sEnter + f.front().m_sExit);
+		p.m_waits.push_back({p.m_holdS, m_settings.m_maxDelay + p.m_length / p.m_speed});
+	}
+	// A helped robot reaches the obstacle only once its helper holds there (plus the slack).
+	double minDelay = 0;
+	const int helper = help[size_t(k)].m_helper;
+	double exitS = -1;
+	if (helper >= 0 && plans[size_t(helper)].m_helps == k)
+	{
+		const std::vector<btFemBody*> obstacle{m_obstacles[size_t(help[size_t(k)].m_obstacle)]};
+		const std::vector<btFemPassageForce> f = btFemEstimatePassageForces(body, volumeRadius(body), p.m_path, p.m_speed, obstacle);
+		if (!f.empty())
+		{
+			p.m_helper = helper;
+			exitS = f.front().m_sExit;
+			const btFemRobotPlan& h = plans[size_t(helper)];
+			minDelay = std::max(0.0, h.timeAt(h.m_holdS) + m_settings.m_timeSlack - f.front().m_sEnter / p.m_speed);
+		}
+	}
+	std::vector<btFemRobotPlan> earlier;
+	for (size_t j = 0; j < plans.size(); ++j)
+		if (planned[j]) earlier.push_back(plans[j]);
+	if (!findDelay(p, earlier, minDelay, m_blocker)) return false;
+	if (p.m_startDelay > 0) p.m_waits.push_back({0.0, p.m_startDelay});
+	// A robot that waits, waits for the earlier ones to be where their schedules have them.
+	for (size_t j = 0; j < plans.size() && p.m_startDelay > 0; ++j)
+		if (planned[j] && plans[j].progressAt(p.m_startDelay) > 0) p.m_startGates.push_back({int(j), plans[j].progressAt(p.m_startDelay)});
+	// The helper's hold ends (nominally) a slack after the helped robot is through.
+	if (exitS >= 0)
+	{
+		btFemRobotPlan& h = plans[size_t(helper)];
+		h.m_releaseS = exitS;
+		for (btFemPathFollowerWait& w : h.m_waits)
+			if (w.m_s == h.m_holdS) w.m_until = p.timeAt(exitS) + m_settings.m_timeSlack;
+		h.updateArrival();
+	}
+	return true;
 }
 
 btFemMultiRobotResult btFemMultiRobotPlanner::plan()
@@ -177,19 +321,23 @@ btFemMultiRobotResult btFemMultiRobotPlanner::plan()
 		p.m_name = m_robots[k].m_body->getName();
 		p.m_radius = robotRadius(*m_robots[k].m_body);
 		p.m_speed = m_settings.m_speedFraction * m_robots[k].m_maxSpeed;
-		p.m_priority = int(k);
 		p.m_path = {m_robots[k].m_body->getNodePosition(btFemControlNode::find(*m_robots[k].m_body))};
 		result.m_robots.push_back(p);
 	}
-	for (size_t k = 0; k < m_robots.size(); ++k)
+	const std::vector<Help> help = findHelpers(result.m_robots);
+	const std::vector<int> order = planningOrder(help);
+	std::vector<bool> planned(m_robots.size(), false);
+	for (size_t n = 0; n < order.size(); ++n)
 	{
+		const size_t k = size_t(order[n]);
 		btFemRobotPlan& p = result.m_robots[k];
+		p.m_priority = int(n);
 		if (elapsed() > m_settings.m_timeLimit)
 		{
 			result.m_error = "btFemMultiRobotPlanner: time limit of " + formatNumber(m_settings.m_timeLimit) + " s reached before robot '" + p.m_name + "'";
 			break;
 		}
-		const btFemGuidePathResult path = planPath(int(k), result.m_robots);
+		const btFemGuidePathResult path = planPath(int(k), result.m_robots, planned);
 		if (!path.found)
 		{
 			result.m_error = "btFemMultiRobotPlanner: robot '" + p.m_name + "': " + path.error;
@@ -197,18 +345,13 @@ btFemMultiRobotResult btFemMultiRobotPlanner::plan()
 		}
 		p.m_path = path.path;
 		p.m_length = polylineLength(p.m_path);
-		std::string blocker;
-		const std::vector<btFemRobotPlan> earlier(result.m_robots.begin(), result.m_robots.begin() + long(k));
-		if (!findDelay(p, earlier, blocker))
+		if (!scheduleRobot(int(k), help, result.m_robots, planned))
 		{
 			result.m_error = "btFemMultiRobotPlanner: robot '" + p.m_name + "': no start delay up to " + formatNumber(m_settings.m_maxDelay) +
-							 " s keeps it clear of robot '" + blocker + "'";
+							 " s keeps it clear of robot '" + m_blocker + "'";
 			break;
 		}
-		if (p.m_startDelay > 0) p.m_waits.push_back({0.0, p.m_startDelay});
-		// A robot that waits, waits for the earlier ones to be where their schedules have them.
-		for (size_t j = 0; j < k && p.m_startDelay > 0; ++j)
-			if (result.m_robots[j].progressAt(p.m_startDelay) > 0) p.m_startGates.push_back({int(j), result.m_robots[j].progressAt(p.m_startDelay)});
+		planned[k] = true;
 	}
 	result.m_found = result.m_error.empty();
 	result.m_planningTime = elapsed();

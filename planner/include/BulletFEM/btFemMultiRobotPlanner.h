@@ -2,6 +2,7 @@
 #define BT_FEM_MULTI_ROBOT_PLANNER_H
 
 #include "btFemGuidePathPlanner.h"
+#include "btFemPassageForce.h"
 #include "btFemPathFollower.h"
 
 #include <LinearMath/btVector3.h>
@@ -62,12 +63,25 @@ struct btFemRobotPlan
 	std::vector<btFemPathFollowerWait> m_waits;
 	/// Progress of the earlier robots this robot's start waits for (in addition to the delay).
 	std::vector<btFemRobotStartGate> m_startGates;
+	/// Cooperation: the largest force its path needs (btFemEstimatePassageForces, N), and the
+	/// robot that opens the passage for it (index in the plan, -1: none) or that it opens for.
+	double m_neededForce = 0;
+	int m_helper = -1;
+	int m_helps = -1;
+	/// A helper holds at arc length m_holdS (a wait there) until the robot it helps has come
+	/// m_releaseS along its own path (the end of its overlap with the obstacle), at the earliest at
+	/// the wait's nominal time.
+	double m_holdS = 0, m_releaseS = 0;
 
 	/// Nominal position of the control point at time t (s): at the start until the delay is over,
-	/// then along the path at m_speed, then at the goal.
+	/// then along the path at m_speed, holding at each wait (s > 0) until its time, then at the goal.
 	btVector3 positionAt(double t) const;
 	/// Nominal arc length along the path at time t (m).
 	double progressAt(double t) const;
+	/// Nominal time at which the robot reaches arc length s (s): the first, if it holds there.
+	double timeAt(double s) const;
+	/// Sets m_arrivalTime from the schedule.
+	void updateArrival();
 };
 
 /// What plan() returns. When !m_found, m_error says which robot failed and why.
@@ -107,7 +121,11 @@ public:
 	/// Adds a robot; its priority is its place in the order of the calls. maxSpeed: its
 	/// follower's v_max (m/s, > 0). Throws btFemError for a null robot, a robot added twice or
 	/// a robot with every node fixed. Returns its index.
-	int addRobot(btFemBody* robot, const btVector3& goal, double maxSpeed);
+	/// maxForce: the robot's "limits.max_force" (N, > 0; infinite: none). A robot whose path
+	/// needs more (btFemEstimatePassageForces) gets a helper that can push hard enough, if one
+	/// has a path through the same obstacle: the helper is planned first, holds in the passage
+	/// (a wait at its deepest overlap) while the weak robot passes, then goes on.
+	int addRobot(btFemBody* robot, const btVector3& goal, double maxSpeed, double maxForce = HUGE_VAL);
 	int getNumRobots() const { return int(m_robots.size()); }
 	/// A solid obstacle for every robot (btFemGuidePathPlanner::addRigidObstacle).
 	void addRigidObstacle(const btCollisionObject* object, const std::string& name);
@@ -126,12 +144,27 @@ private:
 		btFemBody* m_body;
 		btVector3 m_goal;
 		double m_maxSpeed;
+		double m_maxForce;
+	};
+	/// Who helps whom, through which obstacle.
+	struct Help
+	{
+		int m_helper = -1, m_obstacle = -1;
 	};
 
-	/// Robot k's guide path among the obstacles and the other robots' start and goal spheres.
-	btFemGuidePathResult planPath(int k, const std::vector<btFemRobotPlan>& plans) const;
-	/// The smallest start delay that keeps robot k clear of the robots planned before it.
-	bool findDelay(btFemRobotPlan& plan, const std::vector<btFemRobotPlan>& earlier, std::string& blocker) const;
+	/// Robot k's guide path among the obstacles and the other robots' start and goal spheres
+	/// (goals of the robots already planned, starts of the others).
+	btFemGuidePathResult planPath(int k, const std::vector<btFemRobotPlan>& plans, const std::vector<bool>& planned) const;
+	/// For each robot, the helper it needs (Help::m_helper -1: none), from each robot's path alone.
+	std::vector<Help> findHelpers(std::vector<btFemRobotPlan>& plans) const;
+	/// The planning order: the robots as added, each helper moved just before the robot it helps.
+	std::vector<int> planningOrder(const std::vector<Help>& help) const;
+	/// The smallest start delay >= minDelay that keeps robot k clear of the robots planned before it.
+	bool findDelay(btFemRobotPlan& plan, const std::vector<btFemRobotPlan>& earlier, double minDelay, std::string& blocker) const;
+	/// Robot k's timing: a helper's hold, the delay, the start gates, and the release of its helper.
+	bool scheduleRobot(int k, const std::vector<Help>& help, std::vector<btFemRobotPlan>& plans, const std::vector<bool>& planned);
+
+	std::string m_blocker; ///< the robot the last failed scheduleRobot could not keep clear of
 
 	std::vector<btFemBody*> m_obstacles;
 	btVector3 m_boundsMin, m_boundsMax;
