@@ -142,3 +142,18 @@ TEST(SceneRobots, AStrongRobotHoldsTheGapOpenForAWeakOne)
 	EXPECT_LT(plan["strong"]["priority"].get<int>(), plan["weak"]["priority"].get<int>());
 	EXPECT_GT(plan["weak"]["needed_force_N"].get<double>(), limit);
 }
+
+// limits.max_strain: the soft robot of parallel_plates_soft_robot squeezes through the gap at an
+// RMS strain of about 0.06; told to keep to 0.02 it backs off (pushes less while above it), so it
+// is strained less, and still gets through. A back-off, not a bound: the plates strain it too.
+TEST(SceneRobots, MaxStrainMakesTheRobotBackOff)
+{
+	SceneDescription scene = shipped("parallel_plates_soft_robot");
+	SceneBody& robot = scene.m_bodies[size_t(scene.robotIndices()[0])];
+	const nlohmann::json free = run(scene)["outcome"]["robots"][robot.m_name];
+	robot.m_limits.m_maxStrain = 0.02;
+	const nlohmann::json careful = run(scene)["outcome"]["robots"][robot.m_name];
+	ASSERT_GT(free["peak_rms_strain"].get<double>(), 0.02);
+	EXPECT_LT(careful["peak_rms_strain"].get<double>(), free["peak_rms_strain"].get<double>());
+	EXPECT_TRUE(careful["goal_reached"].get<bool>());
+}
