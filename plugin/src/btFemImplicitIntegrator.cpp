@@ -228,8 +228,9 @@ int btFemImplicitIntegrator::refineNonlinear(btFemBodyStateView state, double h,
 		// its solution is a descent direction of the incremental potential
 		//   Phi(dv) = 1/2 dv^T A dv - b^T dv + Psi(x(dv)) - Psi_R(x(dv)),
 		// whose exact minimiser is the nonlinear backward Euler step.
+		laggingTets(x1, state.m_rotations, kGapLagFraction * settings.m_maxRotationLag, m_gapTets);
 		relinearise(state, x1, h, gravity, settings, stats);
-		const double phi0 = stepQuadratic(current, state.m_fixed) + nonlinearEnergyGap(x1, state.m_rotations);
+		const double phi0 = stepQuadratic(current, state.m_fixed) + nonlinearEnergyGap(x1, state.m_rotations, &m_gapTets);
 		m_matrix.multiplyDot(current, m_scratch, state.m_fixed);
 		const Eigen::VectorXd gradient = m_scratch - m_rhs;
 		m_deltaV = current;
@@ -245,7 +246,7 @@ int btFemImplicitIntegrator::refineNonlinear(btFemBodyStateView state, double h,
 		{
 			trial = current + alpha * direction;
 			x1 = positionsOf(trial);
-			const double phi = stepQuadratic(trial, state.m_fixed) + nonlinearEnergyGap(x1, state.m_rotations);
+			const double phi = stepQuadratic(trial, state.m_fixed) + nonlinearEnergyGap(x1, state.m_rotations, &m_gapTets);
 			if (phi <= phi0 + 1e-4 * alpha * slope) break;
 		}
 		current = trial;
@@ -254,6 +255,16 @@ int btFemImplicitIntegrator::refineNonlinear(btFemBodyStateView state, double h,
 	stats.m_relinearisations += made;
 	return made;
 }
+
+namespace
+{
+/// |axial part of R^T F|: the sine of the rotation still to come for a small strain.
+double tetRotationLag(const Eigen::Matrix3d& R, const Eigen::Matrix3d& F)
+{
+	const Eigen::Matrix3d M = R.transpose() * F;
+	return 0.5 * Eigen::Vector3d(M(2, 1) - M(1, 2), M(0, 2) - M(2, 0), M(1, 0) - M(0, 1)).norm();
+}
+}  // namespace
 
 double btFemImplicitIntegrator::rotationLag(const Eigen::VectorXd& x, const std::vector<Eigen::Matrix3d>& rotations, int threads) const
 {
@@ -266,10 +277,8 @@ double btFemImplicitIntegrator::rotationLag(const Eigen::VectorXd& x, const std:
 		for (Eigen::Index e = first; e < last; ++e)
 		{
 			// R^T F is symmetric when R is F's polar rotation; its skew part is the rotation
-			// still to come (sin of the angle, for small strain).
-			const Eigen::Matrix3d M = rotations[size_t(e)].transpose() * btFemTetKernels::deformationGradient(m_shared.m_tets[size_t(e)], x);
-			const Eigen::Vector3d axial(M(2, 1) - M(1, 2), M(0, 2) - M(2, 0), M(1, 0) - M(0, 1));
-			worst = std::max(worst, 0.5 * axial.norm());
+			// still to come.
+			worst = std::max(worst, tetRotationLag(rotations[size_t(e)], btFemTetKernels::deformationGradient(m_shared.m_tets[size_t(e)], x)));
 		}
 		std::lock_guard<std::mutex> lock(guard);
 		lag = std::max(lag, worst);
@@ -277,11 +286,20 @@ double btFemImplicitIntegrator::rotationLag(const Eigen::VectorXd& x, const std:
 	return lag;
 }
 
-double btFemImplicitIntegrator::nonlinearEnergyGap(const Eigen::VectorXd& x, const std::vector<Eigen::Matrix3d>& rotations) const
+void btFemImplicitIntegrator::laggingTets(const Eigen::VectorXd& x, const std::vector<Eigen::Matrix3d>& rotations, double threshold, std::vector<int>& tets) const
+{
+	tets.clear();
+	for (size_t e = 0; e < m_shared.m_tets.size(); ++e)
+		if (tetRotationLag(rotations[e], btFemTetKernels::deformationGradient(m_shared.m_tets[e], x)) > threshold) tets.push_back(int(e));
+}
+
+double btFemImplicitIntegrator::nonlinearEnergyGap(const Eigen::VectorXd& x, const std::vector<Eigen::Matrix3d>& rotations, const std::vector<int>* tets) const
 {
 	double sum = 0;
-	for (size_t e = 0; e < m_shared.m_tets.size(); ++e)
+	const size_t count = tets ? tets->size() : m_shared.m_tets.size();
+	for (size_t k = 0; k < count; ++k)
 	{
+		const size_t e = tets ? size_t((*tets)[k]) : k;
 		const btFemTetRestData& t = m_shared.m_tets[e];
 		const Eigen::Matrix3d F = btFemTetKernels::deformationGradient(t, x);
 		const Eigen::Matrix3d own = btFemPolarRotation(F, rotations[e]);

@@ -30,6 +30,10 @@ class btFemImplicitIntegrator
 public:
 	explicit btFemImplicitIntegrator(const btFemSharedSettings& shared);
 
+	/// Tets lagging by more than this fraction of m_maxRotationLag enter a line search's energy
+	/// gap; the others' gap is below ~1e-2 of the lagging ones' (it goes with the lag squared).
+	static constexpr double kGapLagFraction = 0.1;
+
 	/// prepare + solveUnconstrained + commit: one substep of a body alone.
 	void step(btFemBodyStateView state, double h, const Eigen::Vector3d& gravity, const btFemSolverSettings& settings, btFemStepStats& stats);
 
@@ -56,7 +60,10 @@ public:
 	/// Psi(x) - Psi_R(x): the corotated energy at x with x's own rotations, less the energy of the
 	/// linearised model (rotations held at `rotations`). The incremental potential of the substep is
 	/// the step system's quadratic plus this (up to a constant); summed in tet order (deterministic).
-	double nonlinearEnergyGap(const Eigen::VectorXd& x, const std::vector<Eigen::Matrix3d>& rotations) const;
+	double nonlinearEnergyGap(const Eigen::VectorXd& x, const std::vector<Eigen::Matrix3d>& rotations, const std::vector<int>* tets = nullptr) const;
+	/// The tets whose rotation lag (as in rotationLag) exceeds `threshold`: the only ones whose
+	/// energy gap a line search needs (the others' is of the order of the threshold squared).
+	void laggingTets(const Eigen::VectorXd& x, const std::vector<Eigen::Matrix3d>& rotations, double threshold, std::vector<int>& tets) const;
 	/// 1/2 dv^T A dv - b^T dv over the free nodes (the step system's quadratic at dv).
 	double stepQuadratic(const Eigen::VectorXd& deltaV, const std::vector<unsigned char>& fixed);
 	/// v += dv, x += h v (fixed nodes keep their prescribed velocity).
@@ -123,6 +130,7 @@ private:
 	Eigen::VectorXd m_extrapolated;       ///< scratch of that extrapolation
 	Eigen::VectorXd m_guess;              ///< the warm start the last solve started from
 	Eigen::VectorXd m_scratch;            ///< A dv products of the nonlinear refinement
+	std::vector<int> m_gapTets;           ///< tets whose energy gap the refinement's line search sums
 	int m_lastSolvesConverged = 0;        ///< how many of the last solves converged in a row (0-3)
 	double m_forceScale = 0;              ///< h (|f_el| + |f|) of the last prepare
 };

@@ -10,6 +10,7 @@
 #include <BulletCollision/CollisionShapes/btCollisionShape.h>
 #include <Eigen/Dense>
 #include <algorithm>
+#include <iterator>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -37,9 +38,6 @@ struct LaggedFriction
 };
 
 /// Smoothed Coulomb (IPC): f1 rises from 0 to 1 over [0, eps]; F0' = f1.
-/// A Newton step within this many times the stop tolerance (1 % of dhat) is near convergence.
-const double kRelineariseNear = 100;
-
 double f1(double s, double eps) { return s >= eps ? 1.0 : s / eps * (2 - s / eps); }
 double f0(double s, double eps) { return s >= eps ? s - eps / 3 : s * s / eps - s * s * s / (3 * eps * eps) ; }
 
@@ -98,6 +96,7 @@ private:
 	bool m_triedLastFactor = false;              ///< whether the factorisation kept from an earlier solve was offered
 	int m_lastCg = 0;                            ///< PCG iterations of the last Newton step
 	std::vector<unsigned char> m_nonlinear;      ///< per body: re-linearised in this solve (its line search adds the corotated energy's gap)
+	std::vector<std::vector<int>> m_gapTets;     ///< per body: the tets that gap is summed over (sorted)
 	int m_relinearisations = 0;                  ///< of the group, this solve
 	Vectors m_grad, m_quad, m_dir, m_disp, m_r, m_z, m_p, m_q, m_tmp;
 };
@@ -714,6 +713,16 @@ bool Newton::relineariseLagging()
 		if (m_relinearisations >= settings.m_maxRelinearisations) continue;
 		const btFemImplicitIntegrator& integrator = btFemBodyAccess::integrator(*body.m_body);
 		if (integrator.rotationLag(body.m_x, body.m_body->getTetRotations(), settings.m_numThreads) <= settings.m_maxRotationLag) continue;
+		// The line search sums the energy gap over the tets that lag (the union over this
+		// solve's re-linearisations): summing it over every tet cost a quarter of a resting
+		// bunny's step (one polar decomposition per tet per trial).
+		std::vector<int> lagging;
+		integrator.laggingTets(body.m_x, body.m_body->getTetRotations(), btFemImplicitIntegrator::kGapLagFraction * settings.m_maxRotationLag, lagging);
+		m_gapTets.resize(m_ctx.m_bodies.size());
+		std::vector<int>& set = m_gapTets[b];
+		std::vector<int> merged;
+		std::set_union(set.begin(), set.end(), lagging.begin(), lagging.end(), std::back_inserter(merged));
+		set.swap(merged);
 		btFemBodyAccess::relinearise(*body.m_body, m_h, body.m_x);
 		m_nonlinear[b] = 1;
 		any = true;
@@ -727,7 +736,7 @@ double Newton::nonlinearGap(size_t b, double alpha)
 	if (b >= m_nonlinear.size() || !m_nonlinear[b]) return 0;
 	const btFemStepBody& body = m_ctx.m_bodies[b];
 	const Eigen::VectorXd x = body.m_x + alpha * m_disp[b];
-	return btFemBodyAccess::integrator(*body.m_body).nonlinearEnergyGap(x, body.m_body->getTetRotations());
+	return btFemBodyAccess::integrator(*body.m_body).nonlinearEnergyGap(x, body.m_body->getTetRotations(), &m_gapTets[b]);
 }
 
 void Newton::solve()
@@ -818,11 +827,6 @@ void Newton::solve()
 			stats.m_converged = true;
 			break;
 		}
-		// Already near it (a step within dhat): re-linearise now, so the last iterations serve
-		// the new model too. Measured on the spheres: 4.41 G instructions against 4.61 G when
-		// only re-linearising at convergence; at every iteration the cap of re-linearisations ran
-		// out early and stress seed 119 gained energy again.
-		if (stepSize <= kRelineariseNear * tolerance) relineariseLagging();
 	}
 	finish();
 	stats.m_solveSeconds += std::chrono::duration<double>(Clock::now() - start).count();
