@@ -5,16 +5,18 @@ target_link_libraries(femstress PRIVATE BulletFEM::BulletFEM)
 target_include_directories(femstress PRIVATE ${PROJECT_SOURCE_DIR}/plugin/src)
 target_compile_definitions(femstress PRIVATE BULLETFEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
-# CI: a fixed seed and a bounded count (fewer under the sanitizers, which run ~5x slower).
-# Seeds in known_failures.txt are skipped there (each has a note in that file and in
-# docs/robustness.md).
+# CI: a fixed seed and a bounded count (fewer under the sanitizers, which run these cases
+# 20-25x slower: seed 5, 5.6 s in Release, takes 135 s under ASan; 30 cases ran past 600 s on
+# 17 Dec once the step re-linearises where rotations lag). The sanitizer pass looks for memory
+# and UB errors; the physics bounds are the Release pass's 200 cases. Seeds in
+# known_failures.txt are skipped there (each has a note in that file and in docs/robustness.md).
 if(BULLETFEM_SANITIZE)
-  set(BULLETFEM_STRESS_CASES 30)
+  set(BULLETFEM_STRESS_CASES 10)
 else()
   set(BULLETFEM_STRESS_CASES 200)
 endif()
 add_test(NAME FemStress.RandomCases
          COMMAND femstress --seed 1 --cases ${BULLETFEM_STRESS_CASES} --known ${CMAKE_CURRENT_SOURCE_DIR}/known_failures.txt)
-set_tests_properties(FemStress.RandomCases PROPERTIES LABELS stress TIMEOUT 600)
+set_tests_properties(FemStress.RandomCases PROPERTIES LABELS stress TIMEOUT 900)
 # The long run is a command, not a test (it meets the open known failures beyond seed 200):
 #   ./build/tests/stress/femstress --seed 1 --cases 1000
