@@ -107,6 +107,12 @@ struct ScenePlanner
 	double m_extentExponent = 1.0;           ///< how much more long axes shrink than short ones
 	double m_halfShrinkStiffnessRatio = 1.0; ///< E_obstacle / E_robot at which the shrink halves
 	double m_rigidStiffnessRatio = 100.0;    ///< E_obstacle / E_robot at and above which nothing shrinks
+	std::string m_shrinkMethod = "heuristic"; ///< shrink.method: "heuristic" (this branch has no "physical")
+	// Issue 14 (docs/planner.md):
+	std::string m_objective = "length";      ///< "length" | "energy"
+	double m_energyWeight = 1.0;             ///< m of path per J of predicted deformation energy
+	int m_energyMilestones = 1000;           ///< energy with PRMstar: roadmap size before the cheapest path
+	double m_clearance = -1;                 ///< kept from rigid / unshrinkable obstacles (m); < 0: robot radius
 };
 
 /// Rendering settings.

@@ -145,6 +145,12 @@ ScenePlanner readPlanner(JsonReader r)
 	p.m_seed = unsigned(r.integer("seed", 0, 2147483647, int(p.m_seed)));
 	p.m_simplify = r.boolean("simplify", p.m_simplify);
 	p.m_interpolationStep = r.number("interpolation_step", p.m_interpolationStep);
+	p.m_objective = r.string("objective", p.m_objective);
+	if (p.m_objective != "length" && p.m_objective != "energy")
+		r.fail("objective", "unknown objective '" + p.m_objective + "' (expected \"length\" or \"energy\")");
+	p.m_energyWeight = r.nonNegative("energy_weight", p.m_energyWeight);
+	p.m_energyMilestones = r.integer("energy_milestones", 1, 100000000, p.m_energyMilestones);
+	if (r.has("clearance")) p.m_clearance = r.nonNegative("clearance", 0.0);  // absent: the robot's radius
 	if (r.has("shrink"))
 	{
 		JsonReader shrink = r.child("shrink");
@@ -153,6 +159,9 @@ ScenePlanner readPlanner(JsonReader r)
 		p.m_extentExponent = shrink.nonNegative("extent_exponent", p.m_extentExponent);
 		p.m_halfShrinkStiffnessRatio = shrink.positive("half_shrink_stiffness_ratio", p.m_halfShrinkStiffnessRatio);
 		p.m_rigidStiffnessRatio = shrink.positive("rigid_stiffness_ratio", p.m_rigidStiffnessRatio);
+		p.m_shrinkMethod = shrink.string("method", p.m_shrinkMethod);
+		if (p.m_shrinkMethod != "heuristic" && p.m_shrinkMethod != "physical")
+			shrink.fail("method", "unknown method '" + p.m_shrinkMethod + "' (expected \"heuristic\" or \"physical\")");
 		shrink.finish();
 	}
 	r.finish();

@@ -48,6 +48,11 @@ btFemGuidePathSettings plannerSettings(const ScenePlanner& p)
 	s.m_shrink.m_extentExponent = p.m_extentExponent;
 	s.m_shrink.m_halfShrinkStiffnessRatio = p.m_halfShrinkStiffnessRatio;
 	s.m_shrink.m_rigidStiffnessRatio = p.m_rigidStiffnessRatio;
+	s.m_shrinkMethod = p.m_shrinkMethod == "physical" ? btFemShrinkMethod::Physical : btFemShrinkMethod::Heuristic;
+	s.m_objective = p.m_objective == "energy" ? btFemPlanningObjective::Energy : btFemPlanningObjective::Length;
+	s.m_energyWeight = p.m_energyWeight;
+	s.m_energyMilestones = p.m_energyMilestones;
+	s.m_clearance = p.m_clearance;
 	return s;
 }
 
@@ -124,6 +129,14 @@ private:
 		for (int i = 0; i < m_world.getNumRigidBodies(); ++i) planner.addRigidObstacle(&m_world.rigidBody(i), m_world.rigidDescription(i).m_name);
 		const btFemGuidePathResult plan = planner.plan(m_scene.goalOf(m_world.robotIndex()));
 		metrics["planning"] = {{"found", plan.found}, {"time_s", plan.planningTime}, {"length_m", plan.length}, {"path", pathJson(plan.path)}, {"error", plan.error}};
+		// Issue 14: how the path was planned and what it is predicted to cost.
+		const btFemGuidePathSettings& used = planner.getSettings();
+		metrics["planning"]["method"] = used.m_shrinkMethod == btFemShrinkMethod::Physical ? "physical" : "heuristic";
+		metrics["planning"]["objective"] = used.m_objective == btFemPlanningObjective::Energy ? "energy" : "length";
+		metrics["planning"]["energy_weight"] = used.m_energyWeight;
+		metrics["planning"]["predicted_energy_J"] = plan.predictedEnergy;
+		metrics["planning"]["cost"] = plan.cost;
+		metrics["planning"]["clearance_m"] = plan.clearance;
 		if (!plan.found) return false;
 		m_paths = {plan.path};
 		if (m_scene.m_render.m_showShrunk)
@@ -404,6 +417,16 @@ private:
 		}
 		metrics["volume"] = {{"max_relative_change", volume}};
 		metrics["energy"] = {{"peak_elastic_J", energy}};
+		// Issue 14: the work the followers' control forces did on the robots (btFemPathFollower::getTotalWork).
+		double totalWork = 0;
+		json work = json::object();
+		for (size_t k = 0; k < m_followers.size(); ++k)
+		{
+			work[m_world.bodyDescription(m_world.robotIndices()[k]).m_name] = m_followers[k]->getTotalWork();
+			totalWork += m_followers[k]->getTotalWork();
+		}
+		metrics["energy"]["total_work_J"] = totalWork;
+		metrics["energy"]["work_J"] = work;
 		metrics["deformation"] = {{"peak_rms_strain", strain}};
 		metrics["stability"] = {{"nan", nan}, {"max_cg_iterations", maxCg}, {"cg_not_converged_steps", cgNotConverged}};
 		if (nan) metrics["stability"]["error"] = nanMessage;

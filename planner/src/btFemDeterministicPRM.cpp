@@ -32,6 +32,11 @@ ob::PlannerStatus btFemDeterministicPRM::solve(const ob::PlannerTerminationCondi
 		addRandomMilestone(ptc, work);
 		solution = connectedSolution();
 	}
+	if (solution && milestoneCount() < m_milestoneBudget)
+	{
+		while (milestoneCount() < m_milestoneBudget && !ptc) addRandomMilestone(ptc, work);
+		solution = connectedSolution();  // A* with the objective's edge costs, over the grown roadmap
+	}
 	si_->freeState(work);
 	if (!solution) return ob::PlannerStatus::TIMEOUT;
 	pdef_->addSolutionPath(solution, false, 0.0, getName());

@@ -17,12 +17,18 @@ class btFemDeterministicPRM : public ompl::geometric::PRM
 public:
 	btFemDeterministicPRM(const ompl::base::SpaceInformationPtr& si, bool starStrategy);
 	ompl::base::PlannerStatus solve(const ompl::base::PlannerTerminationCondition& ptc) override;
+	/// Keep growing after the first connection until the roadmap has this many milestones (0: stop
+	/// at the first connection), then return its cheapest path under the problem's objective
+	/// (issue 14's energy objective). A count, not a clock, keeps one seed one path.
+	void setMilestoneBudget(unsigned int milestones) { m_milestoneBudget = milestones; }
 
 private:
 	/// The roadmap path from a start to a goal in the same component, or null.
 	ompl::base::PathPtr connectedSolution();
 	/// Samples until one valid state is found (or ptc) and adds it as a milestone.
 	void addRandomMilestone(const ompl::base::PlannerTerminationCondition& ptc, ompl::base::State* work);
+
+	unsigned int m_milestoneBudget = 0; ///< roadmap size to grow to after the first connection
 };
 
 #endif

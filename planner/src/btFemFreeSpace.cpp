@@ -17,9 +17,9 @@ bool btFemFreeSpace::inBounds(const Eigen::Vector3d& p) const
 int btFemFreeSpace::blockingObstacle(const Eigen::Vector3d& p) const
 {
 	for (size_t i = 0; i < m_obstacles.size(); ++i)
-		if (m_obstacles[i]->contains(p, m_clearance)) return int(i);
+		if (m_obstacles[i]->contains(p, distanceKept(i))) return int(i);
 	for (size_t i = 0; i < m_rigid.size(); ++i)
-		if (m_rigid[i]->contains(p, m_clearance)) return int(m_obstacles.size() + i);
+		if (m_rigid[i]->contains(p, distanceKept(m_obstacles.size() + i))) return int(m_obstacles.size() + i);
 	return -1;
 }
 
@@ -29,18 +29,18 @@ bool btFemFreeSpace::isSegmentFree(const Eigen::Vector3d& a, const Eigen::Vector
 	double first = 2;
 	if (!inBounds(a)) first = 0;
 	else if (!inBounds(b)) first = 1;  // only reachable with lastFree: the end itself is out
-	for (const btFemShrunkObstacle* obstacle : m_obstacles)
+	for (size_t i = 0; i < m_obstacles.size(); ++i)
 	{
 		double t = 2;
-		if (!obstacle->intersectsSegment(a, b, lastFree ? &t : nullptr, m_clearance))
+		if (!m_obstacles[i]->intersectsSegment(a, b, lastFree ? &t : nullptr, distanceKept(i)))
 			continue;
 		if (!lastFree) return false;
 		first = std::min(first, t);
 	}
-	for (const btFemRigidObstacle* obstacle : m_rigid)
+	for (size_t i = 0; i < m_rigid.size(); ++i)
 	{
 		double t = 2;
-		if (!obstacle->intersectsSegment(a, b, lastFree ? &t : nullptr, m_clearance)) continue;
+		if (!m_rigid[i]->intersectsSegment(a, b, lastFree ? &t : nullptr, distanceKept(m_obstacles.size() + i))) continue;
 		if (!lastFree) return false;
 		first = std::min(first, t);
 	}

@@ -18,6 +18,13 @@ public:
 	btFemFreeSpace(const Eigen::Vector3d& boundsMin, const Eigen::Vector3d& boundsMax, std::vector<const btFemShrunkObstacle*> obstacles,
 				   std::vector<const btFemRigidObstacle*> rigid, double clearance);
 
+	/// Extra distance kept from each obstacle on top of the clearance (m; issue 14's clearance for
+	/// rigid, unshrinkable and core obstacles): one value per shrunk obstacle, then one per rigid
+	/// one. Empty (the default): none.
+	void setInflations(std::vector<double> inflations) { m_inflations = std::move(inflations); }
+	/// Clearance plus obstacle i's inflation (shrunk obstacles first, then rigid).
+	double distanceKept(size_t i) const { return m_clearance + (i < m_inflations.size() ? m_inflations[i] : 0.0); }
+
 	bool inBounds(const Eigen::Vector3d& p) const;
 	/// Index of an obstacle containing p (within the clearance), or -1: shrunk obstacles first,
 	/// then the rigid ones (index - number of shrunk obstacles).
@@ -32,6 +39,7 @@ private:
 	std::vector<const btFemShrunkObstacle*> m_obstacles; ///< not owned
 	std::vector<const btFemRigidObstacle*> m_rigid;      ///< not owned
 	double m_clearance;                             ///< kept from every tet (m)
+	std::vector<double> m_inflations;               ///< per obstacle, on top of m_clearance (m)
 };
 
 #endif

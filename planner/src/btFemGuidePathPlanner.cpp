@@ -1,6 +1,9 @@
 #include "BulletFEM/btFemGuidePathPlanner.h"
 
+#include "btFemDeterministicPRM.h"
+#include "btFemEnergyObjective.h"
 #include "btFemFreeSpace.h"
+#include "btFemHeuristicDeformationField.h"
 #include "btFemOmplAdapters.h"
 #include "btFemOmplPlannerFactory.h"
 
@@ -87,6 +90,47 @@ void simplifyPath(const ob::SpaceInformationPtr& si, og::PathGeometric& path)
 	simplifier.collapseCloseVertices(path);
 }
 
+/// Vertex reduction that keeps the objective's cost from rising: a corner goes only when the
+/// direct motion is valid and costs no more than the two it replaces. OMPL 1.5.2's reduceVertices
+/// checks validity only, so it would cut straight through a stiff obstacle's soft region.
+bool reduceVerticesByCost(const ob::SpaceInformationPtr& si, const ob::OptimizationObjective& objective, og::PathGeometric& path)
+{
+	std::vector<ob::State*>& states = path.getStates();
+	bool changed = false;
+	for (size_t j = 1; j + 1 < states.size();)
+	{
+		const double direct = objective.motionCost(states[j - 1], states[j + 1]).value();
+		const double around = objective.motionCost(states[j - 1], states[j]).value() + objective.motionCost(states[j], states[j + 1]).value();
+		if (direct <= around && si->checkMotion(states[j - 1], states[j + 1]))
+		{
+			si->freeState(states[j]);
+			states.erase(states.begin() + long(j));
+			changed = true;
+		}
+		else
+			++j;
+	}
+	return changed;
+}
+
+/// The energy objective's simplification: cost-aware vertex reduction, and OMPL's shortcutting
+/// with the objective, each change kept only if the path's cost does not rise.
+void simplifyPathForObjective(const ob::SpaceInformationPtr& si, const ob::OptimizationObjectivePtr& objective, og::PathGeometric& path)
+{
+	og::PathSimplifier simplifier(si, ob::GoalPtr(), objective);
+	for (int round = 0; round < 5; ++round)
+	{
+		bool changed = reduceVerticesByCost(si, *objective, path);
+		og::PathGeometric trial(path);
+		if (simplifier.shortcutPath(trial) && trial.cost(objective).value() < path.cost(objective).value())
+		{
+			path = trial;
+			changed = true;
+		}
+		if (!changed) break;
+	}
+}
+
 /// Subdivides every segment so that no piece is longer than `step`.
 std::vector<btVector3> interpolate(const std::vector<Eigen::Vector3d>& corners, double step)
 {
@@ -122,6 +166,21 @@ void btFemGuidePathSettings::validate() const
 		throw btFemError("btFemGuidePathSettings: m_timeLimit = " + formatNumber(m_timeLimit) + " s must be > 0 and finite");
 	if (!std::isfinite(m_interpolationStep))
 		throw btFemError("btFemGuidePathSettings: m_interpolationStep must be finite");
+	if (!(m_energyWeight >= 0) || !std::isfinite(m_energyWeight))
+		throw btFemError("btFemGuidePathSettings: m_energyWeight = " + formatNumber(m_energyWeight) + " m/J must be >= 0 and finite");
+	if (m_energyMilestones < 1)
+		throw btFemError("btFemGuidePathSettings: m_energyMilestones = " + std::to_string(m_energyMilestones) + " must be >= 1");
+	if (!std::isfinite(m_clearance))
+		throw btFemError("btFemGuidePathSettings: m_clearance must be finite (< 0: the robot's radius, 0: none)");
+	if (m_shrinkMethod != btFemShrinkMethod::Heuristic)
+		throw btFemError("btFemGuidePathSettings: m_shrinkMethod Physical is not available in this build (only Heuristic)");
+	if (m_objective == btFemPlanningObjective::Energy && !btFemOmplPlannerFactory::isOptimizing(m_plannerName))
+	{
+		std::string names;
+		for (const std::string& n : btFemOmplPlannerFactory::optimizingNames()) names += (names.empty() ? "" : ", ") + n;
+		throw btFemError("btFemGuidePathSettings: m_objective Energy needs an optimizing planner, and '" + m_plannerName +
+						 "' stops at its first path (use one of: " + names + ")");
+	}
 	m_shrink.validate();
 }
 
@@ -146,6 +205,8 @@ btFemGuidePathPlanner::btFemGuidePathPlanner(btFemBody* robot, const std::vector
 	m_settings.validate();
 	m_robotYoungsModulus = btFemObstacleShrinker::meanYoungsModulus(*robot);
 	m_controlNode = btFemControlNode::find(*robot);
+	for (int n = 0; n < robot->getNumNodes(); ++n)
+		m_robotRadius = std::max(m_robotRadius, double((robot->getNodePosition(n) - robot->getNodePosition(m_controlNode)).length()));
 	updateObstacles();
 }
 
@@ -165,8 +226,12 @@ void btFemGuidePathPlanner::updateObstacles()
 {
 	const btFemObstacleShrinker shrinker(m_settings.m_shrink);
 	m_shrunk.clear();
+	m_fields.clear();
 	for (btFemBody* obstacle : m_obstacles)
+	{
 		m_shrunk.push_back(std::make_unique<btFemShrunkObstacle>(*obstacle, shrinker.computeShrink(*obstacle, m_robotYoungsModulus)));
+		m_fields.push_back(std::make_unique<btFemHeuristicDeformationField>(*obstacle, *m_robot, m_robotRadius));
+	}
 }
 
 void btFemGuidePathPlanner::addRigidObstacle(const btCollisionObject* object, const std::string& name)
@@ -225,6 +290,35 @@ btFemFreeSpace btFemGuidePathPlanner::freeSpace() const
 	return btFemFreeSpace(toEigen(m_boundsMin), toEigen(m_boundsMax), obstacles, rigid, searchClearance(m_boundsMin, m_boundsMax));
 }
 
+std::vector<double> btFemGuidePathPlanner::inflations(const btVector3& start, const btVector3& goal, double clearance) const
+{
+	std::vector<double> out;
+	if (!(clearance > 0)) return out;
+	const double micro = searchClearance(m_boundsMin, m_boundsMax);
+	const Eigen::Vector3d s = toEigen(start), g = toEigen(goal);
+	// Largest inflation up to the clearance that leaves start and goal outside (bisection): a start
+	// beside a wall must not make the problem invalid, it only gets less room from that wall.
+	auto fit = [&](auto contains) {
+		if (!contains(s, micro + clearance) && !contains(g, micro + clearance)) return clearance;
+		double lo = 0, hi = clearance;
+		for (int i = 0; i < 40; ++i)
+		{
+			const double mid = 0.5 * (lo + hi);
+			(contains(s, micro + mid) || contains(g, micro + mid) ? hi : lo) = mid;
+		}
+		return lo;
+	};
+	for (const auto& o : m_shrunk)
+	{
+		const btFemObstacleShrink& k = o->getShrink();
+		// Shrunk obstacles are the paper's soft regions and keep no clearance (Table I stays the paper's).
+		const bool unshrinkable = k.m_shrink[0] == 0 && k.m_shrink[1] == 0 && k.m_shrink[2] == 0;
+		out.push_back(unshrinkable ? fit([&](const Eigen::Vector3d& p, double d) { return o->contains(p, d); }) : 0.0);
+	}
+	for (const auto& o : m_rigid) out.push_back(fit([&](const Eigen::Vector3d& p, double d) { return o->contains(p, d); }));
+	return out;
+}
+
 std::string btFemGuidePathPlanner::describeBlocked(const btVector3& p) const
 {
 	const btFemFreeSpace space = freeSpace();
@@ -259,12 +353,21 @@ btFemGuidePathResult btFemGuidePathPlanner::plan(const btVector3& start, const b
 		result.error = "btFemGuidePathPlanner: invalid goal: " + goalProblem;
 	}
 	else
-		result = search(start, goal);
+	{
+		// The full clearance, then half of it, then none (the micro-clearance only): the body keeps
+		// its half-width where the free space allows it, and a narrow passage is still found.
+		const double full = m_settings.m_clearance < 0 ? m_robotRadius : m_settings.m_clearance;
+		for (double clearance : {full, 0.5 * full, 0.0})
+		{
+			result = search(start, goal, clearance);
+			if (result.found || clearance == 0) break;
+		}
+	}
 	result.planningTime = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
 	return result;
 }
 
-btFemGuidePathResult btFemGuidePathPlanner::search(const btVector3& start, const btVector3& goal) const
+btFemGuidePathResult btFemGuidePathPlanner::search(const btVector3& start, const btVector3& goal, double clearance) const
 {
 	btFemGuidePathResult result;
 	const std::string noPath = "btFemGuidePathPlanner: no guide path in " + formatNumber(m_settings.m_timeLimit) + " s";
@@ -281,7 +384,8 @@ btFemGuidePathResult btFemGuidePathPlanner::search(const btVector3& start, const
 	}
 	space->setBounds(bounds);
 	auto si = std::make_shared<ob::SpaceInformation>(space);
-	const btFemFreeSpace region = freeSpace();
+	btFemFreeSpace region = freeSpace();
+	region.setInflations(inflations(start, goal, clearance));
 	si->setStateValidityChecker(std::make_shared<btFemStateValidityChecker>(si, region));
 	si->setMotionValidator(std::make_shared<btFemMotionValidator>(si, region));
 	si->setup();
@@ -294,12 +398,24 @@ btFemGuidePathResult btFemGuidePathPlanner::search(const btVector3& start, const
 		g[unsigned(k)] = double(goal[k]);
 	}
 	pdef->setStartAndGoalStates(s, g);
-	// Any path is good enough for a guide: without a threshold, optimizing planners run to the limit.
-	auto objective = std::make_shared<ob::PathLengthOptimizationObjective>(si);
-	objective->setCostThreshold(ob::Cost(std::numeric_limits<double>::infinity()));
+	std::vector<const btFemDeformationField*> fields;
+	for (const auto& f : m_fields) fields.push_back(f.get());
+	const double energyStep = 0.25 * std::max(m_robotRadius, 1e-6);  // the fields vary over the robot's size
+	const bool energy = m_settings.m_objective == btFemPlanningObjective::Energy;
+	auto energyObjective = std::make_shared<btFemEnergyObjective>(si, fields, m_settings.m_energyWeight, 2 * std::max(m_robotRadius, 1e-6), energyStep);
+	ob::OptimizationObjectivePtr objective = energyObjective;
+	if (energy)
+		objective->setCostThreshold(ob::Cost(0));  // never met: optimize within the time limit (PRMstar: the milestone budget)
+	else
+	{
+		// Any path is good enough for a guide: without a threshold, optimizing planners run to the limit.
+		objective = std::make_shared<ob::PathLengthOptimizationObjective>(si);
+		objective->setCostThreshold(ob::Cost(std::numeric_limits<double>::infinity()));
+	}
 	pdef->setOptimizationObjective(objective);
 
 	ob::PlannerPtr planner = btFemOmplPlannerFactory::create(m_settings.m_plannerName, si);
+	if (auto* prm = dynamic_cast<btFemDeterministicPRM*>(planner.get()); prm && energy) prm->setMilestoneBudget(unsigned(m_settings.m_energyMilestones));
 	planner->setProblemDefinition(pdef);
 	planner->setup();
 	const ob::PlannerStatus status = planner->solve(ob::timedPlannerTerminationCondition(m_settings.m_timeLimit));
@@ -310,7 +426,7 @@ btFemGuidePathResult btFemGuidePathPlanner::search(const btVector3& start, const
 		return result;
 	}
 	og::PathGeometric path(*pdef->getSolutionPath()->as<og::PathGeometric>());
-	if (m_settings.m_simplify) simplifyPath(si, path);
+	if (m_settings.m_simplify) energy ? simplifyPathForObjective(si, objective, path) : simplifyPath(si, path);
 	if (!path.check())
 	{
 		result.error = noPath + " (the planner's path failed the exact validity check)";
@@ -333,5 +449,8 @@ btFemGuidePathResult btFemGuidePathPlanner::search(const btVector3& start, const
 	result.status = btFemGuidePathStatus::Found;
 	result.path = std::move(waypoints);
 	result.length = polylineLength(result.path);
+	result.clearance = clearance;
+	result.predictedEnergy = btFemPredictedPeakEnergy(fields, corners, energyStep);
+	result.cost = energy ? energyObjective->pathCost(corners) : result.length;
 	return result;
 }

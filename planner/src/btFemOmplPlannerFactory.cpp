@@ -89,3 +89,19 @@ std::vector<std::string> btFemOmplPlannerFactory::names()
 	for (const auto& entry : makers()) out.push_back(entry.first);
 	return out;
 }
+
+namespace
+{
+/// Asymptotically optimal in OMPL 1.5.2 (and btFemDeterministicPRM's PRMstar with a milestone budget).
+const char* const kOptimizing[] = {"PRMstar", "LazyPRMstar", "RRTstar", "RRTsharp", "RRTXstatic", "InformedRRTstar",
+								   "SORRTstar", "BITstar", "ABITstar", "AITstar", "FMT", "BFMT"};
+}  // namespace
+
+bool btFemOmplPlannerFactory::isOptimizing(const std::string& name)
+{
+	for (const char* n : kOptimizing)
+		if (name == n) return true;
+	return false;
+}
+
+std::vector<std::string> btFemOmplPlannerFactory::optimizingNames() { return std::vector<std::string>(std::begin(kOptimizing), std::end(kOptimizing)); }

@@ -16,6 +16,10 @@ struct btFemOmplPlannerFactory
 	static ompl::base::PlannerPtr create(const std::string& name, const ompl::base::SpaceInformationPtr& si);
 	static bool has(const std::string& name);
 	static std::vector<std::string> names();
+	/// Planners that improve a path toward the objective's optimum (asymptotically optimal ones):
+	/// the only ones the energy objective can use (issue 14).
+	static bool isOptimizing(const std::string& name);
+	static std::vector<std::string> optimizingNames();
 };
 
 #endif

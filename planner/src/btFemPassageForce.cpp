@@ -1,5 +1,7 @@
 #include "BulletFEM/btFemPassageForce.h"
 
+#include "btFemClosestPoint.h"
+
 #include <BulletFEM/btFemBody.h>
 #include <BulletFEM/btFemObstacleShrinker.h>
 #include <BulletFEM/btFemShrunkObstacle.h>
@@ -33,28 +35,6 @@ double cantileverStiffness(const btFemBody& obstacle, const btFemObstacleShrink&
 	return 3 * btFemObstacleShrinker::meanYoungsModulus(obstacle) * inertia / (length * length * length);
 }
 
-/// Closest point of triangle abc to p (Ericson, Real-Time Collision Detection, 5.1.5).
-Eigen::Vector3d closestOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c)
-{
-	const Eigen::Vector3d ab = b - a, ac = c - a, ap = p - a;
-	const double d1 = ab.dot(ap), d2 = ac.dot(ap);
-	if (d1 <= 0 && d2 <= 0) return a;
-	const Eigen::Vector3d bp = p - b;
-	const double d3 = ab.dot(bp), d4 = ac.dot(bp);
-	if (d3 >= 0 && d4 <= d3) return b;
-	const double vc = d1 * d4 - d3 * d2;
-	if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + (d1 / (d1 - d3)) * ab;
-	const Eigen::Vector3d cp = p - c;
-	const double d5 = ab.dot(cp), d6 = ac.dot(cp);
-	if (d6 >= 0 && d5 <= d6) return c;
-	const double vb = d5 * d2 - d1 * d6;
-	if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + (d2 / (d2 - d6)) * ac;
-	const double va = d3 * d6 - d5 * d4;
-	if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b);
-	const double denom = 1 / (va + vb + vc);
-	return a + ab * (vb * denom) + ac * (vc * denom);
-}
-
 /// Overlap of a sphere of radius r about p with the obstacle: r minus the exact distance to its
 /// boundary triangles (r when p is inside; 0 when the sphere does not reach it).
 double overlap(const btFemBody& obstacle, const btFemShrunkObstacle& solid, const Eigen::Vector3d& p, double r)
@@ -64,7 +44,7 @@ double overlap(const btFemBody& obstacle, const btFemShrunkObstacle& solid, cons
 	const std::vector<Eigen::Vector3d>& x = solid.getNodes();
 	double distance = HUGE_VAL;
 	for (const btFemTetMesh::Triangle& t : obstacle.getMesh().getBoundaryTriangles())
-		distance = std::min(distance, (p - closestOnTriangle(p, x[size_t(t[0])], x[size_t(t[1])], x[size_t(t[2])])).norm());
+		distance = std::min(distance, (p - btFemClosestOnTriangle(p, x[size_t(t[0])], x[size_t(t[1])], x[size_t(t[2])])).norm());
 	return std::max(0.0, r - distance);
 }
 }  // namespace

@@ -181,6 +181,8 @@ void btFemPathFollower::updateAction(btCollisionWorld* world, btScalar timeStep)
 		throw btFemError("btFemPathFollower: robot '" + m_robot->getName() + "' is not a body of the btFemDynamicsWorld that runs this action");
 	const double h = double(timeStep);
 	if (!(h > 0)) return;
+	// The previous substep has been solved: its velocities are the ones its force worked against.
+	m_work += lastSubstepWork();
 	const Eigen::Vector3d x = toEigen(m_robot->getNodePosition(m_controlNode));
 	const Eigen::Vector3d v = toEigen(m_robot->getNodeVelocity(m_controlNode));
 	if (!m_goalReached && (x - m_path.getGoal()).norm() <= m_goalTolerance)
@@ -197,8 +199,23 @@ void btFemPathFollower::updateAction(btCollisionWorld* world, btScalar timeStep)
 		m_lastAcceleration = capSpeed(v, followAcceleration(x, v), h);
 	m_lastAcceleration = applyLimits(m_lastAcceleration);
 	m_time += h;
+	m_lastStep = h;
 	m_robot->addAccelerationForSubstep(toBullet(m_lastAcceleration));
 }
+
+double btFemPathFollower::lastSubstepWork() const
+{
+	if (!(m_lastStep > 0)) return 0;
+	// sum_i m_i a . v_i h = h a . (sum_i m_i v_i): the acceleration is the same at every node.
+	const Eigen::VectorXd& v = m_robot->getVelocities();
+	Eigen::Vector3d momentum = Eigen::Vector3d::Zero();
+	const std::vector<double>& mass = m_robot->getSharedSettings().m_nodeMass;
+	for (int n = 0; n < m_robot->getNumNodes(); ++n) momentum += mass[size_t(n)] * v.segment<3>(3 * n);
+	// The applied acceleration went through btScalar: use the same rounded value.
+	return m_lastStep * toEigen(toBullet(m_lastAcceleration)).dot(momentum);
+}
+
+double btFemPathFollower::getTotalWork() const { return m_work + lastSubstepWork(); }
 
 void btFemPathFollower::debugDraw(btIDebugDraw* drawer)
 {

@@ -1,6 +1,7 @@
 #ifndef BT_FEM_GUIDE_PATH_PLANNER_H
 #define BT_FEM_GUIDE_PATH_PLANNER_H
 
+#include "btFemDeformationField.h"
 #include "btFemObstacleShrinker.h"
 #include "btFemRigidObstacle.h"
 #include "btFemShrunkObstacle.h"
@@ -13,6 +14,15 @@
 class btFemBody;
 class btCollisionObject;
 class btFemFreeSpace;
+
+/// How obstacles are shrunk for the guide path (issue 14). Heuristic: the paper's scaling toward the
+/// centroid (btFemObstacleShrinker); Physical: FEM probes and an immovable core.
+enum class btFemShrinkMethod { Heuristic, Physical };
+
+/// What the optimizing planners minimise (issue 14). Length: the path length (the paper). Energy:
+/// length + m_energyWeight x the deformation energy the path is predicted to cause
+/// (btFemEnergyObjective, docs/planner.md).
+enum class btFemPlanningObjective { Length, Energy };
 
 /// Settings of btFemGuidePathPlanner.
 struct btFemGuidePathSettings
@@ -39,6 +49,19 @@ struct btFemGuidePathSettings
 	/// Lower OMPL's console output to warnings and errors while plan() runs (OMPL's default level
 	/// prints every planner's progress); the previous level is restored afterwards.
 	bool m_quietOmpl = true;
+	/// How obstacles are shrunk. On this branch only Heuristic exists (Physical is engineer A's).
+	btFemShrinkMethod m_shrinkMethod = btFemShrinkMethod::Heuristic;
+	/// Length (default: stop at the first path, as before) or Energy (optimize to the budget below).
+	btFemPlanningObjective m_objective = btFemPlanningObjective::Length;
+	/// Energy objective: metres of path a joule of predicted deformation energy is worth (m/J, >= 0).
+	double m_energyWeight = 1.0;
+	/// Energy objective with "PRMstar": milestones the deterministic roadmap grows to (>= 1) before
+	/// its cheapest path is taken (a count, not a clock, so a seed gives one path).
+	int m_energyMilestones = 1000;
+	/// Distance the path keeps from rigid obstacles and unshrinkable (shrink 0) FEM obstacles (m),
+	/// so that the robot's body fits, not only its centre; < 0: the robot's bounding radius (largest
+	/// node distance from the control node); 0: none. Halved down to none where no path keeps it.
+	double m_clearance = -1;
 
 	/// Throws btFemError naming the bad field.
 	void validate() const;
@@ -62,6 +85,9 @@ struct btFemGuidePathResult
 	double length = 0;            ///< length of `path` (m)
 	double planningTime = 0;      ///< wall time of the whole plan() call: shrinking, search, simplification (s)
 	std::string error;            ///< empty when found, otherwise what went wrong
+	double predictedEnergy = 0;   ///< sum over obstacles of the largest energy (J) its field predicts along `path`
+	double cost = 0;              ///< the objective's cost of `path` (m; the length for Length)
+	double clearance = 0;         ///< distance kept from rigid and unshrinkable obstacles (m), after any fallback
 };
 
 /// Guide path of a deformable robot among deformable obstacles (paper section III.A).
@@ -107,6 +133,11 @@ public:
 	void updateObstacles();
 	int getNumObstacles() const { return int(m_shrunk.size()); }
 	const btFemShrunkObstacle& getShrunkObstacle(int i) const { return *m_shrunk[size_t(i)]; }
+	/// Obstacle i's predicted elastic energy as a function of the robot's centre (from the last
+	/// updateObstacles(); parallel to getShrunkObstacle).
+	const btFemDeformationField& getDeformationField(int i) const { return *m_fields[size_t(i)]; }
+	/// The robot's bounding radius: the largest distance of a node from the control node (m).
+	double getRobotRadius() const { return m_robotRadius; }
 	/// Adds a rigid Bullet object (static plane, box, sphere, capsule, convex hull, ...) as a solid
 	/// obstacle at its current pose: never shrunk. Throws btFemError for a shape without an inside
 	/// (btFemRigidObstacle). Not owned; must outlive the planner.
@@ -132,7 +163,10 @@ private:
 	btFemFreeSpace freeSpace() const;
 	/// Why a point is not free, or empty when it is.
 	std::string describeBlocked(const btVector3& p) const;
-	btFemGuidePathResult search(const btVector3& start, const btVector3& goal) const;
+	btFemGuidePathResult search(const btVector3& start, const btVector3& goal, double clearance) const;
+	/// Per-obstacle inflation for a clearance: the clearance for rigid and unshrinkable obstacles,
+	/// 0 for shrunk ones, each lowered so that neither start nor goal is inside (shrunk first, then rigid).
+	std::vector<double> inflations(const btVector3& start, const btVector3& goal, double clearance) const;
 
 	btFemBody* m_robot;                       ///< not owned
 	std::vector<btFemBody*> m_obstacles;      ///< not owned, robot excluded
@@ -141,6 +175,8 @@ private:
 	double m_robotYoungsModulus;              ///< volume-weighted mean E of the robot (Pa)
 	int m_controlNode;                        ///< robot node the path starts from
 	std::vector<std::unique_ptr<btFemShrunkObstacle>> m_shrunk; ///< from the last updateObstacles()
+	std::vector<std::unique_ptr<btFemDeformationField>> m_fields; ///< parallel to m_shrunk: predicted energy per obstacle
+	double m_robotRadius = 0;                 ///< largest node distance from the control node at construction (m)
 	std::vector<std::unique_ptr<btFemRigidObstacle>> m_rigid;   ///< rigid obstacles, never shrunk
 };
 

@@ -107,6 +107,11 @@ public:
 	bool isHeld() const { return m_held; }
 	/// The along-path speed limit at arc length s (v_max lowered before corners and the goal).
 	double speedLimitAt(double s) const;
+	/// Net work the control forces have done on the robot so far (J): sum over substeps and nodes
+	/// of f_i . v_i h, f_i = m_i a the substep's force and v_i the node's velocity at the end of that
+	/// substep (backward Euler moves a node by h v_end, so f . v_end h is exactly the force's work
+	/// over the substep). Braking counts negative. Read it between world steps.
+	double getTotalWork() const;
 
 private:
 	void checkRobotInWorld(btCollisionWorld* world) const;
@@ -118,6 +123,8 @@ private:
 	Eigen::Vector3d applyLimits(const Eigen::Vector3d& a);
 	/// The robot's RMS strain from its elastic energy.
 	double rmsStrain() const;
+	/// Work of the last update's acceleration over its substep, with the robot's current velocities (J).
+	double lastSubstepWork() const;
 
 	btFemBody* m_robot;                  ///< not owned
 	btFemGuidePath m_path;               ///< arc-length polyline
@@ -135,6 +142,8 @@ private:
 	double m_lastForce = 0;              ///< N
 	double m_lastRmsStrain = 0;
 	double m_youngsModulus = 0;          ///< volume-weighted mean E of the robot (Pa)
+	double m_work = 0;                   ///< work of every substep's force but the last (J)
+	double m_lastStep = 0;               ///< h of the last update (s): its work is settled at the next one
 };
 
 #endif

@@ -1,0 +1,112 @@
+#include "btFemHeuristicDeformationField.h"
+
+#include "btFemClosestPoint.h"
+
+#include <BulletFEM/btFemBody.h>
+#include <BulletFEM/btFemObstacleShrinker.h>
+
+#include <algorithm>
+#include <cmath>
+
+namespace
+{
+double meanPoissonRatio(const btFemBody& body)
+{
+	const btFemSharedSettings& shared = body.getSharedSettings();
+	double sum = 0, volume = 0;
+	for (size_t t = 0; t < shared.m_tets.size(); ++t)
+	{
+		sum += shared.m_tets[t].m_volume * double(shared.m_materials[size_t(shared.m_tetMaterial[t])].m_poissonRatio);
+		volume += shared.m_tets[t].m_volume;
+	}
+	return volume > 0 ? sum / volume : 0;
+}
+
+/// (1 - nu^2) / E: a body's half of the Hertz contact compliance (1/Pa).
+double contactCompliance(const btFemBody& body)
+{
+	const double nu = meanPoissonRatio(body);
+	return (1 - nu * nu) / btFemObstacleShrinker::meanYoungsModulus(body);
+}
+}  // namespace
+
+btFemHeuristicDeformationField::btFemHeuristicDeformationField(const btFemBody& obstacle, const btFemBody& robot, double radius)
+	: m_name(obstacle.getName()), m_radius(radius)
+{
+	const double co = contactCompliance(obstacle), cr = contactCompliance(robot);
+	m_eStar = 1 / (co + cr);
+	m_share = co / (co + cr);
+	m_youngsModulus = btFemObstacleShrinker::meanYoungsModulus(obstacle);
+	// The principal frame of the shrinker with nothing removed: the obstacle as it is now.
+	btFemObstacleShrink frame = btFemObstacleShrinker().computeShrink(obstacle, m_youngsModulus);
+	for (double& s : frame.m_shrink) s = 0;
+	m_solid = std::make_unique<btFemShrunkObstacle>(obstacle, frame);
+	double e[3] = {frame.m_extents[0], frame.m_extents[1], frame.m_extents[2]};
+	std::sort(e, e + 3);
+	m_thickness = e[0];
+	m_inertia = e[1] * e[0] * e[0] * e[0] / 12;  // I = w t^3 / 12: bending about the thin axis
+	for (int n = 0; n < obstacle.getNumNodes(); ++n)
+		if (obstacle.isNodeFixed(n)) m_fixed.push_back(m_solid->getNodes()[size_t(n)]);
+	m_triangles = obstacle.getMesh().getBoundaryTriangles();
+}
+
+btFemHeuristicDeformationField::~btFemHeuristicDeformationField() = default;
+
+double btFemHeuristicDeformationField::depthAt(const Eigen::Vector3d& p) const
+{
+	if (!m_solid->contains(p, m_radius)) return 0;  // quick, conservative: the sphere misses every tet
+	const std::vector<Eigen::Vector3d>& x = m_solid->getNodes();
+	double distance = HUGE_VAL;
+	for (const std::array<int, 3>& t : m_triangles)
+		distance = std::min(distance, (p - btFemClosestOnTriangle(p, x[size_t(t[0])], x[size_t(t[1])], x[size_t(t[2])])).norm());
+	return m_solid->contains(p) ? m_radius + distance : m_radius - distance;
+}
+
+double btFemHeuristicDeformationField::bendingStiffnessAt(const Eigen::Vector3d& p) const
+{
+	if (m_fixed.empty()) return 0;
+	double nearest = HUGE_VAL;
+	for (const Eigen::Vector3d& f : m_fixed) nearest = std::min(nearest, (p - f).squaredNorm());
+	// Closer to the clamp than the thickness is no beam any more: cap the stiffness there.
+	const double length = std::max(std::sqrt(nearest), m_thickness);
+	return 3 * m_youngsModulus * m_inertia / (length * length * length);
+}
+
+double btFemHeuristicDeformationField::contactForce(double eStar, double r, double delta)
+{
+	if (delta <= 0) return 0;
+	if (delta <= r) return (4.0 / 3.0) * eStar * std::sqrt(r) * std::pow(delta, 1.5);
+	// The contact radius sqrt(r delta) reaches the sphere's radius at delta = r; deeper, the sphere
+	// presses like a flat punch of radius r, stiffness 2 E* r (= Hertz's slope there).
+	return (4.0 / 3.0) * eStar * r * r + 2 * eStar * r * (delta - r);
+}
+
+double btFemHeuristicDeformationField::contactEnergy(double eStar, double r, double delta)
+{
+	if (delta <= 0) return 0;
+	if (delta <= r) return (8.0 / 15.0) * eStar * std::sqrt(r) * std::pow(delta, 2.5);
+	const double beyond = delta - r;
+	return (8.0 / 15.0) * eStar * r * r * r + (4.0 / 3.0) * eStar * r * r * beyond + eStar * r * beyond * beyond;
+}
+
+double btFemHeuristicDeformationField::energyForDepth(double delta, double k) const
+{
+	if (delta <= 0 || k <= 0) return 0;
+	// Same force through both springs: F_contact(d) = k (delta - d), d in [0, delta]; the left side
+	// rises and the right falls, so bisection finds the one root.
+	double lo = 0, hi = delta;
+	for (int i = 0; i < 60; ++i)
+	{
+		const double mid = 0.5 * (lo + hi);
+		if (contactForce(m_eStar, m_radius, mid) < k * (delta - mid)) lo = mid;
+		else hi = mid;
+	}
+	const double local = 0.5 * (lo + hi), bend = delta - local;
+	return m_share * contactEnergy(m_eStar, m_radius, local) + 0.5 * k * bend * bend;
+}
+
+double btFemHeuristicDeformationField::energyAt(const Eigen::Vector3d& p) const
+{
+	const double delta = depthAt(p);
+	return delta > 0 ? energyForDepth(delta, bendingStiffnessAt(p)) : 0;
+}
