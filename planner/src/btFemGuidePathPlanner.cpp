@@ -3,7 +3,7 @@
 #include "btFemDeterministicPRM.h"
 #include "btFemEnergyObjective.h"
 #include "btFemFreeSpace.h"
-#include "btFemHeuristicDeformationField.h"
+#include "BulletFEM/btFemHeuristicDeformationField.h"
 #include "btFemOmplAdapters.h"
 #include "btFemOmplPlannerFactory.h"
 

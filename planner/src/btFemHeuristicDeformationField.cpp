@@ -1,4 +1,4 @@
-#include "btFemHeuristicDeformationField.h"
+#include "BulletFEM/btFemHeuristicDeformationField.h"
 
 #include "btFemClosestPoint.h"
 
@@ -43,32 +43,50 @@ btFemHeuristicDeformationField::btFemHeuristicDeformationField(const btFemBody& 
 	m_solid = std::make_unique<btFemShrunkObstacle>(obstacle, frame);
 	double e[3] = {frame.m_extents[0], frame.m_extents[1], frame.m_extents[2]};
 	std::sort(e, e + 3);
-	m_thickness = e[0];
 	m_inertia = e[1] * e[0] * e[0] * e[0] / 12;  // I = w t^3 / 12: bending about the thin axis
 	for (int n = 0; n < obstacle.getNumNodes(); ++n)
+	{
+		m_fixedFlags.push_back(obstacle.isNodeFixed(n));
 		if (obstacle.isNodeFixed(n)) m_fixed.push_back(m_solid->getNodes()[size_t(n)]);
+	}
 	m_triangles = obstacle.getMesh().getBoundaryTriangles();
 }
 
 btFemHeuristicDeformationField::~btFemHeuristicDeformationField() = default;
 
-double btFemHeuristicDeformationField::depthAt(const Eigen::Vector3d& p) const
+double btFemHeuristicDeformationField::depthAt(const Eigen::Vector3d& p, Eigen::Vector3d* contact) const
 {
+	int face = -1;
+	return depthAndFace(p, contact, face);
+}
+
+double btFemHeuristicDeformationField::depthAndFace(const Eigen::Vector3d& p, Eigen::Vector3d* contact, int& face) const
+{
+	face = -1;
 	if (!m_solid->contains(p, m_radius)) return 0;  // quick, conservative: the sphere misses every tet
 	const std::vector<Eigen::Vector3d>& x = m_solid->getNodes();
 	double distance = HUGE_VAL;
-	for (const std::array<int, 3>& t : m_triangles)
-		distance = std::min(distance, (p - btFemClosestOnTriangle(p, x[size_t(t[0])], x[size_t(t[1])], x[size_t(t[2])])).norm());
+	for (size_t i = 0; i < m_triangles.size(); ++i)
+	{
+		const std::array<int, 3>& t = m_triangles[i];
+		const Eigen::Vector3d q = btFemClosestOnTriangle(p, x[size_t(t[0])], x[size_t(t[1])], x[size_t(t[2])]);
+		const double d = (p - q).norm();
+		if (d >= distance) continue;
+		distance = d;
+		face = int(i);
+		if (contact) *contact = q;
+	}
 	return m_solid->contains(p) ? m_radius + distance : m_radius - distance;
 }
 
-double btFemHeuristicDeformationField::bendingStiffnessAt(const Eigen::Vector3d& p) const
+double btFemHeuristicDeformationField::bendingStiffnessAt(const Eigen::Vector3d& q) const
 {
 	if (m_fixed.empty()) return 0;
 	double nearest = HUGE_VAL;
-	for (const Eigen::Vector3d& f : m_fixed) nearest = std::min(nearest, (p - f).squaredNorm());
-	// Closer to the clamp than the thickness is no beam any more: cap the stiffness there.
-	const double length = std::max(std::sqrt(nearest), m_thickness);
+	for (const Eigen::Vector3d& f : m_fixed) nearest = std::min(nearest, (q - f).squaredNorm());
+	// At the clamp itself nothing bends (infinite stiffness: the contact alone gives way).
+	if (!(nearest > 0)) return HUGE_VAL;
+	const double length = std::sqrt(nearest);
 	return 3 * m_youngsModulus * m_inertia / (length * length * length);
 }
 
@@ -92,6 +110,7 @@ double btFemHeuristicDeformationField::contactEnergy(double eStar, double r, dou
 double btFemHeuristicDeformationField::energyForDepth(double delta, double k) const
 {
 	if (delta <= 0 || k <= 0) return 0;
+	if (std::isinf(k)) return m_share * contactEnergy(m_eStar, m_radius, delta);
 	// Same force through both springs: F_contact(d) = k (delta - d), d in [0, delta]; the left side
 	// rises and the right falls, so bisection finds the one root.
 	double lo = 0, hi = delta;
@@ -107,6 +126,12 @@ double btFemHeuristicDeformationField::energyForDepth(double delta, double k) co
 
 double btFemHeuristicDeformationField::energyAt(const Eigen::Vector3d& p) const
 {
-	const double delta = depthAt(p);
-	return delta > 0 ? energyForDepth(delta, bendingStiffnessAt(p)) : 0;
+	Eigen::Vector3d contact = p;
+	int face = -1;
+	const double delta = depthAndFace(p, &contact, face);
+	if (!(delta > 0)) return 0;
+	// Pushed on a face whose nodes are all fixed: that spot cannot bend away, only the contact gives.
+	const bool clamped = face >= 0 && m_fixedFlags[size_t(m_triangles[size_t(face)][0])] && m_fixedFlags[size_t(m_triangles[size_t(face)][1])] &&
+						 m_fixedFlags[size_t(m_triangles[size_t(face)][2])];
+	return energyForDepth(delta, clamped ? HUGE_VAL : bendingStiffnessAt(contact));
 }

@@ -8,6 +8,7 @@
 #include "btFemControlNode.h"
 #include "btFemGuidePath.h"
 #include "btFemGuidePathPlanner.h"
+#include "btFemHeuristicDeformationField.h"
 #include "btFemPathFollower.h"
 #include "btFemMultiRobotPlanner.h"
 

@@ -1,9 +1,10 @@
 #ifndef BT_FEM_HEURISTIC_DEFORMATION_FIELD_H
 #define BT_FEM_HEURISTIC_DEFORMATION_FIELD_H
 
-#include <BulletFEM/btFemDeformationField.h>
-#include <BulletFEM/btFemShrunkObstacle.h>
+#include "btFemDeformationField.h"
+#include "btFemShrunkObstacle.h"
 
+#include <array>
 #include <memory>
 #include <vector>
 
@@ -15,8 +16,8 @@ class btFemBody;
 /// delta = r - (signed distance of p to the obstacle's boundary triangles). Two springs in series
 /// carry the same force F: the local contact (Hertz, a sphere on a half-space, E* from both bodies,
 /// its contact radius sqrt(r d) capped at r: beyond d = r a flat punch of radius r) and the
-/// obstacle's bending as a cantilever clamped at its nearest fixed node (k = 3 E I / L^3, beam
-/// theory). delta = d_local + d_bend, and the energy is the obstacle's share of the Hertz energy
+/// obstacle's bending as a cantilever clamped at the fixed node nearest the contact point
+/// (k = 3 E I / L^3, beam theory; I = w t^3 / 12 from the two smaller principal extents). delta = d_local + d_bend, and the energy is the obstacle's share of the Hertz energy
 /// plus (1/2) k d_bend^2. An obstacle without fixed nodes holds none (it is pushed aside).
 class btFemHeuristicDeformationField : public btFemDeformationField
 {
@@ -29,11 +30,12 @@ public:
 	const std::string& getName() const override { return m_name; }
 
 	/// How deep the sphere about p reaches into the obstacle (m): r minus the signed distance to
-	/// its surface (negative distance inside); <= 0 where it does not reach.
-	double depthAt(const Eigen::Vector3d& p) const;
-	/// Bending stiffness at p (N/m): 3 E I / L^3 with L the distance to the nearest fixed node
-	/// (at least the thickness); 0 without fixed nodes.
-	double bendingStiffnessAt(const Eigen::Vector3d& p) const;
+	/// its surface (negative distance inside); <= 0 where it does not reach. `contact`, if given,
+	/// receives the nearest surface point (where the sphere pushes).
+	double depthAt(const Eigen::Vector3d& p, Eigen::Vector3d* contact = nullptr) const;
+	/// Bending stiffness for a push at surface point q (N/m): 3 E I / L^3 with L the distance
+	/// from q to the nearest fixed node; infinite at a fixed node; 0 without fixed nodes.
+	double bendingStiffnessAt(const Eigen::Vector3d& q) const;
 	/// Force (N) and energy (J) of a sphere of radius r pressed `delta` into a half-space of
 	/// combined modulus eStar: Hertz up to delta = r, then a flat punch of radius r (C1 there).
 	static double contactForce(double eStar, double r, double delta);
@@ -45,14 +47,17 @@ public:
 	double getSecondMoment() const { return m_inertia; }  ///< I = w t^3 / 12 (m^4)
 
 private:
+	/// depthAt, and the index of the nearest boundary triangle (-1 where the sphere misses).
+	double depthAndFace(const Eigen::Vector3d& p, Eigen::Vector3d* contact, int& face) const;
+
 	std::string m_name;                       ///< the obstacle's name
 	double m_radius;                          ///< r (m)
 	double m_eStar;                           ///< 1/E* = (1 - nu_o^2)/E_o + (1 - nu_r^2)/E_r (Pa)
 	double m_share;                           ///< obstacle's part of the Hertz energy: its compliance / both
 	double m_youngsModulus;                   ///< E_o, volume-weighted mean (Pa)
 	double m_inertia;                         ///< second moment of the cross section (m^4)
-	double m_thickness;                       ///< smallest principal extent (m)
 	std::vector<Eigen::Vector3d> m_fixed;     ///< current positions of the fixed nodes
+	std::vector<bool> m_fixedFlags;           ///< per node: fixed
 	std::vector<std::array<int, 3>> m_triangles; ///< boundary triangles
 	std::unique_ptr<btFemShrunkObstacle> m_solid; ///< the obstacle unshrunk: inside test and node positions
 };
