@@ -57,7 +57,7 @@ struct btFemGuidePathSettings
 	double m_energyWeight = 1.0;
 	/// Energy objective with "PRMstar": milestones the deterministic roadmap grows to (>= 1) before
 	/// its cheapest path is taken (a count, not a clock, so a seed gives one path).
-	int m_energyMilestones = 1000;
+	int m_energyMilestones = 200;
 	/// Distance the path keeps from rigid obstacles and unshrinkable (shrink 0) FEM obstacles (m),
 	/// so that the robot's body fits, not only its centre; < 0: the robot's bounding radius (largest
 	/// node distance from the control node); 0: none. Halved down to none where no path keeps it.
