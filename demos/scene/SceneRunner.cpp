@@ -38,6 +38,14 @@ void makeDirectory(const std::string& path)
 
 btFemGuidePathSettings plannerSettings(const ScenePlanner& p)
 {
+	const std::vector<std::string> optimizing = btFemGuidePathPlanner::getOptimizingPlanners();
+	if (p.m_objective == "energy" && std::find(optimizing.begin(), optimizing.end(), p.m_name) == optimizing.end())
+	{
+		std::string names;
+		for (const std::string& n : optimizing) names += (names.empty() ? "" : ", ") + n;
+		throw btFemError("planner.objective: \"energy\" needs an optimizing planner, and planner.name '" + p.m_name +
+						 "' stops at its first path (use one of: " + names + ")");
+	}
 	btFemGuidePathSettings s;
 	s.m_plannerName = p.m_name;
 	s.m_seed = p.m_seed;

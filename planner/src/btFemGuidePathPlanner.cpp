@@ -220,6 +220,8 @@ void btFemGuidePathPlanner::setShrinkParameters(const btFemShrinkParameters& par
 
 std::vector<std::string> btFemGuidePathPlanner::getAvailablePlanners() { return btFemOmplPlannerFactory::names(); }
 
+std::vector<std::string> btFemGuidePathPlanner::getOptimizingPlanners() { return btFemOmplPlannerFactory::optimizingNames(); }
+
 btVector3 btFemGuidePathPlanner::getControlPoint() const { return m_robot->getNodePosition(m_controlNode); }
 
 void btFemGuidePathPlanner::updateObstacles()

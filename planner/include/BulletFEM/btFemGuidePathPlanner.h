@@ -120,6 +120,8 @@ public:
 	void setShrinkParameters(const btFemShrinkParameters& parameters);
 	/// Planner names plan() accepts.
 	static std::vector<std::string> getAvailablePlanners();
+	/// The optimizing ones among them: the planners the Energy objective accepts.
+	static std::vector<std::string> getOptimizingPlanners();
 
 	// ---- problem ----
 	btFemBody* getRobot() const { return m_robot; }
