@@ -133,16 +133,24 @@ TEST(PlannerClearance, StartBesideAWallIsStillValid)
 	EXPECT_GT(result.clearance, 0);
 }
 
-// The paper's shrunk soft obstacles keep no clearance: the parallel plates' path is the same with
-// the default clearance and without any (Table I stays the paper's method).
+// The paper's shrunk obstacles keep no clearance: the parallel plates' path is the same with the
+// default clearance and without any (Table I stays the paper's method). Also with plates 50 times
+// the robot's E, shrunk by a hair: the 0.2 m gap is narrower than the robot, yet the path goes
+// through it at the first try, with the full clearance (kept from nothing).
 TEST(PlannerClearance, ShrunkSoftObstaclesKeepNoClearance)
 {
-	PlannerScene scene = makeParallelPlates();
-	btFemGuidePathSettings none;
-	none.m_clearance = 0;
-	const btFemGuidePathResult a = scene.makePlanner().plan(scene.m_goal);
-	const btFemGuidePathResult b = scene.makePlanner(none).plan(scene.m_goal);
-	ASSERT_TRUE(a.found && b.found) << a.error << b.error;
-	ASSERT_EQ(a.path.size(), b.path.size());
-	for (size_t i = 0; i < a.path.size(); ++i) EXPECT_EQ(a.path[i], b.path[i]) << i;
+	for (double stiffness : {0.01, 50.0})
+	{
+		PlannerScene scene = makeParallelPlates(stiffness);
+		btFemGuidePathSettings none;
+		none.m_clearance = 0;
+		const btFemGuidePathPlanner planner = scene.makePlanner();
+		const btFemGuidePathResult a = scene.makePlanner().plan(scene.m_goal);
+		const btFemGuidePathResult b = scene.makePlanner(none).plan(scene.m_goal);
+		ASSERT_TRUE(a.found && b.found) << a.error << b.error;
+		EXPECT_GT(planner.getShrunkObstacle(0).getShrink().m_shrink[0], 0) << stiffness;
+		EXPECT_DOUBLE_EQ(a.clearance, planner.getRobotRadius()) << stiffness;
+		ASSERT_EQ(a.path.size(), b.path.size()) << stiffness;
+		for (size_t i = 0; i < a.path.size(); ++i) EXPECT_EQ(a.path[i], b.path[i]) << i;
+	}
 }
