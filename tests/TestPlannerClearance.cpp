@@ -59,7 +59,7 @@ struct ClearanceScene
 		m_robot->setName("robot");
 		m_robot->transform(btTransform(btQuaternion::getIdentity(), btVector3(-0.7f, 0, 0)));
 	}
-	btFemGuidePathPlanner planner(double clearance = -1)
+	btFemGuidePathPlanner planner(double clearance = -1)  // default: the robot's bounding radius
 	{
 		btFemGuidePathSettings s;
 		s.m_clearance = clearance;
@@ -142,10 +142,10 @@ TEST(PlannerClearance, ShrunkSoftObstaclesKeepNoClearance)
 	for (double stiffness : {0.01, 50.0})
 	{
 		PlannerScene scene = makeParallelPlates(stiffness);
-		btFemGuidePathSettings none;
-		none.m_clearance = 0;
-		const btFemGuidePathPlanner planner = scene.makePlanner();
-		const btFemGuidePathResult a = scene.makePlanner().plan(scene.m_goal);
+		btFemGuidePathSettings none, radius;
+		radius.m_clearance = -1;  // the robot's bounding radius
+		const btFemGuidePathPlanner planner = scene.makePlanner(radius);
+		const btFemGuidePathResult a = scene.makePlanner(radius).plan(scene.m_goal);
 		const btFemGuidePathResult b = scene.makePlanner(none).plan(scene.m_goal);
 		ASSERT_TRUE(a.found && b.found) << a.error << b.error;
 		EXPECT_GT(planner.getShrunkObstacle(0).getShrink().m_shrink[0], 0) << stiffness;

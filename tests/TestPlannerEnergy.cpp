@@ -164,7 +164,7 @@ struct TwoRoutes
 	TwoRoutes()
 	{
 		m_robot = ball(0.1, 1e6, btVector3(0.25f, 0, 0));
-		m_stiff = std::make_unique<btFemBody>(btFemTetMesh::box(btVector3(0.6f, 0.02f, 0.25f), {12, 1, 5}), btFemMaterial(5e5f, 0.3f, 1000));
+		m_stiff = std::make_unique<btFemBody>(btFemTetMesh::box(btVector3(0.6f, 0.02f, 0.25f), {12, 1, 5}), btFemMaterial(1e6f, 0.3f, 1000));
 		m_stiff->setName("stiff");
 		m_stiff->transform(btTransform(btQuaternion::getIdentity(), btVector3(-0.6f, 0.4f, 0)));
 		m_soft = std::make_unique<btFemBody>(btFemTetMesh::box(btVector3(0.4f, 0.02f, 0.25f), {8, 1, 5}), btFemMaterial(2e4f, 0.3f, 1000));
@@ -184,6 +184,7 @@ struct TwoRoutes
 		s.m_timeLimit = 5;
 		s.m_objective = objective;
 		s.m_energyWeight = weight;
+		s.m_clearance = 0.1;  // the robot's radius, as two_routes.json
 		auto p = std::make_unique<btFemGuidePathPlanner>(m_robot.get(), std::vector<btFemBody*>{m_stiff.get(), m_soft.get()},
 														 btVector3(-0.8f, -0.3f, -0.2f), btVector3(0.8f, 1.0f, 0.2f), s);
 		p->addRigidObstacle(&m_pillar, "pillar");

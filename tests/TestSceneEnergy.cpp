@@ -93,7 +93,7 @@ TEST(SceneEnergy, KeysAreReadAndBadValuesNameTheKey)
 	const SceneDescription s = parseScene(kMinimal, "mini.json");
 	EXPECT_EQ(s.m_planner.m_objective, "length");
 	EXPECT_EQ(s.m_planner.m_shrinkMethod, "heuristic");
-	EXPECT_EQ(s.m_planner.m_clearance, -1);  // absent: the robot's radius
+	EXPECT_EQ(s.m_planner.m_clearance, 0);  // absent: none, the paper's point robot
 	expectError(kMinimal, "\"objective\": \"length\"", "\"objective\": \"work\"", "planner.objective: unknown objective 'work'");
 	expectError(kMinimal, "\"energy_weight\": 1", "\"energy_weight\": -2", "planner.energy_weight");
 	expectError(kMinimal, "\"method\": \"heuristic\"", "\"method\": \"magic\"", "planner.shrink.method: unknown method 'magic'");

@@ -112,7 +112,7 @@ struct ScenePlanner
 	std::string m_objective = "length";      ///< "length" | "energy"
 	double m_energyWeight = 1.0;             ///< m of path per J of predicted deformation energy
 	int m_energyMilestones = 200;           ///< energy with PRMstar: roadmap size before the cheapest path
-	double m_clearance = -1;                 ///< kept from rigid / unshrinkable obstacles (m); < 0: robot radius
+	double m_clearance = 0;                  ///< kept from rigid / unshrinkable obstacles (m); 0: none (the paper)
 };
 
 /// Rendering settings.

@@ -150,7 +150,7 @@ ScenePlanner readPlanner(JsonReader r)
 		r.fail("objective", "unknown objective '" + p.m_objective + "' (expected \"length\" or \"energy\")");
 	p.m_energyWeight = r.nonNegative("energy_weight", p.m_energyWeight);
 	p.m_energyMilestones = r.integer("energy_milestones", 1, 100000000, p.m_energyMilestones);
-	if (r.has("clearance")) p.m_clearance = r.nonNegative("clearance", 0.0);  // absent: the robot's radius
+	p.m_clearance = r.nonNegative("clearance", p.m_clearance);
 	if (r.has("shrink"))
 	{
 		JsonReader shrink = r.child("shrink");

@@ -60,8 +60,10 @@ struct btFemGuidePathSettings
 	int m_energyMilestones = 200;
 	/// Distance the path keeps from rigid obstacles and unshrinkable (shrink 0) FEM obstacles (m),
 	/// so that the robot's body fits, not only its centre; < 0: the robot's bounding radius (largest
-	/// node distance from the control node); 0: none. Halved down to none where no path keeps it.
-	double m_clearance = -1;
+	/// node distance from the control node). Halved, then dropped, where no path keeps it.
+	/// 0 (the default): none, the paper's point robot; a soft robot that squeezes through a gap
+	/// narrower than itself (paper Fig. 2) would otherwise be sent round it.
+	double m_clearance = 0;
 
 	/// Throws btFemError naming the bad field.
 	void validate() const;
