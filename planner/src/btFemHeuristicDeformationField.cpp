@@ -50,6 +50,13 @@ btFemHeuristicDeformationField::btFemHeuristicDeformationField(const btFemBody& 
 		if (obstacle.isNodeFixed(n)) m_fixed.push_back(m_solid->getNodes()[size_t(n)]);
 	}
 	m_triangles = obstacle.getMesh().getBoundaryTriangles();
+	for (const std::array<int, 3>& t : m_triangles)
+	{
+		const std::vector<Eigen::Vector3d>& x = m_solid->getNodes();
+		const Eigen::Vector3d c = (x[size_t(t[0])] + x[size_t(t[1])] + x[size_t(t[2])]) / 3;
+		m_triangleCentres.push_back(c);
+		m_triangleRadii.push_back(std::max({(x[size_t(t[0])] - c).norm(), (x[size_t(t[1])] - c).norm(), (x[size_t(t[2])] - c).norm()}));
+	}
 }
 
 btFemHeuristicDeformationField::~btFemHeuristicDeformationField() = default;
@@ -68,6 +75,8 @@ double btFemHeuristicDeformationField::depthAndFace(const Eigen::Vector3d& p, Ei
 	double distance = HUGE_VAL;
 	for (size_t i = 0; i < m_triangles.size(); ++i)
 	{
+		// A triangle whose bounding sphere is farther than the best so far cannot be nearer.
+		if ((p - m_triangleCentres[i]).norm() - m_triangleRadii[i] >= distance) continue;
 		const std::array<int, 3>& t = m_triangles[i];
 		const Eigen::Vector3d q = btFemClosestOnTriangle(p, x[size_t(t[0])], x[size_t(t[1])], x[size_t(t[2])]);
 		const double d = (p - q).norm();
@@ -93,7 +102,7 @@ double btFemHeuristicDeformationField::bendingStiffnessAt(const Eigen::Vector3d&
 double btFemHeuristicDeformationField::contactForce(double eStar, double r, double delta)
 {
 	if (delta <= 0) return 0;
-	if (delta <= r) return (4.0 / 3.0) * eStar * std::sqrt(r) * std::pow(delta, 1.5);
+	if (delta <= r) return (4.0 / 3.0) * eStar * std::sqrt(r * delta) * delta;
 	// The contact radius sqrt(r delta) reaches the sphere's radius at delta = r; deeper, the sphere
 	// presses like a flat punch of radius r, stiffness 2 E* r (= Hertz's slope there).
 	return (4.0 / 3.0) * eStar * r * r + 2 * eStar * r * (delta - r);
@@ -102,7 +111,7 @@ double btFemHeuristicDeformationField::contactForce(double eStar, double r, doub
 double btFemHeuristicDeformationField::contactEnergy(double eStar, double r, double delta)
 {
 	if (delta <= 0) return 0;
-	if (delta <= r) return (8.0 / 15.0) * eStar * std::sqrt(r) * std::pow(delta, 2.5);
+	if (delta <= r) return (8.0 / 15.0) * eStar * std::sqrt(r * delta) * delta * delta;
 	const double beyond = delta - r;
 	return (8.0 / 15.0) * eStar * r * r * r + (4.0 / 3.0) * eStar * r * r * beyond + eStar * r * beyond * beyond;
 }
@@ -114,7 +123,7 @@ double btFemHeuristicDeformationField::energyForDepth(double delta, double k) co
 	// Same force through both springs: F_contact(d) = k (delta - d), d in [0, delta]; the left side
 	// rises and the right falls, so bisection finds the one root.
 	double lo = 0, hi = delta;
-	for (int i = 0; i < 60; ++i)
+	for (int i = 0; i < 50; ++i)  // 2^-50: to double precision
 	{
 		const double mid = 0.5 * (lo + hi);
 		if (contactForce(m_eStar, m_radius, mid) < k * (delta - mid)) lo = mid;

@@ -59,6 +59,8 @@ private:
 	std::vector<Eigen::Vector3d> m_fixed;     ///< current positions of the fixed nodes
 	std::vector<bool> m_fixedFlags;           ///< per node: fixed
 	std::vector<std::array<int, 3>> m_triangles; ///< boundary triangles
+	std::vector<Eigen::Vector3d> m_triangleCentres; ///< centroid of each boundary triangle
+	std::vector<double> m_triangleRadii;      ///< bounding-sphere radius of each about its centroid
 	std::unique_ptr<btFemShrunkObstacle> m_solid; ///< the obstacle unshrunk: inside test and node positions
 };
 
