@@ -180,6 +180,9 @@ private:
 							   {"path", plan.m_robots.empty() ? json::array() : pathJson(plan.m_robots.front().m_path)},
 							   {"error", plan.m_error},
 							   {"robots", robots}};
+		// Issue 14: every robot's guide path is planned with these settings.
+		metrics["planning"]["method"] = settings.m_guide.m_shrinkMethod == btFemShrinkMethod::Physical ? "physical" : "heuristic";
+		metrics["planning"]["objective"] = settings.m_guide.m_objective == btFemPlanningObjective::Energy ? "energy" : "length";
 		if (!plan.m_found) return false;
 		for (size_t k = 0; k < plan.m_robots.size(); ++k)
 		{
