@@ -3,13 +3,13 @@
 #include "btFemDeterministicPRM.h"
 #include "btFemEnergyObjective.h"
 #include "btFemFreeSpace.h"
-#include "BulletFEM/btFemHeuristicDeformationField.h"
 #include "btFemOmplAdapters.h"
 #include "btFemOmplPlannerFactory.h"
 
 #include <BulletFEM/btFemBody.h>
 #include <BulletFEM/btFemControlNode.h>
 #include <BulletFEM/btFemError.h>
+#include <BulletFEM/btFemHeuristicDeformationField.h>
 
 #include <ompl/base/ProblemDefinition.h>
 #include <ompl/base/ScopedState.h>
