@@ -94,6 +94,15 @@ struct SceneRigidBody
 	btVector3 m_velocity{0, 0, 0};             ///< kinematic: constant linear velocity (m/s)
 };
 
+/// Closed loop (issue 14, "planner.replan"): re-plan when the follower stalls.
+struct SceneReplan
+{
+	bool m_enabled = true;       ///< re-plan after a stall (one-robot scenes)
+	double m_stallTime = 2.0;    ///< s without progress beyond m_stallDistance that counts as a stall
+	double m_stallDistance = 0;  ///< m of progress along the path that counts as moving on; 0: d_max / 2
+	int m_maxReplans = 3;        ///< re-plans at most, per run
+};
+
 /// Guide-path planning settings.
 struct ScenePlanner
 {
@@ -107,6 +116,7 @@ struct ScenePlanner
 	double m_extentExponent = 1.0;           ///< how much more long axes shrink than short ones
 	double m_halfShrinkStiffnessRatio = 1.0; ///< E_obstacle / E_robot at which the shrink halves
 	double m_rigidStiffnessRatio = 100.0;    ///< E_obstacle / E_robot at and above which nothing shrinks
+	SceneReplan m_replan;                    ///< "replan": stall detection and re-planning
 };
 
 /// Rendering settings.

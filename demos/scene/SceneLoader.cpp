@@ -137,6 +137,17 @@ SceneBody readBody(JsonReader r)
 	return b;
 }
 
+SceneReplan readReplan(JsonReader r)
+{
+	SceneReplan p;
+	p.m_enabled = r.boolean("enabled", p.m_enabled);
+	p.m_stallTime = r.positive("stall_time", p.m_stallTime);
+	p.m_stallDistance = r.nonNegative("stall_distance", p.m_stallDistance);
+	p.m_maxReplans = r.integer("max_replans", 0, 1000, p.m_maxReplans);
+	r.finish();
+	return p;
+}
+
 ScenePlanner readPlanner(JsonReader r)
 {
 	ScenePlanner p;
@@ -148,6 +159,10 @@ ScenePlanner readPlanner(JsonReader r)
 	if (r.has("shrink"))
 	{
 		JsonReader shrink = r.child("shrink");
+		// Issue 14: scenes name their shrink method; this branch has the heuristic only (the
+		// physical shrink and its parameters come with btFemShrinkMethod).
+		const std::string method = shrink.string("method", "heuristic");
+		if (method != "heuristic") shrink.fail("method", "unknown shrink method '" + method + "' (available: \"heuristic\")");
 		p.m_maxShrink = shrink.nonNegative("max_shrink", p.m_maxShrink);
 		if (p.m_maxShrink >= 1) shrink.fail("max_shrink", "must be < 1");
 		p.m_extentExponent = shrink.nonNegative("extent_exponent", p.m_extentExponent);
@@ -155,6 +170,7 @@ ScenePlanner readPlanner(JsonReader r)
 		p.m_rigidStiffnessRatio = shrink.positive("rigid_stiffness_ratio", p.m_rigidStiffnessRatio);
 		shrink.finish();
 	}
+	if (r.has("replan")) p.m_replan = readReplan(r.child("replan"));
 	r.finish();
 	return p;
 }

@@ -115,15 +115,22 @@ public:
 	}
 
 private:
-	/// One robot: btFemGuidePathPlanner, exactly as before issue 17.
+	/// One robot: btFemGuidePathPlanner, exactly as before issue 17. The planner is kept for
+	/// re-planning after a stall (issue 14).
 	bool planOne(json& metrics)
 	{
 		btFemBody& robot = m_world.robot();
-		btFemGuidePathPlanner planner(&robot, m_world.obstacles(), m_scene.m_boundsMin, m_scene.m_boundsMax, plannerSettings(m_scene.m_planner));
+		m_planner = std::make_unique<btFemGuidePathPlanner>(&robot, m_world.obstacles(), m_scene.m_boundsMin, m_scene.m_boundsMax,
+															 plannerSettings(m_scene.m_planner));
+		btFemGuidePathPlanner& planner = *m_planner;
 		// Rigid bodies are solid for the guide path: never shrunk.
 		for (int i = 0; i < m_world.getNumRigidBodies(); ++i) planner.addRigidObstacle(&m_world.rigidBody(i), m_world.rigidDescription(i).m_name);
+		const btVector3 start = planner.getControlPoint();
+		for (int n = 0; n < robot.getNumNodes(); ++n) m_robotRadius = std::max(m_robotRadius, double((robot.getNodePosition(n) - start).length()));
 		const btFemGuidePathResult plan = planner.plan(m_scene.goalOf(m_world.robotIndex()));
 		metrics["planning"] = {{"found", plan.found}, {"time_s", plan.planningTime}, {"length_m", plan.length}, {"path", pathJson(plan.path)}, {"error", plan.error}};
+		m_plannedPaths.push_back(plannedPathJson(0, start, plan, "initial"));
+		metrics["planning"]["paths"] = m_plannedPaths;
 		if (!plan.found) return false;
 		m_paths = {plan.path};
 		if (m_scene.m_render.m_showShrunk)
@@ -170,6 +177,25 @@ private:
 		return true;
 	}
 
+	/// One entry of planning.paths: when and from where a path was planned, and why.
+	static json plannedPathJson(double time, const btVector3& start, const btFemGuidePathResult& plan, const std::string& reason)
+	{
+		return {{"time_s", time}, {"start", {start.x(), start.y(), start.z()}}, {"found", plan.found}, {"length_m", plan.length},
+				{"path", pathJson(plan.path)}, {"reason", reason}, {"error", plan.error}};
+	}
+
+	/// Every penalty region the planner holds (planning.paths[i].penalties).
+	json penaltiesJson() const
+	{
+		json out = json::array();
+		for (int i = 0; i < m_planner->getNumPenaltyRegions(); ++i)
+		{
+			const btFemPenaltyRegion& r = m_planner->getPenaltyRegion(i);
+			out.push_back({{"center", {r.m_center.x(), r.m_center.y(), r.m_center.z()}}, {"radius_m", r.m_radius}});
+		}
+		return out;
+	}
+
 	static json pathJson(const std::vector<btVector3>& path)
 	{
 		json out = json::array();
@@ -187,6 +213,8 @@ private:
 		settings.m_maxForce = m_scene.m_bodies[size_t(i)].m_limits.m_maxForce;
 		settings.m_maxStrain = m_scene.m_bodies[size_t(i)].m_limits.m_maxStrain;
 		settings.m_waits = waits;
+		settings.m_stallTime = m_scene.m_planner.m_replan.m_stallTime;
+		settings.m_stallDistance = m_scene.m_planner.m_replan.m_stallDistance;
 		return std::make_unique<btFemPathFollower>(&m_world.body(i), m_paths[k], btScalar(f.m_maxDistance), btScalar(f.m_acceleration),
 												   btScalar(f.m_maxSpeed), settings);
 	}
@@ -242,6 +270,57 @@ private:
 		return d;
 	}
 
+	/// Re-planning applies to one-robot scenes: several robots' paths are tied together by the
+	/// reservation table (btFemMultiRobotPlanner), which a new path for one of them would break.
+	bool replanningEnabled() const { return m_scene.m_planner.m_replan.m_enabled && m_followers.size() == 1 && m_planner; }
+
+	/// After each step: a stalled robot gets a new path, at most max_replans times, and a failed
+	/// attempt is retried only after another stall time (the obstacles may have moved by then).
+	void checkStall(double t)
+	{
+		const btFemPathFollower& follower = *m_followers.front();
+		if (!follower.isStalled()) return;
+		if (m_firstStall < 0) m_firstStall = t;
+		const SceneReplan& replan = m_scene.m_planner.m_replan;
+		if (!replanningEnabled() || m_replans >= replan.m_maxReplans || t - m_lastReplan < replan.m_stallTime) return;
+		this->replan(t);
+	}
+
+	/// The stall: plan again from the control point, among the obstacles as they are now, with the
+	/// old path's next robot diameter ahead of the stall point penalised (addPenaltyRegion), and
+	/// swap in a follower on the new path. Penalties accumulate over the run.
+	void replan(double t)
+	{
+		const btFemPathFollower& old = *m_followers.front();
+		const btVector3 start = m_world.robot().getNodePosition(old.getControlNode());
+		const double s = old.getProgress();
+		for (int k = 1; k <= 2; ++k)
+		{
+			const Eigen::Vector3d c = old.getPath().pointAt(std::min(old.getPath().getLength(), s + k * m_robotRadius));
+			m_planner->addPenaltyRegion(btVector3(btScalar(c.x()), btScalar(c.y()), btScalar(c.z())), m_robotRadius);
+		}
+		const btFemGuidePathResult plan = m_planner->plan(start, m_scene.goalOf(m_world.robotIndex()));
+		++m_replans;
+		m_lastReplan = t;
+		char reason[160];
+		std::snprintf(reason, sizeof reason, "stalled at s = %.3f m of %.3f m for %.2f s", s, old.getPath().getLength(), old.getTimeWithoutProgress());
+		m_plannedPaths.push_back(plannedPathJson(t, start, plan, reason));
+		m_plannedPaths.back()["penalties"] = penaltiesJson();
+		if (!plan.found) return;  // keep the old path; retried after another stall time
+		m_world.world().removeAction(m_followers.front().get());
+		m_paths.front() = plan.path;
+		m_path = plan.path;
+		m_followers.front() = makeFollower(0, {});
+		m_world.world().addAction(m_followers.front().get());
+	}
+
+	bool anyStalled() const
+	{
+		for (const auto& f : m_followers)
+			if (f->isStalled()) return true;
+		return false;
+	}
+
 	bool allArrived() const
 	{
 		for (const auto& f : m_followers)
@@ -269,7 +348,8 @@ private:
 													   {"time_to_goal_s", timeToGoal[k] >= 0 ? json(timeToGoal[k]) : json(nullptr)},
 													   {"final_distance_m", double((c - m_scene.goalOf(i)).length())},
 													   {"peak_force_N", peakForce[k]},
-													   {"peak_rms_strain", peakStrain[k]}};
+													   {"peak_rms_strain", peakStrain[k]},
+													   {"stalled", f.isStalled()}};
 		}
 		return out;
 	}
@@ -277,7 +357,6 @@ private:
 	void simulate(json& metrics)
 	{
 		btFemDynamicsWorld& world = m_world.world();
-		btFemPathFollower& follower = *m_followers.front();
 		btFemBody& robot = m_world.robot();
 		const size_t numRobots = m_followers.size();
 		std::vector<double> robotTimeToGoal(numRobots, -1), peakForce(numRobots, 0), peakStrain(numRobots, 0);
@@ -351,6 +430,7 @@ private:
 				peakStrain[k] = std::max(peakStrain[k], rmsStrain(m_world.robotIndices()[k]));
 				if (robotTimeToGoal[k] < 0 && m_followers[k]->goalReached()) robotTimeToGoal[k] = t;
 			}
+			if (numRobots == 1) checkStall(t);
 			if (t + 1e-9 >= nextFrame)
 			{
 				recordFrame(t);
@@ -370,6 +450,7 @@ private:
 		if (m_options.m_progress && !m_options.m_quiet && isatty(STDOUT_FILENO)) std::printf("\n");
 
 		const double simTime = double(steps) * h;
+		const btFemPathFollower& follower = *m_followers.front();  // the last one, after any re-plan
 		const btVector3 controlPoint = robot.getNodePosition(follower.getControlNode());
 		metrics["simulation"] = {{"dt_s", h},
 								 {"steps", steps},
@@ -388,7 +469,19 @@ private:
 		metrics["outcome"] = {{"goal_reached", allArrived()},
 							  {"time_to_goal_s", timeToGoal >= 0 ? json(timeToGoal) : json(nullptr)},
 							  {"final_distance_m", finalDistance},
-							  {"robots", robots}};
+							  {"robots", robots},
+							  {"replans", m_replans},
+							  {"stalled", anyStalled()},
+							  {"first_stall_s", m_firstStall >= 0 ? json(m_firstStall) : json(nullptr)}};
+		// Every path planned, the first one included (planning.path stays the first, as before).
+		if (numRobots == 1) metrics["planning"]["paths"] = m_plannedPaths;
+		metrics["planning"]["replan"] = {{"enabled", replanningEnabled()},
+										 {"stall_time_s", m_scene.m_planner.m_replan.m_stallTime},
+										 {"stall_distance_m", follower.getSettings().m_stallDistance > 0 ? follower.getSettings().m_stallDistance
+																										  : 0.5 * double(follower.getMaxDistance())},
+										 {"max_replans", m_scene.m_planner.m_replan.m_maxReplans}};
+		if (numRobots > 1 && m_scene.m_planner.m_replan.m_enabled)
+			metrics["planning"]["replan"]["note"] = "several robots: not re-planned (their paths share one reservation table)";
 		metrics["contact"] = {{"max_penetration_m", maxPenetration}, {"max_contacts", maxContacts}, {"deepest", deepest}};
 		if (numRobots > 1) metrics["contact"]["robot_robot_max_penetration_m"] = robotPenetration;
 		metrics["rigid_bodies"] = rigidBodyMetrics();
@@ -613,6 +706,12 @@ private:
 	std::vector<btFemRobotPlan> m_plans;                         ///< per robot (several robots only)
 	std::set<size_t> m_released;                                 ///< helpers whose helped robot is through
 	std::vector<std::vector<Eigen::Vector3d>> m_shrunk;
+	std::unique_ptr<btFemGuidePathPlanner> m_planner;            ///< one robot: kept for re-planning
+	json m_plannedPaths = json::array();                         ///< planning.paths: every plan, in order
+	int m_replans = 0;                                           ///< re-plans after stalls (found or not)
+	double m_lastReplan = 0;                                     ///< sim time of the last re-plan (s)
+	double m_firstStall = -1;                                    ///< sim time of the first stall (s), -1: none
+	double m_robotRadius = 0;                                    ///< one robot: farthest node from its control node at the start (m)
 	double m_penetrationLimit;  ///< 1e-3 of the robot's rest size (m)
 	std::unique_ptr<SceneFrameRenderer> m_renderer;
 	std::unique_ptr<SceneVtkOutput> m_vtk;

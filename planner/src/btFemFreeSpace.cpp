@@ -20,6 +20,8 @@ int btFemFreeSpace::blockingObstacle(const Eigen::Vector3d& p) const
 		if (m_obstacles[i]->contains(p, m_clearance)) return int(i);
 	for (size_t i = 0; i < m_rigid.size(); ++i)
 		if (m_rigid[i]->contains(p, m_clearance)) return int(m_obstacles.size() + i);
+	for (size_t i = 0; i < m_penalties.size(); ++i)
+		if (m_penalties[i].contains(p, m_clearance)) return int(m_obstacles.size() + m_rigid.size() + i);
 	return -1;
 }
 
@@ -41,6 +43,13 @@ bool btFemFreeSpace::isSegmentFree(const Eigen::Vector3d& a, const Eigen::Vector
 	{
 		double t = 2;
 		if (!obstacle->intersectsSegment(a, b, lastFree ? &t : nullptr, m_clearance)) continue;
+		if (!lastFree) return false;
+		first = std::min(first, t);
+	}
+	for (const btFemPenaltyRegion& region : m_penalties)
+	{
+		double t = 2;
+		if (!region.intersectsSegment(a, b, lastFree ? &t : nullptr, m_clearance)) continue;
 		if (!lastFree) return false;
 		first = std::min(first, t);
 	}

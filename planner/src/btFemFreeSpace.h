@@ -1,6 +1,7 @@
 #ifndef BT_FEM_FREE_SPACE_H
 #define BT_FEM_FREE_SPACE_H
 
+#include <BulletFEM/btFemPenaltyRegion.h>
 #include <BulletFEM/btFemRigidObstacle.h>
 #include <BulletFEM/btFemShrunkObstacle.h>
 
@@ -26,12 +27,16 @@ public:
 	/// True if the whole segment is free; otherwise `lastFree` (if given) receives a parameter in
 	/// [0, 1) before the first blocked point.
 	bool isSegmentFree(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double* lastFree = nullptr) const;
+	/// Balls the search keeps out of as well (issue 14, re-planning after a stall); their index in
+	/// blockingObstacle follows the rigid obstacles'.
+	void setPenaltyRegions(std::vector<btFemPenaltyRegion> regions) { m_penalties = std::move(regions); }
 
 private:
 	Eigen::Vector3d m_boundsMin, m_boundsMax;       ///< the scene box
 	std::vector<const btFemShrunkObstacle*> m_obstacles; ///< not owned
 	std::vector<const btFemRigidObstacle*> m_rigid;      ///< not owned
 	double m_clearance;                             ///< kept from every tet (m)
+	std::vector<btFemPenaltyRegion> m_penalties;    ///< solid for the search only
 };
 
 #endif

@@ -174,6 +174,17 @@ void btFemGuidePathPlanner::addRigidObstacle(const btCollisionObject* object, co
 	m_rigid.push_back(std::make_unique<btFemRigidObstacle>(object, name));
 }
 
+void btFemGuidePathPlanner::addPenaltyRegion(const btVector3& center, double radius)
+{
+	if (!(radius > 0) || !std::isfinite(radius))
+		throw btFemError("btFemGuidePathPlanner::addPenaltyRegion: radius = " + formatNumber(radius) + " m must be > 0 and finite");
+	if (!toEigen(center).allFinite()) throw btFemError("btFemGuidePathPlanner::addPenaltyRegion: centre " + formatPoint(center) + " is not finite");
+	btFemPenaltyRegion region;
+	region.m_center = toEigen(center);
+	region.m_radius = radius;
+	m_penalties.push_back(region);
+}
+
 bool btFemGuidePathPlanner::isPointFree(const btVector3& p) const
 {
 	const Eigen::Vector3d q = toEigen(p);
@@ -225,6 +236,21 @@ btFemFreeSpace btFemGuidePathPlanner::freeSpace() const
 	return btFemFreeSpace(toEigen(m_boundsMin), toEigen(m_boundsMax), obstacles, rigid, searchClearance(m_boundsMin, m_boundsMax));
 }
 
+std::vector<btFemPenaltyRegion> btFemGuidePathPlanner::searchPenalties(const btVector3& start, const btVector3& goal) const
+{
+	// The search inflates every ball by its clearance: keep twice that between the clipped ball
+	// and the start or goal, so that both stay valid states.
+	const double margin = 2 * searchClearance(m_boundsMin, m_boundsMax);
+	std::vector<btFemPenaltyRegion> out;
+	for (btFemPenaltyRegion region : m_penalties)
+	{
+		region.m_radius = std::min({region.m_radius, (toEigen(start) - region.m_center).norm() - margin,
+									(toEigen(goal) - region.m_center).norm() - margin});
+		if (region.m_radius > 0) out.push_back(region);
+	}
+	return out;
+}
+
 std::string btFemGuidePathPlanner::describeBlocked(const btVector3& p) const
 {
 	const btFemFreeSpace space = freeSpace();
@@ -267,7 +293,8 @@ btFemGuidePathResult btFemGuidePathPlanner::plan(const btVector3& start, const b
 btFemGuidePathResult btFemGuidePathPlanner::search(const btVector3& start, const btVector3& goal) const
 {
 	btFemGuidePathResult result;
-	const std::string noPath = "btFemGuidePathPlanner: no guide path in " + formatNumber(m_settings.m_timeLimit) + " s";
+	std::string noPath = "btFemGuidePathPlanner: no guide path in " + formatNumber(m_settings.m_timeLimit) + " s";
+	if (!m_penalties.empty()) noPath += " around " + std::to_string(m_penalties.size()) + " penalty region(s)";
 	const btFemScopedOmplLogLevel quiet(m_settings.m_quietOmpl, ompl::msg::LOG_WARN);
 	// Seed first: every OMPL object below creates its RNGs from the restarted stream.
 	if (m_settings.m_seed > 0) reseedOmpl(m_settings.m_seed);
@@ -281,7 +308,8 @@ btFemGuidePathResult btFemGuidePathPlanner::search(const btVector3& start, const
 	}
 	space->setBounds(bounds);
 	auto si = std::make_shared<ob::SpaceInformation>(space);
-	const btFemFreeSpace region = freeSpace();
+	btFemFreeSpace region = freeSpace();
+	region.setPenaltyRegions(searchPenalties(start, goal));
 	si->setStateValidityChecker(std::make_shared<btFemStateValidityChecker>(si, region));
 	si->setMotionValidator(std::make_shared<btFemMotionValidator>(si, region));
 	si->setup();

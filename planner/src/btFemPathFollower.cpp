@@ -35,6 +35,8 @@ void btFemPathFollowerSettings::validate() const
 	if (!(m_maxStrain > 0)) fail("m_maxStrain", m_maxStrain, "> 0");
 	for (const btFemPathFollowerWait& w : m_waits)
 		if (!(w.m_s >= 0) || !std::isfinite(w.m_s) || !std::isfinite(w.m_until)) fail("m_waits[].m_s", w.m_s, ">= 0, with a finite m_until");
+	if (!(m_stallTime > 0)) fail("m_stallTime", m_stallTime, "> 0 (infinite: never stalled)");
+	if (!(m_stallDistance >= 0) || !std::isfinite(m_stallDistance)) fail("m_stallDistance", m_stallDistance, ">= 0 and finite");
 }
 
 btFemPathFollower::btFemPathFollower(btFemBody* robot, const std::vector<btVector3>& path, btScalar maxDistance, btScalar acceleration,
@@ -51,6 +53,7 @@ btFemPathFollower::btFemPathFollower(btFemBody* robot, const std::vector<btVecto
 	m_settings.validate();
 	m_goalTolerance = m_settings.m_goalTolerance > 0 ? m_settings.m_goalTolerance : 0.5 * m_maxDistance;
 	m_searchWindow = m_settings.m_searchWindow > 0 ? m_settings.m_searchWindow : 4 * m_maxDistance;
+	m_stallDistance = m_settings.m_stallDistance > 0 ? m_settings.m_stallDistance : 0.5 * m_maxDistance;
 	m_controlNode = btFemControlNode::find(*robot);
 	m_youngsModulus = btFemObstacleShrinker::meanYoungsModulus(*robot);
 	computeCornerSpeeds();
@@ -197,7 +200,32 @@ void btFemPathFollower::updateAction(btCollisionWorld* world, btScalar timeStep)
 		m_lastAcceleration = capSpeed(v, followAcceleration(x, v), h);
 	m_lastAcceleration = applyLimits(m_lastAcceleration);
 	m_time += h;
+	updateStall();
 	m_robot->addAccelerationForSubstep(toBullet(m_lastAcceleration));
+}
+
+bool btFemPathFollower::waitingOnPurpose() const
+{
+	if (m_held) return true;
+	// A wait ahead within braking reach slows the robot down on purpose, as does one it stands at.
+	const double reach = m_maxSpeed * m_maxSpeed / (2 * m_settings.m_brakingFraction * m_acceleration);
+	for (const btFemPathFollowerWait& w : m_settings.m_waits)
+		if (w.m_until > m_time && w.m_s - m_progress <= reach) return true;
+	return false;
+}
+
+void btFemPathFollower::updateStall()
+{
+	// A robot at its goal, held, or braking for a wait is where it is meant to be: restart the
+	// clock, so that a stall only counts time the robot was meant to move and did not.
+	if (m_goalReached || waitingOnPurpose() || m_progress - m_stallS > m_stallDistance)
+	{
+		m_stallS = m_progress;
+		m_stallSince = m_time;
+		m_stalled = false;
+		return;
+	}
+	m_stalled = m_time - m_stallSince >= m_settings.m_stallTime;
 }
 
 void btFemPathFollower::debugDraw(btIDebugDraw* drawer)

@@ -5,6 +5,7 @@
 #include "btFemObstacleShrinker.h"
 #include "btFemShrunkObstacle.h"
 #include "btFemRigidObstacle.h"
+#include "btFemPenaltyRegion.h"
 #include "btFemControlNode.h"
 #include "btFemGuidePath.h"
 #include "btFemGuidePathPlanner.h"

@@ -2,6 +2,7 @@
 #define BT_FEM_GUIDE_PATH_PLANNER_H
 
 #include "btFemObstacleShrinker.h"
+#include "btFemPenaltyRegion.h"
 #include "btFemRigidObstacle.h"
 #include "btFemShrunkObstacle.h"
 
@@ -114,6 +115,18 @@ public:
 	int getNumRigidObstacles() const { return int(m_rigid.size()); }
 	const btFemRigidObstacle& getRigidObstacle(int i) const { return *m_rigid[size_t(i)]; }
 
+	/// A ball the search keeps out of from now on (issue 14: where the robot stalled, so that the
+	/// re-plan goes another way). Penalties accumulate until clearPenaltyRegions(). They are solid
+	/// for the point robot, but never make a plan() invalid: a ball that holds the start or the
+	/// goal is shrunk for that search until both lie outside it (and left out when that leaves
+	/// nothing), so the path can still leave the stall point, only not through the ball.
+	/// isPointFree() and the other queries below ignore penalties. Throws btFemError for a radius
+	/// that is not > 0 or a centre that is not finite.
+	void addPenaltyRegion(const btVector3& center, double radius);
+	void clearPenaltyRegions() { m_penalties.clear(); }
+	int getNumPenaltyRegions() const { return int(m_penalties.size()); }
+	const btFemPenaltyRegion& getPenaltyRegion(int i) const { return m_penalties[size_t(i)]; }
+
 	/// Inside the bounds and outside every shrunk and rigid obstacle.
 	bool isPointFree(const btVector3& p) const;
 	/// Every point of the segment is free (exact).
@@ -133,6 +146,8 @@ private:
 	/// Why a point is not free, or empty when it is.
 	std::string describeBlocked(const btVector3& p) const;
 	btFemGuidePathResult search(const btVector3& start, const btVector3& goal) const;
+	/// The penalty balls of one search, clipped to keep the start and the goal outside.
+	std::vector<btFemPenaltyRegion> searchPenalties(const btVector3& start, const btVector3& goal) const;
 
 	btFemBody* m_robot;                       ///< not owned
 	std::vector<btFemBody*> m_obstacles;      ///< not owned, robot excluded
@@ -142,6 +157,7 @@ private:
 	int m_controlNode;                        ///< robot node the path starts from
 	std::vector<std::unique_ptr<btFemShrunkObstacle>> m_shrunk; ///< from the last updateObstacles()
 	std::vector<std::unique_ptr<btFemRigidObstacle>> m_rigid;   ///< rigid obstacles, never shrunk
+	std::vector<btFemPenaltyRegion> m_penalties;                ///< addPenaltyRegion, solid for the search
 };
 
 #endif

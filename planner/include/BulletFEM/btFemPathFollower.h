@@ -44,6 +44,10 @@ struct btFemPathFollowerSettings
 	/// Holds on the way (wait and yield, btFemMultiRobotPlanner): the speed limit is 0 at each
 	/// wait's arc length until its time has come.
 	std::vector<btFemPathFollowerWait> m_waits;
+	/// isStalled() after this long (s, > 0; infinite: never) without progress beyond m_stallDistance.
+	double m_stallTime = 2.0;
+	/// Progress along the path (arc length, m, >= 0) that counts as moving on; 0: d_max / 2.
+	double m_stallDistance = 0;
 
 	/// Throws btFemError naming the bad field.
 	void validate() const;
@@ -107,6 +111,12 @@ public:
 	bool isHeld() const { return m_held; }
 	/// The along-path speed limit at arc length s (v_max lowered before corners and the goal).
 	double speedLimitAt(double s) const;
+	/// No progress beyond the stall distance for the stall time (issue 14): the robot is stuck.
+	/// Never after the goal is reached, and the clock does not run while the robot is held or
+	/// waits on purpose (setHeld, a wait not yet over that it is braking for or standing at).
+	bool isStalled() const { return m_stalled; }
+	/// Time since the progress last moved on by the stall distance (s); 0 while waiting on purpose.
+	double getTimeWithoutProgress() const { return m_time - m_stallSince; }
 
 private:
 	void checkRobotInWorld(btCollisionWorld* world) const;
@@ -118,6 +128,10 @@ private:
 	Eigen::Vector3d applyLimits(const Eigen::Vector3d& a);
 	/// The robot's RMS strain from its elastic energy.
 	double rmsStrain() const;
+	/// True while a wait not yet over holds the robot here or makes it brake toward it.
+	bool waitingOnPurpose() const;
+	/// Advances the stall clock after an update.
+	void updateStall();
 
 	btFemBody* m_robot;                  ///< not owned
 	btFemGuidePath m_path;               ///< arc-length polyline
@@ -135,6 +149,10 @@ private:
 	double m_lastForce = 0;              ///< N
 	double m_lastRmsStrain = 0;
 	double m_youngsModulus = 0;          ///< volume-weighted mean E of the robot (Pa)
+	double m_stallDistance = 0;          ///< resolved from the settings (m)
+	double m_stallS = 0;                 ///< progress when the stall clock last restarted (m)
+	double m_stallSince = 0;             ///< follower time when it last restarted (s)
+	bool m_stalled = false;              ///< isStalled
 };
 
 #endif
