@@ -26,6 +26,22 @@ double crossingX(const std::vector<btVector3>& path)
 
 /// Nearest approach of the polyline to a point (independent of the planner's own geometry).
 double nearestApproach(const std::vector<btVector3>& path, const btVector3& c) { return pointPolylineDistance(c, path); }
+
+/// A passage between the plates is a slot 0.6 deep in z: three balls of radius 0.15 at z = -0.2,
+/// 0, 0.2 close it for a point (between two balls one still reaches 0.11 in x from the centre).
+const btScalar kSlotZ[3] = {-0.2f, 0, 0.2f};
+
+void penaliseSlot(btFemGuidePathPlanner& planner, double x)
+{
+	for (btScalar z : kSlotZ) planner.addPenaltyRegion(btVector3(btScalar(x), 1, z), 0.15);
+}
+
+double nearestApproachToSlot(const std::vector<btVector3>& path, double x)
+{
+	double best = HUGE_VAL;
+	for (btScalar z : kSlotZ) best = std::min(best, nearestApproach(path, btVector3(btScalar(x), 1, z)));
+	return best;
+}
 }  // namespace
 
 // makeParallelPlates(1e3): plates 1000 times stiffer than the robot, so not shrunk at all. They
@@ -39,11 +55,10 @@ TEST(PlannerReplan, APenaltyOnTheOnlyShortRouteSendsThePathAnotherWay)
 	ASSERT_TRUE(before.found) << before.error;
 	EXPECT_LT(std::abs(crossingX(before.path)), 0.1);  // through the centre gap
 
-	const btVector3 gap(0, 1, 0);
-	planner.addPenaltyRegion(gap, 0.15);
+	penaliseSlot(planner, 0);
 	const btFemGuidePathResult after = planner.plan(scene.m_goal);
 	ASSERT_TRUE(after.found) << after.error;
-	EXPECT_GE(nearestApproach(after.path, gap), 0.15 - 1e-5);
+	EXPECT_GE(nearestApproachToSlot(after.path, 0), 0.15 - 1e-5);
 	EXPECT_GT(std::abs(crossingX(after.path)), 1.1);  // beside an outer end
 	EXPECT_TRUE(planner.isPathFree(after.path));      // still clear of the plates
 	// Round a plate's end: at least up and 1.1 m across and back, against about 2 m straight up.
@@ -57,27 +72,27 @@ TEST(PlannerReplan, PenaltiesAccumulateUntilCleared)
 	PlannerScene scene = makeParallelPlates(1e3);
 	auto planner = scene.makePlanner();
 	const btFemGuidePathResult first = planner.plan(scene.m_goal);
-	planner.addPenaltyRegion(btVector3(0, 1, 0), 0.15);
+	penaliseSlot(planner, 0);
 	const btFemGuidePathResult second = planner.plan(scene.m_goal);
 	ASSERT_TRUE(second.found) << second.error;
 	const double side = crossingX(second.path);
 	ASSERT_GT(std::abs(side), 1.1);
-	// Penalise that passage too: the third path takes the other one, and keeps out of both balls.
-	const btVector3 passage(btScalar(side > 0 ? 1.15 : -1.15), 1, 0);
-	planner.addPenaltyRegion(passage, 0.1);
-	EXPECT_EQ(planner.getNumPenaltyRegions(), 2);
+	// Penalise that passage too: the third path takes the other one, and keeps out of every ball.
+	const double passage = side > 0 ? 1.15 : -1.15;
+	penaliseSlot(planner, passage);
+	EXPECT_EQ(planner.getNumPenaltyRegions(), 6);
 	const btFemGuidePathResult third = planner.plan(scene.m_goal);
 	ASSERT_TRUE(third.found) << third.error;
 	EXPECT_GT(std::abs(crossingX(third.path)), 1.1);
 	EXPECT_LT(crossingX(third.path) * side, 0) << "the same side again";
-	EXPECT_GE(nearestApproach(third.path, btVector3(0, 1, 0)), 0.15 - 1e-5);
-	EXPECT_GE(nearestApproach(third.path, passage), 0.1 - 1e-5);
+	EXPECT_GE(nearestApproachToSlot(third.path, 0), 0.15 - 1e-5);
+	EXPECT_GE(nearestApproachToSlot(third.path, passage), 0.15 - 1e-5);
 	// Every way up penalised: no path, and the message says why.
-	planner.addPenaltyRegion(btVector3(-passage.x(), 1, 0), 0.1);
+	penaliseSlot(planner, -passage);
 	const btFemGuidePathResult none = planner.plan(scene.m_goal);
 	EXPECT_FALSE(none.found);
 	EXPECT_EQ(none.status, btFemGuidePathStatus::NoPath);
-	EXPECT_NE(none.error.find("3 penalty region"), std::string::npos) << none.error;
+	EXPECT_NE(none.error.find("9 penalty region"), std::string::npos) << none.error;
 	// Cleared: the first path again (same seed, same obstacles).
 	planner.clearPenaltyRegions();
 	EXPECT_EQ(planner.getNumPenaltyRegions(), 0);
