@@ -2,6 +2,8 @@
 // without re-planning and reaches its goal with it; the planner.replan keys are checked.
 #include "scene/SceneRunner.h"
 
+#include <BulletFEM/btFemError.h>
+
 #include <gtest/gtest.h>
 #include <algorithm>
 #include <cmath>
