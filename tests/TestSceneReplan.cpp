@@ -132,6 +132,41 @@ TEST(SceneReplan, StaggeredPlatesStallWithoutReplanningAndReachTheGoalWithIt)
 	EXPECT_NEAR(without["outcome"]["first_stall_s"].get<double>(), firstReplan, 1e-9);
 }
 
+// A re-plan that finds no path is recorded and the run goes on. A tube-shaped planning box (0.1 m
+// across) with a fully fixed soft wall in it: the heuristic shrinks the wall, so the point path
+// passes it, and the robot stalls against it. The first re-plan finds a way round the two balls
+// inside the tube; after the second stall the four balls close the tube and no path is left.
+TEST(SceneReplan, AFailedReplanIsRecordedAndTheRunGoesOn)
+{
+	const std::string text = R"({
+		"name": "tube_wall", "duration": 8,
+		"bounds": {"min": [-0.3, -0.05, -0.05], "max": [1.2, 0.05, 0.05]},
+		"bodies": [
+			{"name": "robot", "robot": true, "mesh": {"generator": "sphere", "radius": 0.1, "resolution": 2},
+			 "material": {"youngs_modulus": 1e6, "poisson_ratio": 0.3, "density": 1000, "mass_damping": 1.0}},
+			{"name": "wall", "mesh": {"generator": "box", "half_extents": [0.05, 0.3, 0.3], "cells": [1, 2, 2]}, "position": [0.5, 0, 0],
+			 "material": {"youngs_modulus": 1e4, "poisson_ratio": 0.3, "density": 1000, "mass_damping": 2.0},
+			 "fixed": [{"min": [0.4, -0.4, -0.4], "max": [0.6, 0.4, 0.4]}]}],
+		"goal": [1.0, 0, 0],
+		"planner": {"time_limit": 0.2, "shrink": {"method": "heuristic", "max_shrink": 0.95}, "replan": {"stall_time": 1.0, "max_replans": 2}},
+		"follower": {"max_distance": 0.05, "acceleration": 3.0, "max_speed": 0.3, "goal_tolerance": 0.03}})";
+	const SceneDescription scene = parseScene(text, "tube_wall.json");
+	const nlohmann::json m = run(scene);
+	EXPECT_FALSE(m["outcome"]["goal_reached"].get<bool>());  // a fixed wall: nothing gets through
+	EXPECT_TRUE(m["outcome"]["stalled"].get<bool>());
+	EXPECT_EQ(m["outcome"]["replans"].get<int>(), 2);  // max_replans
+	const nlohmann::json& paths = m["planning"]["paths"];
+	ASSERT_EQ(paths.size(), 3u);
+	EXPECT_TRUE(paths[1]["found"].get<bool>()) << paths[1]["error"];
+	EXPECT_FALSE(paths[2]["found"].get<bool>());
+	EXPECT_NE(paths[2]["error"].get<std::string>().find("penalty region"), std::string::npos) << paths[2]["error"];
+	EXPECT_TRUE(paths[2]["path"].empty());
+	// It ran to the end of its duration on the path it had, and said why it failed.
+	EXPECT_NEAR(m["simulation"]["sim_time_s"].get<double>(), 8.0, 1e-9);
+	EXPECT_FALSE(m["passed"].get<bool>());
+	EXPECT_FALSE(m["stability"]["nan"].get<bool>());
+}
+
 TEST(SceneReplan, ReplanningIsOnByDefault)
 {
 	nlohmann::json scene = nlohmann::json::parse(readText(shipped("staggered_plates")));

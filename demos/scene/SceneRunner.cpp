@@ -280,7 +280,6 @@ private:
 	{
 		const btFemPathFollower& follower = *m_followers.front();
 		if (!follower.isStalled()) return;
-		if (m_firstStall < 0) m_firstStall = t;
 		const SceneReplan& replan = m_scene.m_planner.m_replan;
 		if (!replanningEnabled() || m_replans >= replan.m_maxReplans || t - m_lastReplan < replan.m_stallTime) return;
 		this->replan(t);
@@ -429,6 +428,7 @@ private:
 				peakForce[k] = std::max(peakForce[k], m_followers[k]->getLastForce());
 				peakStrain[k] = std::max(peakStrain[k], rmsStrain(m_world.robotIndices()[k]));
 				if (robotTimeToGoal[k] < 0 && m_followers[k]->goalReached()) robotTimeToGoal[k] = t;
+				if (m_firstStall < 0 && m_followers[k]->isStalled()) m_firstStall = t;
 			}
 			if (numRobots == 1) checkStall(t);
 			if (t + 1e-9 >= nextFrame)
