@@ -70,7 +70,9 @@ TEST(PlannerReplan, APenaltyOnTheOnlyShortRouteSendsThePathAnotherWay)
 TEST(PlannerReplan, PenaltiesAccumulateUntilCleared)
 {
 	PlannerScene scene = makeParallelPlates(1e3);
-	auto planner = scene.makePlanner();
+	btFemGuidePathSettings settings;
+	settings.m_timeLimit = 0.25;  // the last search has no path and runs to the limit
+	auto planner = scene.makePlanner(settings);
 	const btFemGuidePathResult first = planner.plan(scene.m_goal);
 	penaliseSlot(planner, 0);
 	const btFemGuidePathResult second = planner.plan(scene.m_goal);
