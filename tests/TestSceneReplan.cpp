@@ -103,14 +103,14 @@ TEST(SceneReplan, StaggeredPlatesStallWithoutReplanningAndReachTheGoalWithIt)
 		EXPECT_GE(p["time_s"].get<double>(), scene.m_planner.m_replan.m_stallTime);
 		if (!p["found"].get<bool>()) continue;
 		// The new path starts where the robot was and keeps out of every penalty ball, except as
-		// deep as its start lies in one (a ball that holds the start is clipped to it).
-		const Eigen::Vector3d start = vec(p["start"]);
+		// deep as its start or the goal lies in one (such a ball is clipped to keep them outside).
+		const Eigen::Vector3d start = vec(p["start"]), goal(scene.m_goal.x(), scene.m_goal.y(), scene.m_goal.z());
 		EXPECT_LT((vec(p["path"][0]) - start).norm(), 1e-6);
 		ASSERT_GE(p["penalties"].size(), 2 * i);  // two a re-plan, accumulated
 		for (const nlohmann::json& ball : p["penalties"])
 		{
 			const Eigen::Vector3d c = vec(ball["center"]);
-			const double r = std::min(ball["radius_m"].get<double>(), (start - c).norm());
+			const double r = std::min({ball["radius_m"].get<double>(), (start - c).norm(), (goal - c).norm()});
 			EXPECT_GE(nearestApproach(p["path"], c), r - 1e-4) << "path " << i << " enters the penalty at " << c.transpose();
 		}
 	}

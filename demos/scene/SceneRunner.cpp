@@ -286,14 +286,18 @@ private:
 	}
 
 	/// The stall: plan again from the control point, among the obstacles as they are now, with the
-	/// old path's next robot diameter ahead of the stall point penalised (addPenaltyRegion), and
-	/// swap in a follower on the new path. Penalties accumulate over the run.
+	/// old path penalised where the body could not go (addPenaltyRegion), and swap in a follower
+	/// on the new path. Penalties accumulate over the run. The balls lie at s + 2 r and s + 3 r:
+	/// they close the old path from one to four robot radii ahead and leave a radius of room in
+	/// front of the robot, so the new path can leave the stall point sideways (balls at s + r
+	/// touch the robot and left it only the way back: 2 of 8 seeds of staggered_plates arrived,
+	/// against 5 of 8; docs/results.md).
 	void replan(double t)
 	{
 		const btFemPathFollower& old = *m_followers.front();
 		const btVector3 start = m_world.robot().getNodePosition(old.getControlNode());
 		const double s = old.getProgress();
-		for (int k = 1; k <= 2; ++k)
+		for (int k = 2; k <= 3; ++k)
 		{
 			const Eigen::Vector3d c = old.getPath().pointAt(std::min(old.getPath().getLength(), s + k * m_robotRadius));
 			m_planner->addPenaltyRegion(btVector3(btScalar(c.x()), btScalar(c.y()), btScalar(c.z())), m_robotRadius);
