@@ -148,7 +148,7 @@ TEST(SceneReplan, AFailedReplanIsRecordedAndTheRunGoesOn)
 			 "material": {"youngs_modulus": 1e4, "poisson_ratio": 0.3, "density": 1000, "mass_damping": 2.0},
 			 "fixed": [{"min": [0.4, -0.4, -0.4], "max": [0.6, 0.4, 0.4]}]}],
 		"goal": [1.0, 0, 0],
-		"planner": {"time_limit": 0.2, "shrink": {"method": "heuristic", "max_shrink": 0.95}, "replan": {"stall_time": 1.0, "max_replans": 2}},
+		"planner": {"time_limit": 0.5, "shrink": {"method": "heuristic", "max_shrink": 0.95}, "replan": {"stall_time": 1.0, "max_replans": 2}},
 		"follower": {"max_distance": 0.05, "acceleration": 3.0, "max_speed": 0.3, "goal_tolerance": 0.03}})";
 	const SceneDescription scene = parseScene(text, "tube_wall.json");
 	const nlohmann::json m = run(scene);
