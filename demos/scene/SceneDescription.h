@@ -94,6 +94,15 @@ struct SceneRigidBody
 	btVector3 m_velocity{0, 0, 0};             ///< kinematic: constant linear velocity (m/s)
 };
 
+/// Closed loop (issue 14, "planner.replan"): re-plan when the follower stalls.
+struct SceneReplan
+{
+	bool m_enabled = true;       ///< re-plan after a stall (one-robot scenes)
+	double m_stallTime = 2.0;    ///< s without progress beyond m_stallDistance that counts as a stall
+	double m_stallDistance = 0;  ///< m of progress along the path that counts as moving on; 0: d_max / 2
+	int m_maxReplans = 3;        ///< re-plans at most, per run
+};
+
 /// Guide-path planning settings.
 struct ScenePlanner
 {
@@ -113,6 +122,7 @@ struct ScenePlanner
 	double m_energyWeight = 1.0;             ///< m of path per J of predicted deformation energy
 	int m_energyMilestones = 200;           ///< energy with PRMstar: roadmap size before the cheapest path
 	double m_clearance = 0;                  ///< kept from rigid / unshrinkable obstacles (m); 0: none (the paper)
+	SceneReplan m_replan;                    ///< "replan": stall detection and re-planning
 };
 
 /// Rendering settings.

@@ -137,6 +137,17 @@ SceneBody readBody(JsonReader r)
 	return b;
 }
 
+SceneReplan readReplan(JsonReader r)
+{
+	SceneReplan p;
+	p.m_enabled = r.boolean("enabled", p.m_enabled);
+	p.m_stallTime = r.positive("stall_time", p.m_stallTime);
+	p.m_stallDistance = r.nonNegative("stall_distance", p.m_stallDistance);
+	p.m_maxReplans = r.integer("max_replans", 0, 1000, p.m_maxReplans);
+	r.finish();
+	return p;
+}
+
 ScenePlanner readPlanner(JsonReader r)
 {
 	ScenePlanner p;
@@ -164,6 +175,7 @@ ScenePlanner readPlanner(JsonReader r)
 			shrink.fail("method", "unknown method '" + p.m_shrinkMethod + "' (expected \"heuristic\" or \"physical\")");
 		shrink.finish();
 	}
+	if (r.has("replan")) p.m_replan = readReplan(r.child("replan"));
 	r.finish();
 	return p;
 }

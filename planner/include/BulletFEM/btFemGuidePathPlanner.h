@@ -3,6 +3,7 @@
 
 #include "btFemDeformationField.h"
 #include "btFemObstacleShrinker.h"
+#include "btFemPenaltyRegion.h"
 #include "btFemRigidObstacle.h"
 #include "btFemShrunkObstacle.h"
 
@@ -149,6 +150,18 @@ public:
 	int getNumRigidObstacles() const { return int(m_rigid.size()); }
 	const btFemRigidObstacle& getRigidObstacle(int i) const { return *m_rigid[size_t(i)]; }
 
+	/// A ball the search keeps out of from now on (issue 14: where the robot stalled, so that the
+	/// re-plan goes another way). Penalties accumulate until clearPenaltyRegions(). They are solid
+	/// for the point robot, but never make a plan() invalid: a ball that holds the start or the
+	/// goal is shrunk for that search until both lie outside it (and left out when that leaves
+	/// nothing), so the path can still leave the stall point, only not through the ball.
+	/// isPointFree() and the other queries below ignore penalties. Throws btFemError for a radius
+	/// that is not > 0 or a centre that is not finite.
+	void addPenaltyRegion(const btVector3& center, double radius);
+	void clearPenaltyRegions() { m_penalties.clear(); }
+	int getNumPenaltyRegions() const { return int(m_penalties.size()); }
+	const btFemPenaltyRegion& getPenaltyRegion(int i) const { return m_penalties[size_t(i)]; }
+
 	/// Inside the bounds and outside every shrunk and rigid obstacle.
 	bool isPointFree(const btVector3& p) const;
 	/// Every point of the segment is free (exact).
@@ -171,6 +184,8 @@ private:
 	/// Per-obstacle inflation for a clearance: the clearance for rigid and unshrinkable obstacles,
 	/// 0 for shrunk ones, each lowered so that neither start nor goal is inside (shrunk first, then rigid).
 	std::vector<double> inflations(const btVector3& start, const btVector3& goal, double clearance) const;
+	/// The penalty balls of one search, clipped to keep the start and the goal outside.
+	std::vector<btFemPenaltyRegion> searchPenalties(const btVector3& start, const btVector3& goal) const;
 
 	btFemBody* m_robot;                       ///< not owned
 	std::vector<btFemBody*> m_obstacles;      ///< not owned, robot excluded
@@ -182,6 +197,7 @@ private:
 	std::vector<std::unique_ptr<btFemDeformationField>> m_fields; ///< parallel to m_shrunk: predicted energy per obstacle
 	double m_robotRadius = 0;                 ///< largest node distance from the control node at construction (m)
 	std::vector<std::unique_ptr<btFemRigidObstacle>> m_rigid;   ///< rigid obstacles, never shrunk
+	std::vector<btFemPenaltyRegion> m_penalties;                ///< addPenaltyRegion, solid for the search
 };
 
 #endif
