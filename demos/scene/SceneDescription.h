@@ -12,11 +12,14 @@
 /// How a body's mesh is made: a generator or a file.
 struct SceneMesh
 {
-	std::string m_generator;               ///< "box", "sphere", or empty for a file
+	std::string m_generator;               ///< "box", "sphere", "ring", or empty for a file
 	btVector3 m_halfExtents{0.5f, 0.5f, 0.5f}; ///< box
 	std::array<int, 3> m_cells{{4, 4, 4}}; ///< box cells
 	double m_radius = 0.5;                 ///< sphere
 	int m_resolution = 4;                  ///< sphere
+	double m_innerRadius = 0.1;            ///< ring: radius of the hole (m)
+	double m_outerRadius = 0.2;            ///< ring: outer radius (m)
+	double m_halfThickness = 0.05;         ///< ring: half its extent along its axis, z (m)
 	std::string m_file;                    ///< tet mesh file (any format btFemTetMesh::load reads), relative to the scene file
 	double m_scale = 1;                    ///< uniform scale of a file mesh
 };
@@ -107,6 +110,13 @@ struct ScenePlanner
 	double m_extentExponent = 1.0;           ///< how much more long axes shrink than short ones
 	double m_halfShrinkStiffnessRatio = 1.0; ///< E_obstacle / E_robot at which the shrink halves
 	double m_rigidStiffnessRatio = 100.0;    ///< E_obstacle / E_robot at and above which nothing shrinks
+	// Physical shrink (issue 14, btFemPhysicalShrinkParameters):
+	std::string m_shrinkMethod = "physical"; ///< planner.shrink.method: "heuristic" or "physical"
+	double m_maxStrain = 0.2;                ///< largest principal strain of an admissible push
+	double m_maxVolumeChange = 0.1;          ///< largest |relative volume change| of an admissible push
+	double m_probeRadius = 0;                ///< probe sphere radius (m); 0: the robot's bounding radius
+	double m_maxForce = 0;                   ///< force limit of a push (N); 0: pi r^2 E_robot max_strain
+	double m_probeSpacing = 0;               ///< probe grid spacing (m); 0: half the probe radius
 };
 
 /// Rendering settings.

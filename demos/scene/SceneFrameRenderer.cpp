@@ -104,6 +104,8 @@ void SceneFrameRenderer::addShrunkMeshes()
 		if (m_world.isRobot(i)) continue;
 		std::vector<Eigen::Vector3f> positions;
 		for (const Eigen::Vector3d& p : m_shrunk[size_t(shrunkIndex++)]) positions.push_back(p.cast<float>());
+		// A physical core is a set of probe cells, not the body's nodes moved: not drawn this way.
+		if (positions.size() != size_t(m_world.body(i).getNumNodes())) continue;
 		RenderMesh mesh = SceneRenderer::makeSurface(positions, m_world.body(i).getMesh().getBoundaryTriangles(), {Eigen::Vector3f(0.3f, 0.3f, 0.3f)});
 		mesh.m_alpha = 0.35f;
 		mesh.m_castsShadow = false;

@@ -37,8 +37,24 @@ SceneMesh readMesh(JsonReader r)
 			m.m_radius = r.positive("radius");
 			m.m_resolution = r.integer("resolution", 2, 300);
 		}
+		else if (m.m_generator == "ring")
+		{
+			m.m_innerRadius = r.positive("inner_radius");
+			m.m_outerRadius = r.positive("outer_radius");
+			if (!(m.m_outerRadius > m.m_innerRadius)) r.fail("outer_radius", "must be > inner_radius");
+			m.m_halfThickness = r.positive("half_thickness");
+			const nlohmann::json& cells = r.array("cells");
+			if (cells.size() != 3) r.fail("cells", "expected 3 integers (around, radial, axial)");
+			for (size_t k = 0; k < 3; ++k)
+			{
+				const int low = k == 0 ? 3 : 1;
+				if (!cells[k].is_number_integer() || cells[k].get<int>() < low || cells[k].get<int>() > 400)
+					r.fail("cells", "expected 3 integers (around >= 3, radial >= 1, axial >= 1, each <= 400)");
+				m.m_cells[k] = cells[k].get<int>();
+			}
+		}
 		else
-			r.fail("generator", "unknown generator '" + m.m_generator + "' (expected \"box\" or \"sphere\")");
+			r.fail("generator", "unknown generator '" + m.m_generator + "' (expected \"box\", \"sphere\" or \"ring\")");
 	}
 	r.finish();
 	return m;
@@ -153,6 +169,28 @@ ScenePlanner readPlanner(JsonReader r)
 		p.m_extentExponent = shrink.nonNegative("extent_exponent", p.m_extentExponent);
 		p.m_halfShrinkStiffnessRatio = shrink.positive("half_shrink_stiffness_ratio", p.m_halfShrinkStiffnessRatio);
 		p.m_rigidStiffnessRatio = shrink.positive("rigid_stiffness_ratio", p.m_rigidStiffnessRatio);
+		p.m_shrinkMethod = shrink.string("method", p.m_shrinkMethod);
+		if (p.m_shrinkMethod != "heuristic" && p.m_shrinkMethod != "physical")
+			shrink.fail("method", "unknown shrink method '" + p.m_shrinkMethod + "' (expected \"heuristic\" or \"physical\")");
+		p.m_maxStrain = shrink.number("max_strain", p.m_maxStrain);
+		if (!(p.m_maxStrain > 0)) shrink.fail("max_strain", "must be > 0");
+		p.m_maxVolumeChange = shrink.number("max_volume_change", p.m_maxVolumeChange);
+		if (!(p.m_maxVolumeChange > 0)) shrink.fail("max_volume_change", "must be > 0");
+		if (shrink.has("probe_radius"))
+		{
+			p.m_probeRadius = shrink.number("probe_radius");
+			if (!(p.m_probeRadius > 0)) shrink.fail("probe_radius", "must be > 0 (leave it out for the robot's bounding radius)");
+		}
+		if (shrink.has("max_force"))
+		{
+			p.m_maxForce = shrink.number("max_force");
+			if (!(p.m_maxForce > 0)) shrink.fail("max_force", "must be > 0 (leave it out for pi r^2 E_robot max_strain)");
+		}
+		if (shrink.has("probe_spacing"))
+		{
+			p.m_probeSpacing = shrink.number("probe_spacing");
+			if (!(p.m_probeSpacing > 0)) shrink.fail("probe_spacing", "must be > 0 (leave it out for half the probe radius)");
+		}
 		shrink.finish();
 	}
 	r.finish();

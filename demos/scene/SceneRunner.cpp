@@ -48,6 +48,12 @@ btFemGuidePathSettings plannerSettings(const ScenePlanner& p)
 	s.m_shrink.m_extentExponent = p.m_extentExponent;
 	s.m_shrink.m_halfShrinkStiffnessRatio = p.m_halfShrinkStiffnessRatio;
 	s.m_shrink.m_rigidStiffnessRatio = p.m_rigidStiffnessRatio;
+	s.m_shrinkMethod = p.m_shrinkMethod == "heuristic" ? btFemShrinkMethod::Heuristic : btFemShrinkMethod::Physical;
+	s.m_physical.m_maxStrain = p.m_maxStrain;
+	s.m_physical.m_maxVolumeChange = p.m_maxVolumeChange;
+	s.m_physical.m_probeRadius = p.m_probeRadius;
+	s.m_physical.m_maxForce = p.m_maxForce;
+	s.m_physical.m_probeSpacing = p.m_probeSpacing;
 	return s;
 }
 

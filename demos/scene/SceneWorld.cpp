@@ -18,6 +18,9 @@ btFemTetMesh SceneWorld::buildMesh(const SceneDescription& scene, size_t bodyInd
 	const SceneMesh& m = scene.m_bodies[bodyIndex].m_mesh;
 	if (m.m_generator == "box") return btFemTetMesh::box(m.m_halfExtents, m.m_cells);
 	if (m.m_generator == "sphere") return btFemTetMesh::sphere(btScalar(m.m_radius), m.m_resolution);
+	if (m.m_generator == "ring")
+		return btFemTetMesh::ring(btScalar(m.m_innerRadius), btScalar(m.m_outerRadius), btScalar(m.m_halfThickness), m.m_cells[0], m.m_cells[1],
+								  m.m_cells[2]);
 	const std::string path = (!m.m_file.empty() && m.m_file[0] == '/') ? m.m_file : directoryOf(scene.m_file) + "/" + m.m_file;
 	btFemTetMesh mesh = btFemTetMesh::load(path);
 	if (m.m_scale != 1) mesh.scale(btVector3(btScalar(m.m_scale), btScalar(m.m_scale), btScalar(m.m_scale)));

@@ -7,6 +7,7 @@
 #include <BulletFEM/btFemBody.h>
 #include <BulletFEM/btFemControlNode.h>
 #include <BulletFEM/btFemError.h>
+#include <BulletFEM/btFemProbeDeformationField.h>
 
 #include <ompl/base/ProblemDefinition.h>
 #include <ompl/base/ScopedState.h>
@@ -123,6 +124,9 @@ void btFemGuidePathSettings::validate() const
 	if (!std::isfinite(m_interpolationStep))
 		throw btFemError("btFemGuidePathSettings: m_interpolationStep must be finite");
 	m_shrink.validate();
+	if (m_shrinkMethod != btFemShrinkMethod::Heuristic && m_shrinkMethod != btFemShrinkMethod::Physical)
+		throw btFemError("btFemGuidePathSettings: m_shrinkMethod = " + std::to_string(int(m_shrinkMethod)) + " is not a btFemShrinkMethod");
+	m_physical.validate();
 }
 
 btFemGuidePathPlanner::btFemGuidePathPlanner(btFemBody* robot, const std::vector<btFemBody*>& obstacles, const btVector3& boundsMin,
@@ -146,6 +150,9 @@ btFemGuidePathPlanner::btFemGuidePathPlanner(btFemBody* robot, const std::vector
 	m_settings.validate();
 	m_robotYoungsModulus = btFemObstacleShrinker::meanYoungsModulus(*robot);
 	m_controlNode = btFemControlNode::find(*robot);
+	const btVector3 control = robot->getNodePosition(m_controlNode);
+	for (int i = 0; i < robot->getNumNodes(); ++i)
+		m_robotRadius = std::max(m_robotRadius, double((robot->getNodePosition(i) - control).length()));
 	updateObstacles();
 }
 
@@ -165,8 +172,54 @@ void btFemGuidePathPlanner::updateObstacles()
 {
 	const btFemObstacleShrinker shrinker(m_settings.m_shrink);
 	m_shrunk.clear();
+	m_fields.clear();
 	for (btFemBody* obstacle : m_obstacles)
-		m_shrunk.push_back(std::make_unique<btFemShrunkObstacle>(*obstacle, shrinker.computeShrink(*obstacle, m_robotYoungsModulus)));
+	{
+		if (m_settings.m_shrinkMethod == btFemShrinkMethod::Heuristic)
+		{
+			m_shrunk.push_back(std::make_unique<btFemShrunkObstacle>(*obstacle, shrinker.computeShrink(*obstacle, m_robotYoungsModulus)));
+			m_fields.push_back(nullptr);
+			continue;
+		}
+		// Physical: the probes are cached per rest shape; only placing the core at the obstacle's
+		// current pose is done at every plan.
+		std::shared_ptr<const btFemObstacleProbes> probes =
+			btFemObstacleProbes::get(*obstacle, m_settings.m_physical, m_robotRadius, m_robotYoungsModulus);
+		const btFemRestPose pose = btFemRestPose::fit(*obstacle);
+		m_shrunk.push_back(physicalCore(obstacle->getName(), *probes, pose));
+		m_fields.push_back(std::make_unique<btFemProbeDeformationField>(obstacle->getName(), probes, pose));
+	}
+}
+
+std::unique_ptr<btFemShrunkObstacle> btFemGuidePathPlanner::physicalCore(const std::string& name, const btFemObstacleProbes& probes,
+																		 const btFemRestPose& pose)
+{
+	// Only the grid points the core's cells use, renumbered, so the solid's bounds are the core's.
+	std::vector<int> renumber(size_t(probes.getNumProbes()), -1);
+	std::vector<Eigen::Vector3d> nodes;
+	std::vector<std::array<int, 4>> tets = probes.getCoreTets();
+	const std::array<int, 3>& size = probes.getGridSize();
+	for (std::array<int, 4>& tet : tets)
+		for (int& corner : tet)
+		{
+			if (renumber[size_t(corner)] < 0)
+			{
+				renumber[size_t(corner)] = int(nodes.size());
+				const int i = corner % size[0], j = (corner / size[0]) % size[1], k = corner / (size[0] * size[1]);
+				nodes.push_back(pose.toCurrent(probes.probePoint(i, j, k)));
+			}
+			corner = renumber[size_t(corner)];
+		}
+	return std::make_unique<btFemShrunkObstacle>(name, nodes, tets);
+}
+
+const btFemDeformationField& btFemGuidePathPlanner::getDeformationField(int i) const
+{
+	if (i < 0 || i >= int(m_fields.size())) throw btFemError("btFemGuidePathPlanner::getDeformationField: no obstacle " + std::to_string(i));
+	if (!m_fields[size_t(i)])
+		throw btFemError("btFemGuidePathPlanner::getDeformationField: obstacle '" + m_shrunk[size_t(i)]->getName() +
+						 "' has no deformation field (heuristic shrink)");
+	return *m_fields[size_t(i)];
 }
 
 void btFemGuidePathPlanner::addRigidObstacle(const btCollisionObject* object, const std::string& name)

@@ -63,25 +63,54 @@ btFemShrunkObstacle::btFemShrunkObstacle(const btFemBody& obstacle, const btFemO
 	}
 	const Eigen::VectorXd& x = obstacle.getPositions();
 	m_nodes.resize(size_t(obstacle.getNumNodes()));
+	for (int i = 0; i < obstacle.getNumNodes(); ++i) m_nodes[size_t(i)] = center + map * (x.segment<3>(3 * i) - center);
+	std::vector<std::array<int, 4>> tets;
+	for (const btFemTetRestData& tet : obstacle.getSharedSettings().m_tets) tets.push_back(tet.m_nodes);
+	build(tets);
+}
+
+btFemShrunkObstacle::btFemShrunkObstacle(const std::string& name, const std::vector<Eigen::Vector3d>& nodes,
+										 const std::vector<std::array<int, 4>>& tets)
+	: m_name(name), m_nodes(nodes)
+{
+	m_shrink.m_axes[0] = btVector3(1, 0, 0);
+	m_shrink.m_axes[1] = btVector3(0, 1, 0);
+	m_shrink.m_axes[2] = btVector3(0, 0, 1);
+	std::vector<std::array<int, 4>> proper;
+	for (const std::array<int, 4>& n : tets)
+	{
+		for (int i : n)
+			if (i < 0 || i >= int(nodes.size()))
+				throw btFemError("btFemShrunkObstacle '" + m_name + "': tet node " + std::to_string(i) + " out of range");
+		const Eigen::Vector3d& p = nodes[size_t(n[0])];
+		const double volume = std::abs((nodes[size_t(n[1])] - p).cross(nodes[size_t(n[2])] - p).dot(nodes[size_t(n[3])] - p));
+		const double size = (nodes[size_t(n[1])] - p).norm() + (nodes[size_t(n[2])] - p).norm() + (nodes[size_t(n[3])] - p).norm();
+		if (volume > 1e-12 * size * size * size) proper.push_back(n);
+	}
+	build(proper);
+}
+
+void btFemShrunkObstacle::build(const std::vector<std::array<int, 4>>& tets)
+{
 	m_aabbMin = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
 	m_aabbMax = -m_aabbMin;
-	for (int i = 0; i < obstacle.getNumNodes(); ++i)
-	{
-		m_nodes[size_t(i)] = center + map * (x.segment<3>(3 * i) - center);
-		m_aabbMin = m_aabbMin.cwiseMin(m_nodes[size_t(i)]);
-		m_aabbMax = m_aabbMax.cwiseMax(m_nodes[size_t(i)]);
-	}
+	for (const std::array<int, 4>& n : tets)
+		for (int i : n)
+		{
+			m_aabbMin = m_aabbMin.cwiseMin(m_nodes[size_t(i)]);
+			m_aabbMax = m_aabbMax.cwiseMax(m_nodes[size_t(i)]);
+		}
+	if (tets.empty()) m_aabbMin = m_aabbMax = Eigen::Vector3d::Zero();
 	const double scale = std::max(1.0, (m_aabbMax - m_aabbMin).maxCoeff());
 	m_tolerance = 1e-12 * scale;
 	// Float leaf boxes over double geometry: enlarge them so rounding never hides a tet.
 	m_pad = 1e-5 * std::max(scale, std::max(m_aabbMax.cwiseAbs().maxCoeff(), m_aabbMin.cwiseAbs().maxCoeff()));
 
-	const std::vector<btFemTetRestData>& tets = obstacle.getSharedSettings().m_tets;
 	m_tets.resize(tets.size());
 	m_tetVolumes.resize(tets.size());
 	for (size_t t = 0; t < tets.size(); ++t)
 	{
-		const std::array<int, 4>& n = tets[t].m_nodes;
+		const std::array<int, 4>& n = tets[t];
 		const Eigen::Vector3d p[4] = {m_nodes[size_t(n[0])], m_nodes[size_t(n[1])], m_nodes[size_t(n[2])], m_nodes[size_t(n[3])]};
 		m_tetVolumes[t] = std::abs((p[1] - p[0]).cross(p[2] - p[0]).dot(p[3] - p[0])) / 6;
 		Eigen::Vector3d lo = p[0], hi = p[0];
@@ -155,6 +184,7 @@ bool btFemShrunkObstacle::tetClipSegment(int tet, const Eigen::Vector3d& a, cons
 bool btFemShrunkObstacle::contains(const Eigen::Vector3d& p, double inflation) const
 {
 	const double slack = m_tolerance + inflation;
+	if (m_tets.empty()) return false;
 	if ((p.array() < m_aabbMin.array() - slack).any() || (p.array() > m_aabbMax.array() + slack).any()) return false;
 	bool inside = false;
 	auto visitor = visitLeaves([&](int tet) { inside = inside || tetContains(tet, p, slack); });
@@ -166,6 +196,7 @@ bool btFemShrunkObstacle::contains(const Eigen::Vector3d& p, double inflation) c
 bool btFemShrunkObstacle::intersectsSegment(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double* entry, double inflation) const
 {
 	const double slack = m_tolerance + inflation;
+	if (m_tets.empty()) return false;
 	const Eigen::Vector3d d = b - a;
 	double boxIn, boxOut;
 	const Eigen::Vector3d tol = Eigen::Vector3d::Constant(slack);

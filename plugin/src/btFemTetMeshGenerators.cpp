@@ -116,3 +116,37 @@ btFemTetMesh btFemTetMesh::sphere(btScalar radius, int resolution)
 	source << "generator sphere r=" << radius << " res=" << resolution;
 	return fromArrays(nodes, tets, source.str());
 }
+
+btFemTetMesh btFemTetMesh::ring(btScalar innerRadius, btScalar outerRadius, btScalar halfThickness, int cellsAround, int cellsRadial, int cellsAxial)
+{
+	checkCells(cellsAround, cellsRadial, cellsAxial, "btFemTetMesh::ring");
+	if (cellsAround < 3) throw btFemError("btFemTetMesh::ring: cellsAround must be >= 3");
+	if (!(innerRadius > 0) || !(outerRadius > innerRadius) || !(halfThickness > 0) || !std::isfinite(outerRadius) || !std::isfinite(halfThickness))
+		throw btFemError("btFemTetMesh::ring: radii must satisfy 0 < inner < outer, half thickness > 0, all finite");
+	// Polar grid: i around (wraps, so no seam), j radial, k axial. A Kuhn split conforms across the
+	// seam because every cell's local axes point the same way (i -> i + 1).
+	auto index = [&](int i, int j, int k) { return (k * (cellsRadial + 1) + j) * cellsAround + (i % cellsAround); };
+	std::vector<btVector3> nodes(size_t(cellsAround) * size_t(cellsRadial + 1) * size_t(cellsAxial + 1));
+	for (int k = 0; k <= cellsAxial; ++k)
+		for (int j = 0; j <= cellsRadial; ++j)
+			for (int i = 0; i < cellsAround; ++i)
+			{
+				const double angle = 2 * M_PI * i / cellsAround;
+				const double radius = innerRadius + (outerRadius - innerRadius) * double(j) / cellsRadial;
+				nodes[size_t(index(i, j, k))] = btVector3(btScalar(radius * std::cos(angle)), btScalar(radius * std::sin(angle)),
+														  btScalar(-halfThickness + 2.0 * halfThickness * k / cellsAxial));
+			}
+	std::vector<Tet> tets;
+	for (int k = 0; k < cellsAxial; ++k)
+		for (int j = 0; j < cellsRadial; ++j)
+			for (int i = 0; i < cellsAround; ++i)
+			{
+				int corner[8];
+				for (int b = 0; b < 8; ++b) corner[b] = index(i + (b & 1), j + ((b >> 1) & 1), k + ((b >> 2) & 1));
+				const bool mirror[3] = {false, false, false};
+				kuhnTets(corner, mirror, nodes, tets);
+			}
+	std::ostringstream source;
+	source << "generator ring " << cellsAround << "x" << cellsRadial << "x" << cellsAxial;
+	return fromArrays(nodes, tets, source.str());
+}

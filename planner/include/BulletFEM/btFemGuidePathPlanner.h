@@ -1,6 +1,8 @@
 #ifndef BT_FEM_GUIDE_PATH_PLANNER_H
 #define BT_FEM_GUIDE_PATH_PLANNER_H
 
+#include "btFemDeformationField.h"
+#include "btFemObstacleProbes.h"
 #include "btFemObstacleShrinker.h"
 #include "btFemRigidObstacle.h"
 #include "btFemShrunkObstacle.h"
@@ -13,6 +15,10 @@
 class btFemBody;
 class btCollisionObject;
 class btFemFreeSpace;
+struct btFemRestPose;
+
+/// How obstacles are shrunk for the guide path (issue 14).
+enum class btFemShrinkMethod { Heuristic, Physical };
 
 /// Settings of btFemGuidePathPlanner.
 struct btFemGuidePathSettings
@@ -36,6 +42,11 @@ struct btFemGuidePathSettings
 	double m_interpolationStep = 0;
 	/// The obstacle-shrinking heuristic.
 	btFemShrinkParameters m_shrink;
+	/// Heuristic: the paper's shrink toward the centroid (m_shrink). Physical: FEM probes of robot-sized
+	/// pushes within m_physical's limits; the solid is the region no admissible push clears.
+	btFemShrinkMethod m_shrinkMethod = btFemShrinkMethod::Physical;
+	/// Limits and probes of the physical shrink.
+	btFemPhysicalShrinkParameters m_physical;
 	/// Lower OMPL's console output to warnings and errors while plan() runs (OMPL's default level
 	/// prints every planner's progress); the previous level is restored afterwards.
 	bool m_quietOmpl = true;
@@ -107,6 +118,13 @@ public:
 	void updateObstacles();
 	int getNumObstacles() const { return int(m_shrunk.size()); }
 	const btFemShrunkObstacle& getShrunkObstacle(int i) const { return *m_shrunk[size_t(i)]; }
+	/// The predicted elastic energy of obstacle i about the robot's centre (same indexing as
+	/// getShrunkObstacle). Physical: from the FEM probes (btFemProbeDeformationField). Throws
+	/// btFemError when there is none (the heuristic gets its field on the energy-objective branch).
+	const btFemDeformationField& getDeformationField(int i) const;
+	/// The robot's bounding radius (m): the largest distance of a robot node from the control node.
+	/// The physical shrink's default probe radius.
+	double getRobotRadius() const { return m_robotRadius; }
 	/// Adds a rigid Bullet object (static plane, box, sphere, capsule, convex hull, ...) as a solid
 	/// obstacle at its current pose: never shrunk. Throws btFemError for a shape without an inside
 	/// (btFemRigidObstacle). Not owned; must outlive the planner.
@@ -133,6 +151,8 @@ private:
 	/// Why a point is not free, or empty when it is.
 	std::string describeBlocked(const btVector3& p) const;
 	btFemGuidePathResult search(const btVector3& start, const btVector3& goal) const;
+	/// The physical shrink's solid: the probes' core cells placed at the obstacle's current pose.
+	static std::unique_ptr<btFemShrunkObstacle> physicalCore(const std::string& name, const btFemObstacleProbes& probes, const btFemRestPose& pose);
 
 	btFemBody* m_robot;                       ///< not owned
 	std::vector<btFemBody*> m_obstacles;      ///< not owned, robot excluded
@@ -141,6 +161,8 @@ private:
 	double m_robotYoungsModulus;              ///< volume-weighted mean E of the robot (Pa)
 	int m_controlNode;                        ///< robot node the path starts from
 	std::vector<std::unique_ptr<btFemShrunkObstacle>> m_shrunk; ///< from the last updateObstacles()
+	std::vector<std::unique_ptr<btFemDeformationField>> m_fields; ///< one per m_shrunk (null for Heuristic on this branch)
+	double m_robotRadius = 0;                 ///< robot bounding radius about the control node (m)
 	std::vector<std::unique_ptr<btFemRigidObstacle>> m_rigid;   ///< rigid obstacles, never shrunk
 };
 

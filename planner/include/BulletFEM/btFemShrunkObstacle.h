@@ -22,6 +22,10 @@ class btFemShrunkObstacle
 {
 public:
 	btFemShrunkObstacle(const btFemBody& obstacle, const btFemObstacleShrink& shrink);
+	/// A solid given as node positions and tets indexing them (the physical shrink's core cells,
+	/// issue 14). The tets may have either orientation; degenerate ones (no volume) are skipped.
+	/// getShrink() is the identity shrink.
+	btFemShrunkObstacle(const std::string& name, const std::vector<Eigen::Vector3d>& nodes, const std::vector<std::array<int, 4>>& tets);
 	~btFemShrunkObstacle();
 	btFemShrunkObstacle(const btFemShrunkObstacle&) = delete;
 	btFemShrunkObstacle& operator=(const btFemShrunkObstacle&) = delete;
@@ -50,6 +54,8 @@ private:
 		std::array<double, 4> m_offset;
 	};
 
+	/// Bounds, tolerances, face planes and the tree of m_nodes and `tets`.
+	void build(const std::vector<std::array<int, 4>>& tets);
 	bool tetContains(int tet, const Eigen::Vector3d& p, double slack) const;
 	bool tetClipSegment(int tet, const Eigen::Vector3d& a, const Eigen::Vector3d& d, double slack, double& t0) const;
 

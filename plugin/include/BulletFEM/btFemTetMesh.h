@@ -37,6 +37,11 @@ public:
 	/// mapped radially onto concentric spheres. Boundary nodes lie exactly on the sphere.
 	static btFemTetMesh sphere(btScalar radius, int resolution);
 
+	/// A thick ring (annulus) about the z axis: inner radius < outer radius, z in [-halfThickness,
+	/// halfThickness]; cellsAround x cellsRadial x cellsAxial hexahedra of a polar grid that closes on
+	/// itself (the seam's nodes are shared), each Kuhn-split into six tets.
+	static btFemTetMesh ring(btScalar innerRadius, btScalar outerRadius, btScalar halfThickness, int cellsAround, int cellsRadial, int cellsAxial);
+
 	/// Reads a tet mesh, the format chosen by the extension: .node/.ele (TetGen; either name),
 	/// .msh (Gmsh 2.x / 4.1 ASCII), .vtk (VTK legacy ASCII unstructured grid), .mesh (MEDIT).
 	/// Non-tet elements are skipped, inverted tets reoriented, unreferenced nodes dropped; all

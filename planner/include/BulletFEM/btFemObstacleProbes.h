@@ -1,0 +1,111 @@
+#ifndef BT_FEM_OBSTACLE_PROBES_H
+#define BT_FEM_OBSTACLE_PROBES_H
+
+#include <Eigen/Core>
+#include <array>
+#include <memory>
+#include <string>
+#include <vector>
+
+class btFemBody;
+
+/// Parameters of the physically based shrink (issue 14, the paper's section V): the limits within
+/// which a robot-sized push may deform an obstacle. See docs/planner.md, "Physical shrinking".
+struct btFemPhysicalShrinkParameters
+{
+	double m_maxStrain = 0.2;        ///< largest principal (linear) strain a push may cause in any tet, > 0
+	double m_maxVolumeChange = 0.1;  ///< largest |tr(strain)| (relative volume change) in any tet, > 0
+	double m_probeRadius = 0;        ///< probe sphere radius (m); <= 0: the robot's bounding radius
+	double m_maxForce = 0;           ///< largest summed contact force of a push (N); <= 0: pi r^2 E_robot m_maxStrain
+	double m_probeSpacing = 0;       ///< probe grid spacing (m); <= 0: half the probe radius
+
+	/// Throws btFemError naming the bad field (negative or non-finite limits).
+	void validate() const;
+};
+
+/// What one probe found.
+enum class btFemProbeStatus : unsigned char
+{
+	NoContact, ///< the sphere holds no node of the obstacle: nothing to push
+	Clearable, ///< some push moves every node out of the sphere within the limits
+	Blocked    ///< a fixed node is inside, or every push breaks a limit
+};
+
+/// The probes of one obstacle, in its rest frame: a regular grid of sphere centres over the
+/// obstacle's rest bounds grown by the probe radius, and per centre whether the robot's sphere can
+/// be there (the obstacle pushed out of it within the limits) and at what elastic energy.
+///
+/// Each probe is a linear static FEM solve on the obstacle's rest stiffness K with its real fixed
+/// nodes: the nodes inside the sphere are prescribed (radially onto the sphere, or translated out
+/// of it along one of the six principal directions), the rest relax. With the Schur complement of
+/// the prescribed dofs, S = C K^-1 C^T, the reaction is lambda = S^-1 u_P, the energy 1/2 u_P.lambda
+/// and the field u = K^-1 C^T lambda; K is factorised once and K^-1's columns are cached.
+///
+/// The grid, energies and statuses depend only on the rest shape, the fixed nodes, the parameters
+/// and the robot; get() caches them process-wide under that key, so a re-plan reuses them.
+class btFemObstacleProbes
+{
+public:
+	/// Computes (or fetches from the cache) the probes of `obstacle` for a robot of bounding radius
+	/// `robotRadius` (m) and volume-weighted Young's modulus `robotYoungsModulus` (Pa).
+	static std::shared_ptr<const btFemObstacleProbes> get(const btFemBody& obstacle, const btFemPhysicalShrinkParameters& parameters,
+														  double robotRadius, double robotYoungsModulus);
+	/// Number of get() calls that were answered from the cache / computed (for tests and timing).
+	static int cacheHits();
+	static int cacheMisses();
+	/// Empties the cache (timing the uncached cost).
+	static void clearCache();
+
+	btFemObstacleProbes(const btFemBody& obstacle, const btFemPhysicalShrinkParameters& parameters, double robotRadius,
+						double robotYoungsModulus);
+
+	double getProbeRadius() const { return m_radius; }
+	double getMaxForce() const { return m_maxForce; }
+	double getSpacing() const { return m_spacing; }
+	/// Grid points per axis; point (i, j, k) is at origin + spacing * (i, j, k) in the rest frame.
+	const std::array<int, 3>& getGridSize() const { return m_size; }
+	const Eigen::Vector3d& getGridOrigin() const { return m_origin; }
+	int getNumProbes() const { return int(m_status.size()); }
+	int index(int i, int j, int k) const { return (k * m_size[1] + j) * m_size[0] + i; }
+	Eigen::Vector3d probePoint(int i, int j, int k) const { return m_origin + m_spacing * Eigen::Vector3d(i, j, k); }
+	btFemProbeStatus getStatus(int probe) const { return m_status[size_t(probe)]; }
+	/// Elastic energy (J) of the cheapest push at that probe (admissible if Clearable; the cheapest
+	/// of all when Blocked; 0 for NoContact).
+	double getEnergy(int probe) const { return m_energy[size_t(probe)]; }
+	/// Summed nodal contact force (N) of that push.
+	double getForce(int probe) const { return m_force[size_t(probe)]; }
+	/// Probes that needed an FEM solve (a sphere with nodes in it and no fixed node).
+	int getNumSolved() const { return m_numSolved; }
+	/// Wall time of the computation (s).
+	double getComputeTime() const { return m_computeTime; }
+
+	/// The blocked cells: a cell (the cube between 8 neighbouring grid points) is solid when all of
+	/// its corners are Blocked. Returns the cube tets (six Kuhn tets a cell) indexing grid points.
+	const std::vector<std::array<int, 4>>& getCoreTets() const { return m_coreTets; }
+	/// Volume of the core in the rest frame (m^3).
+	double getCoreVolume() const;
+	/// Trilinear interpolation of the probe energies at a rest-frame point; 0 outside the grid.
+	double energyAtRest(const Eigen::Vector3d& p) const;
+
+	/// The obstacle's rest node positions the probes were computed on.
+	const std::vector<Eigen::Vector3d>& getRestNodes() const { return m_restNodes; }
+
+private:
+	void computeProbes(const btFemBody& obstacle, const btFemPhysicalShrinkParameters& parameters);
+	void buildCore();
+
+	double m_radius = 0;                 ///< probe sphere radius (m)
+	double m_maxForce = 0;               ///< force limit of one push (N)
+	double m_spacing = 0;                ///< grid spacing (m)
+	Eigen::Vector3d m_origin;            ///< rest-frame position of grid point (0, 0, 0)
+	std::array<int, 3> m_size{{0, 0, 0}}; ///< grid points per axis
+	std::vector<btFemProbeStatus> m_status; ///< per grid point
+	std::vector<double> m_energy;        ///< per grid point (J)
+	std::vector<double> m_force;         ///< per grid point (N)
+	std::vector<std::array<int, 4>> m_coreTets; ///< Kuhn tets of the solid cells
+	std::vector<Eigen::Vector3d> m_restNodes;   ///< rest positions of the obstacle's nodes
+	int m_numSolved = 0;                 ///< probes that needed a solve
+	double m_computeTime = 0;            ///< seconds
+};
+
+#endif

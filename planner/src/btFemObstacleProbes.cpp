@@ -1,0 +1,388 @@
+#include "BulletFEM/btFemObstacleProbes.h"
+
+#include <BulletFEM/btFemBody.h>
+#include <BulletFEM/btFemError.h>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <Eigen/SparseCholesky>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <mutex>
+
+namespace
+{
+void requireParameter(bool ok, const char* field, double value, const char* rule)
+{
+	if (!ok || !std::isfinite(value))
+		throw btFemError(std::string("btFemPhysicalShrinkParameters: ") + field + " = " + std::to_string(value) + " must be " + rule);
+}
+
+/// One cached result and everything it was computed from.
+struct CacheEntry
+{
+	std::shared_ptr<const btFemSharedSettings> m_rest; ///< the rest shape (held, so the pointer stays unique)
+	std::vector<unsigned char> m_fixed;                ///< the fixed flags
+	double m_key[6];                                   ///< parameters and robot
+	std::shared_ptr<const btFemObstacleProbes> m_probes;
+};
+
+std::mutex g_cacheMutex;
+std::vector<CacheEntry> g_cache;
+int g_hits = 0, g_misses = 0;
+
+/// Linear rest stiffness of the free dofs: K_ab = V [mu (g_a.g_b) I + mu g_b g_a^T + lambda g_a g_b^T].
+Eigen::SparseMatrix<double> restStiffness(const btFemSharedSettings& shared, const std::vector<int>& dof, int numDofs)
+{
+	std::vector<Eigen::Triplet<double>> entries;
+	entries.reserve(shared.m_tets.size() * 144);
+	double diagonal = 0;
+	for (const btFemTetRestData& tet : shared.m_tets)
+		for (int a = 0; a < 4; ++a)
+		{
+			const int da = dof[size_t(tet.m_nodes[size_t(a)])];
+			const Eigen::Vector3d ga = tet.m_gradients.col(a);
+			diagonal += tet.m_volume * (2 * tet.m_mu + tet.m_lambda) * ga.squaredNorm();
+			if (da < 0) continue;
+			for (int b = 0; b < 4; ++b)
+			{
+				const int db = dof[size_t(tet.m_nodes[size_t(b)])];
+				if (db < 0) continue;
+				const Eigen::Vector3d gb = tet.m_gradients.col(b);
+				const Eigen::Matrix3d block = tet.m_volume * (tet.m_mu * ga.dot(gb) * Eigen::Matrix3d::Identity() + tet.m_mu * gb * ga.transpose() +
+															  tet.m_lambda * ga * gb.transpose());
+				for (int r = 0; r < 3; ++r)
+					for (int c = 0; c < 3; ++c) entries.emplace_back(da + r, db + c, block(r, c));
+			}
+		}
+	// A body without fixed nodes is free to move as a whole: a tiny spring to the rest pose keeps
+	// K invertible, and the prescribed nodes then carry it along at (almost) no energy.
+	const double spring = 1e-6 * diagonal / std::max(1, numDofs);
+	for (int i = 0; i < numDofs; ++i) entries.emplace_back(i, i, spring);
+	Eigen::SparseMatrix<double> K(numDofs, numDofs);
+	K.setFromTriplets(entries.begin(), entries.end());
+	return K;
+}
+
+/// Largest strain check of a displacement field: every tet's linear strain within both limits.
+/// `order` lists the tets to check, those most likely to fail first (it stops at the first).
+bool strainWithinLimits(const btFemSharedSettings& shared, const std::vector<int>& order, const Eigen::VectorXd& u, double maxStrain,
+						double maxVolume)
+{
+	for (int t : order)
+	{
+		const btFemTetRestData& tet = shared.m_tets[size_t(t)];
+		Eigen::Matrix3d grad = Eigen::Matrix3d::Zero();
+		for (int a = 0; a < 4; ++a) grad += u.segment<3>(3 * tet.m_nodes[size_t(a)]) * tet.m_gradients.col(a).transpose();
+		const Eigen::Matrix3d strain = 0.5 * (grad + grad.transpose());
+		if (std::abs(strain.trace()) > maxVolume) return false;
+		// max |eigenvalue| <= Frobenius norm: the eigen solve only where the cheap bound is not enough.
+		if (strain.norm() <= maxStrain) continue;
+		Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
+		eig.computeDirect(strain, Eigen::EigenvaluesOnly);
+		if (eig.eigenvalues().cwiseAbs().maxCoeff() > maxStrain) return false;
+	}
+	return true;
+}
+
+/// Principal axes of the rest nodes (eigenvectors of their covariance): the translation pushes.
+Eigen::Matrix3d principalAxes(const std::vector<Eigen::Vector3d>& nodes)
+{
+	Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+	for (const Eigen::Vector3d& x : nodes) mean += x;
+	mean /= double(nodes.size());
+	Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
+	for (const Eigen::Vector3d& x : nodes) covariance += (x - mean) * (x - mean).transpose();
+	return Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(covariance).eigenvectors();
+}
+}  // namespace
+
+void btFemPhysicalShrinkParameters::validate() const
+{
+	requireParameter(m_maxStrain > 0, "m_maxStrain", m_maxStrain, "> 0");
+	requireParameter(m_maxVolumeChange > 0, "m_maxVolumeChange", m_maxVolumeChange, "> 0");
+	requireParameter(true, "m_probeRadius", m_probeRadius, "finite (<= 0: the robot's bounding radius)");
+	requireParameter(true, "m_maxForce", m_maxForce, "finite (<= 0: pi r^2 E_robot m_maxStrain)");
+	requireParameter(true, "m_probeSpacing", m_probeSpacing, "finite (<= 0: half the probe radius)");
+}
+
+std::shared_ptr<const btFemObstacleProbes> btFemObstacleProbes::get(const btFemBody& obstacle, const btFemPhysicalShrinkParameters& parameters,
+																	double robotRadius, double robotYoungsModulus)
+{
+	const double key[6] = {parameters.m_maxStrain,	parameters.m_maxVolumeChange, parameters.m_probeRadius > 0 ? parameters.m_probeRadius : robotRadius,
+						   parameters.m_maxForce, parameters.m_probeSpacing, robotYoungsModulus};
+	{
+		const std::lock_guard<std::mutex> lock(g_cacheMutex);
+		for (const CacheEntry& e : g_cache)
+			if (e.m_rest == obstacle.getSharedSettingsPtr() && e.m_fixed == obstacle.getFixedFlags() && std::equal(key, key + 6, e.m_key))
+			{
+				++g_hits;
+				return e.m_probes;
+			}
+	}
+	auto probes = std::make_shared<const btFemObstacleProbes>(obstacle, parameters, robotRadius, robotYoungsModulus);
+	const std::lock_guard<std::mutex> lock(g_cacheMutex);
+	++g_misses;
+	CacheEntry entry{obstacle.getSharedSettingsPtr(), obstacle.getFixedFlags(), {}, probes};
+	std::copy(key, key + 6, entry.m_key);
+	g_cache.push_back(std::move(entry));
+	return probes;
+}
+
+int btFemObstacleProbes::cacheHits()
+{
+	const std::lock_guard<std::mutex> lock(g_cacheMutex);
+	return g_hits;
+}
+
+int btFemObstacleProbes::cacheMisses()
+{
+	const std::lock_guard<std::mutex> lock(g_cacheMutex);
+	return g_misses;
+}
+
+void btFemObstacleProbes::clearCache()
+{
+	const std::lock_guard<std::mutex> lock(g_cacheMutex);
+	g_cache.clear();
+}
+
+btFemObstacleProbes::btFemObstacleProbes(const btFemBody& obstacle, const btFemPhysicalShrinkParameters& parameters, double robotRadius,
+										 double robotYoungsModulus)
+{
+	const auto begin = std::chrono::steady_clock::now();
+	parameters.validate();
+	m_radius = parameters.m_probeRadius > 0 ? parameters.m_probeRadius : robotRadius;
+	if (!(m_radius > 0) || !std::isfinite(m_radius))
+		throw btFemError("btFemObstacleProbes '" + obstacle.getName() + "': probe radius " + std::to_string(m_radius) + " m must be > 0");
+	// What the robot can push with: its own stress at the strain limit over its cross-section. A
+	// stiffer obstacle than that deforms the robot instead (this is what makes the core depend on E).
+	m_maxForce = parameters.m_maxForce > 0 ? parameters.m_maxForce : M_PI * m_radius * m_radius * robotYoungsModulus * parameters.m_maxStrain;
+	m_spacing = parameters.m_probeSpacing > 0 ? parameters.m_probeSpacing : m_radius / 2;
+	m_restNodes = obstacle.getSharedSettings().m_restPositions;
+	computeProbes(obstacle, parameters);
+	buildCore();
+	m_computeTime = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
+}
+
+void btFemObstacleProbes::computeProbes(const btFemBody& obstacle, const btFemPhysicalShrinkParameters& parameters)
+{
+	const btFemSharedSettings& shared = obstacle.getSharedSettings();
+	const int numNodes = int(m_restNodes.size());
+	std::vector<int> dof(size_t(numNodes), -1);
+	int numDofs = 0;
+	for (int i = 0; i < numNodes; ++i)
+		if (!obstacle.isNodeFixed(i))
+		{
+			dof[size_t(i)] = numDofs;
+			numDofs += 3;
+		}
+	if (double(numDofs) * numDofs * 8 > 2e9)
+		throw btFemError("btFemObstacleProbes '" + obstacle.getName() + "': " + std::to_string(numDofs / 3) +
+						 " free nodes are too many for the probes' cached inverse; use a coarser mesh or the heuristic shrink");
+
+	Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> factor;
+	if (numDofs > 0)
+	{
+		factor.compute(restStiffness(shared, dof, numDofs));
+		if (factor.info() != Eigen::Success) throw btFemError("btFemObstacleProbes '" + obstacle.getName() + "': the rest stiffness is singular");
+	}
+	std::vector<Eigen::VectorXd> inverseColumn(static_cast<size_t>(numDofs));  // columns of K^-1, computed when first needed
+	auto column = [&](int d) -> const Eigen::VectorXd& {
+		Eigen::VectorXd& c = inverseColumn[size_t(d)];
+		if (c.size() == 0) c = factor.solve(Eigen::VectorXd::Unit(numDofs, d));
+		return c;
+	};
+
+	// Strain limits fail first next to the fixed nodes (the root of a bending plate): check those
+	// tets first, the rest after.
+	std::vector<int> tetOrder;
+	for (int pass = 0; pass < 2; ++pass)
+		for (size_t t = 0; t < shared.m_tets.size(); ++t)
+		{
+			bool touchesFixed = false;
+			for (int n : shared.m_tets[t].m_nodes) touchesFixed = touchesFixed || dof[size_t(n)] < 0;
+			if (touchesFixed == (pass == 0)) tetOrder.push_back(int(t));
+		}
+
+	const Eigen::Matrix3d axes = principalAxes(m_restNodes);
+	Eigen::Vector3d lo = m_restNodes[0], hi = m_restNodes[0];
+	for (const Eigen::Vector3d& x : m_restNodes)
+	{
+		lo = lo.cwiseMin(x);
+		hi = hi.cwiseMax(x);
+	}
+	// Symmetric about the centre of the rest bounds, so a symmetric obstacle gets symmetric probes
+	// (a ring's axis is a grid line).
+	const Eigen::Vector3d centre = 0.5 * (lo + hi);
+	Eigen::Vector3i half;
+	for (int k = 0; k < 3; ++k)
+	{
+		half[k] = int(std::ceil((0.5 * (hi[k] - lo[k]) + m_radius) / m_spacing));
+		m_size[size_t(k)] = 2 * half[k] + 1;
+	}
+	m_origin = centre - m_spacing * half.cast<double>();
+	const size_t numProbes = size_t(m_size[0]) * size_t(m_size[1]) * size_t(m_size[2]);
+	m_status.assign(numProbes, btFemProbeStatus::NoContact);
+	m_energy.assign(numProbes, 0);
+	m_force.assign(numProbes, 0);
+
+	const double r = m_radius;
+	std::vector<int> inside;
+	double largestEnergy = 0;
+	std::vector<size_t> fixedInside;
+	for (int k = 0; k < m_size[2]; ++k)
+		for (int j = 0; j < m_size[1]; ++j)
+			for (int i = 0; i < m_size[0]; ++i)
+			{
+				const size_t probe = size_t(index(i, j, k));
+				const Eigen::Vector3d p = probePoint(i, j, k);
+				inside.clear();
+				bool fixedNode = false;
+				for (int n = 0; n < numNodes; ++n)
+					if ((m_restNodes[size_t(n)] - p).squaredNorm() < r * r)
+					{
+						inside.push_back(n);
+						fixedNode = fixedNode || dof[size_t(n)] < 0;
+					}
+				if (inside.empty()) continue;
+				m_status[probe] = btFemProbeStatus::Blocked;
+				if (fixedNode)
+				{
+					// A fixed node cannot leave the sphere: no push clears it.
+					fixedInside.push_back(probe);
+					continue;
+				}
+				++m_numSolved;
+				const int m = 3 * int(inside.size());
+				Eigen::MatrixXd S(m, m);
+				for (int b = 0; b < m; ++b)
+				{
+					const Eigen::VectorXd& c = column(dof[size_t(inside[size_t(b / 3)])] + b % 3);
+					for (int a = 0; a < m; ++a) S(a, b) = c[dof[size_t(inside[size_t(a / 3)])] + a % 3];
+				}
+				const Eigen::LDLT<Eigen::MatrixXd> schur(0.5 * (S + S.transpose()));
+
+				// The pushes: radial (nearest point of the sphere: a hole opening), and translating the
+				// whole patch out along +-each principal axis (a plate pushed aside).
+				std::vector<Eigen::VectorXd> pushes;
+				Eigen::VectorXd radial(m);
+				bool radialDefined = true;
+				for (size_t a = 0; a < inside.size(); ++a)
+				{
+					const Eigen::Vector3d d = m_restNodes[size_t(inside[a])] - p;
+					if (d.norm() < 1e-9 * r) radialDefined = false;
+					else radial.segment<3>(3 * int(a)) = (r - d.norm()) * d.normalized();
+				}
+				if (radialDefined) pushes.push_back(radial);
+				for (int axis = 0; axis < 3; ++axis)
+					for (double sign : {1.0, -1.0})
+					{
+						const Eigen::Vector3d e = sign * axes.col(axis);
+						double shift = 0;
+						for (int n : inside)
+						{
+							const Eigen::Vector3d d = m_restNodes[size_t(n)] - p;
+							const double along = d.dot(e);
+							shift = std::max(shift, std::sqrt(std::max(0.0, r * r - (d - along * e).squaredNorm())) - along);
+						}
+						Eigen::VectorXd u(m);
+						for (size_t a = 0; a < inside.size(); ++a) u.segment<3>(3 * int(a)) = shift * e;
+						pushes.push_back(u);
+					}
+
+				struct Candidate
+				{
+					double m_energy, m_force;
+					Eigen::VectorXd m_lambda;
+				};
+				std::vector<Candidate> candidates;
+				for (const Eigen::VectorXd& u : pushes)
+				{
+					Eigen::VectorXd lambda = schur.solve(u);
+					double force = 0;
+					for (size_t a = 0; a < inside.size(); ++a) force += lambda.segment<3>(3 * int(a)).norm();
+					candidates.push_back({0.5 * u.dot(lambda), force, std::move(lambda)});
+				}
+				std::sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) { return a.m_energy < b.m_energy; });
+				m_energy[probe] = candidates.front().m_energy;
+				m_force[probe] = candidates.front().m_force;
+				for (const Candidate& c : candidates)
+				{
+					if (c.m_force > m_maxForce) continue;
+					// The whole field: u = K^-1 C^T lambda, scattered to every node (fixed ones stay 0).
+					Eigen::VectorXd freeU = Eigen::VectorXd::Zero(numDofs);
+					for (int b = 0; b < m; ++b) freeU += c.m_lambda[b] * column(dof[size_t(inside[size_t(b / 3)])] + b % 3);
+					Eigen::VectorXd u = Eigen::VectorXd::Zero(3 * numNodes);
+					for (int n = 0; n < numNodes; ++n)
+						if (dof[size_t(n)] >= 0) u.segment<3>(3 * n) = freeU.segment<3>(dof[size_t(n)]);
+					if (!strainWithinLimits(shared, tetOrder, u, parameters.m_maxStrain, parameters.m_maxVolumeChange)) continue;
+					m_status[probe] = btFemProbeStatus::Clearable;
+					m_energy[probe] = c.m_energy;
+					m_force[probe] = c.m_force;
+					break;
+				}
+				largestEnergy = std::max(largestEnergy, m_energy[probe]);
+			}
+	// A sphere on a fixed node has no finite push; its energy is taken as the obstacle's largest, so
+	// the field stays finite where the cells are not solid.
+	for (size_t probe : fixedInside) m_energy[probe] = largestEnergy;
+}
+
+void btFemObstacleProbes::buildCore()
+{
+	static const int kPermutations[6][3] = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
+	for (int k = 0; k + 1 < m_size[2]; ++k)
+		for (int j = 0; j + 1 < m_size[1]; ++j)
+			for (int i = 0; i + 1 < m_size[0]; ++i)
+			{
+				int corner[8];
+				bool solid = true;
+				for (int b = 0; b < 8 && solid; ++b)
+				{
+					corner[b] = index(i + (b & 1), j + ((b >> 1) & 1), k + ((b >> 2) & 1));
+					solid = m_status[size_t(corner[b])] == btFemProbeStatus::Blocked;
+				}
+				if (!solid) continue;
+				// Six tets around the cell's main diagonal (a conforming Kuhn split).
+				for (const auto& perm : kPermutations)
+				{
+					int bits = 0;
+					std::array<int, 4> tet;
+					tet[0] = corner[0];
+					for (int s = 0; s < 3; ++s)
+					{
+						bits ^= 1 << perm[s];
+						tet[size_t(s + 1)] = corner[bits];
+					}
+					m_coreTets.push_back(tet);
+				}
+			}
+}
+
+double btFemObstacleProbes::getCoreVolume() const { return double(m_coreTets.size()) / 6 * m_spacing * m_spacing * m_spacing; }
+
+double btFemObstacleProbes::energyAtRest(const Eigen::Vector3d& p) const
+{
+	const Eigen::Vector3d g = (p - m_origin) / m_spacing;
+	int base[3];
+	double frac[3];
+	for (int k = 0; k < 3; ++k)
+	{
+		if (!(g[k] >= 0 && g[k] <= m_size[size_t(k)] - 1)) return 0;
+		base[k] = std::min(int(std::floor(g[k])), m_size[size_t(k)] - 2);
+		base[k] = std::max(base[k], 0);
+		frac[k] = g[k] - base[k];
+	}
+	double value = 0;
+	for (int b = 0; b < 8; ++b)
+	{
+		const int di = b & 1, dj = (b >> 1) & 1, dk = (b >> 2) & 1;
+		const int ii = std::min(base[0] + di, m_size[0] - 1), jj = std::min(base[1] + dj, m_size[1] - 1), kk = std::min(base[2] + dk, m_size[2] - 1);
+		const double w = (di ? frac[0] : 1 - frac[0]) * (dj ? frac[1] : 1 - frac[1]) * (dk ? frac[2] : 1 - frac[2]);
+		value += w * m_energy[size_t(index(ii, jj, kk))];
+	}
+	return value;
+}

@@ -1,0 +1,226 @@
+// Physically based shrinking (issue 14): the core from FEM probes against beam theory and the
+// boundary conditions, its dependence on E, the ring's hole, the cache and the bad-input errors.
+#include <BulletFEM/BulletFEM.h>
+#include <BulletFEM/BulletFEMPlanner.h>
+#include <BulletFEM/btFemObstacleProbes.h>
+#include <BulletFEM/btFemProbeDeformationField.h>
+
+#include <gtest/gtest.h>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+
+namespace
+{
+// The cantilever: length 1 along x (root at x = -0.5), thickness t = 0.03 along y, width 0.06
+// along z; 40 x 2 x 2 cells (0.025 m long).
+const double kLength = 1.0, kThickness = 0.03, kWidth = 0.06;
+const double kProbeRadius = 0.1, kSpacing = 0.025;
+
+struct Cantilever
+{
+	std::unique_ptr<btFemBody> m_robot, m_plate;
+
+	explicit Cantilever(double plateE, bool fixEverything = false, double robotE = 1e5)
+	{
+		m_robot = std::make_unique<btFemBody>(btFemTetMesh::sphere(btScalar(kProbeRadius), 3), btFemMaterial(btScalar(robotE), 0.3f, 1000));
+		m_robot->setName("robot");
+		m_robot->transform(btTransform(btQuaternion::getIdentity(), btVector3(0, 0.6f, 0)));
+		m_plate = std::make_unique<btFemBody>(btFemTetMesh::box(btVector3(btScalar(kLength / 2), btScalar(kThickness / 2), btScalar(kWidth / 2)), {40, 2, 2}),
+											  btFemMaterial(btScalar(plateE), 0.3f, 1000));
+		m_plate->setName("plate");
+		for (int i = 0; i < m_plate->getNumNodes(); ++i)
+			if (fixEverything || m_plate->getNodePosition(i).x() < -kLength / 2 + 1e-6) m_plate->fixNode(i);
+	}
+
+	btFemGuidePathPlanner planner(double maxStrain, double maxForce = 0) const
+	{
+		btFemGuidePathSettings settings;
+		settings.m_shrinkMethod = btFemShrinkMethod::Physical;
+		settings.m_physical.m_maxStrain = maxStrain;
+		settings.m_physical.m_maxVolumeChange = 1.0;  // only the strain (and force) limits here
+		settings.m_physical.m_probeRadius = kProbeRadius;
+		settings.m_physical.m_probeSpacing = kSpacing;
+		settings.m_physical.m_maxForce = maxForce;
+		return btFemGuidePathPlanner(m_robot.get(), {m_plate.get()}, btVector3(-1, -1, -1), btVector3(1, 1, 1), settings);
+	}
+};
+
+/// Distance from the root of the farthest blocked point on the plate's centre line that is
+/// reached from the root through blocked points only (the core's extent), sampled every 1 mm.
+double coreExtent(const btFemGuidePathPlanner& planner)
+{
+	double extent = 0;
+	for (double a = 0; a <= kLength + kProbeRadius; a += 1e-3)
+	{
+		if (planner.isPointFree(btVector3(btScalar(-kLength / 2 + a), 0, 0))) break;
+		extent = a;
+	}
+	return extent;
+}
+}  // namespace
+
+// Beam theory. A probe on the centre line at distance a from the root prescribes the nodes in its
+// sphere: they are translated by delta = r + t/2 (out of the sphere across the plate) and not
+// turned, so the free span between the root and the patch, L = a - c (c = sqrt(r^2 - (t/2)^2 -
+// (w/2)^2), where the patch's outermost nodes start), is a cantilever with a guided end: root and
+// patch edge carry M = 6 E I delta / L^2, the surface strain 3 delta t / L^2. The push is within
+// eps_max where L >= L* = sqrt(3 delta t / eps_max): the core must end at a* = c + L*. Tolerance:
+// one cell (0.025 m), which is how far the patch edge can sit from c on this mesh, plus the probe
+// spacing, plus 10 % of L* for the linear tets' stiffer bending (two cells through t).
+TEST(PlannerPhysicalShrink, CantileverCoreEndsWhereTheAllowableDeflectionEnds)
+{
+	const double delta = kProbeRadius + kThickness / 2;
+	const double c = std::sqrt(kProbeRadius * kProbeRadius - kThickness * kThickness / 4 - kWidth * kWidth / 4);
+	for (double maxStrain : {0.03, 0.06})
+	{
+		const Cantilever cantilever(1e4);
+		const btFemGuidePathPlanner planner = cantilever.planner(maxStrain, 1e12);
+		const double expected = c + std::sqrt(3 * delta * kThickness / maxStrain);
+		const double tolerance = kLength / 40 + kSpacing + 0.1 * (expected - c);
+		const double extent = coreExtent(planner);
+		EXPECT_NEAR(extent, expected, tolerance) << "max strain " << maxStrain;
+		std::printf("cantilever eps_max %.3f: core extent %.3f m, beam theory a* %.3f m (tolerance %.3f)\n", maxStrain, extent, expected, tolerance);
+	}
+}
+
+// Every node fixed: no push can move anything, so every probe that touches the body is blocked and
+// the core holds the whole body (and the robot's sphere around it). Fixing only the root frees the
+// tip: the contrast shows the test can fail.
+TEST(PlannerPhysicalShrink, FullyFixedBodyIsAllCore)
+{
+	const Cantilever glued(1e4, true);
+	const btFemGuidePathPlanner planner = glued.planner(0.06, 1e12);
+	const btFemSharedSettings& shared = glued.m_plate->getSharedSettings();
+	for (const btFemTetRestData& tet : shared.m_tets)
+	{
+		btVector3 centroid(0, 0, 0);
+		for (int n : tet.m_nodes) centroid += glued.m_plate->getNodePosition(n) / 4;
+		ASSERT_FALSE(planner.isPointFree(centroid)) << "tet centroid (" << centroid.x() << ", " << centroid.y() << ", " << centroid.z() << ")";
+	}
+	// Half a probe radius off the plate's faces the robot's sphere still holds fixed nodes.
+	for (double x : {-0.45, 0.0, 0.45})
+		for (double y : {-1.0, 1.0})
+			EXPECT_FALSE(planner.isPointFree(btVector3(btScalar(x), btScalar(y * (kThickness / 2 + kProbeRadius / 2)), 0))) << x << " " << y;
+	EXPECT_GE(planner.getShrunkObstacle(0).getVolume(), kLength * kThickness * kWidth);
+
+	const Cantilever cantilever(1e4);
+	const btFemGuidePathPlanner rootOnly = cantilever.planner(0.06, 1e12);
+	EXPECT_TRUE(rootOnly.isPointFree(btVector3(0.45f, 0, 0)));
+	EXPECT_LT(rootOnly.getShrunkObstacle(0).getVolume(), 0.5 * planner.getShrunkObstacle(0).getVolume());
+}
+
+// With strains alone the core would not depend on E (a prescribed displacement gives the same
+// linear strain at any modulus). What does: the robot can only push as hard as its own strain limit
+// allows (pi r^2 E_robot eps_max), and the force a push needs is proportional to the obstacle's E.
+// So as E falls the core shrinks, never grows, down to the strain-only core.
+TEST(PlannerPhysicalShrink, CoreShrinksMonotonicallyAsEFalls)
+{
+	double previous = HUGE_VAL, first = 0, last = 0;
+	for (double plateE : {1e8, 1e6, 1e5, 1e4})
+	{
+		const Cantilever cantilever(plateE);
+		const double volume = cantilever.planner(0.06).getShrunkObstacle(0).getVolume();
+		EXPECT_LE(volume, previous) << "E = " << plateE;
+		if (previous == HUGE_VAL) first = volume;
+		previous = last = volume;
+	}
+	EXPECT_LT(last, 0.5 * first);
+	// At the softest plate the force limit no longer binds: the strain-only core.
+	const Cantilever soft(1e4);
+	EXPECT_DOUBLE_EQ(last, soft.planner(0.06, 1e12).getShrunkObstacle(0).getVolume());
+}
+
+// A ring held at its outer rim, the robot's sphere (radius 0.1) larger than the hole (0.08): the
+// hole's centre is free when the ring is soft and the push within the limits, and closed when the
+// ring is too stiff for the robot to open it. The radial push is what opens it (hoop strain
+// (r - r_hole) / r_hole = 0.25).
+TEST(PlannerPhysicalShrink, RingHoleOpensAsTheRingSoftens)
+{
+	auto holeFree = [](double ringE, double maxStrain) {
+		btFemBody robot(btFemTetMesh::sphere(0.1f, 4), btFemMaterial(1e5f, 0.3f, 1000));
+		robot.transform(btTransform(btQuaternion::getIdentity(), btVector3(0, 0, 0.5f)));
+		btFemBody ring(btFemTetMesh::ring(0.08f, 0.25f, 0.03f, 24, 4, 2), btFemMaterial(btScalar(ringE), 0.3f, 1000));
+		ring.setName("ring");
+		for (int i = 0; i < ring.getNumNodes(); ++i)
+		{
+			const btVector3 p = ring.getNodePosition(i);
+			if (std::hypot(double(p.x()), double(p.y())) > 0.25 - 1e-4) ring.fixNode(i);
+		}
+		btFemGuidePathSettings settings;
+		settings.m_physical.m_maxStrain = maxStrain;
+		settings.m_physical.m_maxVolumeChange = 0.3;
+		const btFemGuidePathPlanner planner(&robot, {&ring}, btVector3(-0.3f, -0.3f, -0.6f), btVector3(0.3f, 0.3f, 0.6f), settings);
+		EXPECT_NEAR(planner.getRobotRadius(), 0.1, 1e-6);
+		return planner.isPointFree(btVector3(0, 0, 0));
+	};
+	EXPECT_TRUE(holeFree(2e3, 0.3));
+	EXPECT_FALSE(holeFree(2e3, 0.2));  // 0.25 hoop strain needed: beyond this limit
+	EXPECT_FALSE(holeFree(1e8, 0.3));  // 1000 times the robot's E: the robot cannot push that hard
+}
+
+// The probes are cached per obstacle rest shape, fixed nodes, parameters and robot: a second planner
+// (or a re-plan) reuses them, and the core then follows the obstacle's current pose.
+TEST(PlannerPhysicalShrink, ProbesAreCachedAndFollowThePose)
+{
+	btFemObstacleProbes::clearCache();
+	Cantilever cantilever(1e4);
+	const int misses = btFemObstacleProbes::cacheMisses();
+	btFemGuidePathPlanner first = cantilever.planner(0.06, 1e12);
+	EXPECT_EQ(btFemObstacleProbes::cacheMisses(), misses + 1);
+	const int hits = btFemObstacleProbes::cacheHits();
+	ASSERT_FALSE(first.isPointFree(btVector3(-0.45f, 0, 0)));
+	cantilever.m_plate->transform(btTransform(btQuaternion(btVector3(0, 0, 1), btScalar(M_PI / 2)), btVector3(0, 0, 0)));
+	first.updateObstacles();
+	EXPECT_EQ(btFemObstacleProbes::cacheHits(), hits + 1);
+	EXPECT_EQ(btFemObstacleProbes::cacheMisses(), misses + 1);
+	// The root (was at x = -0.45) is now at y = -0.45.
+	EXPECT_TRUE(first.isPointFree(btVector3(-0.45f, 0, 0)));
+	EXPECT_FALSE(first.isPointFree(btVector3(0, -0.45f, 0)));
+	// Another limit is another entry.
+	cantilever.planner(0.03, 1e12);
+	EXPECT_EQ(btFemObstacleProbes::cacheMisses(), misses + 2);
+}
+
+// The deformation field: 0 where the sphere does not reach the obstacle, positive on it, and
+// larger near the root (stiffer) than near the tip.
+TEST(PlannerPhysicalShrink, DeformationFieldFromTheProbes)
+{
+	const Cantilever cantilever(1e4);
+	const btFemGuidePathPlanner planner = cantilever.planner(0.06, 1e12);
+	const btFemDeformationField& field = planner.getDeformationField(0);
+	EXPECT_EQ(field.getName(), "plate");
+	EXPECT_EQ(field.energyAt(Eigen::Vector3d(0, 0.5, 0)), 0.0);
+	const double tip = field.energyAt(Eigen::Vector3d(0.45, 0, 0)), middle = field.energyAt(Eigen::Vector3d(0.1, 0, 0));
+	EXPECT_GT(tip, 0.0);
+	EXPECT_GT(middle, tip);
+	btFemGuidePathSettings heuristic;
+	heuristic.m_shrinkMethod = btFemShrinkMethod::Heuristic;
+	const btFemGuidePathPlanner other(cantilever.m_robot.get(), {cantilever.m_plate.get()}, btVector3(-1, -1, -1), btVector3(1, 1, 1), heuristic);
+	EXPECT_THROW(other.getDeformationField(0), btFemError);
+}
+
+TEST(PlannerPhysicalShrink, BadParametersNameTheField)
+{
+	auto message = [](btFemPhysicalShrinkParameters p) {
+		try
+		{
+			p.validate();
+		}
+		catch (const btFemError& e)
+		{
+			return std::string(e.what());
+		}
+		return std::string();
+	};
+	btFemPhysicalShrinkParameters p;
+	p.m_maxStrain = -0.1;
+	EXPECT_NE(message(p).find("m_maxStrain"), std::string::npos) << message(p);
+	p = btFemPhysicalShrinkParameters();
+	p.m_maxVolumeChange = 0;
+	EXPECT_NE(message(p).find("m_maxVolumeChange"), std::string::npos) << message(p);
+	p = btFemPhysicalShrinkParameters();
+	p.m_probeRadius = NAN;
+	EXPECT_NE(message(p).find("m_probeRadius"), std::string::npos) << message(p);
+	EXPECT_EQ(message(btFemPhysicalShrinkParameters()), "");
+}
