@@ -10,6 +10,15 @@
 #include <string>
 #include <vector>
 
+/// The paper's method (shrink toward the centroid): the default became the physical shrink in
+/// issue 14, and these tests check the heuristic.
+inline btFemGuidePathSettings heuristicSettings()
+{
+	btFemGuidePathSettings settings;
+	settings.m_shrinkMethod = btFemShrinkMethod::Heuristic;
+	return settings;
+}
+
 struct PlannerScene
 {
 	std::string m_name;
@@ -34,7 +43,7 @@ struct PlannerScene
 		for (const auto& b : m_bodies) n += b->getNumTets();
 		return n;
 	}
-	btFemGuidePathPlanner makePlanner(const btFemGuidePathSettings& settings = btFemGuidePathSettings()) const
+	btFemGuidePathPlanner makePlanner(const btFemGuidePathSettings& settings = heuristicSettings()) const
 	{
 		return btFemGuidePathPlanner(m_robot, m_obstacles, m_boundsMin, m_boundsMax, settings);
 	}

@@ -25,7 +25,7 @@ struct WallScene
 		m_wall.setName("wall");
 		m_robot.transform(btTransform(btQuaternion::getIdentity(), m_start));
 	}
-	btFemGuidePathPlanner planner(const btFemGuidePathSettings& settings = btFemGuidePathSettings())
+	btFemGuidePathPlanner planner(const btFemGuidePathSettings& settings = heuristicSettings())
 	{
 		return btFemGuidePathPlanner(&m_robot, {&m_wall}, m_min, m_max, settings);
 	}
@@ -101,7 +101,7 @@ TEST(PlannerGuidePath, UnreachableGoalIsAClearFailure)
 {
 	// The rigid wall fills the cross-section: there is no way through within any time.
 	WallScene scene(1e3);
-	btFemGuidePathSettings settings;
+	btFemGuidePathSettings settings = heuristicSettings();
 	settings.m_timeLimit = 0.05;
 	auto planner = scene.planner(settings);
 	const btFemGuidePathResult r = planner.plan(scene.m_start, scene.m_goal);
@@ -116,7 +116,7 @@ TEST(PlannerGuidePath, UnreachableGoalIsAClearFailure)
 TEST(PlannerGuidePath, InvalidStartAndGoalAreReportedBeforePlanning)
 {
 	WallScene scene(1e3);
-	btFemGuidePathSettings settings;
+	btFemGuidePathSettings settings = heuristicSettings();
 	settings.m_timeLimit = 5;  // planning would take this long; the checks must not
 	auto planner = scene.planner(settings);
 
@@ -159,7 +159,7 @@ TEST(PlannerGuidePath, ThePathStartsAtTheControlPoint)
 TEST(PlannerGuidePath, SameSeedGivesTheIdenticalPath)
 {
 	PlannerScene scene = makeParallelPlates(100);  // plates stiffer than the robot: little shrink
-	btFemGuidePathSettings settings;
+	btFemGuidePathSettings settings = heuristicSettings();
 	settings.m_seed = 7;
 	auto first = scene.makePlanner(settings);
 	const btFemGuidePathResult a = first.plan(scene.m_goal);
@@ -179,7 +179,7 @@ TEST(PlannerGuidePath, DifferentSeedsGiveValidPaths)
 	std::vector<std::vector<btVector3>> paths;
 	for (unsigned int seed = 1; seed <= 6; ++seed)
 	{
-		btFemGuidePathSettings settings;
+		btFemGuidePathSettings settings = heuristicSettings();
 		settings.m_seed = seed;
 		auto planner = scene.planner(settings);
 		const btFemGuidePathResult r = planner.plan(scene.m_start, scene.m_goal);
@@ -200,7 +200,7 @@ TEST(PlannerGuidePath, AnyOmplGeometricPlannerByName)
 	PlannerScene scene = makeParallelPlates();
 	for (const char* name : {"RRTConnect", "RRT", "RRTstar", "PRMstar", "LazyPRM", "BITstar", "KPIECE1", "EST"})
 	{
-		btFemGuidePathSettings settings;
+		btFemGuidePathSettings settings = heuristicSettings();
 		settings.m_plannerName = name;
 		settings.m_timeLimit = 2;
 		auto planner = scene.makePlanner(settings);
@@ -209,7 +209,7 @@ TEST(PlannerGuidePath, AnyOmplGeometricPlannerByName)
 		EXPECT_TRUE(planner.isPathFree(r.path)) << name;
 		EXPECT_LT(r.planningTime, 1.0) << name << " must stop at its first solution";
 	}
-	btFemGuidePathSettings bad;
+	btFemGuidePathSettings bad = heuristicSettings();
 	bad.m_plannerName = "NoSuchPlanner";
 	EXPECT_THROW(scene.makePlanner(bad), btFemError);
 }
@@ -223,7 +223,7 @@ TEST(PlannerGuidePath, EveryListedPlannerFindsAValidReproduciblePath)
 	EXPECT_GE(names.size(), 30u);
 	for (const std::string& name : names)
 	{
-		btFemGuidePathSettings settings;
+		btFemGuidePathSettings settings = heuristicSettings();
 		settings.m_plannerName = name;
 		settings.m_timeLimit = 5;
 		auto planner = scene.makePlanner(settings);
@@ -239,7 +239,7 @@ TEST(PlannerGuidePath, EveryListedPlannerFindsAValidReproduciblePath)
 TEST(PlannerGuidePath, RrtConnectIsReproducibleToo)
 {
 	PlannerScene scene = makeSpheres();
-	btFemGuidePathSettings settings;
+	btFemGuidePathSettings settings = heuristicSettings();
 	settings.m_plannerName = "RRTConnect";
 	settings.m_seed = 3;
 	auto planner = scene.makePlanner(settings);
@@ -298,12 +298,12 @@ TEST(PlannerGuidePath, BadArgumentsThrow)
 	EXPECT_THROW(btFemGuidePathPlanner(nullptr, scene.m_obstacles, scene.m_boundsMin, scene.m_boundsMax), btFemError);
 	EXPECT_THROW(btFemGuidePathPlanner(scene.m_robot, {nullptr}, scene.m_boundsMin, scene.m_boundsMax), btFemError);
 	EXPECT_THROW(btFemGuidePathPlanner(scene.m_robot, scene.m_obstacles, scene.m_boundsMax, scene.m_boundsMin), btFemError);
-	btFemGuidePathSettings settings;
+	btFemGuidePathSettings settings = heuristicSettings();
 	settings.m_timeLimit = 0;
 	EXPECT_THROW(scene.makePlanner(settings), btFemError);
 	// The robot in the obstacle list (world.getFemBodies()) is skipped, not planned around.
 	std::vector<btFemBody*> all = scene.m_obstacles;
 	all.push_back(scene.m_robot);
-	btFemGuidePathPlanner planner(scene.m_robot, all, scene.m_boundsMin, scene.m_boundsMax);
+	btFemGuidePathPlanner planner(scene.m_robot, all, scene.m_boundsMin, scene.m_boundsMax, heuristicSettings());
 	EXPECT_EQ(planner.getNumObstacles(), 2);
 }

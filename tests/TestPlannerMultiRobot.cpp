@@ -28,6 +28,7 @@ struct SwapScene
 	btFemMultiRobotResult plan(unsigned seed = 1)
 	{
 		btFemMultiRobotSettings settings;
+		settings.m_guide = heuristicSettings();
 		settings.m_guide.m_seed = seed;
 		btFemMultiRobotPlanner planner(m_scene.m_obstacles, m_scene.m_boundsMin, m_scene.m_boundsMax, settings);
 		planner.addRobot(m_a, btVector3(-0.7f, 2.0f, 0), 0.3);

@@ -77,7 +77,7 @@ def main(argv=None):
     args = parser.parse_args(argv)
 
     world, robot, plates = build_scene(args.plate_e)
-    plan = bf.plan_guide_path(robot, world.bodies, BOUNDS_MIN, BOUNDS_MAX, GOAL, planner="PRM", seed=1, time_limit=1.0)
+    plan = bf.plan_guide_path(robot, world.bodies, BOUNDS_MIN, BOUNDS_MAX, GOAL, planner="PRM", seed=1, time_limit=1.0, shrink_method="heuristic")
     if not plan["found"]:
         print(f"no guide path: {plan['error']}")
         return 1

@@ -130,6 +130,8 @@ private:
 		for (int i = 0; i < m_world.getNumRigidBodies(); ++i) planner.addRigidObstacle(&m_world.rigidBody(i), m_world.rigidDescription(i).m_name);
 		const btFemGuidePathResult plan = planner.plan(m_scene.goalOf(m_world.robotIndex()));
 		metrics["planning"] = {{"found", plan.found}, {"time_s", plan.planningTime}, {"length_m", plan.length}, {"path", pathJson(plan.path)}, {"error", plan.error}};
+		metrics["planning"]["shrink_method"] = m_scene.m_planner.m_shrinkMethod;
+		metrics["planning"]["probe_time_s"] = planner.getProbeComputeTime();
 		if (!plan.found) return false;
 		m_paths = {plan.path};
 		if (m_scene.m_render.m_showShrunk)

@@ -13,7 +13,7 @@ namespace
 void planScene(benchmark::State& state, PlannerScene (*make)(), const char* plannerName)
 {
 	PlannerScene scene = make();
-	btFemGuidePathSettings settings;
+	btFemGuidePathSettings settings = heuristicSettings();
 	settings.m_plannerName = plannerName;
 	auto planner = scene.makePlanner(settings);
 	std::vector<double> times;
@@ -36,6 +36,33 @@ void planScene(benchmark::State& state, PlannerScene (*make)(), const char* plan
 	state.counters["path_m"] = length / double(times.size());
 }
 
+/// The physical shrink (issue 14): each iteration is one plan(). Cached: the probes were computed
+/// by the constructor, so plan() only places the cores and searches. Uncached: the cache is emptied
+/// first, so plan() computes every obstacle's probes again.
+void planScenePhysical(benchmark::State& state, PlannerScene (*make)(), bool cached)
+{
+	PlannerScene scene = make();
+	btFemGuidePathSettings settings;
+	settings.m_shrinkMethod = btFemShrinkMethod::Physical;
+	auto planner = scene.makePlanner(settings);
+	std::vector<double> times;
+	unsigned int seed = 1;
+	int failures = 0;
+	for (auto _ : state)
+	{
+		if (!cached) btFemObstacleProbes::clearCache();
+		planner.setSeed(seed++);
+		const btFemGuidePathResult r = planner.plan(scene.m_goal);
+		times.push_back(r.planningTime);
+		failures += r.found ? 0 : 1;
+	}
+	std::sort(times.begin(), times.end());
+	state.counters["median_ms"] = 1e3 * times[times.size() / 2];
+	state.counters["max_ms"] = 1e3 * times.back();
+	state.counters["tets"] = scene.totalTets();
+	state.counters["failures"] = failures;
+}
+
 PlannerScene parallelPlates() { return makeParallelPlates(0.01); }
 PlannerScene parallelPlatesStiff() { return makeParallelPlates(100); }
 PlannerScene offsetPlates() { return makeOffsetPlates(0.01); }
@@ -51,5 +78,12 @@ BENCHMARK_CAPTURE(planScene, ClosedRigidPlates_PRM, closedRigidPlates, "PRM")->I
 BENCHMARK_CAPTURE(planScene, ParallelPlates_RRTConnect, parallelPlates, "RRTConnect")->Iterations(101)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(planScene, Spheres_RRTConnect, spheres, "RRTConnect")->Iterations(101)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(planScene, ClosedRigidPlates_RRTConnect, closedRigidPlates, "RRTConnect")->Iterations(101)->Unit(benchmark::kMillisecond);
+
+BENCHMARK_CAPTURE(planScenePhysical, ParallelPlates_Physical_Cached, parallelPlates, true)->Iterations(101)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(planScenePhysical, OffsetPlates_Physical_Cached, offsetPlates, true)->Iterations(101)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(planScenePhysical, Spheres_Physical_Cached, spheres, true)->Iterations(101)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(planScenePhysical, ParallelPlates_Physical_Uncached, parallelPlates, false)->Iterations(5)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(planScenePhysical, OffsetPlates_Physical_Uncached, offsetPlates, false)->Iterations(5)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(planScenePhysical, Spheres_Physical_Uncached, spheres, false)->Iterations(5)->Unit(benchmark::kMillisecond);
 
 BENCHMARK_MAIN();

@@ -194,23 +194,18 @@ void btFemGuidePathPlanner::updateObstacles()
 std::unique_ptr<btFemShrunkObstacle> btFemGuidePathPlanner::physicalCore(const std::string& name, const btFemObstacleProbes& probes,
 																		 const btFemRestPose& pose)
 {
-	// Only the grid points the core's cells use, renumbered, so the solid's bounds are the core's.
-	std::vector<int> renumber(size_t(probes.getNumProbes()), -1);
 	std::vector<Eigen::Vector3d> nodes;
-	std::vector<std::array<int, 4>> tets = probes.getCoreTets();
-	const std::array<int, 3>& size = probes.getGridSize();
-	for (std::array<int, 4>& tet : tets)
-		for (int& corner : tet)
-		{
-			if (renumber[size_t(corner)] < 0)
-			{
-				renumber[size_t(corner)] = int(nodes.size());
-				const int i = corner % size[0], j = (corner / size[0]) % size[1], k = corner / (size[0] * size[1]);
-				nodes.push_back(pose.toCurrent(probes.probePoint(i, j, k)));
-			}
-			corner = renumber[size_t(corner)];
-		}
-	return std::make_unique<btFemShrunkObstacle>(name, nodes, tets);
+	nodes.reserve(probes.getCoreNodes().size());
+	for (const Eigen::Vector3d& rest : probes.getCoreNodes()) nodes.push_back(pose.toCurrent(rest));
+	return std::make_unique<btFemShrunkObstacle>(name, nodes, probes.getCoreTets());
+}
+
+double btFemGuidePathPlanner::getProbeComputeTime() const
+{
+	double seconds = 0;
+	for (const auto& field : m_fields)
+		if (const auto* probeField = dynamic_cast<const btFemProbeDeformationField*>(field.get())) seconds += probeField->getProbes().getComputeTime();
+	return seconds;
 }
 
 const btFemDeformationField& btFemGuidePathPlanner::getDeformationField(int i) const

@@ -333,20 +333,32 @@ void btFemObstacleProbes::computeProbes(const btFemBody& obstacle, const btFemPh
 
 void btFemObstacleProbes::buildCore()
 {
+	// Corners of the probes' cubes form the grid shifted by half a spacing, one point more per axis.
+	const int cx = m_size[0] + 1, cy = m_size[1] + 1;
+	std::vector<int> cornerNode(size_t(cx) * size_t(cy) * size_t(m_size[2] + 1), -1);
+	auto node = [&](int i, int j, int k) {
+		int& n = cornerNode[size_t((k * cy + j) * cx + i)];
+		if (n < 0)
+		{
+			n = int(m_coreNodes.size());
+			m_coreNodes.push_back(m_origin + m_spacing * Eigen::Vector3d(i - 0.5, j - 0.5, k - 0.5));
+		}
+		return n;
+	};
 	static const int kPermutations[6][3] = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
-	for (int k = 0; k + 1 < m_size[2]; ++k)
-		for (int j = 0; j + 1 < m_size[1]; ++j)
-			for (int i = 0; i + 1 < m_size[0]; ++i)
+	for (int k = 0; k < m_size[2]; ++k)
+		for (int j = 0; j < m_size[1]; ++j)
+			for (int i = 0; i < m_size[0]; ++i)
 			{
+				if (m_status[size_t(index(i, j, k))] != btFemProbeStatus::Blocked) continue;
+				// One box for a run of blocked probes along x: the same solid as their cubes, with a
+				// tenth of the tets for the planner's tree to hold.
+				int end = i + 1;
+				while (end < m_size[0] && m_status[size_t(index(end, j, k))] == btFemProbeStatus::Blocked) ++end;
+				m_numBlocked += end - i;
 				int corner[8];
-				bool solid = true;
-				for (int b = 0; b < 8 && solid; ++b)
-				{
-					corner[b] = index(i + (b & 1), j + ((b >> 1) & 1), k + ((b >> 2) & 1));
-					solid = m_status[size_t(corner[b])] == btFemProbeStatus::Blocked;
-				}
-				if (!solid) continue;
-				// Six tets around the cell's main diagonal (a conforming Kuhn split).
+				for (int b = 0; b < 8; ++b) corner[b] = node((b & 1) ? end : i, j + ((b >> 1) & 1), k + ((b >> 2) & 1));
+				// Six tets around the box's main diagonal.
 				for (const auto& perm : kPermutations)
 				{
 					int bits = 0;
@@ -359,10 +371,11 @@ void btFemObstacleProbes::buildCore()
 					}
 					m_coreTets.push_back(tet);
 				}
+				i = end - 1;
 			}
 }
 
-double btFemObstacleProbes::getCoreVolume() const { return double(m_coreTets.size()) / 6 * m_spacing * m_spacing * m_spacing; }
+double btFemObstacleProbes::getCoreVolume() const { return m_numBlocked * m_spacing * m_spacing * m_spacing; }
 
 double btFemObstacleProbes::energyAtRest(const Eigen::Vector3d& p) const
 {

@@ -75,9 +75,13 @@ py::dict toDict(const btFemGuidePathResult& result, int controlNode)
 }
 
 py::dict planGuidePath(const PyBody& robot, const py::iterable& obstacles, py::object boundsMin, py::object boundsMax, py::object goal,
-					   const std::string& plannerName, unsigned int seed, double timeLimit, bool simplify, double interpolationStep)
+					   const std::string& plannerName, unsigned int seed, double timeLimit, bool simplify, double interpolationStep,
+					   const std::string& shrinkMethod)
 {
 	btFemGuidePathSettings settings;
+	if (shrinkMethod != "heuristic" && shrinkMethod != "physical")
+		throw btFemError("plan_guide_path: shrink_method '" + shrinkMethod + "' is unknown (expected \"heuristic\" or \"physical\")");
+	settings.m_shrinkMethod = shrinkMethod == "heuristic" ? btFemShrinkMethod::Heuristic : btFemShrinkMethod::Physical;
 	settings.m_plannerName = plannerName;
 	settings.m_seed = seed;
 	settings.m_timeLimit = timeLimit;
@@ -117,6 +121,7 @@ void bindPlanner(py::module_& m)
 {
 	m.def("plan_guide_path", &planGuidePath, py::arg("robot"), py::arg("obstacles"), py::arg("bounds_min"), py::arg("bounds_max"), py::arg("goal"),
 		  py::arg("planner") = "PRM", py::arg("seed") = 1u, py::arg("time_limit") = 1.0, py::arg("simplify") = true, py::arg("interpolation_step") = 0.0,
+		  py::arg("shrink_method") = "physical",
 		  R"doc(Plans a guide path for a deformable robot among deformable obstacles (paper section III.A).
 
 robot: the Body that moves; it starts from its control node (the node nearest its geometric
@@ -125,7 +130,8 @@ shrinks more; the robot itself is skipped, so world.bodies may be passed) and Ri
 (solid, never shrunk). bounds_min, bounds_max: the planning box (m). goal: (x, y, z) in m.
 planner: an OMPL geometric planner by name ("PRM", "RRTConnect", "RRTstar", ...). seed > 0 makes
 the result reproducible. time_limit: seconds of search. interpolation_step: waypoint spacing (m;
-0: 1/100 of the bounds diagonal).
+0: 1/100 of the bounds diagonal). shrink_method: "physical" (FEM probes of robot-sized pushes, the
+default) or "heuristic" (the paper's shrink toward the centroid); docs/planner.md.
 
 Returns a dict: found (bool), status ("found", "invalid_start", "invalid_goal", "no_path"), path
 ((K, 3) float64 array from the control point to the goal, empty when not found), length (m),

@@ -25,8 +25,9 @@ int main(int argc, char** argv)
 		const int steps = std::atoi(argv[2]);
 		SceneWorld world(scene);
 		// The planner settings plan_guide_path passes (name, seed, time limit; default shrink and
-		// interpolation), so both sides follow the same path.
+		// interpolation), so both sides follow the same path; both name the heuristic shrink.
 		btFemGuidePathSettings settings;
+		settings.m_shrinkMethod = btFemShrinkMethod::Heuristic;
 		settings.m_plannerName = scene.m_planner.m_name;
 		settings.m_seed = scene.m_planner.m_seed;
 		settings.m_timeLimit = scene.m_planner.m_timeLimit;

@@ -69,7 +69,7 @@ def test_plan_releases_the_gil():
     wall = world.add_rigid_box((1.0, 0.02, 1.0), 0.0, (0, 0.5, 0), name="wall")
     result = {}
     during, elapsed = rate(lambda: result.update(bf.plan_guide_path(
-        robot, obstacles + [wall], plates.BOUNDS_MIN, plates.BOUNDS_MAX, plates.GOAL, time_limit=0.3)))
+        robot, obstacles + [wall], plates.BOUNDS_MIN, plates.BOUNDS_MAX, plates.GOAL, time_limit=0.3, shrink_method="heuristic")))
     assert not result["found"] and result["status"] == "no_path"
     assert elapsed >= 0.25
     assert during > RELEASED_FRACTION * baseline_rate(), f"{during:.0f} increments/s in {elapsed:.2f} s"

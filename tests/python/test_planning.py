@@ -8,7 +8,7 @@ import plates
 
 def test_plan_round_trip():
     world, robot, obstacles = plates.build()
-    result = bf.plan_guide_path(robot, world.bodies, plates.BOUNDS_MIN, plates.BOUNDS_MAX, plates.GOAL, planner="PRM", seed=1, time_limit=1.0)
+    result = bf.plan_guide_path(robot, world.bodies, plates.BOUNDS_MIN, plates.BOUNDS_MAX, plates.GOAL, planner="PRM", seed=1, time_limit=1.0, shrink_method="heuristic")
     assert result["found"], result["error"]
     assert result["error"] == ""
     path = result["path"]
@@ -22,14 +22,14 @@ def test_plan_round_trip():
     assert result["length"] >= np.linalg.norm(np.array(plates.GOAL) - path[0]) - 1e-6
     assert result["planning_time"] > 0
     # Seeded PRM: the same seed gives the same path.
-    again = bf.plan_guide_path(robot, obstacles, plates.BOUNDS_MIN, plates.BOUNDS_MAX, plates.GOAL, seed=1)
+    again = bf.plan_guide_path(robot, obstacles, plates.BOUNDS_MIN, plates.BOUNDS_MAX, plates.GOAL, seed=1, shrink_method="heuristic")
     np.testing.assert_array_equal(again["path"], path)
 
 
 def test_goal_inside_an_obstacle_is_not_found():
     world, robot, obstacles = plates.build()
     block = world.add_rigid_box((0.05, 0.05, 0.05), 0.0, plates.GOAL, name="block")
-    result = bf.plan_guide_path(robot, obstacles + [block], plates.BOUNDS_MIN, plates.BOUNDS_MAX, plates.GOAL)
+    result = bf.plan_guide_path(robot, obstacles + [block], plates.BOUNDS_MIN, plates.BOUNDS_MAX, plates.GOAL, shrink_method="heuristic")
     assert not result["found"]
     assert result["status"] == "invalid_goal"
     assert "goal" in result["error"] and result["error"]
@@ -38,21 +38,21 @@ def test_goal_inside_an_obstacle_is_not_found():
 
 def test_goal_outside_bounds_is_not_found():
     world, robot, obstacles = plates.build()
-    result = bf.plan_guide_path(robot, obstacles, plates.BOUNDS_MIN, plates.BOUNDS_MAX, (0, 5, 0))
+    result = bf.plan_guide_path(robot, obstacles, plates.BOUNDS_MIN, plates.BOUNDS_MAX, (0, 5, 0), shrink_method="heuristic")
     assert not result["found"] and result["status"] == "invalid_goal" and result["error"]
 
 
 def test_unknown_planner_is_an_error():
     world, robot, obstacles = plates.build()
     with pytest.raises(bf.Error, match="NoSuchPlanner"):
-        bf.plan_guide_path(robot, obstacles, plates.BOUNDS_MIN, plates.BOUNDS_MAX, plates.GOAL, planner="NoSuchPlanner")
+        bf.plan_guide_path(robot, obstacles, plates.BOUNDS_MIN, plates.BOUNDS_MAX, plates.GOAL, planner="NoSuchPlanner", shrink_method="heuristic")
     assert "PRM" in bf.available_planners()
 
 
 def test_follower_drives_the_robot_between_the_plates():
     """Plan, follow, step: the robot squeezes between the plates (they bend) and reaches the goal."""
     world, robot, obstacles = plates.build()
-    result = bf.plan_guide_path(robot, world.bodies, plates.BOUNDS_MIN, plates.BOUNDS_MAX, plates.GOAL)
+    result = bf.plan_guide_path(robot, world.bodies, plates.BOUNDS_MIN, plates.BOUNDS_MAX, plates.GOAL, shrink_method="heuristic")
     follower = world.add_path_follower(robot, result["path"], 0.05, 3.0, 0.3, goal_tolerance=0.03)
     assert follower.control_node == result["control_node"]
     max_energy = 0.0

@@ -125,6 +125,9 @@ public:
 	/// The robot's bounding radius (m): the largest distance of a robot node from the control node.
 	/// The physical shrink's default probe radius.
 	double getRobotRadius() const { return m_robotRadius; }
+	/// Physical shrink: the seconds the FEM probes of the current obstacles took when they were
+	/// computed (the uncached cost; a cache hit costs nothing now). 0 for the heuristic.
+	double getProbeComputeTime() const;
 	/// Adds a rigid Bullet object (static plane, box, sphere, capsule, convex hull, ...) as a solid
 	/// obstacle at its current pose: never shrunk. Throws btFemError for a shape without an inside
 	/// (btFemRigidObstacle). Not owned; must outlive the planner.

@@ -79,9 +79,11 @@ public:
 	/// Wall time of the computation (s).
 	double getComputeTime() const { return m_computeTime; }
 
-	/// The blocked cells: a cell (the cube between 8 neighbouring grid points) is solid when all of
-	/// its corners are Blocked. Returns the cube tets (six Kuhn tets a cell) indexing grid points.
+	/// The core: a cube of side `spacing` centred on every Blocked probe (the region that probe
+	/// stands for); each run of them along x is one box of six tets over getCoreNodes().
 	const std::vector<std::array<int, 4>>& getCoreTets() const { return m_coreTets; }
+	/// Rest-frame corners of the core cubes that getCoreTets() index.
+	const std::vector<Eigen::Vector3d>& getCoreNodes() const { return m_coreNodes; }
 	/// Volume of the core in the rest frame (m^3).
 	double getCoreVolume() const;
 	/// Trilinear interpolation of the probe energies at a rest-frame point; 0 outside the grid.
@@ -102,9 +104,11 @@ private:
 	std::vector<btFemProbeStatus> m_status; ///< per grid point
 	std::vector<double> m_energy;        ///< per grid point (J)
 	std::vector<double> m_force;         ///< per grid point (N)
-	std::vector<std::array<int, 4>> m_coreTets; ///< Kuhn tets of the solid cells
+	std::vector<std::array<int, 4>> m_coreTets; ///< Kuhn tets of the blocked probes' cubes
+	std::vector<Eigen::Vector3d> m_coreNodes;   ///< rest positions of their corners
 	std::vector<Eigen::Vector3d> m_restNodes;   ///< rest positions of the obstacle's nodes
 	int m_numSolved = 0;                 ///< probes that needed a solve
+	int m_numBlocked = 0;                ///< Blocked probes
 	double m_computeTime = 0;            ///< seconds
 };
 

@@ -40,7 +40,7 @@ def python_run(scene, steps):
     robot = next(b for b in world.bodies if b.name == summary["robot"])
     planner = summary["planner"]
     plan = bf.plan_guide_path(robot, world.bodies, summary["bounds_min"], summary["bounds_max"], summary["goal"],
-                              planner=planner["name"], seed=planner["seed"], time_limit=planner["time_limit"])
+                              planner=planner["name"], seed=planner["seed"], time_limit=planner["time_limit"], shrink_method="heuristic")
     if not plan["found"]:
         raise SystemExit("no guide path: " + plan["error"])
     f = summary["follower"]
