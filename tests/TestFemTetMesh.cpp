@@ -106,3 +106,29 @@ TEST(FemTetMesh, GeneratorArgumentsAreChecked)
 	EXPECT_THROW(btFemTetMesh::sphere(-1, 4), btFemError);
 	EXPECT_THROW(btFemTetMesh::sphere(1, 1), btFemError);
 }
+
+// Issue 14: the ring generator closes on itself. Its volume is the polygonal annulus, N/2 sin(2 pi/N)
+// (b^2 - a^2), times the thickness; the boundary encloses the same volume (a seam left open would
+// add inner faces there), and it has the boundary of a solid torus: V - E + F = 0 on its surface.
+TEST(FemTetMesh, RingIsAClosedAnnulus)
+{
+	const int around = 24;
+	const btFemTetMesh mesh = btFemTetMesh::ring(0.09f, 0.3f, 0.03f, around, 4, 2);
+	EXPECT_EQ(mesh.getNumNodes(), around * 5 * 3);
+	EXPECT_EQ(mesh.getNumTets(), 6 * around * 4 * 2);
+	const double annulus = 0.5 * around * std::sin(2 * M_PI / around) * (0.3 * 0.3 - 0.09 * 0.09);
+	EXPECT_NEAR(mesh.computeVolume(), annulus * 0.06, 1e-5);
+	EXPECT_NEAR(enclosedVolume(mesh), mesh.computeVolume(), 1e-5);
+	for (int i = 0; i < mesh.getNumTets(); ++i) EXPECT_GT(mesh.getTetVolume(i), 0);
+	std::set<std::pair<int, int>> edges;
+	std::set<int> vertices;
+	for (const btFemTetMesh::Triangle& t : mesh.getBoundaryTriangles())
+		for (int k = 0; k < 3; ++k)
+		{
+			vertices.insert(t[size_t(k)]);
+			edges.insert(std::minmax(t[size_t(k)], t[size_t((k + 1) % 3)]));
+		}
+	EXPECT_EQ(int(vertices.size()) - int(edges.size()) + int(mesh.getBoundaryTriangles().size()), 0);
+	EXPECT_THROW(btFemTetMesh::ring(0.3f, 0.1f, 0.03f, 24, 4, 2), btFemError);
+	EXPECT_THROW(btFemTetMesh::ring(0.1f, 0.3f, 0.03f, 2, 4, 2), btFemError);
+}
