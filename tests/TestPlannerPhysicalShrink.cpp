@@ -13,7 +13,7 @@
 namespace
 {
 // The cantilever: length 1 along x (root at x = -0.5), thickness t = 0.03 along y, width 0.06
-// along z; 40 x 2 x 2 cells (0.025 m long).
+// along z; 40 x 2 x 1 cells (0.025 m long, two through the thickness for the bending).
 const double kLength = 1.0, kThickness = 0.03, kWidth = 0.06;
 const double kProbeRadius = 0.1, kSpacing = 0.025;
 
@@ -26,7 +26,7 @@ struct Cantilever
 		m_robot = std::make_unique<btFemBody>(btFemTetMesh::sphere(btScalar(kProbeRadius), 3), btFemMaterial(btScalar(robotE), 0.3f, 1000));
 		m_robot->setName("robot");
 		m_robot->transform(btTransform(btQuaternion::getIdentity(), btVector3(0, 0.6f, 0)));
-		m_plate = std::make_unique<btFemBody>(btFemTetMesh::box(btVector3(btScalar(kLength / 2), btScalar(kThickness / 2), btScalar(kWidth / 2)), {40, 2, 2}),
+		m_plate = std::make_unique<btFemBody>(btFemTetMesh::box(btVector3(btScalar(kLength / 2), btScalar(kThickness / 2), btScalar(kWidth / 2)), {40, 2, 1}),
 											  btFemMaterial(btScalar(plateE), 0.3f, 1000));
 		m_plate->setName("plate");
 		for (int i = 0; i < m_plate->getNumNodes(); ++i)

@@ -66,25 +66,19 @@ Eigen::SparseMatrix<double> restStiffness(const btFemSharedSettings& shared, con
 	return K;
 }
 
-/// Largest strain check of a displacement field: every tet's linear strain within both limits.
-/// `order` lists the tets to check, those most likely to fail first (it stops at the first).
-bool strainWithinLimits(const btFemSharedSettings& shared, const std::vector<int>& order, const Eigen::VectorXd& u, double maxStrain,
-						double maxVolume)
+/// Whether one tet's linear strain under the displacement `u(node)` is within both limits.
+template <class Displacement>
+bool tetWithinLimits(const btFemTetRestData& tet, Displacement& u, double maxStrain, double maxVolume)
 {
-	for (int t : order)
-	{
-		const btFemTetRestData& tet = shared.m_tets[size_t(t)];
-		Eigen::Matrix3d grad = Eigen::Matrix3d::Zero();
-		for (int a = 0; a < 4; ++a) grad += u.segment<3>(3 * tet.m_nodes[size_t(a)]) * tet.m_gradients.col(a).transpose();
-		const Eigen::Matrix3d strain = 0.5 * (grad + grad.transpose());
-		if (std::abs(strain.trace()) > maxVolume) return false;
-		// max |eigenvalue| <= Frobenius norm: the eigen solve only where the cheap bound is not enough.
-		if (strain.norm() <= maxStrain) continue;
-		Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
-		eig.computeDirect(strain, Eigen::EigenvaluesOnly);
-		if (eig.eigenvalues().cwiseAbs().maxCoeff() > maxStrain) return false;
-	}
-	return true;
+	Eigen::Matrix3d grad = Eigen::Matrix3d::Zero();
+	for (int a = 0; a < 4; ++a) grad += u(tet.m_nodes[size_t(a)]) * tet.m_gradients.col(a).transpose();
+	const Eigen::Matrix3d strain = 0.5 * (grad + grad.transpose());
+	if (std::abs(strain.trace()) > maxVolume) return false;
+	// max |eigenvalue| <= Frobenius norm: the eigen solve only where the cheap bound is not enough.
+	if (strain.norm() <= maxStrain) return true;
+	Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
+	eig.computeDirect(strain, Eigen::EigenvaluesOnly);
+	return eig.eigenvalues().cwiseAbs().maxCoeff() <= maxStrain;
 }
 
 /// Principal axes of the rest nodes (eigenvectors of their covariance): the translation pushes.
@@ -196,16 +190,24 @@ void btFemObstacleProbes::computeProbes(const btFemBody& obstacle, const btFemPh
 		return c;
 	};
 
-	// Strain limits fail first next to the fixed nodes (the root of a bending plate): check those
-	// tets first, the rest after.
-	std::vector<int> tetOrder;
-	for (int pass = 0; pass < 2; ++pass)
-		for (size_t t = 0; t < shared.m_tets.size(); ++t)
+	// A push that breaks a strain limit does so next to the fixed nodes (the root of a bending
+	// plate) or at the edge of the pushed patch: those tets are checked first, and the displacement
+	// of a node is only computed when a checked tet needs it, so a failing push stops early.
+	std::vector<int> fixedTets;
+	std::vector<std::vector<int>> nodeTets(static_cast<size_t>(numNodes));
+	for (size_t t = 0; t < shared.m_tets.size(); ++t)
+	{
+		bool touchesFixed = false;
+		for (int n : shared.m_tets[t].m_nodes)
 		{
-			bool touchesFixed = false;
-			for (int n : shared.m_tets[t].m_nodes) touchesFixed = touchesFixed || dof[size_t(n)] < 0;
-			if (touchesFixed == (pass == 0)) tetOrder.push_back(int(t));
+			touchesFixed = touchesFixed || dof[size_t(n)] < 0;
+			nodeTets[size_t(n)].push_back(int(t));
 		}
+		if (touchesFixed) fixedTets.push_back(int(t));
+	}
+	std::vector<int> tetStamp(shared.m_tets.size(), -1), nodeStamp(size_t(numNodes), -1);
+	std::vector<Eigen::Vector3d> nodeU(static_cast<size_t>(numNodes));
+	int stamp = 0;
 
 	const Eigen::Matrix3d axes = principalAxes(m_restNodes);
 	Eigen::Vector3d lo = m_restNodes[0], hi = m_restNodes[0];
@@ -312,13 +314,28 @@ void btFemObstacleProbes::computeProbes(const btFemBody& obstacle, const btFemPh
 				for (const Candidate& c : candidates)
 				{
 					if (c.m_force > m_maxForce) continue;
-					// The whole field: u = K^-1 C^T lambda, scattered to every node (fixed ones stay 0).
-					Eigen::VectorXd freeU = Eigen::VectorXd::Zero(numDofs);
-					for (int b = 0; b < m; ++b) freeU += c.m_lambda[b] * column(dof[size_t(inside[size_t(b / 3)])] + b % 3);
-					Eigen::VectorXd u = Eigen::VectorXd::Zero(3 * numNodes);
-					for (int n = 0; n < numNodes; ++n)
-						if (dof[size_t(n)] >= 0) u.segment<3>(3 * n) = freeU.segment<3>(dof[size_t(n)]);
-					if (!strainWithinLimits(shared, tetOrder, u, parameters.m_maxStrain, parameters.m_maxVolumeChange)) continue;
+					// The field u = K^-1 C^T lambda, node by node as the checks need it (fixed nodes: 0).
+					++stamp;
+					auto u = [&](int n) -> const Eigen::Vector3d& {
+						if (nodeStamp[size_t(n)] == stamp) return nodeU[size_t(n)];
+						nodeStamp[size_t(n)] = stamp;
+						Eigen::Vector3d& value = nodeU[size_t(n)];
+						value.setZero();
+						if (dof[size_t(n)] >= 0)
+							for (int b = 0; b < m; ++b) value += c.m_lambda[b] * column(dof[size_t(inside[size_t(b / 3)])] + b % 3).segment<3>(dof[size_t(n)]);
+						return value;
+					};
+					auto check = [&](int t) {
+						if (tetStamp[size_t(t)] == stamp) return true;
+						tetStamp[size_t(t)] = stamp;
+						return tetWithinLimits(shared.m_tets[size_t(t)], u, parameters.m_maxStrain, parameters.m_maxVolumeChange);
+					};
+					bool within = true;
+					for (size_t f = 0; f < fixedTets.size() && within; ++f) within = check(fixedTets[f]);
+					for (size_t a = 0; a < inside.size() && within; ++a)
+						for (size_t q = 0; q < nodeTets[size_t(inside[a])].size() && within; ++q) within = check(nodeTets[size_t(inside[a])][q]);
+					for (int t = 0; t < int(shared.m_tets.size()) && within; ++t) within = check(t);
+					if (!within) continue;
 					m_status[probe] = btFemProbeStatus::Clearable;
 					m_energy[probe] = c.m_energy;
 					m_force[probe] = c.m_force;
