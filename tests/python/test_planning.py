@@ -66,3 +66,17 @@ def test_follower_drives_the_robot_between_the_plates():
     assert np.linalg.norm(tip - np.array(plates.GOAL)) < 0.05
     assert max_energy > 1e-4  # the plates were bent on the way
     assert world.max_penetration() < 1e-3
+
+
+def test_shrink_method_is_passed_and_checked():
+    # Issue 14: the physical shrink is the default; the paper's plates are held at their outer ends,
+    # so the probes find the gap pushable and the path goes through it, as the heuristic's does.
+    world, robot, obstacles = plates.build()
+    physical = bf.plan_guide_path(robot, obstacles, plates.BOUNDS_MIN, plates.BOUNDS_MAX, plates.GOAL)
+    assert physical["found"], physical["error"]
+    path = physical["path"]
+    assert path[-1] == pytest.approx(plates.GOAL, abs=1e-6)
+    crossing = next(a + (0.3 - a[1]) / (b[1] - a[1]) * (b - a) for a, b in zip(path, path[1:]) if (a[1] - 0.3) * (b[1] - 0.3) <= 0)
+    assert abs(crossing[0]) < 0.06, crossing  # between the plates' free ends
+    with pytest.raises(bf.Error, match="shrink_method 'magic'"):
+        bf.plan_guide_path(robot, obstacles, plates.BOUNDS_MIN, plates.BOUNDS_MAX, plates.GOAL, shrink_method="magic")
