@@ -182,6 +182,28 @@ TEST(PlannerPhysicalShrink, ProbesAreCachedAndFollowThePose)
 	EXPECT_EQ(btFemObstacleProbes::cacheMisses(), misses + 2);
 }
 
+// Same input, same output: two computations of one obstacle's probes agree bit for bit.
+TEST(PlannerPhysicalShrink, ProbesAreReproducible)
+{
+	const Cantilever cantilever(1e4);
+	btFemPhysicalShrinkParameters parameters;
+	parameters.m_probeRadius = kProbeRadius;
+	parameters.m_probeSpacing = 2 * kSpacing;
+	const btFemObstacleProbes first(*cantilever.m_plate, parameters, kProbeRadius, 1e5), second(*cantilever.m_plate, parameters, kProbeRadius, 1e5);
+	ASSERT_EQ(first.getNumProbes(), second.getNumProbes());
+	int clearable = 0, blocked = 0;
+	for (int p = 0; p < first.getNumProbes(); ++p)
+	{
+		ASSERT_EQ(first.getStatus(p), second.getStatus(p)) << p;
+		ASSERT_EQ(first.getEnergy(p), second.getEnergy(p)) << p;
+		clearable += first.getStatus(p) == btFemProbeStatus::Clearable;
+		blocked += first.getStatus(p) == btFemProbeStatus::Blocked;
+	}
+	EXPECT_GT(clearable, 0);
+	EXPECT_GT(blocked, 0);
+	EXPECT_EQ(first.getCoreTets(), second.getCoreTets());
+}
+
 // The deformation field: 0 where the sphere does not reach the obstacle, positive on it, and
 // larger near the root (stiffer) than near the tip.
 TEST(PlannerPhysicalShrink, DeformationFieldFromTheProbes)
