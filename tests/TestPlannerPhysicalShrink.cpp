@@ -246,3 +246,40 @@ TEST(PlannerPhysicalShrink, BadParametersNameTheField)
 	EXPECT_NE(message(p).find("m_probeRadius"), std::string::npos) << message(p);
 	EXPECT_EQ(message(btFemPhysicalShrinkParameters()), "");
 }
+
+// Its real neighbours: a plate with no fixed node can be pushed away whole, so on its own it has no
+// core. Resting on a fixed block, the nodes on the block are held (they cannot be pushed into it):
+// above the block the robot's sphere would have to push the plate through the block, which is
+// core; over the plate's overhang it can still be pushed aside. With neighbours off, as alone.
+TEST(PlannerPhysicalShrink, ANeighbourHoldsTheNodesThatRestOnIt)
+{
+	btFemBody robot(btFemTetMesh::sphere(0.1f, 4), btFemMaterial(1e5f, 0.3f, 1000));
+	robot.transform(btTransform(btQuaternion::getIdentity(), btVector3(0, 0.8f, 0)));
+	btFemBody plate(btFemTetMesh::box(btVector3(0.5f, 0.015f, 0.05f), {20, 2, 2}), btFemMaterial(1e4f, 0.3f, 1000));
+	plate.setName("plate");
+	btFemBody block(btFemTetMesh::box(btVector3(0.15f, 0.15f, 0.15f), {2, 2, 2}), btFemMaterial(1e4f, 0.3f, 1000));
+	block.setName("block");
+	// The plate's left end lies on the block's top face (y = 0), the rest overhangs.
+	block.transform(btTransform(btQuaternion::getIdentity(), btVector3(-0.35f, -0.15f, 0)));
+	plate.transform(btTransform(btQuaternion::getIdentity(), btVector3(0, 0.015f, 0)));
+	for (int i = 0; i < block.getNumNodes(); ++i) block.fixNode(i);
+	auto planner = [&](double supportDistance) {
+		btFemGuidePathSettings settings;
+		settings.m_physical.m_maxStrain = 0.06;
+		settings.m_physical.m_maxVolumeChange = 1.0;
+		settings.m_physical.m_maxForce = 1e12;
+		settings.m_physical.m_supportDistance = supportDistance;
+		return btFemGuidePathPlanner(&robot, {&plate, &block}, btVector3(-1, -1, -1), btVector3(1, 1, 1), settings);
+	};
+	// The robot's centre 0.085 m above the plate's top (y = 0.03): its sphere holds the plate's upper
+	// nodes, not the held lower ones, and not the block (0.115 m away), whose own core ends at 0.075.
+	// Over the block the push must squeeze the plate's 0.03 m thickness by 0.015 m: strain 0.5.
+	const btVector3 overBlock(-0.35f, 0.115f, 0), overhangTip(0.45f, 0.115f, 0);
+	const btFemGuidePathPlanner resting = planner(0);
+	EXPECT_FALSE(resting.isPointFree(overBlock));
+	EXPECT_TRUE(resting.isPointFree(overhangTip));
+	const btFemGuidePathPlanner alone = planner(-1);
+	EXPECT_EQ(alone.getShrunkObstacle(0).getVolume(), 0.0);  // a free plate: nothing is core
+	EXPECT_TRUE(alone.isPointFree(overBlock));
+	EXPECT_TRUE(alone.isPointFree(overhangTip));
+}

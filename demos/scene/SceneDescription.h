@@ -117,6 +117,7 @@ struct ScenePlanner
 	double m_probeRadius = 0;                ///< probe sphere radius (m); 0: the robot's bounding radius
 	double m_maxForce = 0;                   ///< force limit of a push (N); 0: pi r^2 E_robot max_strain
 	double m_probeSpacing = 0;               ///< probe grid spacing (m); 0: half the probe radius
+	double m_supportDistance = 0;            ///< a node this close to another obstacle is held (m); 0: 5 % of the probe radius; < 0: off
 };
 
 /// Rendering settings.

@@ -191,6 +191,7 @@ ScenePlanner readPlanner(JsonReader r)
 			p.m_probeSpacing = shrink.number("probe_spacing");
 			if (!(p.m_probeSpacing > 0)) shrink.fail("probe_spacing", "must be > 0 (leave it out for half the probe radius)");
 		}
+		p.m_supportDistance = shrink.number("support_distance", p.m_supportDistance);
 		shrink.finish();
 	}
 	r.finish();

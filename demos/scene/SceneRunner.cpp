@@ -54,6 +54,7 @@ btFemGuidePathSettings plannerSettings(const ScenePlanner& p)
 	s.m_physical.m_probeRadius = p.m_probeRadius;
 	s.m_physical.m_maxForce = p.m_maxForce;
 	s.m_physical.m_probeSpacing = p.m_probeSpacing;
+	s.m_physical.m_supportDistance = p.m_supportDistance;
 	return s;
 }
 

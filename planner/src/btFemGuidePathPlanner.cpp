@@ -173,8 +173,17 @@ void btFemGuidePathPlanner::updateObstacles()
 	const btFemObstacleShrinker shrinker(m_settings.m_shrink);
 	m_shrunk.clear();
 	m_fields.clear();
-	for (btFemBody* obstacle : m_obstacles)
+	std::vector<std::unique_ptr<btFemShrunkObstacle>> asTheyAre;  // physical: the neighbours that hold an obstacle's nodes
+	if (m_settings.m_shrinkMethod == btFemShrinkMethod::Physical)
+		for (btFemBody* obstacle : m_obstacles)
+		{
+			btFemObstacleShrink none = shrinker.computeShrink(*obstacle, m_robotYoungsModulus);
+			for (double& s : none.m_shrink) s = 0;
+			asTheyAre.push_back(std::make_unique<btFemShrunkObstacle>(*obstacle, none));
+		}
+	for (size_t o = 0; o < m_obstacles.size(); ++o)
 	{
+		btFemBody* obstacle = m_obstacles[o];
 		if (m_settings.m_shrinkMethod == btFemShrinkMethod::Heuristic)
 		{
 			m_shrunk.push_back(std::make_unique<btFemShrunkObstacle>(*obstacle, shrinker.computeShrink(*obstacle, m_robotYoungsModulus)));
@@ -184,11 +193,33 @@ void btFemGuidePathPlanner::updateObstacles()
 		// Physical: the probes are cached per rest shape; only placing the core at the obstacle's
 		// current pose is done at every plan.
 		std::shared_ptr<const btFemObstacleProbes> probes =
-			btFemObstacleProbes::get(*obstacle, m_settings.m_physical, m_robotRadius, m_robotYoungsModulus);
+			btFemObstacleProbes::get(*obstacle, heldNodes(int(o), asTheyAre), m_settings.m_physical, m_robotRadius, m_robotYoungsModulus);
 		const btFemRestPose pose = btFemRestPose::fit(*obstacle);
 		m_shrunk.push_back(physicalCore(obstacle->getName(), *probes, pose));
 		m_fields.push_back(std::make_unique<btFemProbeDeformationField>(obstacle->getName(), probes, pose));
 	}
+}
+
+std::vector<unsigned char> btFemGuidePathPlanner::heldNodes(int index, const std::vector<std::unique_ptr<btFemShrunkObstacle>>& asTheyAre) const
+{
+	// Its real neighbours: a node resting on another obstacle (FEM or rigid) cannot be pushed into
+	// it, so the probes hold it like a fixed node. Conservative: it could still slide or lift off.
+	const btFemBody& body = *m_obstacles[size_t(index)];
+	std::vector<unsigned char> held = body.getFixedFlags();
+	const btFemPhysicalShrinkParameters& p = m_settings.m_physical;
+	if (p.m_supportDistance < 0) return held;
+	const double radius = p.m_probeRadius > 0 ? p.m_probeRadius : m_robotRadius;
+	const double distance = p.m_supportDistance > 0 ? p.m_supportDistance : 0.05 * radius;
+	for (int i = 0; i < body.getNumNodes(); ++i)
+	{
+		if (held[size_t(i)]) continue;
+		const Eigen::Vector3d x = body.getPositions().segment<3>(3 * i);
+		for (size_t k = 0; k < asTheyAre.size() && !held[size_t(i)]; ++k)
+			if (int(k) != index && asTheyAre[k]->contains(x, distance)) held[size_t(i)] = 1;
+		for (size_t k = 0; k < m_rigid.size() && !held[size_t(i)]; ++k)
+			if (m_rigid[k]->contains(x, distance)) held[size_t(i)] = 1;
+	}
+	return held;
 }
 
 std::unique_ptr<btFemShrunkObstacle> btFemGuidePathPlanner::physicalCore(const std::string& name, const btFemObstacleProbes& probes,

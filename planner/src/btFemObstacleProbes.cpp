@@ -100,26 +100,34 @@ void btFemPhysicalShrinkParameters::validate() const
 	requireParameter(true, "m_probeRadius", m_probeRadius, "finite (<= 0: the robot's bounding radius)");
 	requireParameter(true, "m_maxForce", m_maxForce, "finite (<= 0: pi r^2 E_robot m_maxStrain)");
 	requireParameter(true, "m_probeSpacing", m_probeSpacing, "finite (<= 0: half the probe radius)");
+	requireParameter(true, "m_supportDistance", m_supportDistance, "finite (0: 5 % of the probe radius, < 0: neighbours ignored)");
 }
 
 std::shared_ptr<const btFemObstacleProbes> btFemObstacleProbes::get(const btFemBody& obstacle, const btFemPhysicalShrinkParameters& parameters,
 																	double robotRadius, double robotYoungsModulus)
+{
+	return get(obstacle, obstacle.getFixedFlags(), parameters, robotRadius, robotYoungsModulus);
+}
+
+std::shared_ptr<const btFemObstacleProbes> btFemObstacleProbes::get(const btFemBody& obstacle, const std::vector<unsigned char>& held,
+																	const btFemPhysicalShrinkParameters& parameters, double robotRadius,
+																	double robotYoungsModulus)
 {
 	const double key[6] = {parameters.m_maxStrain,	parameters.m_maxVolumeChange, parameters.m_probeRadius > 0 ? parameters.m_probeRadius : robotRadius,
 						   parameters.m_maxForce, parameters.m_probeSpacing, robotYoungsModulus};
 	{
 		const std::lock_guard<std::mutex> lock(g_cacheMutex);
 		for (const CacheEntry& e : g_cache)
-			if (e.m_rest == obstacle.getSharedSettingsPtr() && e.m_fixed == obstacle.getFixedFlags() && std::equal(key, key + 6, e.m_key))
+			if (e.m_rest == obstacle.getSharedSettingsPtr() && e.m_fixed == held && std::equal(key, key + 6, e.m_key))
 			{
 				++g_hits;
 				return e.m_probes;
 			}
 	}
-	auto probes = std::make_shared<const btFemObstacleProbes>(obstacle, parameters, robotRadius, robotYoungsModulus);
+	auto probes = std::make_shared<const btFemObstacleProbes>(obstacle, held, parameters, robotRadius, robotYoungsModulus);
 	const std::lock_guard<std::mutex> lock(g_cacheMutex);
 	++g_misses;
-	CacheEntry entry{obstacle.getSharedSettingsPtr(), obstacle.getFixedFlags(), {}, probes};
+	CacheEntry entry{obstacle.getSharedSettingsPtr(), held, {}, probes};
 	std::copy(key, key + 6, entry.m_key);
 	g_cache.push_back(std::move(entry));
 	return probes;
@@ -145,7 +153,16 @@ void btFemObstacleProbes::clearCache()
 
 btFemObstacleProbes::btFemObstacleProbes(const btFemBody& obstacle, const btFemPhysicalShrinkParameters& parameters, double robotRadius,
 										 double robotYoungsModulus)
+	: btFemObstacleProbes(obstacle, obstacle.getFixedFlags(), parameters, robotRadius, robotYoungsModulus)
 {
+}
+
+btFemObstacleProbes::btFemObstacleProbes(const btFemBody& obstacle, const std::vector<unsigned char>& held,
+										 const btFemPhysicalShrinkParameters& parameters, double robotRadius, double robotYoungsModulus)
+{
+	if (held.size() != size_t(obstacle.getNumNodes()))
+		throw btFemError("btFemObstacleProbes '" + obstacle.getName() + "': " + std::to_string(held.size()) + " held flags for " +
+						 std::to_string(obstacle.getNumNodes()) + " nodes");
 	const auto begin = std::chrono::steady_clock::now();
 	parameters.validate();
 	m_radius = parameters.m_probeRadius > 0 ? parameters.m_probeRadius : robotRadius;
@@ -156,19 +173,19 @@ btFemObstacleProbes::btFemObstacleProbes(const btFemBody& obstacle, const btFemP
 	m_maxForce = parameters.m_maxForce > 0 ? parameters.m_maxForce : M_PI * m_radius * m_radius * robotYoungsModulus * parameters.m_maxStrain;
 	m_spacing = parameters.m_probeSpacing > 0 ? parameters.m_probeSpacing : m_radius / 2;
 	m_restNodes = obstacle.getSharedSettings().m_restPositions;
-	computeProbes(obstacle, parameters);
+	computeProbes(obstacle, held, parameters);
 	buildCore();
 	m_computeTime = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
 }
 
-void btFemObstacleProbes::computeProbes(const btFemBody& obstacle, const btFemPhysicalShrinkParameters& parameters)
+void btFemObstacleProbes::computeProbes(const btFemBody& obstacle, const std::vector<unsigned char>& held, const btFemPhysicalShrinkParameters& parameters)
 {
 	const btFemSharedSettings& shared = obstacle.getSharedSettings();
 	const int numNodes = int(m_restNodes.size());
 	std::vector<int> dof(size_t(numNodes), -1);
 	int numDofs = 0;
 	for (int i = 0; i < numNodes; ++i)
-		if (!obstacle.isNodeFixed(i))
+		if (!held[size_t(i)])
 		{
 			dof[size_t(i)] = numDofs;
 			numDofs += 3;

@@ -8,6 +8,7 @@
 #include "scene/SceneWorld.h"
 
 #include <BulletFEM/BulletFEMPlanner.h>
+#include <BulletFEM/btFemProbeDeformationField.h>
 
 #include <algorithm>
 #include <cstdio>
@@ -31,6 +32,7 @@ btFemGuidePathSettings settingsOf(const ScenePlanner& p, btFemShrinkMethod metho
 	s.m_physical.m_probeRadius = p.m_probeRadius;
 	s.m_physical.m_maxForce = p.m_maxForce;
 	s.m_physical.m_probeSpacing = p.m_probeSpacing;
+	s.m_physical.m_supportDistance = p.m_supportDistance;
 	return s;
 }
 
@@ -65,14 +67,12 @@ int main(int argc, char** argv)
 			btFemGuidePathPlanner planner(&world.robot(), world.obstacles(), scene.m_boundsMin, scene.m_boundsMax, settingsOf(scene.m_planner, method));
 			for (int i = 0; i < world.getNumRigidBodies(); ++i) planner.addRigidObstacle(&world.rigidBody(i), world.rigidDescription(i).m_name);
 			int probes = 0, solved = 0;
-			for (btFemBody* o : world.obstacles())
-				if (method == btFemShrinkMethod::Physical)
-				{
-					const auto p = btFemObstacleProbes::get(*o, planner.getSettings().m_physical, planner.getRobotRadius(),
-															btFemObstacleShrinker::meanYoungsModulus(world.robot()));
-					probes += p->getNumProbes();
-					solved += p->getNumSolved();
-				}
+			for (int i = 0; i < planner.getNumObstacles() && method == btFemShrinkMethod::Physical; ++i)
+			{
+				const auto& field = dynamic_cast<const btFemProbeDeformationField&>(planner.getDeformationField(i));
+				probes += field.getProbes().getNumProbes();
+				solved += field.getProbes().getNumSolved();
+			}
 			double cachedMedian, cachedMax, uncachedMedian, uncachedMax;
 			int failures = 0;
 			timePlans(planner, scene.goalOf(world.robotIndex()), 51, true, cachedMedian, cachedMax, failures);

@@ -154,6 +154,9 @@ private:
 	/// Why a point is not free, or empty when it is.
 	std::string describeBlocked(const btVector3& p) const;
 	btFemGuidePathResult search(const btVector3& start, const btVector3& goal) const;
+	/// Obstacle `index`'s fixed nodes and those within the support distance of another obstacle
+	/// (`asTheyAre`: every obstacle unshrunk) or of a rigid obstacle.
+	std::vector<unsigned char> heldNodes(int index, const std::vector<std::unique_ptr<btFemShrunkObstacle>>& asTheyAre) const;
 	/// The physical shrink's solid: the probes' core cells placed at the obstacle's current pose.
 	static std::unique_ptr<btFemShrunkObstacle> physicalCore(const std::string& name, const btFemObstacleProbes& probes, const btFemRestPose& pose);
 

@@ -18,6 +18,7 @@ struct btFemPhysicalShrinkParameters
 	double m_probeRadius = 0;        ///< probe sphere radius (m); <= 0: the robot's bounding radius
 	double m_maxForce = 0;           ///< largest summed contact force of a push (N); <= 0: pi r^2 E_robot m_maxStrain
 	double m_probeSpacing = 0;       ///< probe grid spacing (m); <= 0: half the probe radius
+	double m_supportDistance = 0;    ///< a node this close to another obstacle rests on it and is held (m); < 0: neighbours ignored; 0: 5 % of the probe radius
 
 	/// Throws btFemError naming the bad field (negative or non-finite limits).
 	void validate() const;
@@ -50,6 +51,10 @@ public:
 	/// `robotRadius` (m) and volume-weighted Young's modulus `robotYoungsModulus` (Pa).
 	static std::shared_ptr<const btFemObstacleProbes> get(const btFemBody& obstacle, const btFemPhysicalShrinkParameters& parameters,
 														  double robotRadius, double robotYoungsModulus);
+	/// The same with the nodes that cannot move given: `held[i]` != 0 for a fixed node or one that
+	/// rests against a neighbour (another obstacle), one flag a node. Part of the cache key.
+	static std::shared_ptr<const btFemObstacleProbes> get(const btFemBody& obstacle, const std::vector<unsigned char>& held,
+														  const btFemPhysicalShrinkParameters& parameters, double robotRadius, double robotYoungsModulus);
 	/// Number of get() calls that were answered from the cache / computed (for tests and timing).
 	static int cacheHits();
 	static int cacheMisses();
@@ -58,6 +63,8 @@ public:
 
 	btFemObstacleProbes(const btFemBody& obstacle, const btFemPhysicalShrinkParameters& parameters, double robotRadius,
 						double robotYoungsModulus);
+	btFemObstacleProbes(const btFemBody& obstacle, const std::vector<unsigned char>& held, const btFemPhysicalShrinkParameters& parameters,
+						double robotRadius, double robotYoungsModulus);
 
 	double getProbeRadius() const { return m_radius; }
 	double getMaxForce() const { return m_maxForce; }
@@ -93,7 +100,7 @@ public:
 	const std::vector<Eigen::Vector3d>& getRestNodes() const { return m_restNodes; }
 
 private:
-	void computeProbes(const btFemBody& obstacle, const btFemPhysicalShrinkParameters& parameters);
+	void computeProbes(const btFemBody& obstacle, const std::vector<unsigned char>& held, const btFemPhysicalShrinkParameters& parameters);
 	void buildCore();
 
 	double m_radius = 0;                 ///< probe sphere radius (m)
