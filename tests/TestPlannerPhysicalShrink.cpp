@@ -15,7 +15,7 @@ namespace
 // The cantilever: length 1 along x (root at x = -0.5), thickness t = 0.03 along y, width 0.06
 // along z; 40 x 2 x 1 cells (0.025 m long, two through the thickness for the bending).
 const double kLength = 1.0, kThickness = 0.03, kWidth = 0.06;
-const double kProbeRadius = 0.1, kSpacing = 0.025;
+const double kProbeRadius = 0.1, kSpacing = 0.025, kCoarse = 0.05;
 
 struct Cantilever
 {
@@ -33,14 +33,15 @@ struct Cantilever
 			if (fixEverything || m_plate->getNodePosition(i).x() < -kLength / 2 + 1e-6) m_plate->fixNode(i);
 	}
 
-	btFemGuidePathPlanner planner(double maxStrain, double maxForce = 0) const
+	/// `spacing`: the probe grid; the beam-theory test needs the fine one, the others get the default r/2.
+	btFemGuidePathPlanner planner(double maxStrain, double maxForce = 0, double spacing = kSpacing) const
 	{
 		btFemGuidePathSettings settings;
 		settings.m_shrinkMethod = btFemShrinkMethod::Physical;
 		settings.m_physical.m_maxStrain = maxStrain;
 		settings.m_physical.m_maxVolumeChange = 1.0;  // only the strain (and force) limits here
 		settings.m_physical.m_probeRadius = kProbeRadius;
-		settings.m_physical.m_probeSpacing = kSpacing;
+		settings.m_physical.m_probeSpacing = spacing;
 		settings.m_physical.m_maxForce = maxForce;
 		return btFemGuidePathPlanner(m_robot.get(), {m_plate.get()}, btVector3(-1, -1, -1), btVector3(1, 1, 1), settings);
 	}
@@ -90,7 +91,7 @@ TEST(PlannerPhysicalShrink, CantileverCoreEndsWhereTheAllowableDeflectionEnds)
 TEST(PlannerPhysicalShrink, FullyFixedBodyIsAllCore)
 {
 	const Cantilever glued(1e4, true);
-	const btFemGuidePathPlanner planner = glued.planner(0.06, 1e12);
+	const btFemGuidePathPlanner planner = glued.planner(0.06, 1e12, kCoarse);
 	const btFemSharedSettings& shared = glued.m_plate->getSharedSettings();
 	for (const btFemTetRestData& tet : shared.m_tets)
 	{
@@ -105,7 +106,7 @@ TEST(PlannerPhysicalShrink, FullyFixedBodyIsAllCore)
 	EXPECT_GE(planner.getShrunkObstacle(0).getVolume(), kLength * kThickness * kWidth);
 
 	const Cantilever cantilever(1e4);
-	const btFemGuidePathPlanner rootOnly = cantilever.planner(0.06, 1e12);
+	const btFemGuidePathPlanner rootOnly = cantilever.planner(0.06, 1e12, kCoarse);
 	EXPECT_TRUE(rootOnly.isPointFree(btVector3(0.45f, 0, 0)));
 	EXPECT_LT(rootOnly.getShrunkObstacle(0).getVolume(), 0.5 * planner.getShrunkObstacle(0).getVolume());
 }
@@ -120,7 +121,7 @@ TEST(PlannerPhysicalShrink, CoreShrinksMonotonicallyAsEFalls)
 	for (double plateE : {1e8, 1e6, 1e5, 1e4})
 	{
 		const Cantilever cantilever(plateE);
-		const double volume = cantilever.planner(0.06).getShrunkObstacle(0).getVolume();
+		const double volume = cantilever.planner(0.06, 0, kCoarse).getShrunkObstacle(0).getVolume();
 		EXPECT_LE(volume, previous) << "E = " << plateE;
 		if (previous == HUGE_VAL) first = volume;
 		previous = last = volume;
@@ -128,7 +129,7 @@ TEST(PlannerPhysicalShrink, CoreShrinksMonotonicallyAsEFalls)
 	EXPECT_LT(last, 0.5 * first);
 	// At the softest plate the force limit no longer binds: the strain-only core.
 	const Cantilever soft(1e4);
-	EXPECT_DOUBLE_EQ(last, soft.planner(0.06, 1e12).getShrunkObstacle(0).getVolume());
+	EXPECT_DOUBLE_EQ(last, soft.planner(0.06, 1e12, kCoarse).getShrunkObstacle(0).getVolume());
 }
 
 // A ring held at its outer rim, the robot's sphere (radius 0.1) larger than the hole (0.08): the
@@ -166,7 +167,7 @@ TEST(PlannerPhysicalShrink, ProbesAreCachedAndFollowThePose)
 	btFemObstacleProbes::clearCache();
 	Cantilever cantilever(1e4);
 	const int misses = btFemObstacleProbes::cacheMisses();
-	btFemGuidePathPlanner first = cantilever.planner(0.06, 1e12);
+	btFemGuidePathPlanner first = cantilever.planner(0.06, 1e12, kCoarse);
 	EXPECT_EQ(btFemObstacleProbes::cacheMisses(), misses + 1);
 	const int hits = btFemObstacleProbes::cacheHits();
 	ASSERT_FALSE(first.isPointFree(btVector3(-0.45f, 0, 0)));
@@ -178,7 +179,7 @@ TEST(PlannerPhysicalShrink, ProbesAreCachedAndFollowThePose)
 	EXPECT_TRUE(first.isPointFree(btVector3(-0.45f, 0, 0)));
 	EXPECT_FALSE(first.isPointFree(btVector3(0, -0.45f, 0)));
 	// Another limit is another entry.
-	cantilever.planner(0.03, 1e12);
+	cantilever.planner(0.03, 1e12, kCoarse);
 	EXPECT_EQ(btFemObstacleProbes::cacheMisses(), misses + 2);
 }
 
@@ -209,7 +210,7 @@ TEST(PlannerPhysicalShrink, ProbesAreReproducible)
 TEST(PlannerPhysicalShrink, DeformationFieldFromTheProbes)
 {
 	const Cantilever cantilever(1e4);
-	const btFemGuidePathPlanner planner = cantilever.planner(0.06, 1e12);
+	const btFemGuidePathPlanner planner = cantilever.planner(0.06, 1e12, kCoarse);
 	const btFemDeformationField& field = planner.getDeformationField(0);
 	EXPECT_EQ(field.getName(), "plate");
 	EXPECT_EQ(field.energyAt(Eigen::Vector3d(0, 0.5, 0)), 0.0);
