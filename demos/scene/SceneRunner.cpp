@@ -56,11 +56,17 @@ btFemGuidePathSettings plannerSettings(const ScenePlanner& p)
 	s.m_shrink.m_extentExponent = p.m_extentExponent;
 	s.m_shrink.m_halfShrinkStiffnessRatio = p.m_halfShrinkStiffnessRatio;
 	s.m_shrink.m_rigidStiffnessRatio = p.m_rigidStiffnessRatio;
-	s.m_shrinkMethod = p.m_shrinkMethod == "physical" ? btFemShrinkMethod::Physical : btFemShrinkMethod::Heuristic;
 	s.m_objective = p.m_objective == "energy" ? btFemPlanningObjective::Energy : btFemPlanningObjective::Length;
 	s.m_energyWeight = p.m_energyWeight;
 	s.m_energyMilestones = p.m_energyMilestones;
 	s.m_clearance = p.m_clearance;
+	s.m_shrinkMethod = p.m_shrinkMethod == "heuristic" ? btFemShrinkMethod::Heuristic : btFemShrinkMethod::Physical;
+	s.m_physical.m_maxStrain = p.m_maxStrain;
+	s.m_physical.m_maxVolumeChange = p.m_maxVolumeChange;
+	s.m_physical.m_probeRadius = p.m_probeRadius;
+	s.m_physical.m_maxForce = p.m_maxForce;
+	s.m_physical.m_probeSpacing = p.m_probeSpacing;
+	s.m_physical.m_supportDistance = p.m_supportDistance;
 	return s;
 }
 
@@ -152,6 +158,8 @@ private:
 		metrics["planning"]["clearance_m"] = plan.clearance;
 		m_plannedPaths.push_back(plannedPathJson(0, start, plan, "initial"));
 		metrics["planning"]["paths"] = m_plannedPaths;
+		metrics["planning"]["shrink_method"] = m_scene.m_planner.m_shrinkMethod;
+		metrics["planning"]["probe_time_s"] = planner.getProbeComputeTime();
 		if (!plan.found) return false;
 		m_paths = {plan.path};
 		if (m_scene.m_render.m_showShrunk)

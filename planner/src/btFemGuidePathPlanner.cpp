@@ -10,6 +10,7 @@
 #include <BulletFEM/btFemControlNode.h>
 #include <BulletFEM/btFemError.h>
 #include <BulletFEM/btFemHeuristicDeformationField.h>
+#include <BulletFEM/btFemProbeDeformationField.h>
 
 #include <ompl/base/ProblemDefinition.h>
 #include <ompl/base/ScopedState.h>
@@ -172,8 +173,6 @@ void btFemGuidePathSettings::validate() const
 		throw btFemError("btFemGuidePathSettings: m_energyMilestones = " + std::to_string(m_energyMilestones) + " must be >= 1");
 	if (!std::isfinite(m_clearance))
 		throw btFemError("btFemGuidePathSettings: m_clearance must be finite (< 0: the robot's radius, 0: none)");
-	if (m_shrinkMethod != btFemShrinkMethod::Heuristic)
-		throw btFemError("btFemGuidePathSettings: m_shrinkMethod Physical is not available in this build (only Heuristic)");
 	if (m_objective == btFemPlanningObjective::Energy && !btFemOmplPlannerFactory::isOptimizing(m_plannerName))
 	{
 		std::string names;
@@ -182,6 +181,9 @@ void btFemGuidePathSettings::validate() const
 						 "' stops at its first path (use one of: " + names + ")");
 	}
 	m_shrink.validate();
+	if (m_shrinkMethod != btFemShrinkMethod::Heuristic && m_shrinkMethod != btFemShrinkMethod::Physical)
+		throw btFemError("btFemGuidePathSettings: m_shrinkMethod = " + std::to_string(int(m_shrinkMethod)) + " is not a btFemShrinkMethod");
+	m_physical.validate();
 }
 
 btFemGuidePathPlanner::btFemGuidePathPlanner(btFemBody* robot, const std::vector<btFemBody*>& obstacles, const btVector3& boundsMin,
@@ -229,11 +231,79 @@ void btFemGuidePathPlanner::updateObstacles()
 	const btFemObstacleShrinker shrinker(m_settings.m_shrink);
 	m_shrunk.clear();
 	m_fields.clear();
-	for (btFemBody* obstacle : m_obstacles)
+	std::vector<std::unique_ptr<btFemShrunkObstacle>> asTheyAre;  // physical: the neighbours that hold an obstacle's nodes
+	if (m_settings.m_shrinkMethod == btFemShrinkMethod::Physical)
+		for (btFemBody* obstacle : m_obstacles)
+		{
+			btFemObstacleShrink none = shrinker.computeShrink(*obstacle, m_robotYoungsModulus);
+			for (double& s : none.m_shrink) s = 0;
+			asTheyAre.push_back(std::make_unique<btFemShrunkObstacle>(*obstacle, none));
+		}
+	for (size_t o = 0; o < m_obstacles.size(); ++o)
 	{
-		m_shrunk.push_back(std::make_unique<btFemShrunkObstacle>(*obstacle, shrinker.computeShrink(*obstacle, m_robotYoungsModulus)));
-		m_fields.push_back(std::make_unique<btFemHeuristicDeformationField>(*obstacle, *m_robot, m_robotRadius));
+		btFemBody* obstacle = m_obstacles[o];
+		if (m_settings.m_shrinkMethod == btFemShrinkMethod::Heuristic)
+		{
+			m_shrunk.push_back(std::make_unique<btFemShrunkObstacle>(*obstacle, shrinker.computeShrink(*obstacle, m_robotYoungsModulus)));
+			m_fields.push_back(std::make_unique<btFemHeuristicDeformationField>(*obstacle, *m_robot, m_robotRadius));
+			continue;
+		}
+		// Physical: the probes are cached per rest shape; only placing the core at the obstacle's
+		// current pose is done at every plan.
+		std::shared_ptr<const btFemObstacleProbes> probes =
+			btFemObstacleProbes::get(*obstacle, heldNodes(int(o), asTheyAre), m_settings.m_physical, m_robotRadius, m_robotYoungsModulus);
+		const btFemRestPose pose = btFemRestPose::fit(*obstacle);
+		m_shrunk.push_back(physicalCore(obstacle->getName(), *probes, pose));
+		m_fields.push_back(std::make_unique<btFemProbeDeformationField>(obstacle->getName(), probes, pose));
 	}
+}
+
+std::vector<unsigned char> btFemGuidePathPlanner::heldNodes(int index, const std::vector<std::unique_ptr<btFemShrunkObstacle>>& asTheyAre) const
+{
+	// Its real neighbours: a node resting on another obstacle (FEM or rigid) cannot be pushed into
+	// it, so the probes hold it like a fixed node. Conservative: it could still slide or lift off.
+	const btFemBody& body = *m_obstacles[size_t(index)];
+	std::vector<unsigned char> held = body.getFixedFlags();
+	const btFemPhysicalShrinkParameters& p = m_settings.m_physical;
+	if (p.m_supportDistance < 0) return held;
+	const double radius = p.m_probeRadius > 0 ? p.m_probeRadius : m_robotRadius;
+	const double distance = p.m_supportDistance > 0 ? p.m_supportDistance : 0.05 * radius;
+	for (int i = 0; i < body.getNumNodes(); ++i)
+	{
+		if (held[size_t(i)]) continue;
+		const Eigen::Vector3d x = body.getPositions().segment<3>(3 * i);
+		for (size_t k = 0; k < asTheyAre.size() && !held[size_t(i)]; ++k)
+			if (int(k) != index && asTheyAre[k]->contains(x, distance)) held[size_t(i)] = 1;
+		for (size_t k = 0; k < m_rigid.size() && !held[size_t(i)]; ++k)
+			if (m_rigid[k]->contains(x, distance)) held[size_t(i)] = 1;
+	}
+	return held;
+}
+
+std::unique_ptr<btFemShrunkObstacle> btFemGuidePathPlanner::physicalCore(const std::string& name, const btFemObstacleProbes& probes,
+																		 const btFemRestPose& pose)
+{
+	std::vector<Eigen::Vector3d> nodes;
+	nodes.reserve(probes.getCoreNodes().size());
+	for (const Eigen::Vector3d& rest : probes.getCoreNodes()) nodes.push_back(pose.toCurrent(rest));
+	return std::make_unique<btFemShrunkObstacle>(name, nodes, probes.getCoreTets());
+}
+
+double btFemGuidePathPlanner::getProbeComputeTime() const
+{
+	double seconds = 0;
+	for (const auto& field : m_fields)
+		if (const auto* probeField = dynamic_cast<const btFemProbeDeformationField*>(field.get())) seconds += probeField->getProbes().getComputeTime();
+	return seconds;
+}
+
+const btFemDeformationField& btFemGuidePathPlanner::getDeformationField(int i) const
+{
+	if (i < 0 || i >= int(m_fields.size())) throw btFemError("btFemGuidePathPlanner::getDeformationField: no obstacle " + std::to_string(i));
+	if (!m_fields[size_t(i)])
+		throw btFemError("btFemGuidePathPlanner::getDeformationField: obstacle '" + m_shrunk[size_t(i)]->getName() +
+						 "' has no deformation field (heuristic shrink)");
+	return *m_fields[size_t(i)];
 }
 
 void btFemGuidePathPlanner::addRigidObstacle(const btCollisionObject* object, const std::string& name)
@@ -325,7 +395,9 @@ std::vector<double> btFemGuidePathPlanner::inflations(const btVector3& start, co
 	{
 		const btFemObstacleShrink& k = o->getShrink();
 		// Shrunk obstacles are the paper's soft regions and keep no clearance (Table I stays the paper's).
-		const bool unshrinkable = k.m_shrink[0] == 0 && k.m_shrink[1] == 0 && k.m_shrink[2] == 0;
+		// Physical cores hold the robot's radius already: nothing on top.
+		const bool unshrinkable = m_settings.m_shrinkMethod == btFemShrinkMethod::Heuristic && k.m_shrink[0] == 0 &&
+								  k.m_shrink[1] == 0 && k.m_shrink[2] == 0;
 		out.push_back(unshrinkable ? fit([&](const Eigen::Vector3d& p, double d) { return o->contains(p, d); }) : 0.0);
 	}
 	for (const auto& o : m_rigid) out.push_back(fit([&](const Eigen::Vector3d& p, double d) { return o->contains(p, d); }));
@@ -384,7 +456,10 @@ btFemGuidePathResult btFemGuidePathPlanner::plan(const btVector3& start, const b
 	{
 		// The full clearance, then half of it, then none (the micro-clearance only): the body keeps
 		// its half-width where the free space allows it, and a narrow passage is still found.
-		const double full = m_settings.m_clearance < 0 ? m_robotRadius : m_settings.m_clearance;
+		double full = m_settings.m_clearance < 0 ? m_robotRadius : m_settings.m_clearance;
+		// Physical: the cores are regions of the robot's centre already; a rigid obstacle, which
+		// cannot give at all, is made one too (inflated by the robot's radius), with the fallback.
+		if (m_settings.m_shrinkMethod == btFemShrinkMethod::Physical) full = std::max(full, m_robotRadius);
 		for (double clearance : {full, 0.5 * full, 0.0})
 		{
 			result = search(start, goal, clearance);

@@ -2,6 +2,7 @@
 #define BT_FEM_GUIDE_PATH_PLANNER_H
 
 #include "btFemDeformationField.h"
+#include "btFemObstacleProbes.h"
 #include "btFemObstacleShrinker.h"
 #include "btFemPenaltyRegion.h"
 #include "btFemRigidObstacle.h"
@@ -15,6 +16,7 @@
 class btFemBody;
 class btCollisionObject;
 class btFemFreeSpace;
+struct btFemRestPose;
 
 /// How obstacles are shrunk for the guide path (issue 14). Heuristic: the paper's scaling toward the
 /// centroid (btFemObstacleShrinker); Physical: FEM probes and an immovable core.
@@ -47,11 +49,14 @@ struct btFemGuidePathSettings
 	double m_interpolationStep = 0;
 	/// The obstacle-shrinking heuristic.
 	btFemShrinkParameters m_shrink;
+	/// Heuristic: the paper's shrink toward the centroid (m_shrink). Physical: FEM probes of robot-sized
+	/// pushes within m_physical's limits; the solid is the region no admissible push clears.
+	btFemShrinkMethod m_shrinkMethod = btFemShrinkMethod::Physical;
+	/// Limits and probes of the physical shrink.
+	btFemPhysicalShrinkParameters m_physical;
 	/// Lower OMPL's console output to warnings and errors while plan() runs (OMPL's default level
 	/// prints every planner's progress); the previous level is restored afterwards.
 	bool m_quietOmpl = true;
-	/// How obstacles are shrunk. On this branch only Heuristic exists (Physical is engineer A's).
-	btFemShrinkMethod m_shrinkMethod = btFemShrinkMethod::Heuristic;
 	/// Length (default: stop at the first path, as before) or Energy (optimize to the budget below).
 	btFemPlanningObjective m_objective = btFemPlanningObjective::Length;
 	/// Energy objective: metres of path a joule of predicted deformation energy is worth (m/J, >= 0).
@@ -64,6 +69,10 @@ struct btFemGuidePathSettings
 	/// node distance from the control node). Halved, then dropped, where no path keeps it.
 	/// 0 (the default): none, the paper's point robot; a soft robot that squeezes through a gap
 	/// narrower than itself (paper Fig. 2) would otherwise be sent round it.
+	/// With the Physical shrink the cores are already regions of the robot's centre (they hold the
+	/// robot's radius around material that cannot give), so they get no clearance on top, and the
+	/// rigid obstacles, which cannot give at all, keep at least the robot's bounding radius (with
+	/// the same fallback): the whole solid is then in the robot centre's space.
 	double m_clearance = 0;
 
 	/// Throws btFemError naming the bad field.
@@ -138,11 +147,16 @@ public:
 	void updateObstacles();
 	int getNumObstacles() const { return int(m_shrunk.size()); }
 	const btFemShrunkObstacle& getShrunkObstacle(int i) const { return *m_shrunk[size_t(i)]; }
-	/// Obstacle i's predicted elastic energy as a function of the robot's centre (from the last
-	/// updateObstacles(); parallel to getShrunkObstacle).
-	const btFemDeformationField& getDeformationField(int i) const { return *m_fields[size_t(i)]; }
-	/// The robot's bounding radius: the largest distance of a node from the control node (m).
+	/// The predicted elastic energy of obstacle i about the robot's centre (same indexing as
+	/// getShrunkObstacle). Physical: from the FEM probes (btFemProbeDeformationField). Throws
+	/// btFemError when there is none (the heuristic gets its field on the energy-objective branch).
+	const btFemDeformationField& getDeformationField(int i) const;
+	/// The robot's bounding radius (m): the largest distance of a robot node from the control node.
+	/// The physical shrink's default probe radius.
 	double getRobotRadius() const { return m_robotRadius; }
+	/// Physical shrink: the seconds the FEM probes of the current obstacles took when they were
+	/// computed (the uncached cost; a cache hit costs nothing now). 0 for the heuristic.
+	double getProbeComputeTime() const;
 	/// Adds a rigid Bullet object (static plane, box, sphere, capsule, convex hull, ...) as a solid
 	/// obstacle at its current pose: never shrunk. Throws btFemError for a shape without an inside
 	/// (btFemRigidObstacle). Not owned; must outlive the planner.
@@ -186,6 +200,11 @@ private:
 	std::vector<double> inflations(const btVector3& start, const btVector3& goal, double clearance) const;
 	/// The penalty balls of one search, clipped to keep the start and the goal outside.
 	std::vector<btFemPenaltyRegion> searchPenalties(const btVector3& start, const btVector3& goal) const;
+	/// Obstacle `index`'s fixed nodes and those within the support distance of another obstacle
+	/// (`asTheyAre`: every obstacle unshrunk) or of a rigid obstacle.
+	std::vector<unsigned char> heldNodes(int index, const std::vector<std::unique_ptr<btFemShrunkObstacle>>& asTheyAre) const;
+	/// The physical shrink's solid: the probes' core cells placed at the obstacle's current pose.
+	static std::unique_ptr<btFemShrunkObstacle> physicalCore(const std::string& name, const btFemObstacleProbes& probes, const btFemRestPose& pose);
 
 	btFemBody* m_robot;                       ///< not owned
 	std::vector<btFemBody*> m_obstacles;      ///< not owned, robot excluded
