@@ -59,9 +59,10 @@ struct ClearanceScene
 		m_robot->setName("robot");
 		m_robot->transform(btTransform(btQuaternion::getIdentity(), btVector3(-0.7f, 0, 0)));
 	}
-	btFemGuidePathPlanner planner(double clearance = -1)  // default: the robot's bounding radius
+	btFemGuidePathPlanner planner(double clearance = -1, btFemShrinkMethod method = btFemShrinkMethod::Heuristic)  // -1: the robot's bounding radius
 	{
 		btFemGuidePathSettings s;
+		s.m_shrinkMethod = method;  // the heuristic's clearance is the settable one; Physical below
 		s.m_clearance = clearance;
 		return btFemGuidePathPlanner(m_robot.get(), {}, m_boundsMin, m_boundsMax, s);
 	}
@@ -91,6 +92,21 @@ TEST(PlannerClearance, PathKeepsTheRobotsHalfWidthFromARigidBox)
 	EXPECT_DOUBLE_EQ(result.clearance, radius);
 	EXPECT_GE(pathBoxDistance(result.path, box.m_centre, box.m_half), radius - 1e-5);
 	EXPECT_TRUE(planner.isPathFree(result.path));
+}
+
+// The physical shrink puts the whole solid in the robot centre's space: its cores hold the robot's
+// radius already, and a rigid box, which cannot give, is kept at the robot's radius with no
+// clearance set (m_clearance 0), where the heuristic's point path grazes it (above).
+TEST(PlannerClearance, PhysicalShrinkKeepsTheRobotsRadiusFromRigidObstacles)
+{
+	ClearanceScene scene;
+	RigidBox box(btVector3(0, 0.12f, 0), btVector3(0.1f, 0.1f, 0.5f));
+	btFemGuidePathPlanner planner = scene.planner(0, btFemShrinkMethod::Physical);
+	planner.addRigidObstacle(&box.m_object, "box");
+	const btFemGuidePathResult result = planner.plan(btVector3(0.7f, 0, 0));
+	ASSERT_TRUE(result.found) << result.error;
+	EXPECT_DOUBLE_EQ(result.clearance, planner.getRobotRadius());
+	EXPECT_GE(pathBoxDistance(result.path, box.m_centre, box.m_half), planner.getRobotRadius() - 1e-5);
 }
 
 // A wall (two rigid boxes filling the bounds' cross-section) with one slot. Slot half-width 0.08:
@@ -142,7 +158,7 @@ TEST(PlannerClearance, ShrunkSoftObstaclesKeepNoClearance)
 	for (double stiffness : {0.01, 50.0})
 	{
 		PlannerScene scene = makeParallelPlates(stiffness);
-		btFemGuidePathSettings none, radius;
+		btFemGuidePathSettings none = heuristicSettings(), radius = heuristicSettings();
 		radius.m_clearance = -1;  // the robot's bounding radius
 		const btFemGuidePathPlanner planner = scene.makePlanner(radius);
 		const btFemGuidePathResult a = scene.makePlanner(radius).plan(scene.m_goal);

@@ -179,6 +179,7 @@ struct TwoRoutes
 	std::unique_ptr<btFemGuidePathPlanner> planner(btFemPlanningObjective objective, double weight)
 	{
 		btFemGuidePathSettings s;
+		s.m_shrinkMethod = btFemShrinkMethod::Heuristic;  // as two_routes.json
 		s.m_plannerName = "PRMstar";
 		s.m_seed = 2;
 		s.m_timeLimit = 5;
@@ -241,6 +242,7 @@ TEST(PlannerEnergy, SimplificationKeepsTheEnergyPathOutOfTheSoftBlock)
 	block.setName("block");
 	for (int n = 0; n < block.getNumNodes(); ++n) if (std::abs(block.getNodePosition(n).x()) > 0.199f) block.fixNode(n);
 	btFemGuidePathSettings s;
+	s.m_shrinkMethod = btFemShrinkMethod::Heuristic;  // the heuristic field prices the soft block
 	s.m_plannerName = "PRMstar";
 	s.m_objective = btFemPlanningObjective::Length;
 	btFemGuidePathPlanner planner(robot.get(), {&block}, btVector3(-0.7f, -0.7f, -0.25f), btVector3(0.7f, 0.7f, 0.25f), s);

@@ -2,6 +2,7 @@
 // boundary conditions, its dependence on E, the ring's hole, the cache and the bad-input errors.
 #include <BulletFEM/BulletFEM.h>
 #include <BulletFEM/BulletFEMPlanner.h>
+#include <BulletFEM/btFemHeuristicDeformationField.h>
 #include <BulletFEM/btFemObstacleProbes.h>
 #include <BulletFEM/btFemProbeDeformationField.h>
 
@@ -220,7 +221,10 @@ TEST(PlannerPhysicalShrink, DeformationFieldFromTheProbes)
 	btFemGuidePathSettings heuristic;
 	heuristic.m_shrinkMethod = btFemShrinkMethod::Heuristic;
 	const btFemGuidePathPlanner other(cantilever.m_robot.get(), {cantilever.m_plate.get()}, btVector3(-1, -1, -1), btVector3(1, 1, 1), heuristic);
-	EXPECT_THROW(other.getDeformationField(0), btFemError);
+	// The heuristic shrink prices the same plate with its own field (Hertz and beam bending).
+	EXPECT_NE(dynamic_cast<const btFemHeuristicDeformationField*>(&other.getDeformationField(0)), nullptr);
+	EXPECT_EQ(dynamic_cast<const btFemProbeDeformationField*>(&other.getDeformationField(0)), nullptr);
+	EXPECT_THROW(other.getDeformationField(1), btFemError);
 }
 
 TEST(PlannerPhysicalShrink, BadParametersNameTheField)

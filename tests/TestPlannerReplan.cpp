@@ -70,7 +70,7 @@ TEST(PlannerReplan, APenaltyOnTheOnlyShortRouteSendsThePathAnotherWay)
 TEST(PlannerReplan, PenaltiesAccumulateUntilCleared)
 {
 	PlannerScene scene = makeParallelPlates(1e3);
-	btFemGuidePathSettings settings;
+	btFemGuidePathSettings settings = heuristicSettings();
 	settings.m_timeLimit = 0.25;  // the last search has no path and runs to the limit
 	auto planner = scene.makePlanner(settings);
 	const btFemGuidePathResult first = planner.plan(scene.m_goal);

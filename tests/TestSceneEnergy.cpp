@@ -96,7 +96,7 @@ TEST(SceneEnergy, KeysAreReadAndBadValuesNameTheKey)
 	EXPECT_EQ(s.m_planner.m_clearance, 0);  // absent: none, the paper's point robot
 	expectError(kMinimal, "\"objective\": \"length\"", "\"objective\": \"work\"", "planner.objective: unknown objective 'work'");
 	expectError(kMinimal, "\"energy_weight\": 1", "\"energy_weight\": -2", "planner.energy_weight");
-	expectError(kMinimal, "\"method\": \"heuristic\"", "\"method\": \"magic\"", "planner.shrink.method: unknown method 'magic'");
+	expectError(kMinimal, "\"method\": \"heuristic\"", "\"method\": \"magic\"", "planner.shrink.method: unknown shrink method 'magic'");
 	expectError(kMinimal, "\"energy_weight\": 1", "\"energy_weight\": 1, \"clearance\": -0.1", "planner.clearance");
 	expectError(kMinimal, "\"energy_weight\": 1", "\"energy_weight\": 1, \"energy_milestones\": 0", "planner.energy_milestones");
 }
