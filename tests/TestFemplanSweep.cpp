@@ -93,6 +93,22 @@ TEST(FemplanSweep, KeyPathsPatchTheSceneByBodyName)
 	EXPECT_NO_THROW(parseScene(scene.dump(), "patched.json"));
 }
 
+// Integer keys stay integers: a sweep over planner.seed (a whole number written as 3.0 is refused
+// by the loader: "planner.seed: expected an integer").
+TEST(FemplanSweep, WholeValuesOfIntegerKeysStayIntegers)
+{
+	json scene = readJson(kSoftRobot);
+	setSweepKeyPath(scene, "planner.seed", 3);
+	setSweepKeyPath(scene, "planner.time_limit", 2);  // a number key: 2 reads as 2.0
+	setSweepKeyPath(scene, "follower.acceleration", 2.5);
+	EXPECT_TRUE(scene["planner"]["seed"].is_number_integer());
+	EXPECT_EQ(scene["planner"]["seed"], 3);
+	EXPECT_TRUE(scene["follower"]["acceleration"].is_number_float());
+	const SceneDescription parsed = parseScene(scene.dump(), "patched.json");
+	EXPECT_EQ(parsed.m_planner.m_seed, 3u);
+	EXPECT_DOUBLE_EQ(parsed.m_planner.m_timeLimit, 2.0);
+}
+
 TEST(FemplanSweep, BadKeyPathsAreErrorsNamingThePath)
 {
 	const json scene = readJson(kSoftRobot);

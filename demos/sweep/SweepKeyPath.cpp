@@ -3,6 +3,8 @@
 #include <BulletFEM/btFemError.h>
 
 #include <cctype>
+#include <cmath>
+#include <cstdint>
 
 namespace
 {
@@ -120,4 +122,14 @@ nlohmann::json::json_pointer resolveSweepKeyPath(const nlohmann::json& scene, co
 	return pointer;
 }
 
-void setSweepKeyPath(nlohmann::json& scene, const std::string& keyPath, double value) { scene[resolveSweepKeyPath(scene, keyPath)] = value; }
+void setSweepKeyPath(nlohmann::json& scene, const std::string& keyPath, double value)
+{
+	nlohmann::json& node = scene[resolveSweepKeyPath(scene, keyPath)];
+	// An integer key (a seed, a count), or one left at its default, gets an integer when the swept
+	// value is whole: the loader refuses 3.0 where it reads an integer ("planner.seed: expected an
+	// integer"), and reads an integer wherever it reads a number.
+	if ((node.is_number_integer() || node.is_null()) && std::floor(value) == value && std::abs(value) < 9.0e15)
+		node = static_cast<std::int64_t>(value);
+	else
+		node = value;
+}
