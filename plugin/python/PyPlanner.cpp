@@ -71,17 +71,25 @@ py::dict toDict(const btFemGuidePathResult& result, int controlNode)
 	out["planning_time"] = result.planningTime;
 	out["error"] = result.error;
 	out["control_node"] = controlNode;
+	out["predicted_energy"] = result.predictedEnergy;
+	out["cost"] = result.cost;
+	out["clearance"] = result.clearance;
 	return out;
 }
 
 py::dict planGuidePath(const PyBody& robot, const py::iterable& obstacles, py::object boundsMin, py::object boundsMax, py::object goal,
 					   const std::string& plannerName, unsigned int seed, double timeLimit, bool simplify, double interpolationStep,
-					   const std::string& shrinkMethod)
+					   const std::string& shrinkMethod, const std::string& objective, double energyWeight, double clearance)
 {
 	btFemGuidePathSettings settings;
 	if (shrinkMethod != "heuristic" && shrinkMethod != "physical")
 		throw btFemError("plan_guide_path: shrink_method '" + shrinkMethod + "' is unknown (expected \"heuristic\" or \"physical\")");
 	settings.m_shrinkMethod = shrinkMethod == "heuristic" ? btFemShrinkMethod::Heuristic : btFemShrinkMethod::Physical;
+	if (objective != "length" && objective != "energy")
+		throw btFemError("plan_guide_path: objective '" + objective + "' is unknown (expected \"length\" or \"energy\")");
+	settings.m_objective = objective == "energy" ? btFemPlanningObjective::Energy : btFemPlanningObjective::Length;
+	settings.m_energyWeight = energyWeight;
+	settings.m_clearance = clearance;
 	settings.m_plannerName = plannerName;
 	settings.m_seed = seed;
 	settings.m_timeLimit = timeLimit;
@@ -121,7 +129,7 @@ void bindPlanner(py::module_& m)
 {
 	m.def("plan_guide_path", &planGuidePath, py::arg("robot"), py::arg("obstacles"), py::arg("bounds_min"), py::arg("bounds_max"), py::arg("goal"),
 		  py::arg("planner") = "PRM", py::arg("seed") = 1u, py::arg("time_limit") = 1.0, py::arg("simplify") = true, py::arg("interpolation_step") = 0.0,
-		  py::arg("shrink_method") = "physical",
+		  py::arg("shrink_method") = "physical", py::arg("objective") = "length", py::arg("energy_weight") = 1.0, py::arg("clearance") = 0.0,
 		  R"doc(Plans a guide path for a deformable robot among deformable obstacles (paper section III.A).
 
 robot: the Body that moves; it starts from its control node (the node nearest its geometric
@@ -131,11 +139,16 @@ shrinks more; the robot itself is skipped, so world.bodies may be passed) and Ri
 planner: an OMPL geometric planner by name ("PRM", "RRTConnect", "RRTstar", ...). seed > 0 makes
 the result reproducible. time_limit: seconds of search. interpolation_step: waypoint spacing (m;
 0: 1/100 of the bounds diagonal). shrink_method: "physical" (FEM probes of robot-sized pushes, the
-default) or "heuristic" (the paper's shrink toward the centroid); docs/planner.md.
+default) or "heuristic" (the paper's shrink toward the centroid); docs/planner.md. objective:
+"length" (the paper) or "energy" (length + energy_weight (m/J) x the deformation energy the path is
+predicted to cause; needs an optimizing planner such as "PRMstar"). clearance: distance (m) kept
+from rigid and unshrinkable obstacles where the free space allows it (< 0: the robot's radius;
+with the physical shrink at least the robot's radius from rigid obstacles).
 
 Returns a dict: found (bool), status ("found", "invalid_start", "invalid_goal", "no_path"), path
 ((K, 3) float64 array from the control point to the goal, empty when not found), length (m),
-planning_time (s), error (empty when found, else what went wrong), control_node. Releases the
+planning_time (s), error (empty when found, else what went wrong), control_node,
+predicted_energy (J), cost (the objective's, m), clearance (m, the one the path kept). Releases the
 GIL while planning; plans in several threads run one after the other (OMPL's seed and log level
 are process-global). Bad arguments (planner name, bounds, seed) raise bulletfem.Error.)doc");
 	m.def("available_planners", &btFemGuidePathPlanner::getAvailablePlanners, "The OMPL planner names plan_guide_path accepts.");

@@ -80,3 +80,23 @@ def test_shrink_method_is_passed_and_checked():
     assert abs(crossing[0]) < 0.06, crossing  # between the plates' free ends
     with pytest.raises(bf.Error, match="shrink_method 'magic'"):
         bf.plan_guide_path(robot, obstacles, plates.BOUNDS_MIN, plates.BOUNDS_MAX, plates.GOAL, shrink_method="magic")
+
+
+def test_energy_objective_and_clearance_are_passed_and_checked():
+    # Issue 14: with objective "energy" the cost is the length plus the weighted predicted energy,
+    # so it is at least the length; the plates are soft and the path bends them, so the predicted
+    # energy is positive. Objective "length" costs exactly its length.
+    world, robot, obstacles = plates.build()
+    length = bf.plan_guide_path(robot, obstacles, plates.BOUNDS_MIN, plates.BOUNDS_MAX, plates.GOAL, shrink_method="heuristic")
+    assert length["found"], length["error"]
+    assert length["cost"] == pytest.approx(length["length"], rel=1e-9)
+    assert length["clearance"] == 0
+    energy = bf.plan_guide_path(robot, obstacles, plates.BOUNDS_MIN, plates.BOUNDS_MAX, plates.GOAL, planner="PRMstar",
+                                shrink_method="heuristic", objective="energy", energy_weight=10.0)
+    assert energy["found"], energy["error"]
+    assert energy["predicted_energy"] > 0
+    assert energy["cost"] >= energy["length"]
+    with pytest.raises(bf.Error, match="objective 'work'"):
+        bf.plan_guide_path(robot, obstacles, plates.BOUNDS_MIN, plates.BOUNDS_MAX, plates.GOAL, objective="work")
+    with pytest.raises(bf.Error, match="m_objective"):  # PRM stops at its first path
+        bf.plan_guide_path(robot, obstacles, plates.BOUNDS_MIN, plates.BOUNDS_MAX, plates.GOAL, objective="energy")
