@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """Issue 14: how often data/scenes/staggered_plates.json reaches its goal with re-planning, per
-PRM seed (docs/results.md, "Issue 14: replanning"). `femplan sweep` cannot vary planner.seed (it
-writes swept values as floats, and the seed must be an integer), hence this loop.
+PRM seed (docs/results.md, "Issue 14: replanning" and "the three parts together"). A quick loop
+that prints one line a seed; `femplan sweep` can vary planner.seed too since whole values of
+integer keys stay integers.
 
     tools/staggered_seeds.py build/demos/femplan [first_seed last_seed [KEY=VALUE ...]]
 
