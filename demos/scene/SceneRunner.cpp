@@ -21,22 +21,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-namespace
-{
-using Clock = std::chrono::steady_clock;
-using json = nlohmann::json;
-
-Rgb toRgb(const btVector3& v) { return Rgb{v.x(), v.y(), v.z()}; }
-
-void makeDirectory(const std::string& path)
-{
-	if (path.empty()) return;
-	size_t pos = 0;
-	while ((pos = path.find('/', pos + 1)) != std::string::npos) ::mkdir(path.substr(0, pos).c_str(), 0755);
-	::mkdir(path.c_str(), 0755);
-}
-
-btFemGuidePathSettings plannerSettings(const ScenePlanner& p)
+btFemGuidePathSettings scenePlannerSettings(const ScenePlanner& p)
 {
 	const std::vector<std::string> optimizing = btFemGuidePathPlanner::getOptimizingPlanners();
 	if (p.m_objective == "energy" && std::find(optimizing.begin(), optimizing.end(), p.m_name) == optimizing.end())
@@ -69,6 +54,22 @@ btFemGuidePathSettings plannerSettings(const ScenePlanner& p)
 	s.m_physical.m_supportDistance = p.m_supportDistance;
 	return s;
 }
+
+namespace
+{
+using Clock = std::chrono::steady_clock;
+using json = nlohmann::json;
+
+Rgb toRgb(const btVector3& v) { return Rgb{v.x(), v.y(), v.z()}; }
+
+void makeDirectory(const std::string& path)
+{
+	if (path.empty()) return;
+	size_t pos = 0;
+	while ((pos = path.find('/', pos + 1)) != std::string::npos) ::mkdir(path.substr(0, pos).c_str(), 0755);
+	::mkdir(path.c_str(), 0755);
+}
+
 
 /// The rest size of the smallest robot: the penetration limit must hold for each of them.
 double smallestRobotSize(SceneWorld& world)
@@ -140,7 +141,7 @@ private:
 	{
 		btFemBody& robot = m_world.robot();
 		m_planner = std::make_unique<btFemGuidePathPlanner>(&robot, m_world.obstacles(), m_scene.m_boundsMin, m_scene.m_boundsMax,
-															 plannerSettings(m_scene.m_planner));
+															 scenePlannerSettings(m_scene.m_planner));
 		btFemGuidePathPlanner& planner = *m_planner;
 		// Rigid bodies are solid for the guide path: never shrunk.
 		for (int i = 0; i < m_world.getNumRigidBodies(); ++i) planner.addRigidObstacle(&m_world.rigidBody(i), m_world.rigidDescription(i).m_name);
@@ -171,7 +172,7 @@ private:
 	bool planSeveral(json& metrics, std::vector<std::vector<btFemPathFollowerWait>>& waits)
 	{
 		btFemMultiRobotSettings settings;
-		settings.m_guide = plannerSettings(m_scene.m_planner);
+		settings.m_guide = scenePlannerSettings(m_scene.m_planner);
 		settings.m_timeLimit = std::max(10.0, 2 * m_scene.m_planner.m_timeLimit * double(m_world.robotIndices().size()));
 		btFemMultiRobotPlanner planner(m_world.obstacles(), m_scene.m_boundsMin, m_scene.m_boundsMax, settings);
 		for (int i = 0; i < m_world.getNumRigidBodies(); ++i) planner.addRigidObstacle(&m_world.rigidBody(i), m_world.rigidDescription(i).m_name);

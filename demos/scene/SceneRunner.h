@@ -3,6 +3,8 @@
 
 #include "SceneDescription.h"
 
+#include <BulletFEM/btFemGuidePathPlanner.h>
+
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -27,5 +29,9 @@ struct SceneRunOptions
 /// with no failed check. With an output folder, the previous run's outputs there are deleted
 /// first (SceneOutputFolder.h), and metrics.json is written even when no guide path is found.
 nlohmann::json runScene(const SceneDescription& scene, const SceneRunOptions& options);
+
+/// The guide-path settings a scene's "planner" object asks for. Throws btFemError naming the key
+/// for objective "energy" with a planner that does not optimise.
+btFemGuidePathSettings scenePlannerSettings(const ScenePlanner& planner);
 
 #endif

@@ -1,6 +1,7 @@
 #include "BulletFEM/btFemHeuristicDeformationField.h"
 
 #include "btFemClosestPoint.h"
+#include "btFemMaterialMean.h"
 
 #include <BulletFEM/btFemBody.h>
 #include <BulletFEM/btFemObstacleShrinker.h>
@@ -12,14 +13,7 @@ namespace
 {
 double meanPoissonRatio(const btFemBody& body)
 {
-	const btFemSharedSettings& shared = body.getSharedSettings();
-	double sum = 0, volume = 0;
-	for (size_t t = 0; t < shared.m_tets.size(); ++t)
-	{
-		sum += shared.m_tets[t].m_volume * double(shared.m_materials[size_t(shared.m_tetMaterial[t])].m_poissonRatio);
-		volume += shared.m_tets[t].m_volume;
-	}
-	return volume > 0 ? sum / volume : 0;
+	return btFemVolumeWeightedMean(body, [](const btFemMaterial& m) { return m.m_poissonRatio; });
 }
 
 /// (1 - nu^2) / E: a body's half of the Hertz contact compliance (1/Pa).

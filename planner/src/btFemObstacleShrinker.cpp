@@ -1,5 +1,7 @@
 #include "BulletFEM/btFemObstacleShrinker.h"
 
+#include "btFemMaterialMean.h"
+
 #include <BulletFEM/btFemBody.h>
 #include <BulletFEM/btFemError.h>
 
@@ -71,15 +73,7 @@ double btFemObstacleShrinker::stiffnessFactor(double stiffnessRatio) const
 
 double btFemObstacleShrinker::meanYoungsModulus(const btFemBody& body)
 {
-	const btFemSharedSettings& shared = body.getSharedSettings();
-	double sumEV = 0, sumV = 0;
-	for (size_t t = 0; t < shared.m_tets.size(); ++t)
-	{
-		const double volume = shared.m_tets[t].m_volume;
-		sumEV += volume * double(shared.m_materials[size_t(shared.m_tetMaterial[t])].m_youngsModulus);
-		sumV += volume;
-	}
-	return sumEV / sumV;
+	return btFemVolumeWeightedMean(body, [](const btFemMaterial& m) { return m.m_youngsModulus; });
 }
 
 btFemObstacleShrink btFemObstacleShrinker::computeShrink(const btFemBody& obstacle, double robotYoungsModulus) const

@@ -1,6 +1,7 @@
 #include "BulletFEM/btFemPassageForce.h"
 
 #include "btFemClosestPoint.h"
+#include "btFemMaterialMean.h"
 
 #include <BulletFEM/btFemBody.h>
 #include <BulletFEM/btFemObstacleShrinker.h>
@@ -13,14 +14,7 @@ namespace
 {
 double meanMassDamping(const btFemBody& body)
 {
-	const btFemSharedSettings& shared = body.getSharedSettings();
-	double sum = 0, volume = 0;
-	for (size_t t = 0; t < shared.m_tets.size(); ++t)
-	{
-		sum += shared.m_tets[t].m_volume * double(shared.m_materials[size_t(shared.m_tetMaterial[t])].m_massDamping);
-		volume += shared.m_tets[t].m_volume;
-	}
-	return volume > 0 ? sum / volume : 0;
+	return btFemVolumeWeightedMean(body, [](const btFemMaterial& m) { return m.m_massDamping; });
 }
 
 /// Lateral stiffness of an obstacle held at its fixed nodes, as a clamped cantilever (N/m).

@@ -37,7 +37,7 @@ if(TARGET BulletFEMScene AND TARGET BulletFEM::Planner)
 endif()
 # Planning time of the physical shrink, cached and uncached, beside the heuristic (issue 14):
 #   ./build/tests/bench/bench_physical_shrink data/scenes/parallel_plates.json data/scenes/ring.json
-if(TARGET BulletFEMScene AND TARGET BulletFEM::Planner)
+if(TARGET BulletFEMSceneRunner)
   add_executable(bench_physical_shrink bench_physical_shrink.cpp)
-  target_link_libraries(bench_physical_shrink PRIVATE BulletFEMScene BulletFEM::Planner)
+  target_link_libraries(bench_physical_shrink PRIVATE BulletFEMSceneRunner)
 endif()

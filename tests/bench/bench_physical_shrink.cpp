@@ -5,6 +5,7 @@
 //
 //   bench_physical_shrink data/scenes/parallel_plates.json data/scenes/ring.json ...
 //   -> one markdown table row per scene and method
+#include "scene/SceneRunner.h"
 #include "scene/SceneWorld.h"
 
 #include <BulletFEM/BulletFEMPlanner.h>
@@ -18,21 +19,8 @@ namespace
 {
 btFemGuidePathSettings settingsOf(const ScenePlanner& p, btFemShrinkMethod method)
 {
-	btFemGuidePathSettings s;
-	s.m_plannerName = p.m_name;
-	s.m_seed = p.m_seed;
-	s.m_timeLimit = p.m_timeLimit;
-	s.m_shrink.m_maxShrink = p.m_maxShrink;
-	s.m_shrink.m_extentExponent = p.m_extentExponent;
-	s.m_shrink.m_halfShrinkStiffnessRatio = p.m_halfShrinkStiffnessRatio;
-	s.m_shrink.m_rigidStiffnessRatio = p.m_rigidStiffnessRatio;
+	btFemGuidePathSettings s = scenePlannerSettings(p);
 	s.m_shrinkMethod = method;
-	s.m_physical.m_maxStrain = p.m_maxStrain;
-	s.m_physical.m_maxVolumeChange = p.m_maxVolumeChange;
-	s.m_physical.m_probeRadius = p.m_probeRadius;
-	s.m_physical.m_maxForce = p.m_maxForce;
-	s.m_physical.m_probeSpacing = p.m_probeSpacing;
-	s.m_physical.m_supportDistance = p.m_supportDistance;
 	return s;
 }
 
