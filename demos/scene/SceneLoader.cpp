@@ -189,10 +189,8 @@ ScenePlanner readPlanner(JsonReader r)
 		p.m_shrinkMethod = shrink.string("method", p.m_shrinkMethod);
 		if (p.m_shrinkMethod != "heuristic" && p.m_shrinkMethod != "physical")
 			shrink.fail("method", "unknown shrink method '" + p.m_shrinkMethod + "' (expected \"heuristic\" or \"physical\")");
-		p.m_maxStrain = shrink.number("max_strain", p.m_maxStrain);
-		if (!(p.m_maxStrain > 0)) shrink.fail("max_strain", "must be > 0");
-		p.m_maxVolumeChange = shrink.number("max_volume_change", p.m_maxVolumeChange);
-		if (!(p.m_maxVolumeChange > 0)) shrink.fail("max_volume_change", "must be > 0");
+		p.m_maxStrain = shrink.positive("max_strain", p.m_maxStrain);
+		p.m_maxVolumeChange = shrink.positive("max_volume_change", p.m_maxVolumeChange);
 		if (shrink.has("probe_radius"))
 		{
 			p.m_probeRadius = shrink.number("probe_radius");
