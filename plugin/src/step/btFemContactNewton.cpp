@@ -4,6 +4,7 @@
 #include "btFemDirectSolve.h"
 #include "btFemContactCandidates.h"
 #include "btFemGroupFactorization.h"
+#include "btFemInversionBarrier.h"
 #include "btFemConvert.h"
 #include "contact/btFemBarrier.h"
 
@@ -98,6 +99,7 @@ private:
 	std::vector<unsigned char> m_nonlinear;      ///< per body: re-linearised in this solve (its line search adds the corotated energy's gap)
 	std::vector<std::vector<int>> m_gapTets;     ///< per body: the tets that gap is summed over (sorted)
 	int m_relinearisations = 0;                  ///< of the group, this solve
+	btFemInversionBarrier m_inversion;           ///< keeps every tet's volume positive (btFemInversionBarrier.h)
 	Vectors m_grad, m_quad, m_dir, m_disp, m_r, m_z, m_p, m_q, m_tmp;
 };
 
@@ -299,6 +301,7 @@ void Newton::gradient(Vectors& g, Vectors& quadPart)
 		for (int t = 0; t < f.m_numTerms; ++t) g[size_t(f.m_terms[size_t(t)].m_body)].segment<3>(3 * f.m_terms[size_t(t)].m_node) += f.m_terms[size_t(t)].m_coeff * force;
 		if (f.m_rigidTerm.m_unknown >= 0) g[size_t(f.m_rigidTerm.m_unknown)] += f.m_rigidTerm.jacobian().transpose() * force;
 	}
+	m_inversion.addGradient(m_h, g);
 	for (size_t b : m_group)
 	{
 		const std::vector<unsigned char>& fixed = *m_ctx.m_bodies[b].m_fixed;
@@ -353,6 +356,7 @@ void Newton::applyHessian(const Vectors& p, Vectors& out)
 		for (int t = 0; t < f.m_numTerms; ++t) out[size_t(f.m_terms[size_t(t)].m_body)].segment<3>(3 * f.m_terms[size_t(t)].m_node) += f.m_terms[size_t(t)].m_coeff * u;
 		if (f.m_rigidTerm.m_unknown >= 0) out[size_t(f.m_rigidTerm.m_unknown)] += f.m_rigidTerm.jacobian().transpose() * u;
 	}
+	m_inversion.applyHessian(m_h, p, out);
 	for (size_t b : m_group)
 	{
 		const std::vector<unsigned char>& fixed = *m_ctx.m_bodies[b].m_fixed;
@@ -402,6 +406,7 @@ bool Newton::buildGroupPreconditioner()
 		m_groupFactor.addTerms(c.m_terms, c.m_numTerms, c.m_rigidTerm, m_h * m_h * c.m_kappa * btFemBarrier::second(c.m_d, c.m_dhat) * c.m_normal * c.m_normal.transpose());
 	}
 	for (const LaggedFriction& f : m_friction) m_groupFactor.addTerms(f.m_terms, f.m_numTerms, f.m_rigidTerm, frictionHessian(m_ctx, f));
+	m_inversion.addToFactorization(m_h, m_groupFactor);
 	return m_groupFactor.factorize();
 }
 
@@ -419,6 +424,7 @@ void Newton::buildBodyPreconditioners()
 	std::vector<unsigned char> hasTerms(numBodies, 0), factorNow(numBodies, 0);
 	for (int k : m_active)
 		for (int t = 0; t < m_prims[size_t(k)].m_numTerms; ++t) hasTerms[size_t(m_prims[size_t(k)].m_terms[size_t(t)].m_body)] = 1;
+	m_inversion.forEachBlock(m_h, [&](int body, int, int, const Eigen::Matrix3d&) { hasTerms[size_t(body)] = 1; });
 	for (size_t b : m_group)
 	{
 		const btFemStepBody& body = m_ctx.m_bodies[b];
@@ -476,6 +482,13 @@ void Newton::buildBodyPreconditioners()
 		addDiagonal(f.m_terms, f.m_numTerms, tt);
 		addRigid(f.m_rigidTerm, tt);
 	}
+	m_inversion.forEachBlock(m_h, [&](int body, int a, int b, const Eigen::Matrix3d& H) {
+		if (a == b) diag[size_t(body)][size_t(a)] += H;
+		if (!factorNow[size_t(body)]) return;
+		btFemBlockMatrix& m = m_ctx.m_bodies[size_t(body)].m_cache->m_matrix;
+		const int k = findBlock(m.pattern(), a, b);
+		if (k >= 0) m.block(k) += H;
+	});
 	m_rigidPrecond.assign(m_ctx.m_rigids.size(), Matrix6::Zero());
 	for (size_t k : m_rigidGroup) m_rigidPrecond[k - numBodies] = rigidBlock[k - numBodies].inverse();
 	for (size_t b : m_group)
@@ -653,6 +666,7 @@ void Newton::chooseFirstGuess()
 		body.m_deltaV = start[b];
 		updatePositions(b);
 	}
+	m_inversion.begin(m_ctx, m_group);
 	m_firstGuess = start;
 	m_alpha0 = 0;
 	m_freeReached = false;
@@ -673,8 +687,8 @@ void Newton::chooseFirstGuess()
 		const auto detectBegin = Clock::now();
 		btFemFindCandidates(m_ctx, m_disp, m_prims);
 		m_ctx.m_stats.m_detectSeconds += std::chrono::duration<double>(Clock::now() - detectBegin).count();
-		const double alpha = stepBound(m_prims, m_disp);
-		const double barrier = contactEnergy(m_prims, m_disp, alpha);
+		const double alpha = std::min(stepBound(m_prims, m_disp), m_inversion.stepBound(m_ctx, m_disp, m_s.m_ccdKeep));
+		const double barrier = contactEnergy(m_prims, m_disp, alpha) + m_inversion.energy(m_ctx, &m_disp, alpha);
 		double phi = barrier;
 		for (size_t b : m_group)
 		{
@@ -747,8 +761,15 @@ void Newton::solve()
 	if (m_group.empty()) return;
 	setUpRigids();
 	const auto start = Clock::now();
+	// A pair's dhat is the smaller of its bodies' (or its body's, against a rigid object), so the
+	// smallest over the group's bodies is the smallest over the pairs; a body solved only for the
+	// inversion barrier has no pair but its own band.
 	double tolerance = std::numeric_limits<double>::infinity();
-	for (const btFemStepPair& pair : m_ctx.m_pairs) tolerance = std::min(tolerance, m_s.m_newtonTolerance * pair.m_dhat);
+	for (size_t b : m_group)
+	{
+		const double meanEdge = m_ctx.m_bodies[b].m_meanEdge;
+		tolerance = std::min(tolerance, m_s.m_newtonTolerance * (m_s.m_distance > 0 ? m_s.m_distance : m_s.m_distanceRatio * meanEdge));
+	}
 
 	chooseFirstGuess();
 	// Friction is lagged over the substep (IPC): normal forces and tangent planes of the contacts
@@ -775,7 +796,8 @@ void Newton::solve()
 	for (int iteration = 0; iteration < m_s.m_maxNewtonIterations; ++iteration)
 	{
 		evaluate(m_prims, m_active);
-		if (iteration == 0 && m_freeReached && m_active.empty())
+		m_inversion.evaluate(m_ctx);
+		if (iteration == 0 && m_freeReached && m_active.empty() && !m_inversion.anyActive())
 		{
 			// Every body reached its own solution and no pair is within dhat there: the bodies'
 			// own solves are already the minimiser, nothing to couple.
@@ -793,17 +815,18 @@ void Newton::solve()
 		btFemFindCandidates(m_ctx, m_disp, m_prims);
 		stats.m_detectSeconds += std::chrono::duration<double>(Clock::now() - detectStart).count();
 		stats.m_numCandidates = std::max(stats.m_numCandidates, int(m_prims.size()));
-		double alpha = stepBound(m_prims, m_disp);
+		double alpha = std::min(stepBound(m_prims, m_disp), m_inversion.stepBound(m_ctx, m_disp, m_s.m_ccdKeep));
 		// Phi along the direction: the quadratic part exactly, the contact part by evaluation.
 		resize(m_tmp, false);
 		for (size_t b : m_group) m_ctx.m_bodies[b].m_matrix->multiplyDot(m_dir[b], m_tmp[b], *m_ctx.m_bodies[b].m_fixed);
 		for (size_t k : m_rigidGroup) m_tmp[k] = rigidMass(k) * m_dir[k];
 		const double slopeQuad = dot(m_quad, m_dir), curvature = dot(m_dir, m_tmp), slope = dot(m_grad, m_dir);
-		double contact0 = contactEnergy(m_prims, m_disp, 0) + frictionEnergy(m_dir, 0);
+		double contact0 = contactEnergy(m_prims, m_disp, 0) + frictionEnergy(m_dir, 0) + m_inversion.energy(m_ctx, &m_disp, 0);
 		for (size_t b : m_group) contact0 += nonlinearGap(b, 0);
 		for (int halving = 0; halving < 40; ++halving, alpha *= 0.5)
 		{
-			double change = alpha * slopeQuad + 0.5 * alpha * alpha * curvature + contactEnergy(m_prims, m_disp, alpha) + frictionEnergy(m_dir, alpha) - contact0;
+			double change = alpha * slopeQuad + 0.5 * alpha * alpha * curvature + contactEnergy(m_prims, m_disp, alpha) + frictionEnergy(m_dir, alpha) +
+							m_inversion.energy(m_ctx, &m_disp, alpha) - contact0;
 			for (size_t b : m_group) change += nonlinearGap(b, alpha);
 			if (change <= 1e-4 * alpha * slope || !(slope < 0)) break;
 			++stats.m_lineSearchCuts;

@@ -109,6 +109,12 @@ void btFemGroupFactorization::addTerms(const std::array<btFemContactTerm, 4>& te
 		}
 }
 
+void btFemGroupFactorization::addNodeBlock(int body, int nodeA, int nodeB, const Eigen::Matrix3d& H)
+{
+	const int row = dof(body, nodeA), col = dof(body, nodeB);
+	if (row >= 0 && col >= 0 && col <= row) m_triplets.push_back({row / 3, col / 3, H});
+}
+
 bool btFemGroupFactorization::factorize()
 {
 	m_valid = false;

@@ -37,6 +37,9 @@ public:
 	/// Adds J^T H J for one contact, J its relative position's Jacobian: c_i I on each term's node,
 	/// the rigid term's jacobian() on the rigid body's unknowns.
 	void addTerms(const std::array<btFemContactTerm, 4>& terms, int count, const btFemRigidTerm& rigid, const Eigen::Matrix3d& H);
+	/// Adds H at (node a, node b) of one body, a symmetric pair's lower half (the caller adds both
+	/// (a, b) and (b, a); the one above the diagonal is dropped).
+	void addNodeBlock(int body, int nodeA, int nodeB, const Eigen::Matrix3d& H);
 	/// Factorises what was added; false if it is not positive definite (then valid() is false).
 	bool factorize();
 	/// z = M^-1 r on the group's bodies (z = 0 on fixed nodes).

@@ -2,6 +2,7 @@
 #include "btFemBodyAccess.h"
 #include "btFemContactCandidates.h"
 #include "btFemContactNewton.h"
+#include "btFemInversionBarrier.h"
 #include "btFemConvert.h"
 #include "contact/btFemRigidDistance.h"
 
@@ -296,11 +297,24 @@ void btFemLimitRigidMotion(btFemStepContext& ctx, const std::vector<std::pair<bt
 	}
 }
 
+bool btFemGuardInversion(btFemStepContext& ctx)
+{
+	bool marked = false;
+	for (btFemStepBody& b : ctx.m_bodies)
+		if (!b.m_inContact && btFemNearInversion(b.m_body->getSharedSettings(), b.m_x0, b.m_x))
+		{
+			b.m_inContact = true;
+			marked = true;
+		}
+	return marked;
+}
+
 void btFemSolveContactRounds(btFemStepContext& ctx)
 {
 	std::vector<Eigen::VectorXd> freeDv(ctx.m_bodies.size());
 	for (size_t i = 0; i < ctx.m_bodies.size(); ++i) freeDv[i] = ctx.m_bodies[i].m_deltaV;
 	bool again = btFemFindBodyPairs(ctx);
+	again = btFemGuardInversion(ctx) || again;
 	const int kMaxRounds = 4;
 	for (int round = 0; again && round < kMaxRounds; ++round)
 	{
@@ -356,6 +370,7 @@ void btFemApplyConstraints(btFemStepContext& ctx)
 	}
 	const int kMaxRounds = 6;
 	std::vector<btFemContactPrimitive> prims;
+	std::vector<int> limiting;
 	for (int round = 0;; ++round)
 	{
 		bool moved = false;
@@ -371,33 +386,60 @@ void btFemApplyConstraints(btFemStepContext& ctx)
 			btFemBodyAccess::positions(*b.m_body) = x[i];
 			btFemBodyAccess::velocities(*b.m_body) = v[i];
 			btFemBodyAccess::projectVolume(*b.m_body, &held[i]);
-			if (!b.m_inContact) continue;
 			disp[i] = b.m_body->getPositions() - x[i];
 			moved = moved || disp[i].squaredNorm() > 0;
 		}
-		if (!moved || ctx.m_pairs.empty()) return;
-		for (size_t i = 0; i < numBodies; ++i) ctx.m_bodies[i].m_x = x[i];
-		btFemFindCandidates(ctx, disp, prims);
-		btFemIterateView from{&ctx.m_bodies, &disp, 0.0};
-		double alpha = 1;
+		if (!moved) return;
+		// The projection may flatten a tet through zero volume as well: the nodes of a tet it would
+		// squeeze below the solve's CCD fraction are held like contact nodes (measured: stress seed
+		// 114, a 1.7 kPa bunny, 3-16 tets inverted a substep by the projection alone).
+		std::vector<double> alpha(numBodies, 1.0);
 		bool grew = false;
-		for (const btFemContactPrimitive& p : prims)
+		for (size_t i = 0; i < numBodies; ++i)
 		{
-			const double bound = btFemPrimitiveStepBound(ctx, from, p, ctx.m_settings->m_ccdKeep);
-			alpha = std::min(alpha, bound);
-			if (bound >= 1) continue;
-			btFemContactPrimitive evaluated = p;
-			if (btFemEvaluatePrimitive(ctx, from, evaluated) && holdPrimitiveNodes(evaluated, held)) grew = true;
+			if (!disp[i].size()) continue;
+			const btFemSharedSettings& shared = ctx.m_bodies[i].m_body->getSharedSettings();
+			alpha[i] = btFemInversionStepBound(shared, x[i], disp[i], ctx.m_settings->m_ccdKeep, &limiting);
+			for (int t : limiting)
+				for (int node : shared.m_tets[size_t(t)].m_nodes)
+					if (!held[i][size_t(node)]) held[i][size_t(node)] = 1, grew = true;
 		}
-		if (alpha >= 1) return;
+		// Contact CCD over the bodies of the solve (the others touch nothing).
+		double contactAlpha = 1;
+		if (!ctx.m_pairs.empty())
+		{
+			std::vector<Eigen::VectorXd> contactDisp(numBodies);
+			for (size_t i = 0; i < numBodies; ++i)
+			{
+				ctx.m_bodies[i].m_x = x[i];
+				if (ctx.m_bodies[i].m_inContact) contactDisp[i] = disp[i];
+			}
+			btFemFindCandidates(ctx, contactDisp, prims);
+			btFemIterateView from{&ctx.m_bodies, &contactDisp, 0.0};
+			for (const btFemContactPrimitive& p : prims)
+			{
+				const double bound = btFemPrimitiveStepBound(ctx, from, p, ctx.m_settings->m_ccdKeep);
+				contactAlpha = std::min(contactAlpha, bound);
+				if (bound >= 1) continue;
+				btFemContactPrimitive evaluated = p;
+				if (btFemEvaluatePrimitive(ctx, from, evaluated) && holdPrimitiveNodes(evaluated, held)) grew = true;
+			}
+		}
+		bool limited = false;
+		for (size_t i = 0; i < numBodies; ++i)
+		{
+			if (ctx.m_bodies[i].m_inContact) alpha[i] = std::min(alpha[i], contactAlpha);
+			limited = limited || alpha[i] < 1;
+		}
+		if (!limited) return;
 		if (grew && round + 1 < kMaxRounds) continue;
 		// Out of rounds: the part of the projection CCD allows.
 		for (size_t i = 0; i < numBodies; ++i)
 		{
-			if (!disp[i].size()) continue;
+			if (!disp[i].size() || alpha[i] >= 1) continue;
 			btFemBody& body = *ctx.m_bodies[i].m_body;
-			btFemBodyAccess::positions(body) = x[i] + alpha * disp[i];
-			btFemBodyAccess::velocities(body) = v[i] + alpha * (body.getVelocities() - v[i]);
+			btFemBodyAccess::positions(body) = x[i] + alpha[i] * disp[i];
+			btFemBodyAccess::velocities(body) = v[i] + alpha[i] * (body.getVelocities() - v[i]);
 			btFemBodyAccess::updateAabb(body);
 		}
 		return;

@@ -9,6 +9,7 @@
 //   predict          each body's step system A dv = b and its own solution (no contact)
 //   limitRigidMotion dynamic rigid bodies stop short of FEM surfaces (Bullet moved them first)
 //   findBodyPairs    Bullet's broadphase over the swept motion: which bodies may touch
+//   guardInversion   bodies whose own solution nearly inverts a tet join the solve too
 //   solveContact     Newton with barriers over the bodies in contact (btFemContactNewton.h)
 //   commit           v += dv, x += h v; the solution becomes the next warm start
 //   constraints      volume projection, holding the nodes in contact
@@ -33,6 +34,10 @@ bool btFemFindBodyPairs(btFemStepContext& ctx);
 /// than m_ccdKeep of its start distance (conservative advancement). Its velocity stays: the FEM
 /// solve starts collision-free and the reaction impulse takes the approach out of it.
 void btFemLimitRigidMotion(btFemStepContext& ctx, const std::vector<std::pair<btRigidBody*, btTransform>>& start);
+/// Marks for the coupled solve every body whose own solution brings a tet near inversion
+/// (btFemInversionBarrier.h): the solve's barrier keeps it from inverting, contact or not.
+/// Returns true when it marked one.
+bool btFemGuardInversion(btFemStepContext& ctx);
 /// btFemSolveContact (btFemContactNewton.h), repeated while a solved body reaches a new one.
 void btFemSolveContactRounds(btFemStepContext& ctx);
 void btFemCommit(btFemStepContext& ctx);

@@ -1,0 +1,256 @@
+#include "btFemInversionBarrier.h"
+#include "btFemGroupFactorization.h"
+#include "contact/btFemBarrier.h"
+
+#include <algorithm>
+#include <cstdlib>
+#include <cmath>
+#include <limits>
+
+namespace
+{
+using Matrix34 = Eigen::Matrix<double, 3, 4>;
+
+/// F = sum_a x_a g_a^T of one tet at positions x (+ alpha d).
+Eigen::Matrix3d deformationGradient(const btFemTetRestData& tet, const Eigen::VectorXd& x, const Eigen::VectorXd* d, double alpha)
+{
+	Eigen::Matrix3d F = Eigen::Matrix3d::Zero();
+	for (int a = 0; a < 4; ++a)
+	{
+		Eigen::Vector3d p = x.segment<3>(3 * tet.m_nodes[size_t(a)]);
+		if (d && alpha != 0) p += alpha * d->segment<3>(3 * tet.m_nodes[size_t(a)]);
+		F.noalias() += p * tet.m_gradients.col(a).transpose();
+	}
+	return F;
+}
+
+/// D = sum_a d_a g_a^T: F's change over a whole step.
+Eigen::Matrix3d gradientChange(const btFemTetRestData& tet, const Eigen::VectorXd& d)
+{
+	Eigen::Matrix3d D = Eigen::Matrix3d::Zero();
+	for (int a = 0; a < 4; ++a) D.noalias() += d.segment<3>(3 * tet.m_nodes[size_t(a)]) * tet.m_gradients.col(a).transpose();
+	return D;
+}
+
+/// Cofactor matrix of F: d det F / dF.
+Eigen::Matrix3d cofactor(const Eigen::Matrix3d& F)
+{
+	Eigen::Matrix3d C;
+	C.col(0) = F.col(1).cross(F.col(2));
+	C.col(1) = F.col(2).cross(F.col(0));
+	C.col(2) = F.col(0).cross(F.col(1));
+	return C;
+}
+
+/// det(F + alpha D) = c0 + c1 alpha + c2 alpha^2 + c3 alpha^3.
+std::array<double, 4> determinantCubic(const Eigen::Matrix3d& F, const Eigen::Matrix3d& D)
+{
+	return {F.determinant(), cofactor(F).cwiseProduct(D).sum(), cofactor(D).cwiseProduct(F).sum(), D.determinant()};
+}
+
+double evalCubic(const std::array<double, 4>& c, double t) { return ((c[3] * t + c[2]) * t + c[1]) * t + c[0]; }
+
+/// First t in (0, 1] where the cubic falls to `level` (< c0), or 2 when it stays above on [0, 1].
+/// The cubic is monotone between its critical points: find the first piece that ends below
+/// `level` and bisect it.
+double firstCrossing(const std::array<double, 4>& c, double level)
+{
+	std::array<double, 4> knots{{0, 1, 1, 1}};
+	int numKnots = 1;
+	// Critical points: 3 c3 t^2 + 2 c2 t + c1 = 0.
+	const double A = 3 * c[3], B = 2 * c[2], C = c[1];
+	if (std::abs(A) > 1e-300)
+	{
+		const double disc = B * B - 4 * A * C;
+		if (disc >= 0)
+		{
+			const double s = std::sqrt(disc);
+			double r1 = (-B - s) / (2 * A), r2 = (-B + s) / (2 * A);
+			if (r1 > r2) std::swap(r1, r2);
+			if (r1 > 0 && r1 < 1) knots[size_t(numKnots++)] = r1;
+			if (r2 > 0 && r2 < 1) knots[size_t(numKnots++)] = r2;
+		}
+	}
+	else if (std::abs(B) > 1e-300)
+	{
+		const double r = -C / B;
+		if (r > 0 && r < 1) knots[size_t(numKnots++)] = r;
+	}
+	knots[size_t(numKnots++)] = 1;
+	for (int k = 1; k < numKnots; ++k)
+	{
+		double lo = knots[size_t(k - 1)], hi = knots[size_t(k)];
+		if (evalCubic(c, hi) > level) continue;
+		// J(lo) > level >= J(hi), monotone in between.
+		for (int it = 0; it < 60 && hi - lo > 1e-12; ++it)
+		{
+			const double mid = 0.5 * (lo + hi);
+			(evalCubic(c, mid) > level ? lo : hi) = mid;
+		}
+		return lo;
+	}
+	return 2;
+}
+
+/// How far along the cubic J stays above `level` (< c0; 1 when all the way).
+double tetStepBound(const std::array<double, 4>& c, double level)
+{
+	if (c[0] - (std::abs(c[1]) + std::abs(c[2]) + std::abs(c[3])) > level) return 1;
+	return std::min(1.0, firstCrossing(c, level));
+}
+
+/// The band of a tet that starts the substep at volume ratio J0: the barrier acts on J over
+/// (0, min(kActivation, J0)). A tet already inside kActivation starts at its band's edge, so the
+/// barrier never pushes at the start of a substep (a flattened start is not blown apart by stored
+/// barrier energy; energy left in the barrier at the end of a substep is dropped, which only
+/// dissipates), and J stays positive. False for a tet too flat (or inverted) to hold.
+bool startBand(double J0, double& shift, double& width)
+{
+	if (!(J0 > btFemInversionBarrier::kDegenerateRatio)) return false;
+	shift = 0;
+	width = std::min(btFemInversionBarrier::kActivation, J0);
+	return true;
+}
+}  // namespace
+
+void btFemInversionBarrier::begin(const btFemStepContext& ctx, const std::vector<size_t>& group)
+{
+	m_guarded.clear();
+	m_active.clear();
+	m_mayEnter.clear();
+	for (size_t b : group)
+	{
+		const btFemStepBody& body = ctx.m_bodies[b];
+		const btFemSharedSettings& shared = body.m_body->getSharedSettings();
+		for (size_t t = 0; t < shared.m_tets.size(); ++t)
+		{
+			const btFemTetRestData& tet = shared.m_tets[t];
+			const double J0 = deformationGradient(tet, body.m_x, nullptr, 0).determinant();
+			if (!std::isfinite(J0)) continue;
+			double shift = 0, width = 0;
+			if (!startBand(J0, shift, width)) continue;
+			m_guarded.push_back({int(b), int(t), (tet.m_lambda + 2 * tet.m_mu) * tet.m_volume, shift, width});
+		}
+	}
+}
+
+int btFemInversionBarrier::evaluate(const btFemStepContext& ctx)
+{
+	m_active.clear();
+	m_minRatio = 1;
+	for (const Guarded& g : m_guarded)
+	{
+		const btFemStepBody& body = ctx.m_bodies[size_t(g.m_body)];
+		const btFemTetRestData& tet = body.m_body->getSharedSettings().m_tets[size_t(g.m_tet)];
+		const Eigen::Matrix3d F = deformationGradient(tet, body.m_x, nullptr, 0);
+		const double J = F.determinant() - g.m_shift;
+		m_minRatio = std::min(m_minRatio, J + g.m_shift);
+		if (!(J < g.m_activation)) continue;
+		Active a;
+		a.m_body = g.m_body;
+		a.m_nodes = tet.m_nodes;
+		a.m_stiffness = g.m_stiffness;
+		a.m_slope = g.m_stiffness * btFemBarrier::first(J, g.m_activation);
+		a.m_curvature = g.m_stiffness * btFemBarrier::second(J, g.m_activation);
+		a.m_gradient = cofactor(F) * tet.m_gradients;
+		m_active.push_back(a);
+	}
+	return int(m_active.size());
+}
+
+double btFemInversionBarrier::energy(const btFemStepContext& ctx, const Vectors* disp, double alpha) const
+{
+	double sum = 0;
+	for (int k : m_mayEnter)
+	{
+		const Guarded& g = m_guarded[size_t(k)];
+		const btFemStepBody& body = ctx.m_bodies[size_t(g.m_body)];
+		const btFemTetRestData& tet = body.m_body->getSharedSettings().m_tets[size_t(g.m_tet)];
+		const Eigen::VectorXd* d = disp && (*disp)[size_t(g.m_body)].size() ? &(*disp)[size_t(g.m_body)] : nullptr;
+		const double J = deformationGradient(tet, body.m_x, d, alpha).determinant() - g.m_shift;
+		if (!(J > 0)) return std::numeric_limits<double>::infinity();
+		sum += g.m_stiffness * btFemBarrier::value(J, g.m_activation);
+	}
+	return sum;
+}
+
+double btFemInversionBarrier::stepBound(const btFemStepContext& ctx, const Vectors& disp, double keep)
+{
+	m_mayEnter.clear();
+	double alpha = 1;
+	for (size_t k = 0; k < m_guarded.size(); ++k)
+	{
+		const Guarded& g = m_guarded[k];
+		const btFemStepBody& body = ctx.m_bodies[size_t(g.m_body)];
+		const btFemTetRestData& tet = body.m_body->getSharedSettings().m_tets[size_t(g.m_tet)];
+		const Eigen::Matrix3d F = deformationGradient(tet, body.m_x, nullptr, 0);
+		const Eigen::VectorXd& d = disp[size_t(g.m_body)];
+		if (d.size() == 0)
+		{
+			if (F.determinant() - g.m_shift < g.m_activation) m_mayEnter.push_back(int(k));
+			continue;
+		}
+		const std::array<double, 4> c = determinantCubic(F, gradientChange(tet, d));
+		const double u0 = c[0] - g.m_shift;  // the barrier's argument now
+		if (!(u0 > 0)) continue;  // only where a kinematic node moved it there: nothing to hold
+		// |J(t) - J(0)| <= |c1| + |c2| + |c3| on [0, 1]: most tets never come near the band.
+		const double reach = std::abs(c[1]) + std::abs(c[2]) + std::abs(c[3]);
+		if (u0 - reach >= g.m_activation) continue;
+		m_mayEnter.push_back(int(k));
+		alpha = std::min(alpha, tetStepBound(c, g.m_shift + keep * u0));
+	}
+	return std::max(0.0, alpha);
+}
+
+double btFemInversionStepBound(const btFemSharedSettings& shared, const Eigen::VectorXd& x, const Eigen::VectorXd& disp, double keep,
+							   std::vector<int>* limiting)
+{
+	double alpha = 1;
+	if (limiting) limiting->clear();
+	for (size_t t = 0; t < shared.m_tets.size(); ++t)
+	{
+		const btFemTetRestData& tet = shared.m_tets[t];
+		const std::array<double, 4> c = determinantCubic(deformationGradient(tet, x, nullptr, 0), gradientChange(tet, disp));
+		if (!(c[0] > 0)) continue;
+		const double bound = tetStepBound(c, keep * c[0]);
+		if (bound >= 1) continue;
+		alpha = std::min(alpha, bound);
+		if (limiting) limiting->push_back(int(t));
+	}
+	return alpha;
+}
+
+void btFemInversionBarrier::addGradient(double h, Vectors& g) const
+{
+	for (const Active& t : m_active)
+		for (int a = 0; a < 4; ++a) g[size_t(t.m_body)].segment<3>(3 * t.m_nodes[size_t(a)]) += h * t.m_slope * t.m_gradient.col(a);
+}
+
+void btFemInversionBarrier::applyHessian(double h, const Vectors& p, Vectors& out) const
+{
+	for (const Active& t : m_active)
+	{
+		const Eigen::VectorXd& pb = p[size_t(t.m_body)];
+		double s = 0;
+		for (int a = 0; a < 4; ++a) s += t.m_gradient.col(a).dot(pb.segment<3>(3 * t.m_nodes[size_t(a)]));
+		s *= h * h * t.m_curvature;
+		for (int a = 0; a < 4; ++a) out[size_t(t.m_body)].segment<3>(3 * t.m_nodes[size_t(a)]) += s * t.m_gradient.col(a);
+	}
+}
+
+void btFemInversionBarrier::addToFactorization(double h, btFemGroupFactorization& factor) const
+{
+	forEachBlock(h, [&](int body, int a, int b, const Eigen::Matrix3d& H) { factor.addNodeBlock(body, a, b, H); });
+}
+
+bool btFemNearInversion(const btFemSharedSettings& shared, const Eigen::VectorXd& x0, const Eigen::VectorXd& x)
+{
+	for (const btFemTetRestData& tet : shared.m_tets)
+	{
+		const double J = deformationGradient(tet, x, nullptr, 0).determinant();
+		if (J >= btFemInversionBarrier::kActivation) continue;
+		double shift = 0, width = 0;
+		if (startBand(deformationGradient(tet, x0, nullptr, 0).determinant(), shift, width) && J - shift < width) return true;
+	}
+	return false;
+}
