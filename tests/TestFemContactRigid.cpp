@@ -48,7 +48,7 @@ TEST(FemContactRigid, FemCubeRestsOnStaticBoxAndOnStaticPlane)
 // the pusher passes it. Barriers on the box's corners against the ground inside our solve
 // (tried) hold the corners but not the velocity Bullet integrates. The assertions stay for the
 // fix: rigid-rigid contacts of a body in the solve must be solved with it.
-TEST(FemContactRigid, DISABLED_DynamicRigidBoxPushedByFemBodyMoves)
+TEST(FemContactRigid, DynamicRigidBoxPushedByFemBodyMoves)
 {
 	FemTestWorld w(btVector3(0, -9.81f, 0));
 	btStaticPlaneShape planeShape(btVector3(0, 1, 0), 0);

@@ -1,6 +1,7 @@
 #include "btFemContactPrimitive.h"
 #include "btFemContactGeometry.h"
 #include "btFemConvert.h"
+#include "btFemRigidCorner.h"
 #include "btFemRigidDistance.h"
 
 #include <algorithm>
@@ -34,7 +35,7 @@ btTransform btFemRigidFrame(const btFemStepContext& ctx, const btFemIterateView&
 
 namespace
 {
-bool hasVertex(btFemPrimitiveKind k) { return k != btFemPrimitiveKind::CornerFace && k != btFemPrimitiveKind::EdgeEdge; }
+bool hasVertex(btFemPrimitiveKind k) { return k != btFemPrimitiveKind::CornerFace && k != btFemPrimitiveKind::EdgeEdge && k != btFemPrimitiveKind::RigidCorner; }
 
 /// The two edges of an EdgeEdge primitive at the view's positions: a0, a1, b0, b1.
 std::array<Eigen::Vector3d, 4> edgePoints(const btFemContactPrimitive& p, const btFemIterateView& at)
@@ -98,13 +99,21 @@ double shapeDistance(const btFemStepContext& ctx, const btFemIterateView& at, co
 	return out.m_distance - p.m_offset;
 }
 
-/// Rigid point velocity (zero for static objects and plain collision objects).
-Eigen::Vector3d rigidVelocity(const btFemStepContext& ctx, int rigid, const Eigen::Vector3d& point)
+/// Point velocity of a collision object (zero for static objects and plain collision objects).
+Eigen::Vector3d objectVelocity(const btCollisionObject* o, const Eigen::Vector3d& point)
 {
-	const btFemStepRigid& r = ctx.m_rigids[size_t(rigid)];
-	if (!r.m_rigid) return Eigen::Vector3d::Zero();
-	const btVector3 rel = toBullet(point) - r.m_rigid->getCenterOfMassPosition();
-	return toEigen(r.m_rigid->getVelocityInLocalPoint(rel));
+	const btRigidBody* rb = btRigidBody::upcast(o);
+	if (!rb) return Eigen::Vector3d::Zero();
+	const btVector3 rel = toBullet(point) - rb->getCenterOfMassPosition();
+	return toEigen(rb->getVelocityInLocalPoint(rel));
+}
+
+Eigen::Vector3d rigidVelocity(const btFemStepContext& ctx, int rigid, const Eigen::Vector3d& point) { return objectVelocity(ctx.m_rigids[size_t(rigid)].m_object, point); }
+
+/// A RigidCorner's distance at the view: the moving body at its pose there, the other object fixed.
+bool rigidCornerDistance(const btFemStepContext& ctx, const btFemIterateView& at, const btFemContactPrimitive& p, btFemRigidDistance& out, Eigen::Vector3d& point)
+{
+	return btFemRigidCornerDistance(ctx.m_rigidPairs[size_t(p.m_rigidPair)], btFemRigidFrame(ctx, at, p.m_rigid), p.m_static[1], p.m_offset, out, point);
 }
 }  // namespace
 
@@ -136,6 +145,18 @@ bool btFemEvaluatePrimitive(const btFemStepContext& ctx, const btFemIterateView&
 		const int nodes[4] = {p.m_edgeA[0], p.m_edgeA[1], p.m_face[0], p.m_face[1]};
 		for (int k = 0; k < 4; ++k)
 			if (w[k] != 0) p.m_terms[size_t(p.m_numTerms++)] = {k < 2 ? p.m_bodyA : p.m_bodyB, nodes[k], w[k]};
+		return true;
+	}
+	if (p.m_kind == btFemPrimitiveKind::RigidCorner)
+	{
+		// The corner is "the vertex": n points from the other object to it, the rigid term +1.
+		btFemRigidDistance rd;
+		Eigen::Vector3d corner;
+		if (!rigidCornerDistance(ctx, at, p, rd, corner)) return false;
+		p.m_d = rd.m_distance;
+		p.m_normal = rd.m_normal;
+		p.m_rigidPoint = corner;
+		setRigidSide(ctx, at, 1.0, p);
 		return true;
 	}
 	if (p.m_kind == btFemPrimitiveKind::VertexShape)
@@ -194,6 +215,25 @@ double pointTriangleCrossing(const Eigen::Vector3d& p, const Eigen::Vector3d& dp
 }
 }  // namespace
 
+namespace
+{
+/// The moving body's corner against the fixed convex shape: the tangent line of the convex
+/// signed distance, less a bound on how far the rotation bends the corner's path off it.
+double rigidCornerStepBound(const btFemStepContext& ctx, const btFemIterateView& from, const btFemContactPrimitive& p, double keep)
+{
+	const btFemStepRigid& r = ctx.m_rigids[size_t(p.m_rigid)];
+	if (r.m_unknown < 0 || size_t(r.m_unknown) >= from.m_displacement->size()) return 1.0;
+	const Eigen::VectorXd& d = (*from.m_displacement)[size_t(r.m_unknown)];
+	if (d.size() != 6) return 1.0;
+	btFemRigidDistance rd;
+	Eigen::Vector3d corner;
+	if (!rigidCornerDistance(ctx, from, p, rd, corner)) return 1.0;
+	// The view's pose: the rigid body's current one moved by from.m_alpha of its displacement.
+	const Eigen::Vector3d com = toEigen(btFemRigidFrame(ctx, from, p.m_rigid).getOrigin());
+	return btFemRigidCornerStepBound(rd.m_distance, rd.m_normal, d.head<3>(), d.tail<3>(), corner - com, keep);
+}
+}  // namespace
+
 double btFemPrimitiveStepBound(const btFemStepContext& ctx, const btFemIterateView& from, const btFemContactPrimitive& p, double keep)
 {
 	const std::vector<Eigen::VectorXd>& disp = *from.m_displacement;
@@ -201,6 +241,7 @@ double btFemPrimitiveStepBound(const btFemStepContext& ctx, const btFemIterateVi
 		const Eigen::VectorXd& d = disp[size_t(body)];
 		return d.size() ? Eigen::Vector3d(d.segment<3>(3 * node)) : Eigen::Vector3d::Zero();
 	};
+	if (p.m_kind == btFemPrimitiveKind::RigidCorner) return rigidCornerStepBound(ctx, from, p, keep);
 	btFemIterateView at = from;
 	auto distanceAt = [&](double alpha) {
 		at.m_alpha = from.m_alpha + alpha;
@@ -330,6 +371,8 @@ Eigen::Vector3d btFemPrimitiveRelativeVelocity(const btFemStepContext& ctx, cons
 		const btFemStepBody& b = ctx.m_bodies[size_t(t.m_body)];
 		v += t.m_coeff * (b.m_v0.segment<3>(3 * t.m_node) + b.m_deltaV.segment<3>(3 * t.m_node));
 	}
+	if (p.m_kind == btFemPrimitiveKind::RigidCorner)
+		return rigidVelocity(ctx, p.m_rigid, p.m_rigidPoint) - objectVelocity(ctx.m_rigidPairs[size_t(p.m_rigidPair)].m_other, p.m_rigidPoint);
 	if (p.m_rigid >= 0)
 	{
 		// The rigid side moves with its own velocity: subtracted on the vertex side, added for a corner.

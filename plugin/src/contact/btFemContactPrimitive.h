@@ -17,7 +17,8 @@ enum class btFemPrimitiveKind : unsigned char
 	VertexShape = 1,    ///< FEM vertex against a rigid shape with a signed distance (plane, convex)
 	VertexTriangle = 2, ///< FEM vertex against a triangle of a concave rigid shape
 	CornerFace = 3,     ///< corner of a polyhedral rigid shape against an FEM face
-	EdgeEdge = 4        ///< FEM boundary edge against an FEM boundary edge of another body
+	EdgeEdge = 4,       ///< FEM boundary edge against an FEM boundary edge of another body
+	RigidCorner = 5     ///< corner of a rigid body moving with the solve against a static / kinematic shape (btFemRigidCorner.h)
 };
 
 /// dd/dx_node = m_coeff * n for FEM node m_node of stage body m_body.
@@ -54,9 +55,10 @@ struct btFemContactPrimitive
 	int m_bodyB = -1;                    ///< the FEM face's body (VertexFace, CornerFace)
 	std::array<int, 3> m_face{{0, 0, 0}}; ///< the FEM face's nodes (EdgeEdge: edge B in [0], [1])
 	std::array<int, 2> m_edgeA{{0, 0}};  ///< EdgeEdge: edge A of body m_bodyA
-	int m_rigid = -1;                    ///< stage rigid object (rigid kinds)
-	std::array<Eigen::Vector3d, 3> m_static{{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()}}; ///< rigid geometry: the triangle, or the corner in [0]
-	double m_offset = 0;                 ///< VertexShape: a node that starts inside keeps d - offset > 0 (and is pushed out)
+	int m_rigid = -1;                    ///< stage rigid object (rigid kinds; RigidCorner: the moving body)
+	int m_rigidPair = -1;                ///< RigidCorner: its btFemRigidPair (ctx.m_rigidPairs)
+	std::array<Eigen::Vector3d, 3> m_static{{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()}}; ///< rigid geometry: the triangle, or the corner in [0] (world) and [1] (body frame)
+	double m_offset = 0;                 ///< VertexShape, RigidCorner: a point that starts inside keeps d - offset > 0 (and is pushed out)
 	double m_dhat = 0;                   ///< barrier activation distance (m)
 	double m_kappa = 0;                  ///< barrier stiffness (N/m)
 	double m_friction = 0;               ///< Coulomb coefficient

@@ -1,6 +1,9 @@
 #include "btFemContactCandidates.h"
 #include "btFemConvert.h"
+#include "contact/btFemRigidCorner.h"
 #include "contact/btFemRigidDistance.h"
+
+#include <Eigen/Eigenvalues>
 
 #include <algorithm>
 #include <tuple>
@@ -192,6 +195,55 @@ void rigidPair(btFemStepContext& ctx, int pairIndex, const std::vector<Eigen::Ve
 		}
 	}
 }
+/// Effective mass of a rigid body at a point `arm` from its centre of mass, in its stiffest
+/// direction: 1 / (1/m + |arm|^2 / I_min), for the barrier's stiffness.
+double rigidPointMass(const btFemStepRigid& r, const Eigen::Vector3d& arm)
+{
+	if (!(r.m_mass > 0)) return 0;
+	const double smallest = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(r.m_inertia, Eigen::EigenvaluesOnly).eigenvalues()(0);
+	return smallest > 0 ? 1 / (1 / r.m_mass + arm.squaredNorm() / smallest) : r.m_mass;
+}
+
+/// The corners of a rigid body moving with the solve against a static / kinematic object: those
+/// that its motion (grown by dhat) may bring within dhat of the object.
+void rigidCornerPair(btFemStepContext& ctx, int pairIndex, const std::vector<Eigen::VectorXd>& displacement, std::vector<btFemContactPrimitive>& out)
+{
+	const btFemRigidPair& pair = ctx.m_rigidPairs[size_t(pairIndex)];
+	const btFemStepRigid& rigid = ctx.m_rigids[size_t(pair.m_rigid)];
+	if (rigid.m_unknown < 0) return;
+	const btCollisionShape* shape = rigid.m_object->getCollisionShape();
+	const btTransform& frame = rigid.m_object->getWorldTransform();
+	double move = 0, turn = 0;
+	if (size_t(rigid.m_unknown) < displacement.size() && displacement[size_t(rigid.m_unknown)].size() == 6)
+	{
+		move = displacement[size_t(rigid.m_unknown)].head<3>().norm();
+		turn = displacement[size_t(rigid.m_unknown)].tail<3>().norm();
+	}
+	btTransform start = frame;
+	for (const btFemRigidPoses& poses : ctx.m_rigidPoses)
+		if (poses.m_object == rigid.m_object) start = poses.m_start;
+	std::vector<Eigen::Vector3d> corners;
+	btFemRigidCorners(shape, frame, corners);
+	for (const Eigen::Vector3d& corner : corners)
+	{
+		btFemContactPrimitive p;
+		p.m_kind = btFemPrimitiveKind::RigidCorner;
+		p.m_pair = -1;
+		p.m_rigidPair = pairIndex;
+		p.m_rigid = pair.m_rigid;
+		p.m_static[0] = corner;
+		p.m_static[1] = toEigen(frame.inverse() * toBullet(corner));
+		p.m_offset = btFemRigidCornerOffset(pair, start, p.m_static[1]);
+		btFemRigidDistance d;
+		Eigen::Vector3d point;
+		if (!btFemRigidCornerDistance(pair, frame, p.m_static[1], p.m_offset, d, point)) continue;
+		if (d.m_distance > pair.m_dhat + move + turn * p.m_static[1].norm()) continue;
+		p.m_dhat = pair.m_dhat;
+		p.m_friction = pair.m_friction;
+		p.m_kappa = barrierStiffness(ctx, rigidPointMass(rigid, corner - toEigen(frame.getOrigin())), 0);
+		if (p.m_kappa > 0) out.push_back(p);
+	}
+}
 }  // namespace
 
 void btFemFindCandidates(btFemStepContext& ctx, const std::vector<Eigen::VectorXd>& displacement, std::vector<btFemContactPrimitive>& out)
@@ -228,8 +280,9 @@ void btFemFindCandidates(btFemStepContext& ctx, const std::vector<Eigen::VectorX
 			rigidPair(ctx, int(k), displacement, out);
 		}
 	}
+	for (size_t k = 0; k < ctx.m_rigidPairs.size(); ++k) rigidCornerPair(ctx, int(k), displacement, out);
 	auto key = [](const btFemContactPrimitive& p) {
-		return std::make_tuple(p.m_pair, int(p.m_kind), p.m_bodyA, p.m_nodeA, p.m_edgeA[0], p.m_edgeA[1], p.m_bodyB, p.m_face[0], p.m_face[1], p.m_face[2], p.m_static[0].x(),
+		return std::make_tuple(p.m_pair, int(p.m_kind), p.m_rigidPair, p.m_bodyA, p.m_nodeA, p.m_edgeA[0], p.m_edgeA[1], p.m_bodyB, p.m_face[0], p.m_face[1], p.m_face[2], p.m_static[0].x(),
 							   p.m_static[0].y(), p.m_static[0].z(), p.m_static[1].x(), p.m_static[2].x());
 	};
 	// Sorted through an index array with the keys computed once: the primitives are large, and

@@ -158,6 +158,9 @@ void Newton::setUpRigids()
 			{
 				bullet = poses.m_bullet;
 				limited = poses.m_limited;
+				// An earlier round changed its velocity by its u - c: back to Bullet's.
+				rb->setLinearVelocity(poses.m_linearVelocity);
+				rb->setAngularVelocity(poses.m_angularVelocity);
 			}
 		rb->setWorldTransform(limited);  // an earlier round may have moved it
 		rigid.m_startPose = limited;

@@ -69,8 +69,23 @@ struct btFemStepRigid
 struct btFemRigidPoses
 {
 	const btCollisionObject* m_object = nullptr;
-	btTransform m_bullet = btTransform::getIdentity();                   ///< Bullet's integrated pose
+	btTransform m_bullet = btTransform::getIdentity();                   ///< Bullet's integrated pose (less the contacts the solve took over)
 	btTransform m_limited = btTransform::getIdentity();                   ///< after the motion limit (the contact solve's start)
+	btTransform m_start = btTransform::getIdentity();                     ///< pose at the start of the substep, before Bullet moved it
+	btVector3 m_linearVelocity = btVector3(0, 0, 0);                      ///< Bullet's velocity at m_bullet (the solve changes it by u - c)
+	btVector3 m_angularVelocity = btVector3(0, 0, 0);                     ///< Bullet's angular velocity at m_bullet
+	std::vector<const btCollisionObject*> m_takenOver;                    ///< objects whose Bullet contact response was taken back this substep
+};
+
+/// A dynamic rigid body of the contact solve against a static or kinematic rigid object with a
+/// convex signed distance: their contact is a term of the solve (btFemTakeOverRigidContacts took
+/// Bullet's response to it back), the body's corners against the object's surface.
+struct btFemRigidPair
+{
+	int m_rigid = -1;                         ///< stage rigid object (dynamic, moves with the solve)
+	const btCollisionObject* m_other = nullptr; ///< the static or kinematic object (fixed in the solve)
+	double m_dhat = 0;                        ///< barrier activation distance (the smallest of the body's FEM pairs)
+	double m_friction = 0;                    ///< Coulomb coefficient (product of the objects' getFriction())
 };
 
 /// A pair of bodies the broadphase found close over the substep: FEM-FEM (b >= 0) or FEM-rigid.
@@ -95,6 +110,7 @@ struct btFemStepContext
 	std::vector<btFemStepPair> m_pairs;       ///< body pairs of the contact solve, sorted
 	btFemContactStats m_stats;                ///< what contact did
 	std::vector<btFemRigidPoses> m_rigidPoses; ///< every dynamic rigid body's poses (btFemLimitRigidMotion)
+	std::vector<btFemRigidPair> m_rigidPairs;  ///< contacts of the moving rigid bodies with static / kinematic objects
 	btFemGroupFactorization* m_groupFactor = nullptr; ///< the world's factorisation of the contact group (kept between substeps)
 };
 

@@ -248,7 +248,7 @@ double rigidMotionBound(const btFemStepContext& ctx, const btRigidBody& rb, cons
 	shape->getAabb(T1, lo1, hi1);
 	lo0.setMin(lo1);
 	hi0.setMax(hi1);
-	double alpha = 1;
+	double alpha = btFemRigidPairMotionBound(ctx, rb, T0, T1, normal);
 	for (const btFemStepBody& b : ctx.m_bodies)
 	{
 		if (!b.m_body->checkCollideWith(&rb) || !rb.checkCollideWith(b.m_body)) continue;
@@ -269,30 +269,41 @@ double rigidMotionBound(const btFemStepContext& ctx, const btRigidBody& rb, cons
 }
 }  // namespace
 
+btTransform btFemLimitRigidPose(const btFemStepContext& ctx, const btRigidBody& rb, const btTransform& T0, const btTransform& T1)
+{
+	if (!rb.getCollisionShape() || !rb.hasContactResponse() || !btFemHasSignedDistance(rb.getCollisionShape())) return T1;
+	Eigen::Vector3d normal = Eigen::Vector3d::Zero();
+	const double alpha = rigidMotionBound(ctx, rb, T0, T1, normal);
+	if (alpha >= 1) return T1;
+	// First only take back the part of the translation towards the FEM node that limits it,
+	// so the rest of Bullet's motion (sliding, its own contacts' corrections) stays; if that
+	// is not enough, the whole motion is cut at the bound.
+	const Eigen::Vector3d delta = toEigen(T1.getOrigin() - T0.getOrigin());
+	const double towards = std::max(0.0, -delta.dot(normal));
+	btTransform T(T1.getRotation(), T1.getOrigin() + toBullet((1 - alpha) * towards * normal));
+	Eigen::Vector3d unused;
+	const double again = rigidMotionBound(ctx, rb, T0, T, unused);
+	if (again < 1) T = interpolate(T0, T, again);
+	return T;
+}
+
 void btFemLimitRigidMotion(btFemStepContext& ctx, const std::vector<std::pair<btRigidBody*, btTransform>>& start)
 {
 	if (!ctx.m_settings->m_rigidContact) return;
 	for (const auto& [rb, T0] : start)
 	{
-		ctx.m_rigidPoses.push_back({rb, rb->getWorldTransform(), rb->getWorldTransform()});
-		if (!rb->getCollisionShape() || !rb->hasContactResponse() || !btFemHasSignedDistance(rb->getCollisionShape())) continue;
-		const btTransform T1 = rb->getWorldTransform();
-		Eigen::Vector3d normal = Eigen::Vector3d::Zero();
-		const double alpha = rigidMotionBound(ctx, *rb, T0, T1, normal);
-		if (alpha >= 1) continue;
-		// First only take back the part of the translation towards the FEM node that limits it,
-		// so the rest of Bullet's motion (sliding, its own contacts' corrections) stays; if that
-		// is not enough, the whole motion is cut at the bound.
-		const Eigen::Vector3d delta = toEigen(T1.getOrigin() - T0.getOrigin());
-		const double towards = std::max(0.0, -delta.dot(normal));
-		btTransform T(T1.getRotation(), T1.getOrigin() + toBullet((1 - alpha) * towards * normal));
-		Eigen::Vector3d unused;
-		const double again = rigidMotionBound(ctx, *rb, T0, T, unused);
-		if (again < 1) T = interpolate(T0, T, again);
-		ctx.m_rigidPoses.back().m_limited = T;
-		rb->setWorldTransform(T);
-		rb->setInterpolationWorldTransform(T);
-		if (rb->getMotionState()) rb->getMotionState()->setWorldTransform(T);
+		btFemRigidPoses poses;
+		poses.m_object = rb;
+		poses.m_bullet = rb->getWorldTransform();
+		poses.m_start = T0;
+		poses.m_linearVelocity = rb->getLinearVelocity();
+		poses.m_angularVelocity = rb->getAngularVelocity();
+		poses.m_limited = btFemLimitRigidPose(ctx, *rb, T0, poses.m_bullet);
+		ctx.m_rigidPoses.push_back(poses);
+		if (poses.m_limited == poses.m_bullet) continue;
+		rb->setWorldTransform(poses.m_limited);
+		rb->setInterpolationWorldTransform(poses.m_limited);
+		if (rb->getMotionState()) rb->getMotionState()->setWorldTransform(poses.m_limited);
 	}
 }
 
@@ -301,6 +312,7 @@ void btFemSolveContactRounds(btFemStepContext& ctx)
 	std::vector<Eigen::VectorXd> freeDv(ctx.m_bodies.size());
 	for (size_t i = 0; i < ctx.m_bodies.size(); ++i) freeDv[i] = ctx.m_bodies[i].m_deltaV;
 	bool again = btFemFindBodyPairs(ctx);
+	btFemTakeOverRigidContacts(ctx);
 	const int kMaxRounds = 4;
 	for (int round = 0; again && round < kMaxRounds; ++round)
 	{
@@ -311,6 +323,7 @@ void btFemSolveContactRounds(btFemStepContext& ctx)
 		btFemSolveContact(ctx);
 		++ctx.m_stats.m_rounds;
 		again = btFemFindBodyPairs(ctx);  // the iterates' bounds may reach bodies the first sweep did not
+		again = btFemTakeOverRigidContacts(ctx) || again;  // or a rigid body pushed towards a new static object
 	}
 	int inContact = 0;
 	for (const btFemStepBody& b : ctx.m_bodies) inContact += b.m_inContact ? 1 : 0;

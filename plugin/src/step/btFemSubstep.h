@@ -33,6 +33,17 @@ bool btFemFindBodyPairs(btFemStepContext& ctx);
 /// than m_ccdKeep of its start distance (conservative advancement). Its velocity stays: the FEM
 /// solve starts collision-free and the reaction impulse takes the approach out of it.
 void btFemLimitRigidMotion(btFemStepContext& ctx, const std::vector<std::pair<btRigidBody*, btTransform>>& start);
+/// The pose on the way from T0 to T1 where rb stops short of the FEM surface nodes and of the
+/// static / kinematic objects of its btFemRigidPairs (conservative advancement, m_ccdKeep).
+btTransform btFemLimitRigidPose(const btFemStepContext& ctx, const btRigidBody& rb, const btTransform& T0, const btTransform& T1);
+/// A dynamic rigid body of the contact solve (in ctx.m_rigids) gets its contacts with static and
+/// kinematic objects of convex shape solved there too (btFemRigidContacts.cpp): fills
+/// ctx.m_rigidPairs, and for each pair new this substep takes Bullet's contact impulses of that
+/// pair out of the body's velocity and pose and limits its motion again. True when a pair was added.
+bool btFemTakeOverRigidContacts(btFemStepContext& ctx);
+/// Smallest btFemRigidCornerMotionBound of rb's corners over its btFemRigidPairs; `normal` gets
+/// the other object's outward normal at the limiting corner (the way back for the body).
+double btFemRigidPairMotionBound(const btFemStepContext& ctx, const btRigidBody& rb, const btTransform& T0, const btTransform& T1, Eigen::Vector3d& normal);
 /// btFemSolveContact (btFemContactNewton.h), repeated while a solved body reaches a new one.
 void btFemSolveContactRounds(btFemStepContext& ctx);
 void btFemCommit(btFemStepContext& ctx);

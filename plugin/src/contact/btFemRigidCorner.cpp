@@ -1,0 +1,72 @@
+#include "btFemRigidCorner.h"
+#include "btFemConvert.h"
+
+#include <algorithm>
+#include <cmath>
+
+double btFemRigidCornerOffset(const btFemRigidPair& pair, const btTransform& start, const Eigen::Vector3d& local)
+{
+	btFemRigidDistance d;
+	const Eigen::Vector3d corner = toEigen(start * toBullet(local));
+	if (!btFemRigidSignedDistance(pair.m_other->getCollisionShape(), pair.m_other->getWorldTransform(), corner, d)) return 0;
+	return d.m_distance <= 0 ? d.m_distance - 0.01 * pair.m_dhat : 0.0;
+}
+
+bool btFemRigidCornerDistance(const btFemRigidPair& pair, const btTransform& pose, const Eigen::Vector3d& local, double offset,
+							  btFemRigidDistance& out, Eigen::Vector3d& point)
+{
+	point = toEigen(pose * toBullet(local));
+	if (!btFemRigidSignedDistance(pair.m_other->getCollisionShape(), pair.m_other->getWorldTransform(), point, out)) return false;
+	out.m_distance -= offset;
+	return true;
+}
+
+double btFemRigidCornerStepBound(double d0, const Eigen::Vector3d& normal, const Eigen::Vector3d& dt, const Eigen::Vector3d& dtheta,
+								 const Eigen::Vector3d& arm, double keep)
+{
+	if (!(d0 > 0)) return 0.0;
+	// |R(phi) r - r - phi k x r| <= phi^2 / 2 (1 + phi) |r| for a rotation by phi <= |dtheta|.
+	const double phi = dtheta.norm();
+	const double q = 0.5 * phi * phi * (1 + phi) * arm.norm();
+	const double slope = normal.dot(dt + dtheta.cross(arm));
+	const double room = (1 - keep) * d0;  // the bound may fall by this much
+	// Smallest alpha > 0 with room + slope alpha - q alpha^2 = 0.
+	double alpha;
+	if (q > 0)
+		alpha = (slope + std::sqrt(slope * slope + 4 * q * room)) / (2 * q);
+	else
+		alpha = slope >= 0 ? 1.0 : room / -slope;
+	return std::min(1.0, std::max(0.0, alpha));
+}
+
+double btFemRigidCornerMotionBound(const btFemRigidPair& pair, const btTransform& from, const btTransform& to, const Eigen::Vector3d& local,
+								   double offset, double keep)
+{
+	auto poseAt = [&](double t) {
+		const btScalar s = btScalar(t);
+		return btTransform(from.getRotation().slerp(to.getRotation(), s), from.getOrigin().lerp(to.getOrigin(), s));
+	};
+	btFemRigidDistance d;
+	Eigen::Vector3d point;
+	if (!btFemRigidCornerDistance(pair, from, local, offset, d, point) || !(d.m_distance > 0)) return 1.0;
+	// Lipschitz bound of the distance in t: the corner moves at most |dc| + angle |r|.
+	const btQuaternion dq = to.getRotation() * from.getRotation().inverse();
+	const double angle = std::abs(double(dq.getAngleShortestPath()));
+	const double lipschitz = toEigen(to.getOrigin() - from.getOrigin()).norm() + angle * local.norm();
+	if (!(lipschitz > 0)) return 1.0;
+	const double d0 = d.m_distance, target = keep * d0;
+	double t = 0, dist = d0;
+	for (int iteration = 0; iteration < 100; ++iteration)
+	{
+		if (iteration > 0)
+		{
+			if (!btFemRigidCornerDistance(pair, poseAt(t), local, offset, d, point)) return t;
+			dist = d.m_distance;
+		}
+		if (!(dist > target) || (iteration > 0 && dist - target < 0.05 * (d0 - target))) return t;
+		const double dt = 0.9 * (dist - target) / lipschitz;
+		if (t + dt >= 1) return 1.0;
+		t += dt;
+	}
+	return t;
+}
