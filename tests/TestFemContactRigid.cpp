@@ -41,13 +41,35 @@ TEST(FemContactRigid, FemCubeRestsOnStaticBoxAndOnStaticPlane)
 	EXPECT_NEAR(plo.y(), 0.0f, 2e-3f);
 }
 
-// DISABLED (issue 12, open). The box now moves with the contact solve (six unknowns) and is
-// pushed 0.55 m with penetration 0, but its ground contact is Bullet's, solved in Bullet's step
-// before ours: the push, below the box's centre of mass, tips it in our solve, Bullet's contact
-// answers with an opposite spin, and the box ends 1.8 cm deep in the plane and slides aside, so
-// the pusher passes it. Barriers on the box's corners against the ground inside our solve
-// (tried) hold the corners but not the velocity Bullet integrates. The assertions stay for the
-// fix: rigid-rigid contacts of a body in the solve must be solved with it.
+namespace
+{
+/// Height of a box body's lowest corner above the plane y = 0 (negative: sunk in).
+double lowestCorner(const btRigidBody& body, const btBoxShape& shape)
+{
+	double lowest = 1e30;
+	for (int i = 0; i < shape.getNumVertices(); ++i)
+	{
+		btVector3 v;
+		shape.getVertex(i, v);
+		lowest = std::min(lowest, double((body.getWorldTransform() * v).y()));
+	}
+	return lowest;
+}
+
+/// Angle (rad) between the body's up axis and the world's.
+double tilt(const btRigidBody& body)
+{
+	const btVector3 up = body.getWorldTransform().getBasis() * btVector3(0, 1, 0);
+	return std::atan2(std::sqrt(double(up.x()) * double(up.x()) + double(up.z()) * double(up.z())), double(up.y()));
+}
+}  // namespace
+
+// The box moves with the contact solve (six unknowns) and its ground contact is solved there too
+// (its corners against the plane, with lagged friction; Bullet's response to that pair taken
+// back, btFemRigidContacts.cpp). Before, the ground was Bullet's, solved before ours: the push,
+// below the box's centre of mass, tipped it in our solve, Bullet's contact answered with an
+// opposite spin, and the box ended 1.8 cm deep in the plane and slid aside until the pusher
+// passed it. Statically the push cannot tip it (10 N at <= 0.16 m against 19.6 N at 0.1 m).
 TEST(FemContactRigid, DynamicRigidBoxPushedByFemBodyMoves)
 {
 	FemTestWorld w(btVector3(0, -9.81f, 0));
@@ -65,23 +87,75 @@ TEST(FemContactRigid, DynamicRigidBoxPushedByFemBodyMoves)
 	pusher->setFriction(0.1f);
 	w.m_world.addFemBody(pusher.get());
 	const btVector3 start = box.getWorldTransform().getOrigin();
-	double worst = 0;
+	double worst = 0, lowest = 1, worstTilt = 0;
 	for (int step = 0; step < 90; ++step)
 	{
 		// Push the FEM body along +x with 10 N (a body force over its nodes).
 		pusher->addAccelerationForSubstep(btVector3(10 / pusher->getTotalMass(), 0, 0));
 		w.step(1, kH);
 		worst = std::max(worst, penetration(w.m_world));
+		lowest = std::min(lowest, lowestCorner(box, boxShape));
+		worstTilt = std::max(worstTilt, tilt(box));
 	}
 	const btVector3 moved = box.getWorldTransform().getOrigin() - start;
 	std::printf("box at (%.3f %.3f %.3f), pusher centre (%.3f %.3f %.3f)\n", double(box.getWorldTransform().getOrigin().x()), double(box.getWorldTransform().getOrigin().y()), double(box.getWorldTransform().getOrigin().z()), double(pusher->getCenterOfMass().x()), double(pusher->getCenterOfMass().y()), double(pusher->getCenterOfMass().z()));
 	std::printf("pushed box: moved %.3f m, box speed %.3f m/s, pusher speed %.3f m/s, worst penetration %.3g\n", double(moved.x()),
 				double(box.getLinearVelocity().x()), double(pusher->getLinearMomentum().x() / pusher->getTotalMass()), worst);
+	std::printf("pushed box: lowest corner %.3g m, worst tilt %.3g rad, sideways %.3g m\n", lowest, worstTilt, double(moved.z()));
 	EXPECT_GT(moved.x(), 0.2f);
 	EXPECT_GT(box.getLinearVelocity().x(), 0.2f);
 	EXPECT_LT(worst, 1e-3);
+	// It does not sink into the plane (1e-3 of its size), tip or turn aside.
+	EXPECT_GT(lowest, -2e-4);
+	EXPECT_LT(worstTilt, 0.01);
+	EXPECT_LT(std::abs(moved.z()), 0.01f);
 	// The pusher stays behind the box, in contact (half widths 0.08 + 0.1): no passing through.
 	const btScalar behind = box.getWorldTransform().getOrigin().x() - pusher->getCenterOfMass().x();
 	EXPECT_GT(behind, 0.16f);
 	EXPECT_LT(behind, 0.2f);
+}
+
+// A dynamic box resting on the static plane with an FEM cube resting on it: the box's ground
+// contact and the cube's contact with the box are one solve. 30 s: nothing sinks (1e-3 of the
+// box's size), everything comes to rest.
+TEST(FemContactRigid, FemCubeRestsOnDynamicBoxOnPlane)
+{
+	FemTestWorld w(btVector3(0, -9.81f, 0));
+	btStaticPlaneShape planeShape(btVector3(0, 1, 0), 0);
+	btRigidBody plane(0, nullptr, &planeShape);
+	RigidInWorld planeInWorld(w.m_world, &plane);
+	btBoxShape boxShape(btVector3(0.1f, 0.1f, 0.1f));
+	const btScalar boxMass = 2;
+	btVector3 inertia;
+	boxShape.calculateLocalInertia(boxMass, inertia);
+	btRigidBody box(btRigidBody::btRigidBodyConstructionInfo(boxMass, nullptr, &boxShape, inertia));
+	box.setWorldTransform(btTransform(btQuaternion::getIdentity(), btVector3(0, 0.1f, 0)));
+	box.setActivationState(DISABLE_DEACTIVATION);  // rests by the solve, not by Bullet's sleeping
+	RigidInWorld boxInWorld(w.m_world, &box);
+	auto cube = makeBox(btVector3(0.08f, 0.08f, 0.08f), {{3, 3, 3}}, btFemMaterial(1e5f, 0.3f, 1000, 1.0f), btVector3(0.01f, 0.283f, 0), "on box");
+	w.m_world.addFemBody(cube.get());
+	const int steps = int(30 / kH + 0.5f), settled = int(5 / kH);
+	// The penetration measure covers the cube's nodes inside the box; the box's corners in the
+	// plane are measured here.
+	double worst = 0, lowest = 1, worstTilt = 0, lateSpeed = 0, lateBoxSpeed = 0;
+	for (int step = 0; step < steps; ++step)
+	{
+		w.step(1, kH);
+		worst = std::max(worst, penetration(w.m_world));
+		lowest = std::min(lowest, lowestCorner(box, boxShape));
+		worstTilt = std::max(worstTilt, tilt(box));
+		if (step < settled) continue;
+		const Eigen::VectorXd& v = cube->getVelocities();
+		for (int n = 0; n < cube->getNumNodes(); ++n) lateSpeed = std::max(lateSpeed, v.segment<3>(3 * n).norm());
+		lateBoxSpeed = std::max(lateBoxSpeed, double(box.getLinearVelocity().length()) + 0.1 * double(box.getAngularVelocity().length()));
+	}
+	btVector3 lo, hi;
+	cube->getAabb(lo, hi);
+	std::printf("stack at rest: box lowest corner %.3g m, tilt %.3g rad, cube bottom %.4f, penetration %.3g, late node speed %.3g m/s, late box speed %.3g m/s\n",
+				lowest, worstTilt, double(lo.y()), worst, lateSpeed, lateBoxSpeed);
+	EXPECT_GT(lowest, -2e-4);
+	EXPECT_LT(worstTilt, 0.01);
+	EXPECT_LT(worst, 1e-4);
+	EXPECT_LT(lateSpeed, 0.01);
+	EXPECT_LT(lateBoxSpeed, 0.01);
 }

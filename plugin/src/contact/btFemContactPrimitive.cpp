@@ -4,6 +4,7 @@
 #include "btFemRigidCorner.h"
 #include "btFemRigidDistance.h"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 
@@ -21,6 +22,17 @@ btTransform btFemDisplaceRigid(const btTransform& T, const Eigen::Matrix<double,
 	const double angle = theta.norm();
 	const btQuaternion q = angle > 0 ? btQuaternion(toBullet(theta / angle), btScalar(angle)) : btQuaternion::getIdentity();
 	return btTransform(q * T.getRotation(), T.getOrigin() + toBullet(Eigen::Vector3d(d.head<3>())));
+}
+
+Eigen::Vector3d btFemRotationVector(const btQuaternion& to, const btQuaternion& from)
+{
+	const Eigen::Quaterniond a(double(to.getW()), double(to.getX()), double(to.getY()), double(to.getZ()));
+	const Eigen::Quaterniond b(double(from.getW()), double(from.getX()), double(from.getY()), double(from.getZ()));
+	Eigen::Quaterniond d = a * b.conjugate();
+	if (d.w() < 0) d.coeffs() = -d.coeffs();
+	const double s = d.vec().norm();
+	if (!(s > 0)) return Eigen::Vector3d::Zero();
+	return d.vec() * (2 * std::atan2(s, d.w()) / s);
 }
 
 btTransform btFemRigidFrame(const btFemStepContext& ctx, const btFemIterateView& at, int rigid)

@@ -88,6 +88,9 @@ struct btFemIterateView
 /// T moved by d: its origin (a btRigidBody's centre of mass) by d.head(3), its rotation by the
 /// rotation vector d.tail(3) about that origin.
 btTransform btFemDisplaceRigid(const btTransform& T, const Eigen::Matrix<double, 6, 1>& d);
+/// Rotation vector (axis times angle, the short way round) of `to * from^-1`, in double: Bullet's
+/// float getAngle() (2 acos w) is quantised to ~7e-4 rad near zero, 0.04 rad/s over a 1/60 s step.
+Eigen::Vector3d btFemRotationVector(const btQuaternion& to, const btQuaternion& from);
 /// A rigid object's pose at the view: its current pose, moved by alpha times its displacement
 /// when it is an unknown of the solve.
 btTransform btFemRigidFrame(const btFemStepContext& ctx, const btFemIterateView& at, int rigid);

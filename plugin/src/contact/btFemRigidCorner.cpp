@@ -1,4 +1,5 @@
 #include "btFemRigidCorner.h"
+#include "btFemContactPrimitive.h"
 #include "btFemConvert.h"
 
 #include <algorithm>
@@ -50,8 +51,7 @@ double btFemRigidCornerMotionBound(const btFemRigidPair& pair, const btTransform
 	Eigen::Vector3d point;
 	if (!btFemRigidCornerDistance(pair, from, local, offset, d, point) || !(d.m_distance > 0)) return 1.0;
 	// Lipschitz bound of the distance in t: the corner moves at most |dc| + angle |r|.
-	const btQuaternion dq = to.getRotation() * from.getRotation().inverse();
-	const double angle = std::abs(double(dq.getAngleShortestPath()));
+	const double angle = btFemRotationVector(to.getRotation(), from.getRotation()).norm();
 	const double lipschitz = toEigen(to.getOrigin() - from.getOrigin()).norm() + angle * local.norm();
 	if (!(lipschitz > 0)) return 1.0;
 	const double d0 = d.m_distance, target = keep * d0;

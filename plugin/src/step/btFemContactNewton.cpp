@@ -166,10 +166,7 @@ void Newton::setUpRigids()
 		rigid.m_startPose = limited;
 		rigid.m_u.setZero();
 		rigid.m_target.head<3>() = toEigen(bullet.getOrigin() - limited.getOrigin()) / m_h;
-		btQuaternion dq = bullet.getRotation() * limited.getRotation().inverse();
-		if (dq.getW() < 0) dq = -dq;  // the short way round
-		const double angle = double(dq.getAngle());
-		rigid.m_target.tail<3>() = angle > 1e-12 ? Eigen::Vector3d(toEigen(dq.getAxis()) * (angle / m_h)) : Eigen::Vector3d::Zero();
+		rigid.m_target.tail<3>() = btFemRotationVector(bullet.getRotation(), limited.getRotation()) / m_h;
 		rigid.m_mass = 1.0 / double(rb->getInvMass());
 		const btMatrix3x3& invI = rb->getInvInertiaTensorWorld();
 		Eigen::Matrix3d inv;

@@ -269,10 +269,21 @@ double rigidMotionBound(const btFemStepContext& ctx, const btRigidBody& rb, cons
 }
 }  // namespace
 
-btTransform btFemLimitRigidPose(const btFemStepContext& ctx, const btRigidBody& rb, const btTransform& T0, const btTransform& T1)
+btTransform btFemLimitRigidPose(const btFemStepContext& ctx, const btRigidBody& rb, const btTransform& T0, const btTransform& bullet)
 {
-	if (!rb.getCollisionShape() || !rb.hasContactResponse() || !btFemHasSignedDistance(rb.getCollisionShape())) return T1;
+	if (!rb.getCollisionShape() || !rb.hasContactResponse() || !btFemHasSignedDistance(rb.getCollisionShape())) return bullet;
+	btTransform T1 = bullet;
 	Eigen::Vector3d normal = Eigen::Vector3d::Zero();
+	if (btFemRigidPairMotionBound(ctx, rb, T0, T1, normal) < 1)
+	{
+		// Towards a static object whose contact the solve took over (the ground): Bullet's
+		// translation without its approach along that object's normal, at the start's rotation,
+		// i.e. sliding at the start's distances (on a plane exactly). The solve's contact then
+		// takes the approach out of the velocity, and its lagged friction sees the start's normal
+		// forces, as the FEM nodes' friction does.
+		const double towards = std::max(0.0, -toEigen(T1.getOrigin() - T0.getOrigin()).dot(normal));
+		T1 = btTransform(T0.getRotation(), T1.getOrigin() + toBullet(towards * normal));
+	}
 	const double alpha = rigidMotionBound(ctx, rb, T0, T1, normal);
 	if (alpha >= 1) return T1;
 	// First only take back the part of the translation towards the FEM node that limits it,
