@@ -87,6 +87,7 @@ TEST(FemContactRigid, DynamicRigidBoxPushedByFemBodyMoves)
 	pusher->setFriction(0.1f);
 	w.m_world.addFemBody(pusher.get());
 	const btVector3 start = box.getWorldTransform().getOrigin();
+	const btVector3 pusherStart = pusher->getCenterOfMass();
 	double worst = 0, lowest = 1, worstTilt = 0;
 	for (int step = 0; step < 90; ++step)
 	{
@@ -109,21 +110,29 @@ TEST(FemContactRigid, DynamicRigidBoxPushedByFemBodyMoves)
 	EXPECT_GT(lowest, -2e-4);
 	EXPECT_LT(worstTilt, 0.01);
 	EXPECT_LT(std::abs(moved.z()), 0.01f);
+	// Energy: the kinetic energy of both is at most the work of the push (friction takes the rest).
+	const double work = 10 * double(pusher->getCenterOfMass().x() - pusherStart.x());
+	const double kinetic = double(pusher->getKineticEnergy()) + 0.5 * double(boxMass) * double(box.getLinearVelocity().length2()) +
+						   0.5 * double(box.getAngularVelocity().dot(box.getInvInertiaTensorWorld().inverse() * box.getAngularVelocity()));
+	std::printf("pushed box: kinetic %.3f J of the push's work %.3f J\n", kinetic, work);
+	EXPECT_LT(kinetic, work);
 	// The pusher stays behind the box, in contact (half widths 0.08 + 0.1): no passing through.
 	const btScalar behind = box.getWorldTransform().getOrigin().x() - pusher->getCenterOfMass().x();
 	EXPECT_GT(behind, 0.16f);
 	EXPECT_LT(behind, 0.2f);
 }
 
-// A dynamic box resting on the static plane with an FEM cube resting on it: the box's ground
-// contact and the cube's contact with the box are one solve. 30 s: nothing sinks (1e-3 of the
-// box's size), everything comes to rest.
-TEST(FemContactRigid, FemCubeRestsOnDynamicBoxOnPlane)
+namespace
+{
+/// A dynamic box resting on a static ground (top face at y = 0) with an FEM cube resting on it:
+/// the box's ground contact and the cube's contact with the box are one solve. 30 s: nothing
+/// sinks (1e-3 of the box's size), everything comes to rest.
+void restStackOnGround(btCollisionShape& groundShape, const btTransform& groundPose, const char* what)
 {
 	FemTestWorld w(btVector3(0, -9.81f, 0));
-	btStaticPlaneShape planeShape(btVector3(0, 1, 0), 0);
-	btRigidBody plane(0, nullptr, &planeShape);
-	RigidInWorld planeInWorld(w.m_world, &plane);
+	btRigidBody ground(0, nullptr, &groundShape);
+	ground.setWorldTransform(groundPose);
+	RigidInWorld groundInWorld(w.m_world, &ground);
 	btBoxShape boxShape(btVector3(0.1f, 0.1f, 0.1f));
 	const btScalar boxMass = 2;
 	btVector3 inertia;
@@ -136,7 +145,7 @@ TEST(FemContactRigid, FemCubeRestsOnDynamicBoxOnPlane)
 	w.m_world.addFemBody(cube.get());
 	const int steps = int(30 / kH + 0.5f), settled = int(5 / kH);
 	// The penetration measure covers the cube's nodes inside the box; the box's corners in the
-	// plane are measured here.
+	// ground are measured here.
 	double worst = 0, lowest = 1, worstTilt = 0, lateSpeed = 0, lateBoxSpeed = 0;
 	for (int step = 0; step < steps; ++step)
 	{
@@ -151,11 +160,24 @@ TEST(FemContactRigid, FemCubeRestsOnDynamicBoxOnPlane)
 	}
 	btVector3 lo, hi;
 	cube->getAabb(lo, hi);
-	std::printf("stack at rest: box lowest corner %.3g m, tilt %.3g rad, cube bottom %.4f, penetration %.3g, late node speed %.3g m/s, late box speed %.3g m/s\n",
-				lowest, worstTilt, double(lo.y()), worst, lateSpeed, lateBoxSpeed);
+	std::printf("stack at rest on %s: box lowest corner %.3g m, tilt %.3g rad, cube bottom %.4f, penetration %.3g, late node speed %.3g m/s, late box speed %.3g m/s\n",
+				what, lowest, worstTilt, double(lo.y()), worst, lateSpeed, lateBoxSpeed);
 	EXPECT_GT(lowest, -2e-4);
 	EXPECT_LT(worstTilt, 0.01);
 	EXPECT_LT(worst, 1e-4);
 	EXPECT_LT(lateSpeed, 0.01);
 	EXPECT_LT(lateBoxSpeed, 0.01);
+}
+}  // namespace
+
+TEST(FemContactRigid, FemCubeRestsOnDynamicBoxOnPlane)
+{
+	btStaticPlaneShape plane(btVector3(0, 1, 0), 0);
+	restStackOnGround(plane, btTransform::getIdentity(), "a plane");
+}
+
+TEST(FemContactRigid, FemCubeRestsOnDynamicBoxOnStaticBox)
+{
+	btBoxShape slab(btVector3(0.5f, 0.05f, 0.5f));
+	restStackOnGround(slab, btTransform(btQuaternion::getIdentity(), btVector3(0.05f, -0.05f, 0)), "a static box");
 }
