@@ -167,6 +167,9 @@ void restStackOnGround(btCollisionShape& groundShape, const btTransform& groundP
 	EXPECT_LT(worst, 1e-4);
 	EXPECT_LT(lateSpeed, 0.01);
 	EXPECT_LT(lateBoxSpeed, 0.01);
+	// The box is in the contact solve (paired with the cube; the cube with the plane), so its ground
+	// contact was the solve's.
+	EXPECT_EQ(w.m_world.getContactStats().m_numBodyPairs, 2);
 }
 }  // namespace
 
@@ -180,4 +183,41 @@ TEST(FemContactRigid, FemCubeRestsOnDynamicBoxOnStaticBox)
 {
 	btBoxShape slab(btVector3(0.5f, 0.05f, 0.5f));
 	restStackOnGround(slab, btTransform(btQuaternion::getIdentity(), btVector3(0.05f, -0.05f, 0)), "a static box");
+}
+
+// A dynamic box dropped onto the plane beside an FEM cube (so that it is in the contact solve when
+// it lands): it lands on its corners without sinking in and comes to rest, from 0.3 m, tilted.
+TEST(FemContactRigid, DynamicBoxDroppedBesideFemCubeLandsOnThePlane)
+{
+	FemTestWorld w(btVector3(0, -9.81f, 0));
+	btStaticPlaneShape planeShape(btVector3(0, 1, 0), 0);
+	btRigidBody plane(0, nullptr, &planeShape);
+	RigidInWorld planeInWorld(w.m_world, &plane);
+	btBoxShape boxShape(btVector3(0.1f, 0.1f, 0.1f));
+	const btScalar boxMass = 2;
+	btVector3 inertia;
+	boxShape.calculateLocalInertia(boxMass, inertia);
+	btRigidBody box(btRigidBody::btRigidBodyConstructionInfo(boxMass, nullptr, &boxShape, inertia));
+	box.setWorldTransform(btTransform(btQuaternion(btVector3(1, 0, 1).normalized(), 0.3f), btVector3(0.2f, 0.45f, 0)));
+	box.setActivationState(DISABLE_DEACTIVATION);
+	RigidInWorld boxInWorld(w.m_world, &box);
+	auto cube = makeBox(btVector3(0.08f, 0.08f, 0.08f), {{3, 3, 3}}, btFemMaterial(1e5f, 0.3f, 1000, 1.0f), btVector3(0, 0.081f, 0), "beside");
+	w.m_world.addFemBody(cube.get());
+	double worst = 0, lowest = 1, lateBoxSpeed = 0;
+	const int steps = int(4 / kH);
+	for (int step = 0; step < steps; ++step)
+	{
+		w.step(1, kH);
+		worst = std::max(worst, penetration(w.m_world));
+		lowest = std::min(lowest, lowestCorner(box, boxShape));
+		if (step > steps - int(1 / kH)) lateBoxSpeed = std::max(lateBoxSpeed, double(box.getLinearVelocity().length()) + 0.1 * double(box.getAngularVelocity().length()));
+	}
+	std::printf("dropped box: lowest corner %.3g m, penetration %.3g, late box speed %.3g m/s, rests at (%.3f %.3f %.3f), tilt %.3g\n", lowest, worst, lateBoxSpeed,
+				double(box.getWorldTransform().getOrigin().x()), double(box.getWorldTransform().getOrigin().y()), double(box.getWorldTransform().getOrigin().z()), tilt(box));
+	EXPECT_GT(lowest, -2e-4);
+	EXPECT_LT(worst, 1e-4);
+	EXPECT_LT(lateBoxSpeed, 0.01);
+	// The box is in the contact solve (paired with the cube; the cube with the plane), so its ground
+	// contact was the solve's.
+	EXPECT_EQ(w.m_world.getContactStats().m_numBodyPairs, 2);
 }
