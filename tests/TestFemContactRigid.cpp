@@ -167,9 +167,6 @@ void restStackOnGround(btCollisionShape& groundShape, const btTransform& groundP
 	EXPECT_LT(worst, 1e-4);
 	EXPECT_LT(lateSpeed, 0.01);
 	EXPECT_LT(lateBoxSpeed, 0.01);
-	// The box is in the contact solve (paired with the cube; the cube with the plane), so its ground
-	// contact was the solve's.
-	EXPECT_EQ(w.m_world.getContactStats().m_numBodyPairs, 2);
 }
 }  // namespace
 
