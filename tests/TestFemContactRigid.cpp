@@ -218,3 +218,42 @@ TEST(FemContactRigid, DynamicBoxDroppedBesideFemCubeLandsOnThePlane)
 	// contact was the solve's.
 	EXPECT_EQ(w.m_world.getContactStats().m_numBodyPairs, 2);
 }
+
+// A rigid ball on the plane pushed through its centre by an FEM cube: its ground contact is a
+// round corner of the solve (the centre, less the radius), with friction at the contact point,
+// so it rolls (v = w r, the no-slip solution when 2/7 of the push is within mu m g) and does not
+// sink in.
+TEST(FemContactRigid, DynamicBallPushedByFemBodyRolls)
+{
+	FemTestWorld w(btVector3(0, -9.81f, 0));
+	btStaticPlaneShape planeShape(btVector3(0, 1, 0), 0);
+	btRigidBody plane(0, nullptr, &planeShape);
+	RigidInWorld planeInWorld(w.m_world, &plane);
+	const btScalar radius = 0.08f, ballMass = 2;
+	btSphereShape ballShape(radius);
+	btVector3 inertia;
+	ballShape.calculateLocalInertia(ballMass, inertia);
+	btRigidBody ball(btRigidBody::btRigidBodyConstructionInfo(ballMass, nullptr, &ballShape, inertia));
+	ball.setWorldTransform(btTransform(btQuaternion::getIdentity(), btVector3(0.2f, radius, 0)));
+	ball.setActivationState(DISABLE_DEACTIVATION);
+	ball.setFriction(1.0f);
+	RigidInWorld ballInWorld(w.m_world, &ball);
+	auto pusher = makeBox(btVector3(0.08f, 0.08f, 0.08f), {{3, 3, 3}}, btFemMaterial(2e5f, 0.3f, 1000, 1.0f), btVector3(0, 0.081f, 0), "pusher");
+	pusher->setFriction(0.1f);
+	w.m_world.addFemBody(pusher.get());
+	double lowest = 1, worst = 0;
+	for (int step = 0; step < 60; ++step)
+	{
+		pusher->addAccelerationForSubstep(btVector3(10 / pusher->getTotalMass(), 0, 0));
+		w.step(1, kH);
+		worst = std::max(worst, penetration(w.m_world));
+		lowest = std::min(lowest, double(ball.getCenterOfMassPosition().y() - radius));
+	}
+	const double v = ball.getLinearVelocity().x(), spin = -ball.getAngularVelocity().z() * radius;
+	std::printf("pushed ball: at x %.3f, speed %.3f m/s, w r %.3f m/s, lowest %.3g m, penetration %.3g, pairs %d\n", double(ball.getCenterOfMassPosition().x()), v, spin, lowest, worst,
+				w.m_world.getContactStats().m_numBodyPairs);
+	EXPECT_GT(v, 0.2);
+	EXPECT_NEAR(spin, v, 0.05 * v);
+	EXPECT_GT(lowest, -1.6e-4);
+	EXPECT_LT(worst, 1e-3);
+}

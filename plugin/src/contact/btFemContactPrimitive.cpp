@@ -167,7 +167,7 @@ bool btFemEvaluatePrimitive(const btFemStepContext& ctx, const btFemIterateView&
 		if (!rigidCornerDistance(ctx, at, p, rd, corner)) return false;
 		p.m_d = rd.m_distance;
 		p.m_normal = rd.m_normal;
-		p.m_rigidPoint = corner;
+		p.m_rigidPoint = corner - p.m_radius * rd.m_normal;  // where a round corner touches (the arm of its friction)
 		setRigidSide(ctx, at, 1.0, p);
 		return true;
 	}

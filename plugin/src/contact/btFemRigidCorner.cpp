@@ -2,15 +2,40 @@
 #include "btFemContactPrimitive.h"
 #include "btFemConvert.h"
 
+#include <BulletCollision/CollisionShapes/btCapsuleShape.h>
+#include <BulletCollision/CollisionShapes/btSphereShape.h>
 #include <algorithm>
 #include <cmath>
 
-double btFemRigidCornerOffset(const btFemRigidPair& pair, const btTransform& start, const Eigen::Vector3d& local)
+void btFemRigidCornerPoints(const btCollisionShape* shape, std::vector<btFemRigidCornerPoint>& out)
+{
+	out.clear();
+	if (shape->getShapeType() == SPHERE_SHAPE_PROXYTYPE)
+	{
+		out.push_back({Eigen::Vector3d::Zero(), double(static_cast<const btSphereShape*>(shape)->getRadius())});
+		return;
+	}
+	if (shape->getShapeType() == CAPSULE_SHAPE_PROXYTYPE)
+	{
+		const btCapsuleShape* capsule = static_cast<const btCapsuleShape*>(shape);
+		Eigen::Vector3d end = Eigen::Vector3d::Zero();
+		end[capsule->getUpAxis()] = double(capsule->getHalfHeight());
+		out.push_back({end, double(capsule->getRadius())});
+		out.push_back({-end, double(capsule->getRadius())});
+		return;
+	}
+	std::vector<Eigen::Vector3d> corners;
+	btFemRigidCorners(shape, btTransform::getIdentity(), corners);
+	for (const Eigen::Vector3d& c : corners) out.push_back({c, 0.0});
+}
+
+double btFemRigidCornerOffset(const btFemRigidPair& pair, const btTransform& start, const btFemRigidCornerPoint& corner)
 {
 	btFemRigidDistance d;
-	const Eigen::Vector3d corner = toEigen(start * toBullet(local));
-	if (!btFemRigidSignedDistance(pair.m_other->getCollisionShape(), pair.m_other->getWorldTransform(), corner, d)) return 0;
-	return d.m_distance <= 0 ? d.m_distance - 0.01 * pair.m_dhat : 0.0;
+	const Eigen::Vector3d point = toEigen(start * toBullet(corner.m_local));
+	if (!btFemRigidSignedDistance(pair.m_other->getCollisionShape(), pair.m_other->getWorldTransform(), point, d)) return corner.m_radius;
+	const double gap = d.m_distance - corner.m_radius;
+	return corner.m_radius + (gap <= 0 ? gap - 0.01 * pair.m_dhat : 0.0);
 }
 
 bool btFemRigidCornerDistance(const btFemRigidPair& pair, const btTransform& pose, const Eigen::Vector3d& local, double offset,

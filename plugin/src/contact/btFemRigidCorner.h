@@ -12,10 +12,25 @@
 
 #include <Eigen/Core>
 
-/// The offset of a corner (body frame `local`) at the substep's start pose: a corner that starts
-/// inside or touching keeps d - offset > 0 with the offset 1 % of dhat below its start depth
-/// (it cannot go deeper and is pushed out); 0 for a corner outside.
-double btFemRigidCornerOffset(const btFemRigidPair& pair, const btTransform& start, const Eigen::Vector3d& local);
+#include <vector>
+
+/// A point of a rigid body's shape that meets another object first, in the body's frame, with a
+/// radius: the corners of boxes and small hulls (radius 0), the centre of a sphere and the ends
+/// of a capsule's segment (its radius). Its distance is the other shape's signed distance at the
+/// point less the radius (exact for a ball outside a convex shape).
+struct btFemRigidCornerPoint
+{
+	Eigen::Vector3d m_local = Eigen::Vector3d::Zero(); ///< body frame (origin: the centre of mass)
+	double m_radius = 0;                               ///< m
+};
+
+/// The corner points of `shape` (none for shapes without: cylinders, cones, big hulls, ...).
+void btFemRigidCornerPoints(const btCollisionShape* shape, std::vector<btFemRigidCornerPoint>& out);
+
+/// The offset of a corner at the substep's start pose: its radius, and for a corner that starts
+/// inside or touching, its start depth less 1 % of dhat (it keeps d - offset > 0: it cannot go
+/// deeper and is pushed out).
+double btFemRigidCornerOffset(const btFemRigidPair& pair, const btTransform& start, const btFemRigidCornerPoint& corner);
 
 /// Distance (less the offset), normal and closest point of the corner at body pose `pose`;
 /// `point` gets the corner in the world. False if the other shape has no signed distance.

@@ -222,25 +222,26 @@ void rigidCornerPair(btFemStepContext& ctx, int pairIndex, const std::vector<Eig
 	btTransform start = frame;
 	for (const btFemRigidPoses& poses : ctx.m_rigidPoses)
 		if (poses.m_object == rigid.m_object) start = poses.m_start;
-	std::vector<Eigen::Vector3d> corners;
-	btFemRigidCorners(shape, frame, corners);
-	for (const Eigen::Vector3d& corner : corners)
+	std::vector<btFemRigidCornerPoint> corners;
+	btFemRigidCornerPoints(shape, corners);
+	for (const btFemRigidCornerPoint& corner : corners)
 	{
 		btFemContactPrimitive p;
 		p.m_kind = btFemPrimitiveKind::RigidCorner;
 		p.m_pair = -1;
 		p.m_rigidPair = pairIndex;
 		p.m_rigid = pair.m_rigid;
-		p.m_static[0] = corner;
-		p.m_static[1] = toEigen(frame.inverse() * toBullet(corner));
-		p.m_offset = btFemRigidCornerOffset(pair, start, p.m_static[1]);
+		p.m_static[1] = corner.m_local;
+		p.m_static[0] = toEigen(frame * toBullet(corner.m_local));
+		p.m_radius = corner.m_radius;
+		p.m_offset = btFemRigidCornerOffset(pair, start, corner);
 		btFemRigidDistance d;
 		Eigen::Vector3d point;
 		if (!btFemRigidCornerDistance(pair, frame, p.m_static[1], p.m_offset, d, point)) continue;
 		if (d.m_distance > pair.m_dhat + move + turn * p.m_static[1].norm()) continue;
 		p.m_dhat = pair.m_dhat;
 		p.m_friction = pair.m_friction;
-		p.m_kappa = barrierStiffness(ctx, rigidPointMass(rigid, corner - toEigen(frame.getOrigin())), 0);
+		p.m_kappa = barrierStiffness(ctx, rigidPointMass(rigid, point - corner.m_radius * d.m_normal - toEigen(frame.getOrigin())), 0);
 		if (p.m_kappa > 0) out.push_back(p);
 	}
 }

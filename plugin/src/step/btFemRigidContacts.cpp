@@ -113,11 +113,11 @@ btFemRigidPoses* posesOf(btFemStepContext& ctx, const btCollisionObject* o)
 	return nullptr;
 }
 
-/// Corners of the body's shape in its own frame; the pairs are only solvable with some.
-std::vector<Eigen::Vector3d> localCorners(const btCollisionShape* shape)
+/// Corner points of the body's shape in its own frame; the pairs are only solvable with some.
+std::vector<btFemRigidCornerPoint> localCorners(const btCollisionShape* shape)
 {
-	std::vector<Eigen::Vector3d> corners;
-	btFemRigidCorners(shape, btTransform::getIdentity(), corners);
+	std::vector<btFemRigidCornerPoint> corners;
+	btFemRigidCornerPoints(shape, corners);
 	return corners;
 }
 }  // namespace
@@ -174,20 +174,20 @@ bool btFemTakeOverRigidContacts(btFemStepContext& ctx)
 double btFemRigidPairMotionBound(const btFemStepContext& ctx, const btRigidBody& rb, const btTransform& T0, const btTransform& T1, Eigen::Vector3d& normal)
 {
 	double alpha = 1;
-	std::vector<Eigen::Vector3d> corners;
+	std::vector<btFemRigidCornerPoint> corners;
 	for (const btFemRigidPair& pair : ctx.m_rigidPairs)
 	{
 		if (ctx.m_rigids[size_t(pair.m_rigid)].m_object != &rb) continue;
 		if (corners.empty()) corners = localCorners(rb.getCollisionShape());
-		for (const Eigen::Vector3d& local : corners)
+		for (const btFemRigidCornerPoint& corner : corners)
 		{
-			const double offset = btFemRigidCornerOffset(pair, T0, local);
-			const double bound = btFemRigidCornerMotionBound(pair, T0, T1, local, offset, ctx.m_settings->m_ccdKeep);
+			const double offset = btFemRigidCornerOffset(pair, T0, corner);
+			const double bound = btFemRigidCornerMotionBound(pair, T0, T1, corner.m_local, offset, ctx.m_settings->m_ccdKeep);
 			if (bound >= alpha) continue;
 			alpha = bound;
 			btFemRigidDistance d;
 			Eigen::Vector3d point;
-			if (btFemRigidCornerDistance(pair, T1, local, offset, d, point)) normal = d.m_normal;
+			if (btFemRigidCornerDistance(pair, T1, corner.m_local, offset, d, point)) normal = d.m_normal;
 		}
 	}
 	return alpha;
