@@ -1,0 +1,120 @@
+// Lagged Coulomb friction inside the contact solve, against its closed forms: a block launched
+// along a plane stops after v^2 / (2 mu g), a block on a plane steeper than its friction angle
+// slides down at g (sin theta - mu cos theta), one on a gentler plane sticks. Each case also
+// counts the solve's Newton iterations: a contact that stops (slip reversing within the
+// substep) and one that keeps sliding must both converge in a few.
+#include "FemContactTestUtil.h"
+
+#include <cmath>
+#include <cstdio>
+
+namespace
+{
+const btScalar kH = btScalar(1.0 / 60);
+const double kG = 9.81;
+
+struct Slide
+{
+	double m_travel = 0;        ///< centroid displacement along x (m)
+	double m_speed = 0;         ///< centroid speed along x at the end (m/s)
+	double m_newtonPerSolve = 0; ///< mean Newton iterations of the contact solves
+	int m_unconverged = 0;      ///< solves that ended at the Newton cap
+	double m_penetration = 0;   ///< deepest node (m)
+};
+
+double centroidX(const btFemBody& b)
+{
+	double sum = 0;
+	for (int n = 0; n < b.getNumNodes(); ++n) sum += double(b.getNodePosition(n).x());
+	return sum / b.getNumNodes();
+}
+
+double centroidVx(const btFemBody& b)
+{
+	double sum = 0;
+	for (int n = 0; n < b.getNumNodes(); ++n) sum += double(b.getNodeVelocity(n).x());
+	return sum / b.getNumNodes();
+}
+
+/// A stiff 10 cm block (no mass damping: no drag beside friction) on a static plane y = 0 (friction coefficients 1 and mu: their product),
+/// gravity tilted by theta about z (a slope along x), launched at v0 along x.
+Slide slide(double mu, double theta, double v0, int steps)
+{
+	FemTestWorld w(btVector3(btScalar(kG * std::sin(theta)), btScalar(-kG * std::cos(theta)), 0));
+	btStaticPlaneShape planeShape(btVector3(0, 1, 0), 0);
+	btRigidBody plane(0, nullptr, &planeShape);
+	plane.setFriction(1);
+	RigidInWorld inWorld(w.m_world, &plane);
+	auto block = makeBox(btVector3(0.05f, 0.05f, 0.05f), {{3, 3, 3}}, btFemMaterial(1e7f, 0.3f, 1000, 0.0f), btVector3(0, 0.0505f, 0), "block");
+	block->setFriction(btScalar(mu));
+	w.m_world.addFemBody(block.get());
+	// Settle on the plane first (no slope, no launch), so the launch starts from a resting contact.
+	const btVector3 g = w.m_world.getGravity();
+	w.m_world.setGravity(btVector3(0, btScalar(-kG), 0));
+	for (int i = 0; i < 20; ++i) w.step(1, kH);
+	w.m_world.setGravity(g);
+	block->setLinearVelocity(btVector3(btScalar(v0), 0, 0));
+	Slide s;
+	const double x0 = centroidX(*block);
+	long newton = 0, solves = 0;
+	for (int i = 0; i < steps; ++i)
+	{
+		w.step(1, kH);
+		const btFemContactStats& c = w.m_world.getContactStats();
+		if (c.m_newtonIterations > 0)
+		{
+			++solves;
+			newton += c.m_newtonIterations;
+			s.m_unconverged += c.m_converged ? 0 : 1;
+		}
+		s.m_penetration = std::max(s.m_penetration, penetration(w.m_world));
+	}
+	s.m_travel = centroidX(*block) - x0;
+	s.m_speed = centroidVx(*block);
+	s.m_newtonPerSolve = double(newton) / double(std::max(1L, solves));
+	return s;
+}
+}  // namespace
+
+TEST(FemFrictionSolve, LaunchedBlockStopsAtTheCoulombDistance)
+{
+	const double mu = 0.4, v0 = 1.0;
+	const Slide s = slide(mu, 0, v0, 30);  // 0.5 s; it stops after v0 / (mu g) = 0.25 s
+	const double expected = v0 * v0 / (2 * mu * kG);
+	std::printf("launched: travel %.4f m (Coulomb %.4f), end speed %.2g m/s, %.2f Newton iterations a solve, %d at the cap, penetration %.3g\n", s.m_travel,
+				expected, s.m_speed, s.m_newtonPerSolve, s.m_unconverged, s.m_penetration);
+	EXPECT_NEAR(s.m_travel, expected, 0.1 * expected);
+	EXPECT_LT(std::abs(s.m_speed), 0.02);
+	EXPECT_EQ(s.m_unconverged, 0);
+	EXPECT_LT(s.m_newtonPerSolve, 8.0);
+	EXPECT_EQ(s.m_penetration, 0.0);
+}
+
+TEST(FemFrictionSolve, BlockSlidesDownASteepSlopeAtCoulombAcceleration)
+{
+	const double mu = 0.2, theta = 0.5;  // tan 0.5 = 0.55 > mu: it slides
+	const int steps = 30;
+	const Slide s = slide(mu, theta, 0, steps);
+	const double t = steps * double(kH), a = kG * (std::sin(theta) - mu * std::cos(theta));
+	std::printf("slope: travel %.4f m (Coulomb %.4f), speed %.3f m/s (Coulomb %.3f), %.2f Newton iterations a solve, %d at the cap\n", s.m_travel,
+				0.5 * a * t * t, s.m_speed, a * t, s.m_newtonPerSolve, s.m_unconverged);
+	EXPECT_NEAR(s.m_speed, a * t, 0.05 * a * t);
+	EXPECT_NEAR(s.m_travel, 0.5 * a * t * t, 0.08 * 0.5 * a * t * t);
+	EXPECT_EQ(s.m_unconverged, 0);
+	EXPECT_LT(s.m_newtonPerSolve, 8.0);
+	EXPECT_EQ(s.m_penetration, 0.0);
+}
+
+TEST(FemFrictionSolve, BlockSticksOnAGentleSlope)
+{
+	const double mu = 0.6, theta = 0.3;  // tan 0.3 = 0.31 < mu: it sticks
+	const Slide s = slide(mu, theta, 0, 30);
+	std::printf("gentle slope: travel %.3g m, speed %.3g m/s, %.2f Newton iterations a solve, %d at the cap\n", s.m_travel, s.m_speed, s.m_newtonPerSolve,
+				s.m_unconverged);
+	// The smoothed friction creeps below the smoothing velocity (btFemContactSettings::m_frictionVelocity).
+	EXPECT_LT(std::abs(s.m_speed), 2e-3);
+	EXPECT_LT(std::abs(s.m_travel), 2e-3);
+	EXPECT_EQ(s.m_unconverged, 0);
+	EXPECT_LT(s.m_newtonPerSolve, 8.0);
+	EXPECT_EQ(s.m_penetration, 0.0);
+}
