@@ -131,6 +131,8 @@ double btFemBlockLdlt::operationCount() const
 	return 27 * (products + m_numBlocks) + 18.0 * double(m_lRow.size()) + 9.0 * m_numBlocks;
 }
 
+double btFemBlockLdlt::solveOperationCount() const { return 18.0 * double(m_lRow.size()) + 9.0 * m_numBlocks; }
+
 void btFemBlockLdlt::setZero()
 {
 	for (Eigen::Matrix3d& v : m_values) v.setZero();

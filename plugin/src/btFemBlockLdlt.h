@@ -51,6 +51,8 @@ public:
 	/// Multiply-adds of one factorize() and one solve(), from the analysed pattern: what a
 	/// caller weighs against an iterative solve of the same system.
 	double operationCount() const;
+	/// The part of operationCount() that one solve() costs (the rest is the factorisation).
+	double solveOperationCount() const;
 
 private:
 	int m_numBlocks = 0;

@@ -377,8 +377,11 @@ void Newton::buildPreconditioner()
 	// the gaps close, and a stale factorisation then stops being a good preconditioner. While it
 	// still is, reusing it saves the factorisation (the dominant cost of a Newton step). Four:
 	// measured in instructions on the plates scenes, 15 cost 10-16 % more, refactorising every
-	// iteration 6-11 % more.
-	const int kRefreshAfterCgIterations = 4;
+	// iteration 6-11 % more. A larger group's factorisation costs more PCG iterations than that
+	// (fill-in grows faster than the matrix): it is refreshed only when the last PCG spent more
+	// than half a factorisation in iterations (a ball of 2,536 tets resting on the ground: one
+	// factorisation is some 40 iterations; refreshed after 4 it was half of its step).
+	const double kRefreshAfterCgIterations = std::max(4.0, 0.5 * m_groupFactor.factorizationInIterations());
 	if (!m_triedLastFactor)
 	{
 		m_triedLastFactor = true;

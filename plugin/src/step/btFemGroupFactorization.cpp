@@ -158,3 +158,11 @@ void btFemGroupFactorization::apply(const std::vector<Eigen::VectorXd>& r, std::
 				z[b].segment<3>(3 * Eigen::Index(i)).setZero();
 		}
 }
+
+double btFemGroupFactorization::factorizationInIterations() const
+{
+	if (m_entries.empty()) return 0;
+	const double solve = m_ldlt.solveOperationCount();
+	const double multiply = 9.0 * double(2 * m_entries.size()) - 9.0 * double(m_numDofs / 3);  // both triangles of A
+	return (m_ldlt.operationCount() - solve) / (solve + multiply);
+}

@@ -42,6 +42,9 @@ public:
 	/// z = M^-1 r on the group's bodies (z = 0 on fixed nodes).
 	void apply(const std::vector<Eigen::VectorXd>& r, std::vector<Eigen::VectorXd>& z);
 	bool valid() const { return m_valid; }
+	/// PCG iterations with the factorisation in hand that cost as much as refactorising: one
+	/// iteration applies it (a solve) and the Newton matrix (about its blocks); 0 before any.
+	double factorizationInIterations() const;
 	int numFactorizations() const { return m_numFactorizations; }
 
 private:
