@@ -307,21 +307,20 @@ void Newton::gradient(Vectors& g, Vectors& quadPart)
 	}
 }
 
-/// Curvature used for a lagged friction pair's dissipation h mu lambda F0(|T v|) in the relative
-/// velocity: h mu lambda f1(s)/s T, s = |T v|. Its exact Hessian adds (f1'(s) - f1(s)/s) u u^T
-/// (u the slip direction), which sliding (s >= eps) leaves with no curvature along the slip: a
-/// contact that friction brings to rest within the substep is then overshot across s = 0 (the
-/// cone's apex) by every Newton step, and the line search cuts it to 1/16..1/128 for tens of
-/// iterations (a bunny resting on the ground: 15-30 iterations a substep). f1(s)/s T is the
-/// quadratic that touches F0 at s and lies above it (f1 is concave), so a step never overshoots
-/// the apex; the gradient is exact, so the minimiser is the same. Measured: the resting bunny
-/// 587 -> 323 Newton iterations in 40 steps, the blocks of TestFemFrictionSolve that slide on
-/// (where the exact Hessian would be Newton's) need no more.
+/// Hessian of a lagged friction pair's dissipation h mu lambda F0(|T v|) in the relative velocity
+/// (IPC's, which is positive semi-definite as it stands): with s = |T v| and u its direction,
+/// h mu lambda [f1(s)/s T + (f1'(s) - f1(s)/s) u u^T]. Sliding (s >= eps) that is (1/s)(T - u u^T):
+/// no curvature along the slip. Approximating it by f1(s)/s T instead made Newton treat sliding
+/// as stiff along the slip and converge linearly over tens of iterations.
 Eigen::Matrix3d frictionHessian(const btFemStepContext& ctx, const LaggedFriction& f)
 {
-	const double s = tangentialVelocity(ctx, f, nullptr, 0).norm(), eps = f.m_epsilon;
-	const double along = s >= eps ? 1 / s : (2 - s / eps) / eps;  // f1(s)/s (2 / eps at s = 0)
-	return f.m_scale * along * f.m_tangent;
+	const Eigen::Vector3d vt = tangentialVelocity(ctx, f, nullptr, 0);
+	const double s = vt.norm(), eps = f.m_epsilon;
+	if (!(s > 0)) return f.m_scale * 2 / eps * f.m_tangent;
+	const Eigen::Vector3d u = vt / s;
+	const double along = s >= eps ? 1 / s : (2 - s / eps) / eps;  // f1(s)/s
+	const double slip = s >= eps ? -1 / s : -s / (eps * eps);     // f1'(s) - f1(s)/s
+	return f.m_scale * (along * f.m_tangent + slip * u * u.transpose());
 }
 
 void Newton::applyHessian(const Vectors& p, Vectors& out)
