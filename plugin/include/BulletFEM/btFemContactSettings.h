@@ -13,6 +13,11 @@ struct btFemContactSettings
 	bool m_enabled = true;                ///< false: FEM bodies pass through everything
 	bool m_rigidContact = true;           ///< FEM bodies against btRigidBody / static shapes in the world
 	bool m_edgeEdge = true;               ///< edge-edge barrier terms between FEM bodies (vertex-face is always on)
+	/// A log barrier on every tet's volume ratio below 0.1 in the same solve, with the line search
+	/// bounded so no tet inverts (docs/contact.md, "Inverted tets"). Corotated elements alone resist
+	/// inversion with a finite energy: a stiff body pressing a soft one can flatten its tets
+	/// through zero volume and end inside them without any vertex crossing a face.
+	bool m_inversionBarrier = true;
 
 	/// Barrier activation distance dhat (m): surfaces closer than this repel. <= 0: automatic,
 	/// m_distanceRatio times the smaller mean boundary edge length of the pair.

@@ -42,6 +42,11 @@ Eigen::Matrix3d cofactor(const Eigen::Matrix3d& F)
 	return C;
 }
 
+/// A bound on |det(F + t D) - det F| over t in [0, 1] from the Frobenius norms f = |F|, e = |D|:
+/// f^2 e / sqrt 3 + f e^2 / sqrt 3 + e^3 / (3 sqrt 3) (the cofactor's singular values are products
+/// of two of the matrix's, so |cof X| <= |X|^2 / sqrt 3, and |det X| <= |X|^3 / (3 sqrt 3)).
+double determinantReach(double f, double e) { return e * (f * f + f * e + e * e / 3) / std::sqrt(3.0); }
+
 /// det(F + alpha D) = c0 + c1 alpha + c2 alpha^2 + c3 alpha^3.
 std::array<double, 4> determinantCubic(const Eigen::Matrix3d& F, const Eigen::Matrix3d& D)
 {
@@ -82,7 +87,9 @@ double firstCrossing(const std::array<double, 4>& c, double level)
 		double lo = knots[size_t(k - 1)], hi = knots[size_t(k)];
 		if (evalCubic(c, hi) > level) continue;
 		// J(lo) > level >= J(hi), monotone in between.
-		for (int it = 0; it < 60 && hi - lo > 1e-12; ++it)
+		// Fixed iterations, no absolute tolerance: a tet at the edge of a thin band may cross
+		// within 1e-17 of the step, and rounding that to 0 froze Newton (stress seed 35).
+		for (int it = 0; it < 100; ++it)
 		{
 			const double mid = 0.5 * (lo + hi);
 			(evalCubic(c, mid) > level ? lo : hi) = mid;
@@ -99,17 +106,19 @@ double tetStepBound(const std::array<double, 4>& c, double level)
 	return std::min(1.0, firstCrossing(c, level));
 }
 
-/// The band of a tet that starts the substep at volume ratio J0: the barrier acts on J over
-/// (0, min(kActivation, J0)). A tet already inside kActivation starts at its band's edge, so the
-/// barrier never pushes at the start of a substep (a flattened start is not blown apart by stored
-/// barrier energy; energy left in the barrier at the end of a substep is dropped, which only
-/// dissipates), and J stays positive. False for a tet too flat (or inverted) to hold.
-bool startBand(double J0, double& shift, double& width)
+/// A tet's band (0, w) for the substep that starts it at volume ratio J0, from its band before
+/// (0: not held): w = min(kActivation, the largest J0 since it was held), 0 (not held) below
+/// kDegenerateRatio or inverted. A tet first held inside kActivation (a flattened start) starts at
+/// its band's edge, so the barrier never pushes a start apart with energy it never stored; the
+/// band only widens as the tet opens, at states where the barrier is zero in either band, so the
+/// potential never jumps. A tet squeezed under the barrier keeps its band (and the barrier's
+/// energy): it stiffens, as a potential must. (Starting every substep at the band's edge instead
+/// dropped that energy each substep, and a steady load flattened a 2 kPa slab through zero
+/// volume in a few substeps: FemContactInversion.StiffBlockPressedIntoSoftSlabInvertsNoTet.)
+double nextBand(double band, double J0)
 {
-	if (!(J0 > btFemInversionBarrier::kDegenerateRatio)) return false;
-	shift = 0;
-	width = std::min(btFemInversionBarrier::kActivation, J0);
-	return true;
+	if (!(J0 >= btFemInversionBarrier::kDegenerateRatio)) return 0.0;
+	return std::max(band, std::min(btFemInversionBarrier::kActivation, J0));
 }
 }  // namespace
 
@@ -118,18 +127,19 @@ void btFemInversionBarrier::begin(const btFemStepContext& ctx, const std::vector
 	m_guarded.clear();
 	m_active.clear();
 	m_mayEnter.clear();
+	if (!ctx.m_settings->m_inversionBarrier) return;
 	for (size_t b : group)
 	{
 		const btFemStepBody& body = ctx.m_bodies[b];
 		const btFemSharedSettings& shared = body.m_body->getSharedSettings();
+		std::vector<double>& band = body.m_cache->m_inversionBand;
+		band.resize(shared.m_tets.size(), 0.0);
 		for (size_t t = 0; t < shared.m_tets.size(); ++t)
 		{
 			const btFemTetRestData& tet = shared.m_tets[t];
-			const double J0 = deformationGradient(tet, body.m_x, nullptr, 0).determinant();
-			if (!std::isfinite(J0)) continue;
-			double shift = 0, width = 0;
-			if (!startBand(J0, shift, width)) continue;
-			m_guarded.push_back({int(b), int(t), (tet.m_lambda + 2 * tet.m_mu) * tet.m_volume, shift, width});
+			const Eigen::Matrix3d F = deformationGradient(tet, body.m_x, nullptr, 0);
+			band[t] = nextBand(band[t], F.determinant());
+			if (band[t] > 0) m_guarded.push_back({int(b), int(t), (tet.m_lambda + 2 * tet.m_mu) * tet.m_volume, band[t], F});
 		}
 	}
 }
@@ -138,21 +148,20 @@ int btFemInversionBarrier::evaluate(const btFemStepContext& ctx)
 {
 	m_active.clear();
 	m_minRatio = 1;
-	for (const Guarded& g : m_guarded)
+	for (Guarded& g : m_guarded)
 	{
 		const btFemStepBody& body = ctx.m_bodies[size_t(g.m_body)];
 		const btFemTetRestData& tet = body.m_body->getSharedSettings().m_tets[size_t(g.m_tet)];
-		const Eigen::Matrix3d F = deformationGradient(tet, body.m_x, nullptr, 0);
-		const double J = F.determinant() - g.m_shift;
-		m_minRatio = std::min(m_minRatio, J + g.m_shift);
-		if (!(J < g.m_activation)) continue;
+		g.m_F = deformationGradient(tet, body.m_x, nullptr, 0);
+		const double J = g.m_F.determinant();
+		m_minRatio = std::min(m_minRatio, J);
+		if (!(J < g.m_band)) continue;
 		Active a;
 		a.m_body = g.m_body;
 		a.m_nodes = tet.m_nodes;
-		a.m_stiffness = g.m_stiffness;
-		a.m_slope = g.m_stiffness * btFemBarrier::first(J, g.m_activation);
-		a.m_curvature = g.m_stiffness * btFemBarrier::second(J, g.m_activation);
-		a.m_gradient = cofactor(F) * tet.m_gradients;
+		a.m_slope = g.m_stiffness * btFemBarrier::first(J, g.m_band);
+		a.m_curvature = g.m_stiffness * btFemBarrier::second(J, g.m_band);
+		a.m_gradient = cofactor(g.m_F) * tet.m_gradients;
 		m_active.push_back(a);
 	}
 	return int(m_active.size());
@@ -167,9 +176,9 @@ double btFemInversionBarrier::energy(const btFemStepContext& ctx, const Vectors*
 		const btFemStepBody& body = ctx.m_bodies[size_t(g.m_body)];
 		const btFemTetRestData& tet = body.m_body->getSharedSettings().m_tets[size_t(g.m_tet)];
 		const Eigen::VectorXd* d = disp && (*disp)[size_t(g.m_body)].size() ? &(*disp)[size_t(g.m_body)] : nullptr;
-		const double J = deformationGradient(tet, body.m_x, d, alpha).determinant() - g.m_shift;
+		const double J = deformationGradient(tet, body.m_x, d, alpha).determinant();
 		if (!(J > 0)) return std::numeric_limits<double>::infinity();
-		sum += g.m_stiffness * btFemBarrier::value(J, g.m_activation);
+		sum += g.m_stiffness * btFemBarrier::value(J, g.m_band);
 	}
 	return sum;
 }
@@ -182,22 +191,21 @@ double btFemInversionBarrier::stepBound(const btFemStepContext& ctx, const Vecto
 	{
 		const Guarded& g = m_guarded[k];
 		const btFemStepBody& body = ctx.m_bodies[size_t(g.m_body)];
-		const btFemTetRestData& tet = body.m_body->getSharedSettings().m_tets[size_t(g.m_tet)];
-		const Eigen::Matrix3d F = deformationGradient(tet, body.m_x, nullptr, 0);
 		const Eigen::VectorXd& d = disp[size_t(g.m_body)];
+		const double J0 = g.m_F.determinant();
+		if (!(J0 > 0)) continue;  // only where a kinematic node moved it there: nothing to hold
 		if (d.size() == 0)
 		{
-			if (F.determinant() - g.m_shift < g.m_activation) m_mayEnter.push_back(int(k));
+			if (J0 < g.m_band) m_mayEnter.push_back(int(k));
 			continue;
 		}
-		const std::array<double, 4> c = determinantCubic(F, gradientChange(tet, d));
-		const double u0 = c[0] - g.m_shift;  // the barrier's argument now
-		if (!(u0 > 0)) continue;  // only where a kinematic node moved it there: nothing to hold
-		// |J(t) - J(0)| <= |c1| + |c2| + |c3| on [0, 1]: most tets never come near the band.
-		const double reach = std::abs(c[1]) + std::abs(c[2]) + std::abs(c[3]);
-		if (u0 - reach >= g.m_activation) continue;
+		const Eigen::Matrix3d D = gradientChange(body.m_body->getSharedSettings().m_tets[size_t(g.m_tet)], d);
+		// Most tets never come near the band and need no cubic.
+		if (J0 - determinantReach(g.m_F.norm(), D.norm()) >= g.m_band) continue;
+		const std::array<double, 4> c = determinantCubic(g.m_F, D);
+		if (c[0] - (std::abs(c[1]) + std::abs(c[2]) + std::abs(c[3])) >= g.m_band) continue;
 		m_mayEnter.push_back(int(k));
-		alpha = std::min(alpha, tetStepBound(c, g.m_shift + keep * u0));
+		alpha = std::min(alpha, tetStepBound(c, keep * c[0]));
 	}
 	return std::max(0.0, alpha);
 }
@@ -210,9 +218,10 @@ double btFemInversionStepBound(const btFemSharedSettings& shared, const Eigen::V
 	for (size_t t = 0; t < shared.m_tets.size(); ++t)
 	{
 		const btFemTetRestData& tet = shared.m_tets[t];
-		const std::array<double, 4> c = determinantCubic(deformationGradient(tet, x, nullptr, 0), gradientChange(tet, disp));
-		if (!(c[0] > 0)) continue;
-		const double bound = tetStepBound(c, keep * c[0]);
+		const Eigen::Matrix3d F = deformationGradient(tet, x, nullptr, 0), D = gradientChange(tet, disp);
+		const double J0 = F.determinant();
+		if (!(J0 > 0) || J0 - determinantReach(F.norm(), D.norm()) > keep * J0) continue;
+		const double bound = tetStepBound(determinantCubic(F, D), keep * J0);
 		if (bound >= 1) continue;
 		alpha = std::min(alpha, bound);
 		if (limiting) limiting->push_back(int(t));
@@ -249,8 +258,8 @@ bool btFemNearInversion(const btFemSharedSettings& shared, const Eigen::VectorXd
 	{
 		const double J = deformationGradient(tet, x, nullptr, 0).determinant();
 		if (J >= btFemInversionBarrier::kActivation) continue;
-		double shift = 0, width = 0;
-		if (startBand(deformationGradient(tet, x0, nullptr, 0).determinant(), shift, width) && J - shift < width) return true;
+		const double J0 = deformationGradient(tet, x0, nullptr, 0).determinant();
+		if (J0 >= btFemInversionBarrier::kDegenerateRatio && J < std::min(btFemInversionBarrier::kActivation, J0)) return true;
 	}
 	return false;
 }

@@ -31,15 +31,15 @@ public:
 	/// Volume ratio below which the barrier acts. Far below any strain of a simulation the paper's
 	/// model is meant for (a tet squeezed to a tenth of its volume), so only near-inversion feels it.
 	static constexpr double kActivation = 0.1;
-	/// Tets flatter than this at the start of a substep (or inverted) are not held. Measured on
-	/// the stress set: holding a tet that starts at J = 2e-19 .. 1e-7 (noisy or flattened
-	/// starts) against its own linearised elasticity, which points through J = 0 there (the
-	/// polar rotation of a flat tet is the mirrored one), keeps Newton at its iteration cap and
-	/// lets a dynamic rigid body close in on the body by 10x a substep (seeds 27, 30, 35).
+	/// Tets flatter than this at the start of a substep (or inverted) are not held. Holding the
+	/// tets of noisy or flattened starts (J = 2e-19 .. 1e-7 in the stress set) against their own
+	/// linearised elasticity kept Newton at its iteration cap and let a dynamic rigid body close
+	/// in on the body by 10x a substep (seeds 27, 30, 35); holding a tet once held however thin it
+	/// got failed four dynamic-rigid stress cases (30, 44, 84, 90) of 100.
 	static constexpr double kDegenerateRatio = 1e-4;
 
 	/// The guarded tets of `group` at the bodies' current iterate (the solve's start), each with
-	/// its band (btFemInversionBarrier.cpp, startBand): every tet above kDegenerateRatio.
+	/// its band (btFemInversionBarrier.cpp, nextBand).
 	void begin(const btFemStepContext& ctx, const std::vector<size_t>& group);
 
 	/// Active tets (J < Jhat) at the bodies' current iterate m_x, with J's gradient. Returns their number.
@@ -52,9 +52,9 @@ public:
 	/// active ones: the others contribute 0 for alpha in [0, 1].
 	double energy(const btFemStepContext& ctx, const Vectors* disp, double alpha) const;
 
-	/// Largest alpha in [0, 1] such that every guarded tet keeps u >= keep * u(0) on [0, alpha], u = J - shift
-	/// along disp (exact on the cubic det(F + alpha D)). Also records the tets that may enter
-	/// the band on the step, for energy().
+	/// Largest alpha in [0, 1] such that every guarded tet keeps J >= keep * J(0) on [0, alpha]
+	/// along disp (exact on the cubic det(F + alpha D)), from the iterate of the last begin() or
+	/// evaluate(). Also records the tets that may enter the band on the step, for energy().
 	double stepBound(const btFemStepContext& ctx, const Vectors& disp, double keep);
 
 	/// g += h dE/dx (the unknowns are velocity changes: dx = h ddv).
@@ -80,20 +80,19 @@ private:
 	/// A guarded tet.
 	struct Guarded
 	{
-		int m_body;         ///< stage body
-		int m_tet;          ///< tet of that body
-		double m_stiffness; ///< kappa V (J)
-		double m_shift;      ///< the barrier acts on u = J - m_shift (0)
-		double m_activation; ///< u's band: kActivation, or J0 for a tet that started inside it
+		int m_body;           ///< stage body
+		int m_tet;            ///< tet of that body
+		double m_stiffness;   ///< kappa V (J)
+		double m_band;        ///< the barrier acts on J over (0, m_band) (startBand)
+		Eigen::Matrix3d m_F;  ///< F at the last begin() / evaluate(): the iterate stepBound() starts from
 	};
 	/// A tet inside the band at the current iterate.
 	struct Active
 	{
-		int m_body;
-		std::array<int, 4> m_nodes;
-		double m_stiffness;                    ///< kappa V (J)
-		double m_slope;                        ///< kappa V b'(J)
-		double m_curvature;                    ///< kappa V b''(J)
+		int m_body;                             ///< stage body
+		std::array<int, 4> m_nodes;             ///< its nodes
+		double m_slope;                         ///< kappa V b'(J)
+		double m_curvature;                     ///< kappa V b''(J)
 		Eigen::Matrix<double, 3, 4> m_gradient; ///< dJ / dx of each node
 	};
 

@@ -26,6 +26,7 @@ struct btFemBodyContactCache
 	btFemBlockMatrix m_matrix;                ///< A plus the body's own contact blocks (preconditioner)
 	const btFemSparsityPattern* m_matrixPattern = nullptr; ///< pattern m_matrix was reset to
 	btFemDirectSolveWorkspace m_direct;       ///< its factorisation (structure analysed once)
+	std::vector<double> m_inversionBand;      ///< per tet, the inversion barrier's band (0, w); 0: not held (btFemInversionBarrier.cpp, nextBand)
 };
 
 /// One stepped FEM body: its start state, its step system (owned by its integrator) and the

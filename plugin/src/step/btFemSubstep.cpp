@@ -322,6 +322,7 @@ void btFemLimitRigidMotion(btFemStepContext& ctx, const std::vector<std::pair<bt
 bool btFemGuardInversion(btFemStepContext& ctx)
 {
 	bool marked = false;
+	if (!ctx.m_settings->m_inversionBarrier) return false;
 	for (btFemStepBody& b : ctx.m_bodies)
 		if (!b.m_inContact && btFemNearInversion(b.m_body->getSharedSettings(), b.m_x0, b.m_x))
 		{
@@ -421,7 +422,7 @@ void btFemApplyConstraints(btFemStepContext& ctx)
 		bool grew = false;
 		for (size_t i = 0; i < numBodies; ++i)
 		{
-			if (!disp[i].size()) continue;
+			if (!disp[i].size() || !ctx.m_settings->m_inversionBarrier) continue;
 			const btFemSharedSettings& shared = ctx.m_bodies[i].m_body->getSharedSettings();
 			alpha[i] = btFemInversionStepBound(shared, x[i], disp[i], ctx.m_settings->m_ccdKeep, &limiting);
 			for (int t : limiting)
