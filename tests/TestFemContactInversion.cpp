@@ -80,8 +80,8 @@ TEST(FemContactInversion, StiffBlockPressedIntoSoftSlabInvertsNoTet)
 TEST(FemContactInversion, StepBoundStopsATetAtTheKeptFractionOfItsVolume)
 {
 	// One tet, its apex moved straight down through the base: J falls linearly from 1 and is 0 at
-	// alpha = 1 / 2 of the step (the apex travels twice its height). The bound keeps J >= 0.1 J0,
-	// so it is alpha = 0.9 / 2 exactly.
+	// alpha = 1 / 2 of the step (the apex travels twice its height). With a floor of 0.1 the bound
+	// keeps J >= min(0.1, J0 / 10) = 0.1, so it is alpha = 0.9 / 2 exactly.
 	const btFemTetMesh mesh = btFemTetMesh::fromArrays({btVector3(0, 0, 0), btVector3(1, 0, 0), btVector3(0, 1, 0), btVector3(0, 0, 1)}, {{{0, 1, 2, 3}}});
 	auto shared = btFemSharedSettings::create(mesh, btFemMaterial(1e5f, 0.3f, 1000));
 	Eigen::VectorXd x(12), disp = Eigen::VectorXd::Zero(12);
@@ -97,7 +97,7 @@ TEST(FemContactInversion, StepBoundStopsATetAtTheKeptFractionOfItsVolume)
 	EXPECT_TRUE(limiting.empty());
 	// A motion whose determinant goes through zero and comes back within the step: the apex
 	// falls through the base while the base shrinks, J(alpha) = (1 - 2 alpha)^2, zero at 1/2 and
-	// 1 again at the end. The first crossing of 0.1, not the end value, decides:
+	// 1 again at the end. The first crossing of the floor, not the end value, decides:
 	// 1 - 2 alpha = sqrt(0.1).
 	disp.setZero();
 	disp(3) = -2.0;   // node 1, x: the base's edge shrinks to -1

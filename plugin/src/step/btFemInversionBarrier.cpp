@@ -210,7 +210,7 @@ double btFemInversionBarrier::stepBound(const btFemStepContext& ctx, const Vecto
 	return std::max(0.0, alpha);
 }
 
-double btFemInversionStepBound(const btFemSharedSettings& shared, const Eigen::VectorXd& x, const Eigen::VectorXd& disp, double keep,
+double btFemInversionStepBound(const btFemSharedSettings& shared, const Eigen::VectorXd& x, const Eigen::VectorXd& disp, double floor,
 							   std::vector<int>* limiting)
 {
 	double alpha = 1;
@@ -220,8 +220,9 @@ double btFemInversionStepBound(const btFemSharedSettings& shared, const Eigen::V
 		const btFemTetRestData& tet = shared.m_tets[t];
 		const Eigen::Matrix3d F = deformationGradient(tet, x, nullptr, 0), D = gradientChange(tet, disp);
 		const double J0 = F.determinant();
-		if (!(J0 > 0) || J0 - determinantReach(F.norm(), D.norm()) > keep * J0) continue;
-		const double bound = tetStepBound(determinantCubic(F, D), keep * J0);
+		const double level = std::min(floor, 0.1 * J0);
+		if (!(J0 > 0) || J0 - determinantReach(F.norm(), D.norm()) > level) continue;
+		const double bound = tetStepBound(determinantCubic(F, D), level);
 		if (bound >= 1) continue;
 		alpha = std::min(alpha, bound);
 		if (limiting) limiting->push_back(int(t));

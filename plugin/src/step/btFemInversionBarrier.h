@@ -103,8 +103,9 @@ private:
 };
 
 /// Largest alpha in [0, 1] such that every tet of one body that is not inverted at x keeps
-/// J >= keep * J(x) along x + alpha disp; `limiting` (if given) gets the tets that would fall below.
-double btFemInversionStepBound(const btFemSharedSettings& shared, const Eigen::VectorXd& x, const Eigen::VectorXd& disp, double keep,
+/// J >= min(floor, J(x) / 10) along x + alpha disp; `limiting` (if given) gets the tets that
+/// would fall below. The volume projection's bound: it may squeeze a tet, not flatten it.
+double btFemInversionStepBound(const btFemSharedSettings& shared, const Eigen::VectorXd& x, const Eigen::VectorXd& disp, double floor,
 							   std::vector<int>* limiting = nullptr);
 
 /// Whether positions x bring a tet that is not inverted at x0 below the barrier's activation

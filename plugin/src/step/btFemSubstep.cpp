@@ -416,15 +416,17 @@ void btFemApplyConstraints(btFemStepContext& ctx)
 		}
 		if (!moved) return;
 		// The projection may flatten a tet through zero volume as well: the nodes of a tet it would
-		// squeeze below the solve's CCD fraction are held like contact nodes (measured: stress seed
-		// 114, a 1.7 kPa bunny, 3-16 tets inverted a substep by the projection alone).
+		// squeeze below J = 0.01 (or a tenth of its J) are held like contact nodes. Measured on the
+		// stress set: without it a 1.7 kPa bunny had 3-16 tets a substep inverted by the projection
+		// alone (seed 114); holding every tet it would squeeze to a tenth left a noisy start 5 % off
+		// its volume (seed 74); a floor of 1e-4 or 1e-3 let an inverted start gain 12 % (seed 153).
 		std::vector<double> alpha(numBodies, 1.0);
 		bool grew = false;
 		for (size_t i = 0; i < numBodies; ++i)
 		{
 			if (!disp[i].size() || !ctx.m_settings->m_inversionBarrier) continue;
 			const btFemSharedSettings& shared = ctx.m_bodies[i].m_body->getSharedSettings();
-			alpha[i] = btFemInversionStepBound(shared, x[i], disp[i], ctx.m_settings->m_ccdKeep, &limiting);
+			alpha[i] = btFemInversionStepBound(shared, x[i], disp[i], 0.1 * btFemInversionBarrier::kActivation, &limiting);
 			for (int t : limiting)
 				for (int node : shared.m_tets[size_t(t)].m_nodes)
 					if (!held[i][size_t(node)]) held[i][size_t(node)] = 1, grew = true;
