@@ -3,7 +3,6 @@
 #include "contact/btFemBarrier.h"
 
 #include <algorithm>
-#include <cstdlib>
 #include <cmath>
 #include <limits>
 
