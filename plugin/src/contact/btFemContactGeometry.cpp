@@ -48,16 +48,11 @@ double orient(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::V
 }
 }  // namespace
 
-int btFemCubicRootsInUnit(double c0, double c1, double c2, double c3, double roots[3])
+int btFemCubicMonotonePieces(const double c[4], double breaks[4])
 {
-	const double scale = std::max({std::abs(c0), std::abs(c1), std::abs(c2), std::abs(c3)});
-	if (!(scale > 0) || !std::isfinite(scale)) return 0;  // identically zero: coplanar all along, no isolated event
-	const double c[4] = {c0 / scale, c1 / scale, c2 / scale, c3 / scale};
-	// Split [0, 1] at the derivative's roots so each piece is monotone; one sign change = one root.
-	double breaks[4];
 	int numBreaks = 0;
 	breaks[numBreaks++] = 0;
-	const double qa = 3 * c[3], qb = 2 * c[2], qc = c[1];
+	const double qa = 3 * c[3], qb = 2 * c[2], qc = c[1];  // the derivative
 	if (std::abs(qa) > 1e-14)
 	{
 		const double disc = qb * qb - 4 * qa * qc;
@@ -76,6 +71,17 @@ int btFemCubicRootsInUnit(double c0, double c1, double c2, double c3, double roo
 		if (r > 0 && r < 1) breaks[numBreaks++] = r;
 	}
 	breaks[numBreaks++] = 1;
+	return numBreaks;
+}
+
+int btFemCubicRootsInUnit(double c0, double c1, double c2, double c3, double roots[3])
+{
+	const double scale = std::max({std::abs(c0), std::abs(c1), std::abs(c2), std::abs(c3)});
+	if (!(scale > 0) || !std::isfinite(scale)) return 0;  // identically zero: coplanar all along, no isolated event
+	const double c[4] = {c0 / scale, c1 / scale, c2 / scale, c3 / scale};
+	// Split [0, 1] at the derivative's roots so each piece is monotone; one sign change = one root.
+	double breaks[4];
+	const int numBreaks = btFemCubicMonotonePieces(c, breaks);
 	int count = 0;
 	for (int i = 0; i + 1 < numBreaks; ++i)
 	{

@@ -18,6 +18,11 @@ struct btFemPrimitiveHit
 	bool m_crossing = false;                   ///< true when found by the continuous (crossing) test
 };
 
+/// The knots 0 = t0 < ... < tk = 1 that split [0, 1] into pieces where c0 + c1 t + c2 t^2 + c3 t^3
+/// is monotone (the derivative's roots inside); returns their number (2 to 4). Coefficients
+/// scaled to order 1 (the tolerances on the derivative's leading terms are absolute).
+int btFemCubicMonotonePieces(const double c[4], double breaks[4]);
+
 /// Real roots of c0 + c1 t + c2 t^2 + c3 t^3 in [0, 1], ascending; returns their number (<= 3).
 int btFemCubicRootsInUnit(double c0, double c1, double c2, double c3, double roots[3]);
 

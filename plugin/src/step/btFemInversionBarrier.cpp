@@ -1,6 +1,7 @@
 #include "btFemInversionBarrier.h"
 #include "btFemGroupFactorization.h"
 #include "contact/btFemBarrier.h"
+#include "contact/btFemContactGeometry.h"
 
 #include <algorithm>
 #include <cmath>
@@ -59,31 +60,15 @@ double evalCubic(const std::array<double, 4>& c, double t) { return ((c[3] * t +
 /// `level` and bisect it.
 double firstCrossing(const std::array<double, 4>& c, double level)
 {
-	std::array<double, 4> knots{{0, 1, 1, 1}};
-	int numKnots = 1;
-	// Critical points: 3 c3 t^2 + 2 c2 t + c1 = 0.
-	const double A = 3 * c[3], B = 2 * c[2], C = c[1];
-	if (std::abs(A) > 1e-300)
-	{
-		const double disc = B * B - 4 * A * C;
-		if (disc >= 0)
-		{
-			const double s = std::sqrt(disc);
-			double r1 = (-B - s) / (2 * A), r2 = (-B + s) / (2 * A);
-			if (r1 > r2) std::swap(r1, r2);
-			if (r1 > 0 && r1 < 1) knots[size_t(numKnots++)] = r1;
-			if (r2 > 0 && r2 < 1) knots[size_t(numKnots++)] = r2;
-		}
-	}
-	else if (std::abs(B) > 1e-300)
-	{
-		const double r = -C / B;
-		if (r > 0 && r < 1) knots[size_t(numKnots++)] = r;
-	}
-	knots[size_t(numKnots++)] = 1;
+	// The pieces are found on the cubic scaled to order 1 (J's coefficients are of the tet's
+	// volume ratio, which may be 1e-4).
+	const double scale = std::max({std::abs(c[0]), std::abs(c[1]), std::abs(c[2]), std::abs(c[3])});
+	const double scaled[4] = {c[0] / scale, c[1] / scale, c[2] / scale, c[3] / scale};
+	double knots[4];
+	const int numKnots = btFemCubicMonotonePieces(scaled, knots);
 	for (int k = 1; k < numKnots; ++k)
 	{
-		double lo = knots[size_t(k - 1)], hi = knots[size_t(k)];
+		double lo = knots[k - 1], hi = knots[k];
 		if (evalCubic(c, hi) > level) continue;
 		// J(lo) > level >= J(hi), monotone in between.
 		// Fixed iterations, no absolute tolerance: a tet at the edge of a thin band may cross
