@@ -1,17 +1,17 @@
 #ifndef BT_FEM_INVERSION_BARRIER_H
 #define BT_FEM_INVERSION_BARRIER_H
 
-// The inversion barrier of the coupled solve: on every tet of a body in the solve whose volume
-// ratio J = det F falls below Jhat,
-//   E_inv = kappa_t V_t b(J, Jhat),  b the IPC log barrier (contact/btFemBarrier.h),
+// The inversion barrier of the coupled solve: on every held tet of a body in the solve whose
+// volume ratio J = det F falls below its band w (at most kActivation),
+//   E_inv = kappa_t V_t b(J; w),  b the IPC log barrier (contact/btFemBarrier.h),
 // kappa_t the tet's P-wave modulus lambda + 2 mu. Corotated elements resist inversion only with a
 // finite energy (about mu V at J = 0): a stiff body pressing a soft one flattens its tets through
 // zero volume, the surface folds over itself, and a node of the other body ends inside the
-// inverted tets without any vertex ever crossing a face (stress seeds 34, 114, 137; the squeeze at
-// half the robot's width). With the barrier in the potential and the line search bounded so that
-// no tet's J reaches zero (the determinant along a step is a cubic in the step length: its
-// first root is found exactly), no iterate of the solve inverts a tet that was not inverted at the
-// substep's start. Above Jhat the potential is untouched: the corotated model stays the paper's.
+// inverted tets without any vertex ever crossing a face (stress seeds 34, 114, 137, 153; the
+// squeeze at half the robot's width). With the barrier in the potential and the line search
+// bounded so that no held tet's J reaches zero (the determinant along a step is a cubic in the
+// step length: its first crossing is found exactly), no iterate of the solve inverts a held tet.
+// Above the band the potential is untouched: the corotated model stays the paper's.
 //
 // One instance per coupled solve; it works on the solve's stacked vectors (one Eigen vector of
 // 3n per stage body, as btFemContactNewton.cpp's Vectors).
