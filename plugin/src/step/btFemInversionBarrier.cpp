@@ -123,7 +123,10 @@ void btFemInversionBarrier::begin(const btFemStepContext& ctx, const std::vector
 			const btFemTetRestData& tet = shared.m_tets[t];
 			const Eigen::Matrix3d F = deformationGradient(tet, body.m_x, nullptr, 0);
 			band[t] = nextBand(band[t], F.determinant());
-			if (band[t] > 0) m_guarded.push_back({int(b), int(t), (tet.m_lambda + 2 * tet.m_mu) * tet.m_volume, band[t], F});
+			if (!(band[t] > 0)) continue;
+			double gradientSum = 0;
+			for (int a = 0; a < 4; ++a) gradientSum += tet.m_gradients.col(a).norm();
+			m_guarded.push_back({int(b), int(t), (tet.m_lambda + 2 * tet.m_mu) * tet.m_volume, band[t], gradientSum, F, F.norm(), F.determinant()});
 		}
 	}
 }
@@ -137,7 +140,9 @@ int btFemInversionBarrier::evaluate(const btFemStepContext& ctx)
 		const btFemStepBody& body = ctx.m_bodies[size_t(g.m_body)];
 		const btFemTetRestData& tet = body.m_body->getSharedSettings().m_tets[size_t(g.m_tet)];
 		g.m_F = deformationGradient(tet, body.m_x, nullptr, 0);
-		const double J = g.m_F.determinant();
+		g.m_normF = g.m_F.norm();
+		g.m_J = g.m_F.determinant();
+		const double J = g.m_J;
 		m_minRatio = std::min(m_minRatio, J);
 		if (!(J < g.m_band)) continue;
 		Active a;
@@ -170,22 +175,34 @@ double btFemInversionBarrier::energy(const btFemStepContext& ctx, const Vectors*
 double btFemInversionBarrier::stepBound(const btFemStepContext& ctx, const Vectors& disp, double keep)
 {
 	m_mayEnter.clear();
+	// The largest node displacement of each body bounds every tet's |D| <= max |d| sum |grad N|,
+	// so most tets are cleared without gathering their nodes.
+	m_maxDisplacement.assign(disp.size(), 0.0);
+	for (const Guarded& g : m_guarded)
+	{
+		const Eigen::VectorXd& d = disp[size_t(g.m_body)];
+		double& m = m_maxDisplacement[size_t(g.m_body)];
+		if (m > 0 || d.size() == 0) continue;
+		for (Eigen::Index i = 0; i < d.size() / 3; ++i) m = std::max(m, d.segment<3>(3 * i).squaredNorm());
+		m = std::sqrt(m) + std::numeric_limits<double>::min();  // > 0 marks it done
+	}
 	double alpha = 1;
 	for (size_t k = 0; k < m_guarded.size(); ++k)
 	{
 		const Guarded& g = m_guarded[k];
 		const btFemStepBody& body = ctx.m_bodies[size_t(g.m_body)];
 		const Eigen::VectorXd& d = disp[size_t(g.m_body)];
-		const double J0 = g.m_F.determinant();
+		const double J0 = g.m_J;
 		if (!(J0 > 0)) continue;  // only where a kinematic node moved it there: nothing to hold
 		if (d.size() == 0)
 		{
 			if (J0 < g.m_band) m_mayEnter.push_back(int(k));
 			continue;
 		}
-		const Eigen::Matrix3d D = gradientChange(body.m_body->getSharedSettings().m_tets[size_t(g.m_tet)], d);
 		// Most tets never come near the band and need no cubic.
-		if (J0 - determinantReach(g.m_F.norm(), D.norm()) >= g.m_band) continue;
+		if (J0 - determinantReach(g.m_normF, m_maxDisplacement[size_t(g.m_body)] * g.m_gradientSum) >= g.m_band) continue;
+		const Eigen::Matrix3d D = gradientChange(body.m_body->getSharedSettings().m_tets[size_t(g.m_tet)], d);
+		if (J0 - determinantReach(g.m_normF, D.norm()) >= g.m_band) continue;
 		const std::array<double, 4> c = determinantCubic(g.m_F, D);
 		if (c[0] - (std::abs(c[1]) + std::abs(c[2]) + std::abs(c[3])) >= g.m_band) continue;
 		m_mayEnter.push_back(int(k));

@@ -83,8 +83,11 @@ private:
 		int m_body;           ///< stage body
 		int m_tet;            ///< tet of that body
 		double m_stiffness;   ///< kappa V (J)
-		double m_band;        ///< the barrier acts on J over (0, m_band) (startBand)
+		double m_band;        ///< the barrier acts on J over (0, m_band) (nextBand)
+		double m_gradientSum; ///< sum of |grad N_a| over its nodes: |D| <= max |d| times this
 		Eigen::Matrix3d m_F;  ///< F at the last begin() / evaluate(): the iterate stepBound() starts from
+		double m_normF;       ///< |F| (Frobenius) there
+		double m_J;           ///< det F there
 	};
 	/// A tet inside the band at the current iterate.
 	struct Active
@@ -99,6 +102,7 @@ private:
 	std::vector<Guarded> m_guarded;    ///< every tet held on the positive side
 	std::vector<Active> m_active;      ///< of which inside the band now
 	std::vector<int> m_mayEnter;       ///< indices into m_guarded that the last step may bring into the band
+	std::vector<double> m_maxDisplacement; ///< per stage body: largest node displacement of the last stepBound()'s step
 	double m_minRatio = 1;
 };
 
