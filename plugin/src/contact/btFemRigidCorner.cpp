@@ -1,4 +1,5 @@
 #include "btFemRigidCorner.h"
+#include "btFemConservativeAdvance.h"
 #include "btFemContactPrimitive.h"
 #include "btFemConvert.h"
 
@@ -68,30 +69,15 @@ double btFemRigidCornerStepBound(double d0, const Eigen::Vector3d& normal, const
 double btFemRigidCornerMotionBound(const btFemRigidPair& pair, const btTransform& from, const btTransform& to, const Eigen::Vector3d& local,
 								   double offset, double keep)
 {
-	auto poseAt = [&](double t) {
-		const btScalar s = btScalar(t);
-		return btTransform(from.getRotation().slerp(to.getRotation(), s), from.getOrigin().lerp(to.getOrigin(), s));
-	};
 	btFemRigidDistance d;
 	Eigen::Vector3d point;
 	if (!btFemRigidCornerDistance(pair, from, local, offset, d, point) || !(d.m_distance > 0)) return 1.0;
 	// Lipschitz bound of the distance in t: the corner moves at most |dc| + angle |r|.
 	const double angle = btFemRotationVector(to.getRotation(), from.getRotation()).norm();
 	const double lipschitz = toEigen(to.getOrigin() - from.getOrigin()).norm() + angle * local.norm();
-	if (!(lipschitz > 0)) return 1.0;
-	const double d0 = d.m_distance, target = keep * d0;
-	double t = 0, dist = d0;
-	for (int iteration = 0; iteration < 100; ++iteration)
-	{
-		if (iteration > 0)
-		{
-			if (!btFemRigidCornerDistance(pair, poseAt(t), local, offset, d, point)) return t;
-			dist = d.m_distance;
-		}
-		if (!(dist > target) || (iteration > 0 && dist - target < 0.05 * (d0 - target))) return t;
-		const double dt = 0.9 * (dist - target) / lipschitz;
-		if (t + dt >= 1) return 1.0;
-		t += dt;
-	}
-	return t;
+	return btFemConservativeAdvance(d.m_distance, lipschitz, keep, [&](double t, double& dist) {
+		if (!btFemRigidCornerDistance(pair, btFemInterpolatePose(from, to, t), local, offset, d, point)) return false;
+		dist = d.m_distance;
+		return true;
+	});
 }

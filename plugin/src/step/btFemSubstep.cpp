@@ -4,6 +4,7 @@
 #include "btFemContactNewton.h"
 #include "btFemInversionBarrier.h"
 #include "btFemConvert.h"
+#include "contact/btFemConservativeAdvance.h"
 #include "contact/btFemRigidDistance.h"
 
 #include <BulletCollision/BroadphaseCollision/btBroadphaseInterface.h>
@@ -200,13 +201,6 @@ bool btFemFindBodyPairs(btFemStepContext& ctx)
 
 namespace
 {
-/// Pose a fraction t of the way from a to b (translation lerp, rotation slerp).
-btTransform interpolate(const btTransform& a, const btTransform& b, double t)
-{
-	const btScalar s = btScalar(t);
-	return btTransform(a.getRotation().slerp(b.getRotation(), s), a.getOrigin().lerp(b.getOrigin(), s));
-}
-
 /// How far along [0, 1] of the rigid motion `from -> to` node position p stays clear.
 double rigidMotionBound(const btCollisionShape* shape, const btTransform& from, const btTransform& to, const Eigen::Vector3d& p, double keep)
 {
@@ -217,23 +211,11 @@ double rigidMotionBound(const btCollisionShape* shape, const btTransform& from, 
 	const btQuaternion dq = to.getRotation() * from.getRotation().inverse();
 	const double angle = std::abs(double(dq.getAngleShortestPath()));
 	const double lipschitz = toEigen(to.getOrigin() - from.getOrigin()).norm() + angle * r;
-	if (!(lipschitz > 0)) return 1.0;
-	const double d0 = d.m_distance, target = keep * d0;
-	double t = 0;
-	for (int iteration = 0; iteration < 100; ++iteration)
-	{
-		double dist = d0;
-		if (iteration > 0)
-		{
-			if (!btFemRigidSignedDistance(shape, interpolate(from, to, t), p, d)) return t;
-			dist = d.m_distance;
-		}
-		if (!(dist > target) || (iteration > 0 && dist - target < 0.05 * (d0 - target))) return t;
-		const double dt = 0.9 * (dist - target) / lipschitz;
-		if (t + dt >= 1) return 1.0;
-		t += dt;
-	}
-	return t;
+	return btFemConservativeAdvance(d.m_distance, lipschitz, keep, [&](double t, double& dist) {
+		if (!btFemRigidSignedDistance(shape, btFemInterpolatePose(from, to, t), p, d)) return false;
+		dist = d.m_distance;
+		return true;
+	});
 }
 }  // namespace
 
@@ -295,7 +277,7 @@ btTransform btFemLimitRigidPose(const btFemStepContext& ctx, const btRigidBody& 
 	btTransform T(T1.getRotation(), T1.getOrigin() + toBullet((1 - alpha) * towards * normal));
 	Eigen::Vector3d unused;
 	const double again = rigidMotionBound(ctx, rb, T0, T, unused);
-	if (again < 1) T = interpolate(T0, T, again);
+	if (again < 1) T = btFemInterpolatePose(T0, T, again);
 	return T;
 }
 
