@@ -108,13 +108,14 @@ TEST(FemContactInversion, StepBoundStopsATetAtTheKeptFractionOfItsVolume)
 TEST(FemContactInversion, FreeBodyIsNotSlowedByTheBarrier)
 {
 	// A body far from any contact and deformed well inside J = 0.1 nowhere: the barrier never
-	// acts, so the world's contact stats show no Newton iteration at all.
+	// acts, so the body never joins the coupled solve (guardInversion) and no Newton step runs.
 	FemTestWorld w(btVector3(0, -9.81f, 0));
 	auto ball = makeBall(0.1f, 4, btFemMaterial(1e5f, 0.3f, 1000, 1.0f), btVector3(0, 1, 0), "ball");
 	w.m_world.addFemBody(ball.get());
 	for (int step = 0; step < 30; ++step)
 	{
 		w.step(1, kH);
+		EXPECT_EQ(w.m_world.getContactStats().m_numBodiesInContact, 0);
 		EXPECT_EQ(w.m_world.getContactStats().m_newtonIterations, 0);
 	}
 }
