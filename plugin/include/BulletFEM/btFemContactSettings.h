@@ -56,6 +56,7 @@ struct btFemContactStats
 	int m_newtonIterations = 0;       ///< Newton iterations
 	int m_cgIterations = 0;           ///< PCG iterations, all Newton iterations
 	int m_lineSearchCuts = 0;         ///< halvings of the line search
+	int m_candidateSearches = 0;      ///< candidate searches of the Newton solve (a step inside the last search's bounds reuses its set)
 	int m_rounds = 0;                 ///< solves (a body that the solve moved near another body joins it and the solve repeats)
 	bool m_converged = true;          ///< Newton reached its tolerance
 	double m_minDistanceRatio = 1;    ///< smallest distance / dhat among the terms within dhat (> 0 always)

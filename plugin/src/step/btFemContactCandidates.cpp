@@ -37,15 +37,14 @@ double faceMass(const btFemStepBody& b, const std::array<int, 3>& face)
 	return sum / 3;
 }
 
-Eigen::Vector3d sweptMin(const btFemStepBody& b, const Eigen::VectorXd& disp, int node)
+/// Bounds of a node over the motion searched.
+Eigen::Vector3d nodeLo(const btFemStepBody& b, const btFemCandidateBounds& bounds, size_t body, int node)
 {
-	Eigen::Vector3d x = b.m_x.segment<3>(3 * node);
-	return disp.size() ? x.cwiseMin(x + disp.segment<3>(3 * node)) : x;
+	return bounds.m_lo[body].size() ? Eigen::Vector3d(bounds.m_lo[body].segment<3>(3 * node)) : Eigen::Vector3d(b.m_x.segment<3>(3 * node));
 }
-Eigen::Vector3d sweptMax(const btFemStepBody& b, const Eigen::VectorXd& disp, int node)
+Eigen::Vector3d nodeHi(const btFemStepBody& b, const btFemCandidateBounds& bounds, size_t body, int node)
 {
-	Eigen::Vector3d x = b.m_x.segment<3>(3 * node);
-	return disp.size() ? x.cwiseMax(x + disp.segment<3>(3 * node)) : x;
+	return bounds.m_hi[body].size() ? Eigen::Vector3d(bounds.m_hi[body].segment<3>(3 * node)) : Eigen::Vector3d(b.m_x.segment<3>(3 * node));
 }
 
 void femPair(btFemStepContext& ctx, int pairIndex, int a, int b, std::vector<btFemContactPrimitive>& out)
@@ -104,14 +103,13 @@ void edgePairs(btFemStepContext& ctx, int pairIndex, std::vector<btFemContactPri
 	}
 }
 
-void rigidPair(btFemStepContext& ctx, int pairIndex, const std::vector<Eigen::VectorXd>& displacement, std::vector<btFemContactPrimitive>& out)
+void rigidPair(btFemStepContext& ctx, int pairIndex, const btFemCandidateBounds& bounds, const std::vector<Eigen::VectorXd>& displacement, std::vector<btFemContactPrimitive>& out)
 {
 	const btFemStepPair& pair = ctx.m_pairs[size_t(pairIndex)];
 	btFemStepBody& A = ctx.m_bodies[size_t(pair.m_a)];
 	const btFemStepRigid& rigid = ctx.m_rigids[size_t(pair.m_rigid)];
 	const btCollisionShape* shape = rigid.m_object->getCollisionShape();
 	const btTransform& frame = rigid.m_object->getWorldTransform();
-	const Eigen::VectorXd& disp = displacement[size_t(pair.m_a)];
 	const double dhat = pair.m_dhat;
 	btVector3 lo, hi;
 	shape->getAabb(frame, lo, hi);
@@ -159,8 +157,8 @@ void rigidPair(btFemStepContext& ctx, int pairIndex, const std::vector<Eigen::Ve
 			if (btFemRigidSignedDistance(shape, startFrame, x0, start) && start.m_distance <= 0) p.m_offset = start.m_distance - 0.01 * dhat;
 			out.push_back(p);
 		}
-		const Eigen::Vector3d nlo = sweptMin(A, disp, node) - Eigen::Vector3d::Constant(dhat);
-		const Eigen::Vector3d nhi = sweptMax(A, disp, node) + Eigen::Vector3d::Constant(dhat);
+		const Eigen::Vector3d nlo = nodeLo(A, bounds, size_t(pair.m_a), node) - Eigen::Vector3d::Constant(dhat);
+		const Eigen::Vector3d nhi = nodeHi(A, bounds, size_t(pair.m_a), node) + Eigen::Vector3d::Constant(dhat);
 		btFemForEachRigidTriangle(shape, frame, nlo, nhi, [&](const std::array<Eigen::Vector3d, 3>& tri, int) {
 			btFemContactPrimitive t = p;
 			t.m_kind = btFemPrimitiveKind::VertexTriangle;
@@ -247,7 +245,92 @@ void rigidCornerPair(btFemStepContext& ctx, int pairIndex, const std::vector<Eig
 }
 }  // namespace
 
+void btFemSweptBounds(const btFemStepContext& ctx, const std::vector<Eigen::VectorXd>& displacement, double margin, btFemCandidateBounds& out)
+{
+	out.m_lo.resize(ctx.m_bodies.size());
+	out.m_hi.resize(ctx.m_bodies.size());
+	for (size_t i = 0; i < ctx.m_bodies.size(); ++i)
+	{
+		const btFemStepBody& b = ctx.m_bodies[i];
+		if (!b.m_inContact)
+		{
+			out.m_lo[i].resize(0);
+			out.m_hi[i].resize(0);
+			continue;
+		}
+		const bool moves = i < displacement.size() && displacement[i].size() == b.m_x.size();
+		out.m_lo[i] = moves ? b.m_x.cwiseMin(b.m_x + displacement[i]) : b.m_x;
+		out.m_hi[i] = moves ? b.m_x.cwiseMax(b.m_x + displacement[i]) : b.m_x;
+		out.m_lo[i].array() -= margin;
+		out.m_hi[i].array() += margin;
+	}
+}
+
+bool btFemBoundsCover(const btFemStepContext& ctx, const btFemCandidateBounds& bounds, const std::vector<Eigen::VectorXd>& displacement)
+{
+	if (bounds.m_lo.size() != ctx.m_bodies.size()) return false;
+	for (size_t i = 0; i < ctx.m_bodies.size(); ++i)
+	{
+		const btFemStepBody& b = ctx.m_bodies[i];
+		if (!b.m_inContact) continue;
+		if (bounds.m_lo[i].size() != b.m_x.size()) return false;
+		const bool moves = i < displacement.size() && displacement[i].size() == b.m_x.size();
+		for (Eigen::Index k = 0; k < b.m_x.size(); ++k)
+		{
+			const double d = moves ? displacement[i][k] : 0.0;
+			if (b.m_x[k] + std::min(d, 0.0) < bounds.m_lo[i][k] || b.m_x[k] + std::max(d, 0.0) > bounds.m_hi[i][k]) return false;
+		}
+	}
+	return true;
+}
+
+namespace
+{
+bool samePairs(const std::vector<btFemStepPair>& a, const std::vector<btFemStepPair>& b)
+{
+	if (a.size() != b.size()) return false;
+	for (size_t i = 0; i < a.size(); ++i)
+		if (a[i].m_a != b[i].m_a || a[i].m_b != b[i].m_b || a[i].m_rigid != b[i].m_rigid || a[i].m_dhat != b[i].m_dhat || a[i].m_friction != b[i].m_friction) return false;
+	return true;
+}
+
+std::vector<const btCollisionObject*> rigidObjects(const btFemStepContext& ctx)
+{
+	std::vector<const btCollisionObject*> objects;
+	for (const btFemStepRigid& r : ctx.m_rigids) objects.push_back(r.m_object);
+	return objects;
+}
+}  // namespace
+
+void btFemKeepCandidates(btFemStepContext& ctx, const std::vector<btFemContactPrimitive>& prims, const btFemCandidateBounds& bounds)
+{
+	if (!ctx.m_lastCandidates) ctx.m_lastCandidates = std::make_shared<btFemCandidateCache>();
+	btFemCandidateCache& cache = *ctx.m_lastCandidates;
+	cache.m_prims = prims;
+	cache.m_bounds = bounds;
+	cache.m_pairs = ctx.m_pairs;
+	cache.m_rigids = rigidObjects(ctx);
+}
+
+void btFemCandidatesOf(btFemStepContext& ctx, const std::vector<Eigen::VectorXd>& displacement, std::vector<btFemContactPrimitive>& out)
+{
+	const btFemCandidateCache* cache = ctx.m_lastCandidates.get();
+	if (cache && samePairs(cache->m_pairs, ctx.m_pairs) && cache->m_rigids == rigidObjects(ctx) && btFemBoundsCover(ctx, cache->m_bounds, displacement))
+	{
+		out = cache->m_prims;
+		return;
+	}
+	btFemFindCandidates(ctx, displacement, out);
+}
+
 void btFemFindCandidates(btFemStepContext& ctx, const std::vector<Eigen::VectorXd>& displacement, std::vector<btFemContactPrimitive>& out)
+{
+	btFemCandidateBounds bounds;
+	btFemSweptBounds(ctx, displacement, 0.0, bounds);
+	btFemFindCandidates(ctx, bounds, displacement, out);
+}
+
+void btFemFindCandidates(btFemStepContext& ctx, const btFemCandidateBounds& bounds, const std::vector<Eigen::VectorXd>& displacement, std::vector<btFemContactPrimitive>& out)
 {
 	out.clear();
 	// Refit each body's trees once to its motion, grown by the largest dhat of its pairs.
@@ -257,14 +340,15 @@ void btFemFindCandidates(btFemStepContext& ctx, const std::vector<Eigen::VectorX
 		reach[size_t(pair.m_a)] = std::max(reach[size_t(pair.m_a)], pair.m_dhat);
 		if (pair.m_b >= 0) reach[size_t(pair.m_b)] = std::max(reach[size_t(pair.m_b)], pair.m_dhat);
 	}
-	Eigen::VectorXd end;
 	for (size_t i = 0; i < ctx.m_bodies.size(); ++i)
 	{
 		btFemStepBody& b = ctx.m_bodies[i];
 		if (!b.m_inContact) continue;
-		end = displacement[i].size() ? Eigen::VectorXd(b.m_x + displacement[i]) : b.m_x;
 		// Half the reach per side: two leaves grown by dhat / 2 each overlap when within dhat.
-		b.m_surface->refit(b.m_x, end, 0.5 * reach[i]);
+		if (bounds.m_lo[i].size())
+			b.m_surface->refit(bounds.m_lo[i], bounds.m_hi[i], 0.5 * reach[i]);
+		else
+			b.m_surface->refit(b.m_x, b.m_x, 0.5 * reach[i]);
 	}
 	for (size_t k = 0; k < ctx.m_pairs.size(); ++k)
 	{
@@ -278,7 +362,7 @@ void btFemFindCandidates(btFemStepContext& ctx, const std::vector<Eigen::VectorX
 		else
 		{
 			// Rigid trees are tested against the FEM trees grown by dhat / 2: grow the rigid side by the rest.
-			rigidPair(ctx, int(k), displacement, out);
+			rigidPair(ctx, int(k), bounds, displacement, out);
 		}
 	}
 	for (size_t k = 0; k < ctx.m_rigidPairs.size(); ++k) rigidCornerPair(ctx, int(k), displacement, out);

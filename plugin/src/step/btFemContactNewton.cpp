@@ -38,6 +38,13 @@ struct LaggedFriction
 	bool m_cornerFace = false;
 };
 
+/// A candidate set and the bounds it was searched for: it serves every motion inside them.
+struct CandidateCover
+{
+	btFemCandidateBounds m_bounds;  ///< where the nodes may be (btFemSweptBounds of the motion searched, grown by a margin)
+	bool m_valid = false;           ///< the set may be reused (no rigid body moves with the solve)
+};
+
 /// Smoothed Coulomb (IPC): f1 rises from 0 to 1 over [0, eps]; F0' = f1.
 double f1(double s, double eps) { return s >= eps ? 1.0 : s / eps * (2 - s / eps); }
 double f0(double s, double eps) { return s >= eps ? s - eps / 3 : s * s / eps - s * s * s / (3 * eps * eps) ; }
@@ -73,6 +80,8 @@ private:
 	void chooseFirstGuess();
 	bool relineariseLagging();
 	double nonlinearGap(size_t b, double alpha);
+	void findCandidates(std::vector<btFemContactPrimitive>& out, CandidateCover& cover);
+	void coverTargets(const Vectors& start, const Vectors (&targets)[2], const bool (&usable)[2]);
 
 	btFemStepContext& m_ctx;
 	const btFemContactSettings& m_s;
@@ -84,6 +93,9 @@ private:
 	std::vector<Matrix6> m_rigidPrecond;         ///< per rigid entry: inverse of its own Newton block (block Jacobi path)
 	std::vector<btFemContactPrimitive> m_prims;  ///< candidates covering the current iterate
 	std::vector<btFemContactPrimitive> m_startPrims; ///< candidates of the chosen first guess
+	CandidateCover m_cover;                      ///< what m_prims covers
+	CandidateCover m_startCover;                 ///< what m_startPrims covers
+	double m_coverMargin = 0;                    ///< how far (m) a search reaches beyond the motion it is for
 	Vectors m_firstGuess;                        ///< the chosen first iterate
 	double m_alpha0 = 0;                         ///< how far towards it CCD allowed
 	bool m_freeReached = false;                  ///< the first guess is every body's own solution, reached in full
@@ -677,19 +689,22 @@ void Newton::chooseFirstGuess()
 	resize(m_dir);
 	resize(m_disp);
 	resize(m_tmp, false);
+	bool usable[2];
 	for (int t = 0; t < 2; ++t)
 	{
-		bool usable = true;
-		for (size_t b : m_group) usable = usable && targets[t][b].size() == start[b].size() && targets[t][b].allFinite();
-		if (!usable) continue;
+		usable[t] = true;
+		for (size_t b : m_group) usable[t] = usable[t] && targets[t][b].size() == start[b].size() && targets[t][b].allFinite();
+	}
+	coverTargets(start, targets, usable);
+	for (int t = 0; t < 2; ++t)
+	{
+		if (!usable[t]) continue;
 		for (size_t b : m_group)
 		{
 			m_dir[b] = targets[t][b] - start[b];
 			m_disp[b] = m_h * m_dir[b];
 		}
-		const auto detectBegin = Clock::now();
-		btFemFindCandidates(m_ctx, m_disp, m_prims);
-		m_ctx.m_stats.m_detectSeconds += std::chrono::duration<double>(Clock::now() - detectBegin).count();
+		findCandidates(m_prims, m_cover);
 		const double alpha = std::min(stepBound(m_prims, m_disp), m_inversion.stepBound(m_ctx, m_disp, m_s.m_ccdKeep));
 		const double barrier = contactEnergy(m_prims, m_disp, alpha) + m_inversion.energy(m_ctx, &m_disp, alpha);
 		double phi = barrier;
@@ -705,6 +720,7 @@ void Newton::chooseFirstGuess()
 		for (size_t b : m_group) m_firstGuess[b] = start[b] + alpha * m_dir[b];
 		m_alpha0 = alpha;
 		m_startPrims = m_prims;
+		m_startCover = m_cover;
 		m_freeReached = t == 0 && alpha == 1;
 		for (size_t k : m_rigidGroup) m_freeReached = m_freeReached && rigidOf(k).m_target.isZero();  // held short of its own pose
 		// Every body's own solution, reached with no barrier active, minimises Phi (the barriers
@@ -716,6 +732,7 @@ void Newton::chooseFirstGuess()
 		// Neither target could be evaluated: stay at the start, with its own candidates.
 		for (size_t b : m_group) m_disp[b].setZero();
 		btFemFindCandidates(m_ctx, m_disp, m_startPrims);
+		m_startCover.m_valid = false;
 	}
 }
 
@@ -756,6 +773,54 @@ double Newton::nonlinearGap(size_t b, double alpha)
 	return btFemBodyAccess::integrator(*body.m_body).nonlinearEnergyGap(x, body.m_body->getTetRotations(), &m_gapTets[b]);
 }
 
+void Newton::coverTargets(const Vectors& start, const Vectors (&targets)[2], const bool (&usable)[2])
+{
+	// One search for the motions to both first-guess targets (and, through the margin, most of
+	// the Newton steps after them): the union of their swept bounds.
+	if (!m_rigidGroup.empty() || !(usable[0] || usable[1])) return;
+	CandidateCover& cover = m_cover;
+	bool first = true;
+	for (int t = 0; t < 2; ++t)
+	{
+		if (!usable[t]) continue;
+		for (size_t b : m_group) m_disp[b] = m_h * (targets[t][b] - start[b]);
+		btFemCandidateBounds bounds;
+		btFemSweptBounds(m_ctx, m_disp, m_coverMargin, bounds);
+		if (first)
+		{
+			cover.m_bounds = bounds;
+			first = false;
+			continue;
+		}
+		for (size_t b : m_group)
+		{
+			cover.m_bounds.m_lo[b] = cover.m_bounds.m_lo[b].cwiseMin(bounds.m_lo[b]);
+			cover.m_bounds.m_hi[b] = cover.m_bounds.m_hi[b].cwiseMax(bounds.m_hi[b]);
+		}
+	}
+	const auto begin = Clock::now();
+	btFemFindCandidates(m_ctx, cover.m_bounds, m_disp, m_prims);
+	cover.m_valid = true;
+	++m_ctx.m_stats.m_candidateSearches;
+	m_ctx.m_stats.m_detectSeconds += std::chrono::duration<double>(Clock::now() - begin).count();
+}
+
+void Newton::findCandidates(std::vector<btFemContactPrimitive>& out, CandidateCover& cover)
+{
+	// A Newton step after the first guess is most often a small correction: a set searched with
+	// a margin around its motion still holds every pair the step can bring within dhat, and the
+	// search (refitting every surface tree, then the tree queries) costs more than the step's
+	// other work. A rigid body moving with the solve is searched afresh each time.
+	if (cover.m_valid && btFemBoundsCover(m_ctx, cover.m_bounds, m_disp)) return;
+	const auto begin = Clock::now();
+	const bool reusable = m_rigidGroup.empty();
+	btFemSweptBounds(m_ctx, m_disp, reusable ? m_coverMargin : 0.0, cover.m_bounds);
+	btFemFindCandidates(m_ctx, cover.m_bounds, m_disp, out);
+	cover.m_valid = reusable;
+	++m_ctx.m_stats.m_candidateSearches;
+	m_ctx.m_stats.m_detectSeconds += std::chrono::duration<double>(Clock::now() - begin).count();
+}
+
 void Newton::solve()
 {
 	btFemContactStats& stats = m_ctx.m_stats;
@@ -767,13 +832,14 @@ void Newton::solve()
 	// A pair's dhat is the smaller of its bodies' (or its body's, against a rigid object), so the
 	// smallest over the group's bodies is the smallest over the pairs; a body solved only for the
 	// inversion barrier has no pair but its own band.
-	double tolerance = std::numeric_limits<double>::infinity();
-	for (size_t b : m_group)
-	{
-		const double meanEdge = m_ctx.m_bodies[b].m_meanEdge;
-		tolerance = std::min(tolerance, m_s.m_newtonTolerance * (m_s.m_distance > 0 ? m_s.m_distance : m_s.m_distanceRatio * meanEdge));
-	}
+	double smallestDhat = std::numeric_limits<double>::infinity();
+	for (size_t b : m_group) smallestDhat = std::min(smallestDhat, m_s.m_distance > 0 ? m_s.m_distance : m_s.m_distanceRatio * m_ctx.m_bodies[b].m_meanEdge);
+	const double tolerance = m_s.m_newtonTolerance * smallestDhat;
 
+	// Half the smallest dhat: measured in instructions on the paper scenes, 0.5, 1, 2 and 4 dhat
+	// cost 0.913, 0.917, 0.95 and 0.97 G on the plates (0.979 G searching every step), the
+	// larger sets costing more to evaluate than the searches they save.
+	m_coverMargin = 0.5 * smallestDhat;
 	chooseFirstGuess();
 	// Friction is lagged over the substep (IPC): normal forces and tangent planes of the contacts
 	// at the substep's start, i.e. of the last substep's solution. Freezing them at a first
@@ -791,6 +857,7 @@ void Newton::solve()
 		updatePositions(b);
 	}
 	m_prims.swap(m_startPrims);
+	std::swap(m_cover, m_startCover);
 	stats.m_numCandidates = int(m_prims.size());
 
 	resize(m_grad);
@@ -814,9 +881,7 @@ void Newton::solve()
 		++stats.m_newtonIterations;
 		const double stepSize = m_h * maxNorm(m_dir);
 		for (size_t b : m_unknowns) m_disp[b] = m_h * m_dir[b];
-		const auto detectStart = Clock::now();
-		btFemFindCandidates(m_ctx, m_disp, m_prims);
-		stats.m_detectSeconds += std::chrono::duration<double>(Clock::now() - detectStart).count();
+		findCandidates(m_prims, m_cover);
 		stats.m_numCandidates = std::max(stats.m_numCandidates, int(m_prims.size()));
 		double alpha = std::min(stepBound(m_prims, m_disp), m_inversion.stepBound(m_ctx, m_disp, m_s.m_ccdKeep));
 		// Phi along the direction: the quadratic part exactly, the contact part by evaluation.
@@ -854,6 +919,9 @@ void Newton::solve()
 			break;
 		}
 	}
+	// A reusable set covers the solution: the volume projection's CCD may use it.
+	if (m_cover.m_valid) btFemKeepCandidates(m_ctx, m_prims, m_cover.m_bounds);
+	else m_ctx.m_lastCandidates.reset();
 	finish();
 	stats.m_solveSeconds += std::chrono::duration<double>(Clock::now() - start).count();
 }

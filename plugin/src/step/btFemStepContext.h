@@ -18,6 +18,7 @@
 
 class btDiscreteDynamicsWorld;
 class btFemGroupFactorization;
+struct btFemCandidateCache;
 
 /// What the contact solve keeps of a body between substeps (the world's cache, by body id).
 struct btFemBodyContactCache
@@ -113,6 +114,7 @@ struct btFemStepContext
 	std::vector<btFemRigidPoses> m_rigidPoses; ///< every dynamic rigid body's poses (btFemLimitRigidMotion)
 	std::vector<btFemRigidPair> m_rigidPairs;  ///< contacts of the moving rigid bodies with static / kinematic objects
 	btFemGroupFactorization* m_groupFactor = nullptr; ///< the world's factorisation of the contact group (kept between substeps)
+	std::shared_ptr<btFemCandidateCache> m_lastCandidates; ///< the coupled solve's last candidate set, for the CCD of the stages after it
 };
 
 #endif

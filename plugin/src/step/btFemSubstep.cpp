@@ -327,7 +327,7 @@ void btFemSolveContactRounds(btFemStepContext& ctx)
 		// A new round restarts from every body's own solution, with the grown set of pairs.
 		for (size_t i = 0; i < ctx.m_bodies.size(); ++i)
 			if (ctx.m_bodies[i].m_inContact) ctx.m_bodies[i].m_deltaV = freeDv[i];
-		ctx.m_stats.m_newtonIterations = ctx.m_stats.m_cgIterations = ctx.m_stats.m_lineSearchCuts = 0;
+		ctx.m_stats.m_newtonIterations = ctx.m_stats.m_cgIterations = ctx.m_stats.m_lineSearchCuts = ctx.m_stats.m_candidateSearches = 0;
 		btFemSolveContact(ctx);
 		++ctx.m_stats.m_rounds;
 		again = btFemFindBodyPairs(ctx);  // the iterates' bounds may reach bodies the first sweep did not
@@ -423,7 +423,7 @@ void btFemApplyConstraints(btFemStepContext& ctx)
 				ctx.m_bodies[i].m_x = x[i];
 				if (ctx.m_bodies[i].m_inContact) contactDisp[i] = disp[i];
 			}
-			btFemFindCandidates(ctx, contactDisp, prims);
+			btFemCandidatesOf(ctx, contactDisp, prims);
 			btFemIterateView from{&ctx.m_bodies, &contactDisp, 0.0};
 			for (const btFemContactPrimitive& p : prims)
 			{
