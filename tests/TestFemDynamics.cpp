@@ -225,3 +225,64 @@ TEST(FemDynamics, ConcentratedLoadDoesNoMoreWorkThanItIsGiven)
 	std::printf("concentrated load: max (K + U) / W = %.4f\n", maxRatio);
 	EXPECT_LE(maxRatio, 1.0 + 1e-3);
 }
+
+TEST(FemDynamics, TranslatingBodyKeepsItsStepMatrixAndMovesUniformly)
+{
+	// A free body in uniform motion: no tet turns, so every substep after the first reuses the
+	// step matrix and its factorisation (btFemSolverSettings::m_rotationHold), and the motion is
+	// still exactly x0 + v t with no strain.
+	FemTestWorld world;
+	btFemBody cube(btFemTetMesh::box(btVector3(0.1f, 0.1f, 0.1f), 3), btFemMaterial(1e5f, 0.3f, 1000));
+	const btVector3 v(0.4f, -0.3f, 0.2f);
+	for (int i = 0; i < cube.getNumNodes(); ++i) cube.setNodeVelocity(i, v);
+	world.m_world.addFemBody(&cube);
+	const btVector3 c0 = cube.getCenterOfMass();
+	int reused = 0;
+	const int steps = 60;
+	for (int step = 0; step < steps; ++step)
+	{
+		world.step(1, kH);
+		reused += cube.getLastStepStats().m_matrixReused ? 1 : 0;
+	}
+	EXPECT_EQ(reused, steps - 1) << "only the first substep builds the matrix";
+	const btVector3 expected = c0 + v * (kH * steps);
+	EXPECT_LT((cube.getCenterOfMass() - expected).length(), 1e-5) << "uniform motion";
+	EXPECT_LT(cube.getElasticEnergy(), 1e-12);
+}
+
+TEST(FemDynamics, RotationHoldBoundsTheLagOfASlowSpin)
+{
+	// A cube spinning at 0.3 rad/s turns 5e-3 rad a substep. With a hold of 2e-2 its tets keep
+	// their rotation for a few substeps, then take the new one: the lag never exceeds the hold
+	// (an angle of at most sqrt(3) hold, the hold bounding the largest entry of R' - R). A tet
+	// turned rigidly by d from the rotation its forces use is strained by (cos d - 1)(I - n n^T),
+	// about d^2 / 2: an energy density of (mu + lambda) d^4 / 2. So the elastic energy, and what
+	// the spin may gain, stay within V (mu + lambda) / 2 (sqrt(3) hold)^4. Had the lag grown with
+	// the turn (0.6 rad in 2 s), the energy would be some 10^5 times more.
+	FemTestWorld world;
+	btFemBody cube(btFemTetMesh::box(btVector3(0.1f, 0.1f, 0.1f), 3), btFemMaterial(1e5f, 0.3f, 1000));
+	cube.getSolverSettings().m_rotationHold = 2e-2;
+	cube.getSolverSettings().m_cgTolerance = 1e-10;
+	const btVector3 axis = btVector3(1, 2, 3).normalized();
+	for (int i = 0; i < cube.getNumNodes(); ++i) cube.setNodeVelocity(i, btScalar(0.3) * axis.cross(cube.getNodePosition(i)));
+	world.m_world.addFemBody(&cube);
+	const double initial = totalEnergy(cube), hold = 2e-2, volume = 0.2 * 0.2 * 0.2;
+	int reused = 0;
+	double worstElastic = 0, worstTotal = 0;
+	const int steps = 120;
+	for (int step = 0; step < steps; ++step)
+	{
+		world.step(1, kH);
+		reused += cube.getLastStepStats().m_matrixReused ? 1 : 0;
+		worstElastic = std::max(worstElastic, double(cube.getElasticEnergy()));
+		worstTotal = std::max(worstTotal, totalEnergy(cube) / initial);
+	}
+	std::printf("slow spin, hold 2e-2: matrix reused in %d of %d substeps, peak elastic %.3e J, peak energy ratio %.6f\n", reused, steps, worstElastic,
+				worstTotal);
+	EXPECT_GT(reused, steps / 2) << "the hold keeps most substeps' matrix";
+	EXPECT_LT(reused, steps - 10) << "but takes the turned rotations every few substeps";
+	const double E = 1e5, nu = 0.3, mu = E / (2 * (1 + nu)), lambda = E * nu / ((1 + nu) * (1 - 2 * nu));
+	const double lagEnergy = volume * 0.5 * (mu + lambda) * std::pow(std::sqrt(3.0) * hold, 4);
+	EXPECT_LT(worstElastic, lagEnergy);
+	EXPECT_LE((worstTotal - 1) * initial, lagEnergy) << "the spin gains no more than the lag's strain energy";
+}

@@ -368,8 +368,21 @@ void btFemBody::prepareStep(double h, const btVector3& gravity, bool updateRotat
 
 void btFemBody::solveUnconstrained(double h)
 {
+	startFromTrend(h);
+	solveFromStart(h);
+}
+
+void btFemBody::startFromTrend(double h)
+{
+	m_integrator->startFromTrend(h, m_solverSettings);
+	m_stats.m_cgIterations = 0;
+	m_stats.m_solveSeconds = 0;
+}
+
+void btFemBody::solveFromStart(double h)
+{
 	btFemBodyStateView state{m_positions, m_velocities, m_stepForces, m_fixed, m_rotations};
-	m_integrator->solveUnconstrained(state, h, m_solverSettings, m_stats);
+	m_integrator->solveFromStart(state, h, m_solverSettings, m_stats);
 	m_integrator->refineNonlinear(state, h, toEigen(m_stepGravity), m_solverSettings, m_stats);
 }
 

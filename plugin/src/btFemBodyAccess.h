@@ -13,6 +13,8 @@ struct btFemBodyAccess
 	static void prepareStep(btFemBody& b, double h, const btVector3& g, bool updateRotations = true) { b.prepareStep(h, g, updateRotations); }
 	static std::vector<Eigen::Matrix3d>& rotations(btFemBody& b) { return b.m_rotations; }
 	static void solveUnconstrained(btFemBody& b, double h) { b.solveUnconstrained(h); }
+	static void startFromTrend(btFemBody& b, double h) { b.startFromTrend(h); }
+	static void solveFromStart(btFemBody& b, double h) { b.solveFromStart(h); }
 	static void relinearise(btFemBody& b, double h, const Eigen::VectorXd& x1) { b.relinearise(h, x1); }
 	static void commitStep(btFemBody& b, double h, const Eigen::VectorXd& dv) { b.commitStep(h, dv); }
 	static void projectVolume(btFemBody& b, const std::vector<unsigned char>* held) { b.projectVolume(held); }

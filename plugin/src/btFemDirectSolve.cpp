@@ -9,6 +9,7 @@ namespace
 bool buildStructure(const btFemBlockMatrix& A, const std::vector<unsigned char>& fixed, btFemDirectSolveWorkspace& work)
 {
 	const int rows = A.numRows();
+	work.m_factored = false;
 	work.m_freeIndex.assign(size_t(rows), -1);
 	int numFree = 0;
 	for (int i = 0; i < rows; ++i)
@@ -37,11 +38,12 @@ bool buildStructure(const btFemBlockMatrix& A, const std::vector<unsigned char>&
 }  // namespace
 
 bool btFemSolveDirect(const btFemBlockMatrix& A, const Eigen::VectorXd& b, Eigen::VectorXd& dv, const std::vector<unsigned char>& fixed,
-					  double referenceNorm, btFemDirectSolveWorkspace& work, double& relativeResidual)
+					  double referenceNorm, btFemDirectSolveWorkspace& work, double& relativeResidual, bool refactor)
 {
 	// The backward Euler matrix is positive definite: a pivot that is not means it is not
 	// (inverted elements with a negative stiffness), and the factorisation is no solution then.
-	if (!btFemFactorizeDirect(A, fixed, work)) return false;
+	const bool factored = !refactor && work.m_factored && work.m_pattern == &A.pattern() && work.m_fixed == fixed;
+	if (!factored && !btFemFactorizeDirect(A, fixed, work)) return false;
 	Eigen::VectorXd x(dv.size());
 	btFemApplyDirect(work, b, x);
 	if (!x.allFinite()) return false;
@@ -68,7 +70,8 @@ bool btFemFactorizeDirect(const btFemBlockMatrix& A, const std::vector<unsigned 
 		if (!buildStructure(A, fixed, work)) return false;
 	}
 	for (size_t slot = 0; slot < work.m_slotBlock.size(); ++slot) work.m_ldlt.value(int(slot)) = A.block(work.m_slotBlock[slot]);
-	return work.m_ldlt.factorize();
+	work.m_factored = work.m_ldlt.factorize();
+	return work.m_factored;
 }
 
 double btFemDirectOperationCount(const btFemBlockMatrix& A, const std::vector<unsigned char>& fixed, btFemDirectSolveWorkspace& work)

@@ -23,15 +23,17 @@ struct btFemDirectSolveWorkspace
 	std::vector<int> m_freeIndex;                      ///< node -> index among the free nodes, -1 if fixed
 	std::vector<int> m_slotBlock;                      ///< per factorisation slot: the block of A it is read from
 	btFemBlockLdlt m_ldlt;                             ///< A restricted to the free nodes
+	bool m_factored = false;                           ///< m_ldlt holds a factorisation of the current structure
 	Eigen::VectorXd m_rhs, m_solution;                 ///< b and dv restricted to the free DOFs
 };
 
 /// Solves A dv = b over the free nodes (dv = 0 on fixed ones). Returns false, leaving dv
 /// unchanged, if the factorisation fails (A not positive definite on the free DOFs) or the
 /// result is not finite. On success `relativeResidual` is |A dv - b| / max(|b|, referenceNorm)
-/// over the free rows.
+/// over the free rows. Without `refactor`, the factorisation already in `work` is used if it was
+/// built for A's pattern and these fixed nodes (the caller knows A has not changed since).
 bool btFemSolveDirect(const btFemBlockMatrix& A, const Eigen::VectorXd& b, Eigen::VectorXd& dv, const std::vector<unsigned char>& fixed,
-					  double referenceNorm, btFemDirectSolveWorkspace& work, double& relativeResidual);
+					  double referenceNorm, btFemDirectSolveWorkspace& work, double& relativeResidual, bool refactor = true);
 
 /// Factorises A over its free nodes into `work` (for repeated btFemApplyDirect); false if A is
 /// not positive definite there.

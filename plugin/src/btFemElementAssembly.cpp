@@ -64,13 +64,14 @@ Eigen::Matrix3d advanceBySpin(const Eigen::Matrix3d& R, const Eigen::Matrix3d& F
 
 int btFemElementAssembly::elementPass(const Eigen::VectorXd* x, const Eigen::VectorXd* v, std::vector<Eigen::Matrix3d>& rotations,
 									  bool updateRotations, double stiffCoeff, double stiffDampingCoeff, double h, int threads,
-									  double spinAhead)
+									  double spinAhead, double hold, int* turned)
 {
 	const Eigen::Index numTets = Eigen::Index(m_shared.m_tets.size());
 	std::atomic<int> inverted{0};  // an integer count: the order of the additions does not matter
+	std::atomic<int> changed{0};
 	const int numThreads = btFemParallel::threadsFor(threads, Eigen::Index(m_shared.m_nodeMass.size()));
 	btFemParallel::forRange(numThreads, numTets, [&](Eigen::Index first, Eigen::Index last) {
-		int count = 0;
+		int count = 0, turns = 0;
 		for (Eigen::Index e = first; e < last; ++e)
 		{
 			const btFemTetRestData& t = m_shared.m_tets[size_t(e)];
@@ -83,8 +84,13 @@ int btFemElementAssembly::elementPass(const Eigen::VectorXd* x, const Eigen::Vec
 				if (updateRotations)
 				{
 					if (F.determinant() <= 0) ++count;
-					R = btFemPolarRotation(F, R);
-					if (spinAhead > 0 && v) R = advanceBySpin(R, F, btFemTetKernels::deformationGradient(t, *v), spinAhead);
+					Eigen::Matrix3d next = btFemPolarRotation(F, R);
+					if (spinAhead > 0 && v) next = advanceBySpin(next, F, btFemTetKernels::deformationGradient(t, *v), spinAhead);
+					if ((next - R).cwiseAbs().maxCoeff() > hold || !next.allFinite())
+					{
+						R = next;
+						++turns;
+					}
 				}
 				const Eigen::Matrix3d P = t.m_volume * (R * btFemTetKernels::stress(t, btFemTetKernels::corotatedStrain(R, F)));
 				w.m_elasticForce.noalias() = -P * g;
@@ -107,7 +113,9 @@ int btFemElementAssembly::elementPass(const Eigen::VectorXd* x, const Eigen::Vec
 			w.m_muScale = c * t.m_mu;
 		}
 		inverted += count;
+		changed += turns;
 	});
+	if (turned) *turned = changed;
 	return inverted;
 }
 

@@ -29,9 +29,11 @@ public:
 	/// forces (beta + h) K'_t v_t. Always r = R b and the block scales (stiffCoeff + stiffDampingCoeff
 	/// beta) V lambda, mu. Returns the number of inverted tets (0 without x). With `spinAhead` > 0
 	/// (and updateRotations, x and v) each rotation is advanced by the tet's spin over that time:
-	/// R = exp(spinAhead w) polar(F), w the skew part of the spatial velocity gradient.
+	/// R = exp(spinAhead w) polar(F), w the skew part of the spatial velocity gradient. A new
+	/// rotation within `hold` of the tet's current one (largest entry of the difference) is not
+	/// taken; `turned`, when given, gets the number of tets whose rotation changed.
 	int elementPass(const Eigen::VectorXd* x, const Eigen::VectorXd* v, std::vector<Eigen::Matrix3d>& rotations, bool updateRotations,
-					double stiffCoeff, double stiffDampingCoeff, double h, int threads, double spinAhead = 0);
+					double stiffCoeff, double stiffDampingCoeff, double h, int threads, double spinAhead = 0, double hold = 0, int* turned = nullptr);
 	/// Row i of A = massCoeff M + massDampingCoeff alpha M + sum_t scale_t K'_t (when `matrix`),
 	/// and node i of the corner force sums of the last elementPass (when the vectors are given;
 	/// elasticForces needs a pass with x, dampingForce one with v).

@@ -64,6 +64,8 @@ void btFemImplicitIntegrator::assemble(std::vector<Eigen::Matrix3d>& rotations, 
 	const Eigen::VectorXd* v = dampingForce ? velocities : nullptr;
 	m_elements.elementPass(nullptr, v, rotations, false, stiffCoeff, stiffDampingCoeff, h, threads);
 	m_elements.gatherRows(massCoeff, massDampingCoeff, &m_matrix, nullptr, v ? dampingForce : nullptr, threads);
+	++m_matrixVersion;
+	m_assembledStep = -1;
 }
 
 void btFemImplicitIntegrator::step(btFemBodyStateView state, double h, const Eigen::Vector3d& gravity, const btFemSolverSettings& settings,
@@ -93,12 +95,23 @@ void btFemImplicitIntegrator::prepare(btFemBodyStateView state, double h, const 
 	// (The polar rotation of the predicted x0 + h v0 did the same for spins, but a body springing
 	// back from a flattened start predicts inverted tets there: seeds 83 and 94 gained 8-21x.)
 	const double spinAhead = h;
-	const int inverted = m_elements.elementPass(&x, &v, state.m_rotations, updateRotations, h * h, h, h, threads, spinAhead);
+	int turned = 0;
+	const int inverted = m_elements.elementPass(&x, &v, state.m_rotations, updateRotations, h * h, h, h, threads, spinAhead,
+												updateRotations ? settings.m_rotationHold : 0.0, &turned);
 	if (updateRotations) stats.m_numInvertedTets = inverted;  // a re-linearisation keeps the start's count
 	stats.m_rotationSeconds = secondsSince(start);
 
+	// No tet turned (beyond m_rotationHold) since the matrix was built for this h: it is the same
+	// matrix, and so is its factorisation. A re-linearisation has moved the rotations: built anew.
+	const bool sameMatrix = updateRotations && turned == 0 && m_assembledStep == h && m_matrix.numRows() == int(numNodes);
 	start = Clock::now();
-	m_elements.gatherRows(1.0, h, &m_matrix, &m_forces, &m_dampingForce, threads);
+	m_elements.gatherRows(1.0, h, sameMatrix ? nullptr : &m_matrix, &m_forces, &m_dampingForce, threads);
+	if (!sameMatrix)
+	{
+		++m_matrixVersion;
+		m_assembledStep = h;
+	}
+	if (updateRotations) stats.m_matrixReused = sameMatrix;
 	const double elasticNorm = m_forces.norm();
 	for (Eigen::Index i = 0; i < numNodes; ++i)
 	{
@@ -113,7 +126,12 @@ void btFemImplicitIntegrator::prepare(btFemBodyStateView state, double h, const 
 
 void btFemImplicitIntegrator::solveUnconstrained(const btFemBodyStateView& state, double h, const btFemSolverSettings& settings, btFemStepStats& stats)
 {
-	const auto start = Clock::now();
+	startFromTrend(h, settings);
+	solveFromStart(state, h, settings, stats);
+}
+
+void btFemImplicitIntegrator::startFromTrend(double, const btFemSolverSettings& settings)
+{
 	if (!settings.m_warmStart || m_deltaV.size() != m_rhs.size())
 	{
 		m_deltaV.setZero(m_rhs.size());
@@ -139,6 +157,11 @@ void btFemImplicitIntegrator::solveUnconstrained(const btFemBodyStateView& state
 		m_previousDeltaV = m_deltaV;
 	}
 	m_guess = m_deltaV;
+}
+
+void btFemImplicitIntegrator::solveFromStart(const btFemBodyStateView& state, double h, const btFemSolverSettings& settings, btFemStepStats& stats)
+{
+	const auto start = Clock::now();
 	const btFemCgResult cg = solveLinear(state, h, settings, stats);
 	m_lastSolvesConverged = cg.m_converged ? std::min(m_lastSolvesConverged + 1, 3) : 0;
 	stats.m_solveSeconds = secondsSince(start);
@@ -332,7 +355,12 @@ void btFemImplicitIntegrator::commit(btFemBodyStateView state, double h, const E
 bool btFemImplicitIntegrator::solveDirect(const std::vector<unsigned char>& fixed, double referenceNorm, const btFemSolverSettings& settings, btFemCgResult& cg)
 {
 	double residual = 0;
-	if (!btFemSolveDirect(m_matrix, m_rhs, m_deltaV, fixed, referenceNorm, m_direct, residual)) return false;
+	if (!btFemSolveDirect(m_matrix, m_rhs, m_deltaV, fixed, referenceNorm, m_direct, residual, m_factoredVersion != m_matrixVersion))
+	{
+		m_factoredVersion = -1;
+		return false;
+	}
+	m_factoredVersion = m_matrixVersion;
 	cg.m_residual = residual;
 	cg.m_converged = residual <= settings.m_cgTolerance;
 	return true;

@@ -43,6 +43,10 @@ public:
 				 bool updateRotations = true);
 	/// Solves A dv = b for the body alone (warm-started CG, direct fallback) into getDeltaV().
 	void solveUnconstrained(const btFemBodyStateView& state, double h, const btFemSolverSettings& settings, btFemStepStats& stats);
+	/// Its two parts: the warm start (the extrapolated trend of the last solutions) into
+	/// getDeltaV() and getInitialGuess(), then the solve from there.
+	void startFromTrend(double h, const btFemSolverSettings& settings);
+	void solveFromStart(const btFemBodyStateView& state, double h, const btFemSolverSettings& settings, btFemStepStats& stats);
 	/// Re-linearises the substep at the positions `x1` of a trial solution: every tet's rotation
 	/// from x1, then the step system A dv = b of the substep's start state with those rotations.
 	/// The system's gradient at x1's dv is then the exact backward Euler residual there.
@@ -77,6 +81,9 @@ public:
 	/// The warm start of the last solveUnconstrained: the extrapolated trend of the last
 	/// (coupled) solutions, the contact solve's best first guess.
 	const Eigen::VectorXd& getInitialGuess() const { return m_guess; }
+	/// An upper bound on |dv|_2 of the body's own solution A^-1 b: |b| / min_i m_i (1 + h alpha_i),
+	/// A being at least that on the free nodes while no tet is inverted (K' is then PSD).
+	double ownSolutionBound(double h) const { return m_rhs.norm() / minStepMass(h); }
 	/// |b| scale of the last prepare: CG tolerances are relative to it.
 	double getForceScale() const { return m_forceScale; }
 
@@ -133,6 +140,9 @@ private:
 	std::vector<int> m_gapTets;           ///< tets whose energy gap the refinement's line search sums
 	int m_lastSolvesConverged = 0;        ///< how many of the last solves converged in a row (0-3)
 	double m_forceScale = 0;              ///< h (|f_el| + |f|) of the last prepare
+	long m_matrixVersion = 0;             ///< counts the assemblies of m_matrix
+	long m_factoredVersion = -1;          ///< the m_matrixVersion m_direct holds the factorisation of
+	double m_assembledStep = -1;          ///< h of the last prepare's assembly (the matrix is built for it)
 };
 
 #endif

@@ -153,6 +153,11 @@ private:
 	/// Solves that system for the body alone (no contact) into the integrator's getDeltaV(),
 	/// re-linearised at its own solution while rotations lag (btFemSolverSettings::m_maxRotationLag).
 	void solveUnconstrained(double h);
+	/// solveUnconstrained in two parts: the warm start (the trend of the last solutions) into
+	/// getDeltaV(), then the solve from it. A body whose step the contact solve will solve anyway
+	/// stops after the first (btFemPredict).
+	void startFromTrend(double h);
+	void solveFromStart(double h);
 	/// Re-linearises the substep's system at the positions x1 of a trial solution (the contact solve's iterate).
 	void relinearise(double h, const Eigen::VectorXd& x1);
 	/// v += dv, x += h v; dv becomes the next warm start; consumes the substep forces.

@@ -27,6 +27,12 @@ struct btFemContactSettings
 	/// barrier is about as stiff as the inertia and elasticity it acts against.
 	double m_barrierStiffness = 10.0;
 
+	/// A body solved in contact in the last substep starts the coupled solve from the trend of its
+	/// last solutions without solving its own step first (the solve's minimiser does not depend
+	/// on where it starts; the trend is the closer start in a lasting contact). It is solved alone
+	/// after all if the broadphase then finds it no pair. false: every body's own step is solved.
+	bool m_startFromTrend = true;
+
 	int m_maxNewtonIterations = 30;       ///< Newton iterations of the coupled solve per substep
 	/// Newton stops when h |delta dv|_inf <= this x dhat (the next step would move no node by more
 	/// than this fraction of the barrier band).

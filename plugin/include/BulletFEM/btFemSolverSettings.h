@@ -41,6 +41,15 @@ struct btFemSolverSettings
 	/// m_maxRelinearisations times; the contact solve does the same at convergence.
 	double m_maxRotationLag = 0.05;
 	int m_maxRelinearisations = 4;      ///< cap on those re-linearisations per substep (0: the plain linearised step)
+	/// A tet whose rotation at the start of a substep differs from the one its step matrix was
+	/// built with by no more than this (rad, largest entry of the difference) keeps that one.
+	/// When no tet of a body turned further, its step matrix is the last substep's: neither
+	/// assembled nor factorised again (a resting or translating body). A tet so held that has
+	/// turned rigidly by d feels forces of order d^2 of its stiffness and strains by about d^2 / 2
+	/// (energy (mu + lambda) V d^4 / 2: 1e-28 of its modulus times its volume by default,
+	/// FemDynamics.RotationHoldBoundsTheLagOfASlowSpin checks the bound at 2e-2). 0: every
+	/// substep takes the exact rotations (bitwise equal ones still reuse the matrix).
+	double m_rotationHold = 1e-7;
 	/// Threads of the solver stages (0: all hardware threads). Any count gives bit-identical
 	/// results; meshes under ~2,000 nodes always run on one thread.
 	int m_numThreads = 1;
@@ -54,6 +63,8 @@ struct btFemStepStats
 	bool m_cgConverged = true;          ///< false when the linear solve did not reach its tolerance (CG capped and no direct fallback)
 	bool m_directFallback = false;      ///< CG hit its cap and the direct factorisation solved the step (m_cgResidual is then its residual)
 	int m_numInvertedTets = 0;          ///< tets with det(F) <= 0 at the start of the substep
+	bool m_startedFromTrend = false;    ///< its own solve was skipped: the contact solve solved it from its trend (btFemContactSettings::m_startFromTrend)
+	bool m_matrixReused = false;        ///< no tet turned beyond m_rotationHold: the last substep's step matrix (and factorisation) served
 	double m_volumeError = 0;           ///< |V - V0| / V0 after the substep (constraint regions summed)
 	double m_rotationSeconds = 0;       ///< time in polar decompositions and element forces
 	double m_assemblySeconds = 0;       ///< time assembling the system matrix

@@ -722,6 +722,7 @@ void Newton::chooseFirstGuess()
 		m_startPrims = m_prims;
 		m_startCover = m_cover;
 		m_freeReached = t == 0 && alpha == 1;
+		for (size_t b : m_group) m_freeReached = m_freeReached && m_ctx.m_bodies[b].m_ownSolved;  // a trend is no body's minimiser
 		for (size_t k : m_rigidGroup) m_freeReached = m_freeReached && rigidOf(k).m_target.isZero();  // held short of its own pose
 		// Every body's own solution, reached with no barrier active, minimises Phi (the barriers
 		// are >= 0 and the quadratic part is smallest there): no other target can beat it.

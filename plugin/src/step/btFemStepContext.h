@@ -28,6 +28,7 @@ struct btFemBodyContactCache
 	const btFemSparsityPattern* m_matrixPattern = nullptr; ///< pattern m_matrix was reset to
 	btFemDirectSolveWorkspace m_direct;       ///< its factorisation (structure analysed once)
 	std::vector<double> m_inversionBand;      ///< per tet, the inversion barrier's band (0, w); 0: not held (btFemInversionBarrier.cpp, nextBand)
+	bool m_solvedInContact = false;           ///< the last substep solved it in the coupled contact solve
 };
 
 /// One stepped FEM body: its start state, its step system (owned by its integrator) and the
@@ -42,6 +43,7 @@ struct btFemStepBody
 	const std::vector<unsigned char>* m_fixed = nullptr; ///< kinematic nodes (dv = 0)
 	Eigen::VectorXd m_deltaV;                 ///< unknowns: the substep's velocity change (3n)
 	Eigen::VectorXd m_guess;                  ///< extrapolated trend of the last solutions (a first guess in contact)
+	bool m_ownSolved = true;                  ///< m_deltaV after predict is the body's own solution (false: that trend, unsolved)
 	Eigen::VectorXd m_x;                      ///< positions of the current iterate, x0 + h (v0 + dv)
 	std::vector<double> m_stepMass;           ///< per node M (1 + h alpha) + (h^2 + h beta) K diagonal; 0 for fixed (immovable)
 	btFemSurface* m_surface = nullptr;        ///< boundary trees (owned by the world's cache)

@@ -12,6 +12,7 @@
 #include <BulletDynamics/Dynamics/btDiscreteDynamicsWorld.h>
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <map>
 #include <tuple>
 
@@ -65,13 +66,37 @@ void btFemGatherBodies(btFemStepContext& ctx, const std::vector<btFemBody*>& bod
 	std::sort(ctx.m_bodies.begin(), ctx.m_bodies.end(), [](const btFemStepBody& a, const btFemStepBody& b) { return a.m_id < b.m_id; });
 }
 
+namespace
+{
+/// Whether a body's own solution is sure to be finite and within Bullet's range, so that skipping
+/// it loses no fault (the world checks every body's own solution for those, checkPredictions):
+/// no inverted tet (its matrix is then positive definite), and the bound on |dv| keeps every node
+/// within BT_LARGE_FLOAT. A huge force fails it, and its body is solved (and found out) alone.
+bool ownSolutionIsOrdinary(const btFemStepBody& b, double h)
+{
+	const btFemImplicitIntegrator& integrator = btFemBodyAccess::integrator(*b.m_body);
+	if (b.m_body->getLastStepStats().m_numInvertedTets > 0 || !integrator.getRhs().allFinite()) return false;
+	const double reach = b.m_x0.cwiseAbs().maxCoeff() + h * (b.m_v0.cwiseAbs().maxCoeff() + integrator.ownSolutionBound(h));
+	return std::isfinite(reach) && reach <= 1e-3 * double(BT_LARGE_FLOAT);
+}
+}  // namespace
+
 void btFemPredict(btFemStepContext& ctx)
 {
 	const double h = ctx.m_h;
+	const bool contact = ctx.m_settings && ctx.m_settings->m_enabled && ctx.m_settings->m_startFromTrend;
 	for (btFemStepBody& b : ctx.m_bodies)
 	{
 		btFemBodyAccess::prepareStep(*b.m_body, h, ctx.m_gravity);
-		btFemBodyAccess::solveUnconstrained(*b.m_body, h);
+		// A body in a lasting contact is solved by the coupled solve, which starts from the trend
+		// of its last solutions (closer than its own solution there): its own solve is skipped,
+		// and done after all if the broadphase finds it no pair (solveSeparatedBodies).
+		b.m_ownSolved = !(contact && b.m_cache->m_solvedInContact && ownSolutionIsOrdinary(b, h));
+		btFemBodyAccess::stats(*b.m_body).m_startedFromTrend = !b.m_ownSolved;
+		if (b.m_ownSolved)
+			btFemBodyAccess::solveUnconstrained(*b.m_body, h);
+		else
+			btFemBodyAccess::startFromTrend(*b.m_body, h);
 		const btFemImplicitIntegrator& integrator = btFemBodyAccess::integrator(*b.m_body);
 		b.m_matrix = &integrator.getMatrix();
 		b.m_rhs = &integrator.getRhs();
@@ -314,11 +339,40 @@ bool btFemGuardInversion(btFemStepContext& ctx)
 	return marked;
 }
 
+namespace
+{
+/// Bodies that btFemPredict started from their trend but have no pair now are solved alone after
+/// all; returns true if one was (its own motion may reach a body its trend did not).
+bool solveSeparatedBodies(btFemStepContext& ctx)
+{
+	bool solved = false;
+	for (btFemStepBody& b : ctx.m_bodies)
+	{
+		if (b.m_ownSolved || b.m_inContact) continue;
+		btFemBodyAccess::solveFromStart(*b.m_body, ctx.m_h);
+		btFemBodyAccess::stats(*b.m_body).m_startedFromTrend = false;
+		b.m_ownSolved = true;
+		const Eigen::VectorXd& dv = btFemBodyAccess::integrator(*b.m_body).getDeltaV();
+		if (!dv.allFinite())
+		{
+			b.m_inContact = true;  // the coupled solve then solves it from its (finite) trend
+			continue;
+		}
+		b.m_deltaV = dv;
+		b.m_x = b.m_x0 + ctx.m_h * (b.m_v0 + b.m_deltaV);
+		growBounds(b, b.m_x);
+		solved = true;
+	}
+	return solved;
+}
+}  // namespace
+
 void btFemSolveContactRounds(btFemStepContext& ctx)
 {
+	bool again = btFemFindBodyPairs(ctx);
+	while (solveSeparatedBodies(ctx)) again = btFemFindBodyPairs(ctx) || again;
 	std::vector<Eigen::VectorXd> freeDv(ctx.m_bodies.size());
 	for (size_t i = 0; i < ctx.m_bodies.size(); ++i) freeDv[i] = ctx.m_bodies[i].m_deltaV;
-	bool again = btFemFindBodyPairs(ctx);
 	again = btFemGuardInversion(ctx) || again;
 	btFemTakeOverRigidContacts(ctx);
 	const int kMaxRounds = 4;
@@ -340,7 +394,11 @@ void btFemSolveContactRounds(btFemStepContext& ctx)
 
 void btFemCommit(btFemStepContext& ctx)
 {
-	for (btFemStepBody& b : ctx.m_bodies) btFemBodyAccess::commitStep(*b.m_body, ctx.m_h, b.m_deltaV);
+	for (btFemStepBody& b : ctx.m_bodies)
+	{
+		btFemBodyAccess::commitStep(*b.m_body, ctx.m_h, b.m_deltaV);
+		b.m_cache->m_solvedInContact = b.m_inContact;
+	}
 }
 
 namespace
