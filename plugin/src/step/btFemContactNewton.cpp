@@ -36,6 +36,7 @@ struct LaggedFriction
 	int m_rigid = -1;                   ///< for the reaction
 	Eigen::Vector3d m_point;            ///< contact point on the rigid side
 	bool m_cornerFace = false;
+	bool m_stick = false;               ///< predicted to stick this Newton step: modelled on the sticking branch (predictSticking)
 };
 
 /// Smoothed Coulomb (IPC): f1 rises from 0 to 1 over [0, eps]; F0' = f1.
@@ -72,6 +73,8 @@ private:
 	void finish();
 	void chooseFirstGuess();
 	bool relineariseLagging();
+	bool predictSticking();
+	void stickGradient(Vectors& g) const;
 	double nonlinearGap(size_t b, double alpha);
 
 	btFemStepContext& m_ctx;
@@ -101,6 +104,7 @@ private:
 	int m_relinearisations = 0;                  ///< of the group, this solve
 	btFemInversionBarrier m_inversion;           ///< keeps every tet's volume positive (btFemInversionBarrier.h)
 	Vectors m_grad, m_quad, m_dir, m_disp, m_r, m_z, m_p, m_q, m_tmp;
+	Vectors m_exactDir, m_stickGrad;             ///< the exact Newton direction and the stick model's gradient (predictSticking)
 };
 
 void Newton::resize(Vectors& v, bool zero)
@@ -319,7 +323,7 @@ Eigen::Matrix3d frictionHessian(const btFemStepContext& ctx, const LaggedFrictio
 {
 	const Eigen::Vector3d vt = tangentialVelocity(ctx, f, nullptr, 0);
 	const double s = vt.norm(), eps = f.m_epsilon;
-	if (!(s > 0)) return f.m_scale * 2 / eps * f.m_tangent;
+	if (!(s > 0) || f.m_stick) return f.m_scale * 2 / eps * f.m_tangent;
 	const Eigen::Vector3d u = vt / s;
 	const double along = s >= eps ? 1 / s : (2 - s / eps) / eps;  // f1(s)/s
 	const double slip = s >= eps ? -1 / s : -s / (eps * eps);     // f1'(s) - f1(s)/s
@@ -756,6 +760,64 @@ double Newton::nonlinearGap(size_t b, double alpha)
 	return btFemBodyAccess::integrator(*body.m_body).nonlinearEnergyGap(x, body.m_body->getTetRotations(), &m_gapTets[b]);
 }
 
+bool Newton::predictSticking()
+{
+	// Semi-smooth step for friction: a sliding contact's exact Hessian has no curvature along its
+	// slip, so where friction would stop it within the substep the Newton step carries its slip
+	// past zero, into the V of |s|, and the line search then cuts the whole step for that one
+	// contact (contacts coming to rest one at a time, 15-30 iterations a substep). Such a contact
+	// is predicted to stick: it is modelled on the sticking branch about zero slip, the quadratic
+	// h mu lambda |T v|^2 / eps (F0 to second order there), gradient and Hessian, and the
+	// direction is solved again. The line search and the stop still take the true potential
+	// (Phi's gradient, the exact step), so the minimiser is the same; only the path changes.
+	int stick = 0;
+	for (LaggedFriction& f : m_friction)
+	{
+		f.m_stick = false;
+		const Eigen::Vector3d vt = tangentialVelocity(m_ctx, f, nullptr, 0);
+		const double s = vt.norm();
+		if (s < f.m_epsilon) continue;  // already on the sticking branch: its curvature is there
+		const Eigen::Vector3d full = tangentialVelocity(m_ctx, f, &m_dir, 1);
+		f.m_stick = full.dot(vt) < f.m_epsilon * s;  // the full step ends its slip (reaches or passes zero)
+		stick += f.m_stick;
+	}
+	if (stick == 0) return false;
+	resize(m_exactDir, false);
+	for (size_t i : m_unknowns) m_exactDir[i] = m_dir[i];
+	stickGradient(m_stickGrad);
+	m_useGroup = buildGroupPreconditioner();  // the stick model's matrix: the one in hand lacks its stiffness
+	if (!m_useGroup) buildBodyPreconditioners();
+	m_lastCg = pcg(m_stickGrad, m_dir);
+	for (LaggedFriction& f : m_friction) f.m_stick = false;
+	// The stick model's direction solves another model than Phi's: kept only where it descends Phi.
+	if (!(dot(m_grad, m_dir) < 0))
+		for (size_t i : m_unknowns) m_dir[i] = m_exactDir[i];
+	return true;
+}
+
+void Newton::stickGradient(Vectors& g) const
+{
+	// Phi's gradient with each predicted contact's friction force h mu lambda f1(s)/s T v replaced
+	// by the stick model's 2 h mu lambda / eps T v.
+	g.resize(m_grad.size());
+	for (size_t i : m_unknowns) g[i] = m_grad[i];
+	for (const LaggedFriction& f : m_friction)
+	{
+		if (!f.m_stick) continue;
+		const Eigen::Vector3d vt = tangentialVelocity(m_ctx, f, nullptr, 0);
+		const double s = vt.norm();
+		const Eigen::Vector3d extra = f.m_scale * (2 / f.m_epsilon - f1(s, f.m_epsilon) / s) * vt;
+		for (int t = 0; t < f.m_numTerms; ++t) g[size_t(f.m_terms[size_t(t)].m_body)].segment<3>(3 * f.m_terms[size_t(t)].m_node) += f.m_terms[size_t(t)].m_coeff * extra;
+		if (f.m_rigidTerm.m_unknown >= 0) g[size_t(f.m_rigidTerm.m_unknown)] += f.m_rigidTerm.jacobian().transpose() * extra;
+	}
+	for (size_t b : m_group)
+	{
+		const std::vector<unsigned char>& fixed = *m_ctx.m_bodies[b].m_fixed;
+		for (size_t i = 0; i < fixed.size(); ++i)
+			if (fixed[i]) g[b].segment<3>(3 * Eigen::Index(i)).setZero();
+	}
+}
+
 void Newton::solve()
 {
 	btFemContactStats& stats = m_ctx.m_stats;
@@ -813,6 +875,7 @@ void Newton::solve()
 		stats.m_cgIterations += m_lastCg;
 		++stats.m_newtonIterations;
 		const double stepSize = m_h * maxNorm(m_dir);
+		if (stepSize > tolerance && predictSticking()) stats.m_cgIterations += m_lastCg;
 		for (size_t b : m_unknowns) m_disp[b] = m_h * m_dir[b];
 		const auto detectStart = Clock::now();
 		btFemFindCandidates(m_ctx, m_disp, m_prims);
