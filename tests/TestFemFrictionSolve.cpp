@@ -4,6 +4,7 @@
 // counts the solve's Newton iterations: a contact that stops and one that keeps sliding must
 // both converge in a few.
 #include "FemContactTestUtil.h"
+#include "FemIoTestUtil.h"
 
 #include <cmath>
 #include <cstdio>
@@ -120,4 +121,68 @@ TEST(FemFrictionSolve, BlockSticksOnAGentleSlope)
 	EXPECT_EQ(s.m_unconverged, 0);
 	EXPECT_LT(s.m_newtonPerSolve, 8.0);
 	EXPECT_EQ(s.m_penetration, 0.0);
+}
+
+namespace
+{
+struct Landing
+{
+	double m_newtonPerSolve = 0; ///< mean Newton iterations of the contact solves
+	int m_maxNewton = 0;         ///< most Newton iterations of one solve
+	int m_unconverged = 0;       ///< solves that ended at the Newton cap
+	double m_penetration = 0;    ///< deepest node (m)
+};
+
+/// A soft body dropped from 1 mm onto a static plane with friction mu (the bench's contact
+/// case): on impact its base spreads and its bottom nodes slide at up to tenths of a m/s, then
+/// friction stops them within a few substeps: many contacts coming to stick at once, the case
+/// that costs the contact solve its Newton iterations.
+Landing land(std::unique_ptr<btFemBody> body, double mu, int steps)
+{
+	FemTestWorld w(btVector3(0, btScalar(-kG), 0));
+	btStaticPlaneShape planeShape(btVector3(0, 1, 0), 0);
+	btRigidBody plane(0, nullptr, &planeShape);
+	plane.setFriction(1);
+	RigidInWorld inWorld(w.m_world, &plane);
+	btVector3 lo = body->getNodePosition(0), hi = lo;
+	for (int n = 0; n < body->getNumNodes(); ++n)
+	{
+		lo.setMin(body->getNodePosition(n));
+		hi.setMax(body->getNodePosition(n));
+	}
+	body->transform(btTransform(btQuaternion::getIdentity(), btVector3(-(lo.x() + hi.x()) / 2, btScalar(1e-3) - lo.y(), -(lo.z() + hi.z()) / 2)));
+	body->setFriction(btScalar(mu));
+	w.m_world.addFemBody(body.get());
+	Landing l;
+	long newton = 0, solves = 0;
+	for (int i = 0; i < steps; ++i)
+	{
+		w.step(1, kH);
+		const btFemContactStats& c = w.m_world.getContactStats();
+		if (c.m_newtonIterations > 0)
+		{
+			++solves;
+			newton += c.m_newtonIterations;
+			l.m_maxNewton = std::max(l.m_maxNewton, c.m_newtonIterations);
+			l.m_unconverged += c.m_converged ? 0 : 1;
+		}
+		l.m_penetration = std::max(l.m_penetration, penetration(w.m_world));
+	}
+	l.m_newtonPerSolve = double(newton) / double(std::max(1L, solves));
+	return l;
+}
+}  // namespace
+
+TEST(FemFrictionSolve, LandingBunnysContactsComeToStickInFewNewtonIterations)
+{
+	// The bench's bunny (bench_vs_bullet mesh:bunny.node), its 40 steps.
+	const Landing l = land(std::unique_ptr<btFemBody>(new btFemBody(btFemTetMesh::load(femMeshPath("bunny.node")), btFemMaterial(1e7f, 0.3f, 1000, 2.0f))), 0.5, 40);
+	std::printf("landing: %.2f Newton iterations a solve, at most %d, %d at the cap, penetration %.3g\n", l.m_newtonPerSolve, l.m_maxNewton, l.m_unconverged,
+				l.m_penetration);
+	// Measured: 6.45 a solve, at most 12. With the exact friction Hessian alone (each step carrying
+	// a stopping contact's slip past zero, the line search then cutting the whole step) it was
+	// 21.45 a solve and 20 of the 40 solves ended at the cap of 30, unconverged.
+	EXPECT_EQ(l.m_unconverged, 0);
+	EXPECT_LT(l.m_newtonPerSolve, 10.0);
+	EXPECT_EQ(l.m_penetration, 0.0);
 }
