@@ -785,8 +785,15 @@ bool Newton::predictSticking()
 	resize(m_exactDir, false);
 	for (size_t i : m_unknowns) m_exactDir[i] = m_dir[i];
 	stickGradient(m_stickGrad);
-	m_useGroup = buildGroupPreconditioner();  // the stick model's matrix: the one in hand lacks its stiffness
-	if (!m_useGroup) buildBodyPreconditioners();
+	// The stick model changes the matrix by rank 2 per predicted contact: PCG preconditioned by
+	// the factorisation in hand converges in about twice their number of iterations more, cheaper
+	// than a factorisation while that is less than half one (buildPreconditioner's rule). Measured
+	// in instructions: always refactorising cost the ball 2 % more, never refactorising the bunny 5 %.
+	if (!m_useGroup || 2.0 * stick + 1 > std::max(4.0, 0.5 * m_groupFactor.factorizationInIterations()))
+	{
+		m_useGroup = buildGroupPreconditioner();
+		if (!m_useGroup) buildBodyPreconditioners();
+	}
 	m_lastCg = pcg(m_stickGrad, m_dir);
 	for (LaggedFriction& f : m_friction) f.m_stick = false;
 	// The stick model's direction solves another model than Phi's: kept only where it descends Phi.
