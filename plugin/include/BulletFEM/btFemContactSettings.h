@@ -30,8 +30,11 @@ struct btFemContactSettings
 	/// A body solved in contact in the last substep starts the coupled solve from the trend of its
 	/// last solutions without solving its own step first (the solve's minimiser does not depend
 	/// on where it starts; the trend is the closer start in a lasting contact). It is solved alone
-	/// after all if the broadphase then finds it no pair. false: every body's own step is solved.
-	bool m_startFromTrend = true;
+	/// after all if the broadphase then finds it no pair. false (the default): every body's own
+	/// step is solved. Off by default: with it 8 of the 200 CI stress seeds broke a bound (energy
+	/// +9 % to +421 %, one penetration of 1.4e-3 of a body's size) while saving 7-10 % on the
+	/// paper scenes and most of a resting body's step (docs/contact.md, "Where a substep starts").
+	bool m_startFromTrend = false;
 
 	int m_maxNewtonIterations = 30;       ///< Newton iterations of the coupled solve per substep
 	/// Newton stops when h |delta dv|_inf <= this x dhat (the next step would move no node by more

@@ -47,9 +47,11 @@ struct btFemSolverSettings
 	/// assembled nor factorised again (a resting or translating body). A tet so held that has
 	/// turned rigidly by d feels forces of order d^2 of its stiffness and strains by about d^2 / 2
 	/// (energy (mu + lambda) V d^4 / 2: 1e-28 of its modulus times its volume by default,
-	/// FemDynamics.RotationHoldBoundsTheLagOfASlowSpin checks the bound at 2e-2). 0: every
-	/// substep takes the exact rotations (bitwise equal ones still reuse the matrix).
-	double m_rotationHold = 1e-7;
+	/// FemDynamics.RotationHoldBoundsTheLagOfASlowSpin checks the bound at 2e-2). 0 (the
+	/// default): every substep takes the exact rotations, and only a body whose rotations came out
+	/// bitwise equal reuses its matrix. 1e-7 saved another 3-4 % on the paper scenes, but stress
+	/// seed 74 (a noisy start on the edge of the energy bound) then failed.
+	double m_rotationHold = 0;
 	/// Threads of the solver stages (0: all hardware threads). Any count gives bit-identical
 	/// results; meshes under ~2,000 nodes always run on one thread.
 	int m_numThreads = 1;

@@ -6,7 +6,8 @@
 // them; data moves down the list only:
 //
 //   gatherBodies     start state of every stepped body
-//   predict          each body's step system A dv = b and its own solution (no contact)
+//   predict          each body's step system A dv = b and its own solution (no contact; with
+//                    m_startFromTrend a body solved in contact last substep starts from its trend)
 //   limitRigidMotion dynamic rigid bodies stop short of FEM surfaces (Bullet moved them first)
 //   findBodyPairs    Bullet's broadphase over the swept motion: which bodies may touch
 //   guardInversion   bodies whose own solution nearly inverts a tet join the solve too
