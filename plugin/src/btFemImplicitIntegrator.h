@@ -84,6 +84,8 @@ public:
 	/// An upper bound on |dv|_2 of the body's own solution A^-1 b: |b| / min_i m_i (1 + h alpha_i),
 	/// A being at least that on the free nodes while no tet is inverted (K' is then PSD).
 	double ownSolutionBound(double h) const { return m_rhs.norm() / minStepMass(h); }
+	/// Whether the warm start extrapolates a trend (two or more converged solves in a row).
+	bool hasTrend() const { return m_lastSolvesConverged >= 2; }
 	/// |b| scale of the last prepare: CG tolerances are relative to it.
 	double getForceScale() const { return m_forceScale; }
 

@@ -31,9 +31,11 @@ struct btFemContactSettings
 	/// last solutions without solving its own step first (the solve's minimiser does not depend
 	/// on where it starts; the trend is the closer start in a lasting contact). It is solved alone
 	/// after all if the broadphase then finds it no pair. false (the default): every body's own
-	/// step is solved. Off by default: with it 8 of the 200 CI stress seeds broke a bound (energy
-	/// +9 % to +421 %, one penetration of 1.4e-3 of a body's size) while saving 7-10 % on the
-	/// paper scenes and most of a resting body's step (docs/contact.md, "Where a substep starts").
+	/// step is solved. Only a body with a trend (two converged solves behind it) whose trend turns
+	/// no tet beyond m_maxRotationLag starts from it (its own solve would re-linearise there).
+	/// Off by default: stress seed 5 of the CI set then ends with a node 3.9e-3 of its size inside
+	/// an FEM body, while a landing bunny's step costs 38 % less (docs/contact.md, "Where a
+	/// substep starts").
 	bool m_startFromTrend = false;
 
 	int m_maxNewtonIterations = 30;       ///< Newton iterations of the coupled solve per substep

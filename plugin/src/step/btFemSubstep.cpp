@@ -75,7 +75,7 @@ namespace
 bool ownSolutionIsOrdinary(const btFemStepBody& b, double h)
 {
 	const btFemImplicitIntegrator& integrator = btFemBodyAccess::integrator(*b.m_body);
-	if (b.m_body->getLastStepStats().m_numInvertedTets > 0 || !integrator.getRhs().allFinite()) return false;
+	if (!integrator.hasTrend() || b.m_body->getLastStepStats().m_numInvertedTets > 0 || !integrator.getRhs().allFinite()) return false;
 	const double reach = b.m_x0.cwiseAbs().maxCoeff() + h * (b.m_v0.cwiseAbs().maxCoeff() + integrator.ownSolutionBound(h));
 	return std::isfinite(reach) && reach <= 1e-3 * double(BT_LARGE_FLOAT);
 }
@@ -96,7 +96,20 @@ void btFemPredict(btFemStepContext& ctx)
 		if (b.m_ownSolved)
 			btFemBodyAccess::solveUnconstrained(*b.m_body, h);
 		else
+		{
 			btFemBodyAccess::startFromTrend(*b.m_body, h);
+			// Where the trend turns a tet beyond m_maxRotationLag, the body's own solve re-linearises
+			// there (refineNonlinear) before the coupled solve sees its system: solve it.
+			const btFemImplicitIntegrator& integrator = btFemBodyAccess::integrator(*b.m_body);
+			const btFemSolverSettings& settings = b.m_body->getSolverSettings();
+			const Eigen::VectorXd trend = b.m_x0 + h * (b.m_v0 + integrator.getDeltaV());
+			if (integrator.rotationLag(trend, b.m_body->getTetRotations(), settings.m_numThreads) > settings.m_maxRotationLag)
+			{
+				btFemBodyAccess::solveFromStart(*b.m_body, h);
+				b.m_ownSolved = true;
+				btFemBodyAccess::stats(*b.m_body).m_startedFromTrend = false;
+			}
+		}
 		const btFemImplicitIntegrator& integrator = btFemBodyAccess::integrator(*b.m_body);
 		b.m_matrix = &integrator.getMatrix();
 		b.m_rhs = &integrator.getRhs();
