@@ -6,6 +6,7 @@
 #include "FemContactTestUtil.h"
 #include "FemIoTestUtil.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -21,6 +22,24 @@ struct Slide
 	double m_newtonPerSolve = 0; ///< mean Newton iterations of the contact solves
 	int m_unconverged = 0;      ///< solves that ended at the Newton cap
 	double m_penetration = 0;   ///< deepest node (m)
+};
+
+/// The Newton iterations of the contact solves over a run, one substep at a time.
+struct NewtonTally
+{
+	long m_newton = 0;      ///< Newton iterations, all solves
+	long m_solves = 0;      ///< substeps that ran the contact solve
+	int m_maxNewton = 0;    ///< most Newton iterations of one solve
+	int m_unconverged = 0;  ///< solves that ended at the Newton cap
+	void add(const btFemContactStats& c)
+	{
+		if (c.m_newtonIterations <= 0) return;
+		++m_solves;
+		m_newton += c.m_newtonIterations;
+		m_maxNewton = std::max(m_maxNewton, c.m_newtonIterations);
+		m_unconverged += c.m_converged ? 0 : 1;
+	}
+	double perSolve() const { return double(m_newton) / double(std::max(1L, m_solves)); }
 };
 
 double centroidX(const btFemBody& b)
@@ -57,22 +76,17 @@ Slide slide(double mu, double theta, double v0, int steps)
 	block->setLinearVelocity(btVector3(btScalar(v0), 0, 0));
 	Slide s;
 	const double x0 = centroidX(*block);
-	long newton = 0, solves = 0;
+	NewtonTally tally;
 	for (int i = 0; i < steps; ++i)
 	{
 		w.step(1, kH);
-		const btFemContactStats& c = w.m_world.getContactStats();
-		if (c.m_newtonIterations > 0)
-		{
-			++solves;
-			newton += c.m_newtonIterations;
-			s.m_unconverged += c.m_converged ? 0 : 1;
-		}
+		tally.add(w.m_world.getContactStats());
 		s.m_penetration = std::max(s.m_penetration, penetration(w.m_world));
 	}
 	s.m_travel = centroidX(*block) - x0;
 	s.m_speed = centroidVx(*block);
-	s.m_newtonPerSolve = double(newton) / double(std::max(1L, solves));
+	s.m_newtonPerSolve = tally.perSolve();
+	s.m_unconverged = tally.m_unconverged;
 	return s;
 }
 }  // namespace
@@ -154,21 +168,16 @@ Landing land(std::unique_ptr<btFemBody> body, double mu, int steps)
 	body->setFriction(btScalar(mu));
 	w.m_world.addFemBody(body.get());
 	Landing l;
-	long newton = 0, solves = 0;
+	NewtonTally tally;
 	for (int i = 0; i < steps; ++i)
 	{
 		w.step(1, kH);
-		const btFemContactStats& c = w.m_world.getContactStats();
-		if (c.m_newtonIterations > 0)
-		{
-			++solves;
-			newton += c.m_newtonIterations;
-			l.m_maxNewton = std::max(l.m_maxNewton, c.m_newtonIterations);
-			l.m_unconverged += c.m_converged ? 0 : 1;
-		}
+		tally.add(w.m_world.getContactStats());
 		l.m_penetration = std::max(l.m_penetration, penetration(w.m_world));
 	}
-	l.m_newtonPerSolve = double(newton) / double(std::max(1L, solves));
+	l.m_newtonPerSolve = tally.perSolve();
+	l.m_maxNewton = tally.m_maxNewton;
+	l.m_unconverged = tally.m_unconverged;
 	return l;
 }
 }  // namespace

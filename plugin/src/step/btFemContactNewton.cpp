@@ -85,6 +85,7 @@ private:
 	double nonlinearGap(size_t b, double alpha);
 	void findCandidates(std::vector<btFemContactPrimitive>& out, CandidateCover& cover);
 	void coverTargets(const Vectors& start, const Vectors (&targets)[2], const bool (&usable)[2]);
+	void searchCover(std::vector<btFemContactPrimitive>& out, CandidateCover& cover, bool reusable);
 
 	btFemStepContext& m_ctx;
 	const btFemContactSettings& m_s;
@@ -868,9 +869,14 @@ void Newton::coverTargets(const Vectors& start, const Vectors (&targets)[2], con
 			cover.m_bounds.m_hi[b] = cover.m_bounds.m_hi[b].cwiseMax(bounds.m_hi[b]);
 		}
 	}
+	searchCover(m_prims, cover, true);
+}
+
+void Newton::searchCover(std::vector<btFemContactPrimitive>& out, CandidateCover& cover, bool reusable)
+{
 	const auto begin = Clock::now();
-	btFemFindCandidates(m_ctx, cover.m_bounds, m_disp, m_prims);
-	cover.m_valid = true;
+	btFemFindCandidates(m_ctx, cover.m_bounds, m_disp, out);
+	cover.m_valid = reusable;
 	++m_ctx.m_stats.m_candidateSearches;
 	m_ctx.m_stats.m_detectSeconds += std::chrono::duration<double>(Clock::now() - begin).count();
 }
@@ -882,13 +888,9 @@ void Newton::findCandidates(std::vector<btFemContactPrimitive>& out, CandidateCo
 	// search (refitting every surface tree, then the tree queries) costs more than the step's
 	// other work. A rigid body moving with the solve is searched afresh each time.
 	if (cover.m_valid && btFemBoundsCover(m_ctx, cover.m_bounds, m_disp)) return;
-	const auto begin = Clock::now();
 	const bool reusable = m_rigidGroup.empty();
 	btFemSweptBounds(m_ctx, m_disp, reusable ? m_coverMargin : 0.0, cover.m_bounds);
-	btFemFindCandidates(m_ctx, cover.m_bounds, m_disp, out);
-	cover.m_valid = reusable;
-	++m_ctx.m_stats.m_candidateSearches;
-	m_ctx.m_stats.m_detectSeconds += std::chrono::duration<double>(Clock::now() - begin).count();
+	searchCover(out, cover, reusable);
 }
 
 void Newton::solve()
