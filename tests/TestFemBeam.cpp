@@ -1,6 +1,7 @@
 // Cantilever beams against beam theory: small deflection (Euler-Bernoulli / Timoshenko) with
 // mesh refinement, and large deflection against the elastica.
 #include "FemTestUtil.h"
+#include "ReleasePassOnly.h"
 
 #include <gtest/gtest.h>
 #include <cmath>
@@ -78,6 +79,7 @@ TEST(FemBeam, SmallDeflectionConvergesToTimoshenko)
 
 TEST(FemBeam, LargeDeflectionFollowsTheElastica)
 {
+	BULLETFEM_RELEASE_PASS_ONLY("FemBeam.SmallDeflectionConvergesToTimoshenko (the same beam solve)");
 	// Linear tets are stiffer than the beam (shear locking), so first measure this mesh's
 	// effective bending stiffness with a small linear load, then load it to alpha = P L^2 / EI = 2
 	// of that stiffness. The elastica gives tip v/L = 0.4935 and shortening u/L = 0.1606; linear

@@ -2,6 +2,7 @@
 // stack stays stacked, nothing penetrates, and no body gains elastic energy once contact ends.
 // Each run is 30 s of simulated time at h = 1/60 s; "after settling" is the last 10 s.
 #include "FemContactTestUtil.h"
+#include "ReleasePassOnly.h"
 
 #include <BulletCollision/CollisionShapes/btBoxShape.h>
 #include <BulletCollision/CollisionShapes/btStaticPlaneShape.h>
@@ -107,6 +108,7 @@ struct BallOnSlab
 
 TEST(FemContactInSolve, SoftBallRestsOnASoftSlabFixedAtItsBase)
 {
+	BULLETFEM_RELEASE_PASS_ONLY("FemContact.SoftCubeComesToRestOnSoftSlab (FEM on FEM, fixed slab)");
 	FemTestWorld w(btVector3(0, 0, btScalar(-kG)));
 	const BallOnSlab bodies(w, btFemMaterial(1e5f, 0.3f, 1000, 1.0f), btFemMaterial(1e5f, 0.3f, 1000, 1.0f), 0.002f);
 	btFemBody* slab = bodies.m_slab.get();
@@ -120,6 +122,7 @@ TEST(FemContactInSolve, SoftBallRestsOnASoftSlabFixedAtItsBase)
 
 TEST(FemContactInSolve, StackOfThreeSoftCubesStaysStacked)
 {
+	BULLETFEM_RELEASE_PASS_ONLY("FemContact.ThreeStackedSoftCubesStayStackedWithoutJitter (the same stack, shorter)");
 	FemTestWorld w(btVector3(0, 0, btScalar(-kG)));
 	StaticShape ground(new btStaticPlaneShape(btVector3(0, 0, 1), 0), btVector3(0, 0, 0));
 	RigidInWorld keep(w.m_world, &ground.m_body);

@@ -7,6 +7,7 @@
 // other (btFemMeasurePenetration does not grow). Contact prevents crossings from outside; it does
 // not push out a vertex that starts inside (docs/contact.md), so "does not grow" is the check.
 #include "FemContactTestUtil.h"
+#include "ReleasePassOnly.h"
 #include "contact/btFemSurface.h"
 
 #include <algorithm>
@@ -123,6 +124,7 @@ TEST(FemContactOverlap, IdenticalBallsStayFinite)
 
 TEST(FemContactOverlap, IdenticalBoxesUnderGravityStayFinite)
 {
+	BULLETFEM_RELEASE_PASS_ONLY("FemContactOverlap.IdenticalBallsStayFinite and ThreeBodiesPiledIntoEachOtherStayFinite");
 	FemTestWorld w(btVector3(0, 0, -9.81f));
 	auto a = makeBox(btVector3(0.1f, 0.1f, 0.1f), {{3, 3, 3}}, soft(), btVector3(0, 0, 0), "a");
 	auto b = makeBox(btVector3(0.1f, 0.1f, 0.1f), {{3, 3, 3}}, soft(), btVector3(0, 0, 0), "b");

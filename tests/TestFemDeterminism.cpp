@@ -15,6 +15,15 @@ struct Final
 	int m_cgIterations = 0;
 };
 
+// Under the sanitizers (10-25x slower) the runs are half as long: four substeps still land the
+// ball on the slab (a 1 cm fall takes 45 ms) and run every threaded stage, which is what the
+// sanitizers look at; the Release pass keeps eight.
+#if defined(__SANITIZE_ADDRESS__)
+constexpr int kSubsteps = 4;
+#else
+constexpr int kSubsteps = 8;
+#endif
+
 Final runOnce(int threads)
 {
 	FemTestWorld world(btVector3(0, -9.81f, 0));
@@ -35,7 +44,7 @@ Final runOnce(int threads)
 	btRigidBody box(btRigidBody::btRigidBodyConstructionInfo(0.5f, &motion, &shape, inertia));
 	world.m_world.addRigidBody(&box);
 	Final out;
-	for (int i = 0; i < 8; ++i)
+	for (int i = 0; i < kSubsteps; ++i)
 	{
 		world.step(1, btScalar(1.0 / 60));
 		out.m_cgIterations += slab->getLastStepStats().m_cgIterations;

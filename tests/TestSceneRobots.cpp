@@ -1,6 +1,7 @@
 // Several robots in one deformable world (issue 17): the shipped scenes arrive without
 // penetrating, the lower-priority robot waits, and a run is deterministic.
 #include "scene/SceneRunner.h"
+#include "ReleasePassOnly.h"
 
 #include <gtest/gtest.h>
 #include <string>
@@ -123,6 +124,7 @@ TEST(SceneRobots, ALateRobotDelaysTheStartOfTheNextOne)
 // both arrive, 'weak' never pushing harder than its limit.
 TEST(SceneRobots, AStrongRobotHoldsTheGapOpenForAWeakOne)
 {
+	BULLETFEM_RELEASE_PASS_ONLY("SceneRobots.TwoRobotsSwapThroughOneGapAndBothArrive and AWeakRobotStallsAtTheGap...");
 	const SceneDescription scene = shipped("helper_robot");
 	ASSERT_EQ(scene.m_bodies[size_t(scene.robotIndices()[0])].m_name, "weak");  // not ordered by the file
 	const double limit = scene.m_bodies[size_t(scene.robotIndices()[0])].m_limits.m_maxForce;

@@ -1,6 +1,7 @@
 // The paper's experiments run end to end (no rendering): goal reached, nothing penetrates,
 // volumes kept, and who deforms matches the stiffness ratio (Figs. 1-4).
 #include "scene/SceneRunner.h"
+#include "ReleasePassOnly.h"
 #include "scene/SceneWorld.h"
 
 #include "SceneTestUtil.h"
@@ -108,6 +109,7 @@ TEST(SceneRuns, RobotPlacedInsideAnObstacleIsAnErrorNamingBoth)
 // give way: with the robot between them they hold more elastic energy than settled on their own.
 TEST(SceneRuns, OrgansOnTheGroundLetTheRobotThrough)
 {
+	BULLETFEM_RELEASE_PASS_ONLY("SceneRuns.Spheres and the other coarse scenes (the same scene runner)");
 	char dir[] = "/tmp/bulletfem_organs_XXXXXX";
 	ASSERT_NE(mkdtemp(dir), nullptr);
 	SceneRunOptions options;

@@ -10,13 +10,21 @@ target_compile_definitions(femstress PRIVATE BULLETFEM_SOURCE_DIR="${PROJECT_SOU
 # 17 Dec once the step re-linearises where rotations lag). The sanitizer pass looks for memory
 # and UB errors; the physics bounds are the Release pass's 200 cases. Seeds in
 # known_failures.txt are skipped there (each has a note in that file and in docs/robustness.md).
+# The cases run as four tests of a quarter each, FemStress.RandomCases.1 .. .4, so that CTest's
+# -j2 runs them side by side (one 200-case test was the Release pass's critical path, 380 s).
 if(BULLETFEM_SANITIZE)
   set(BULLETFEM_STRESS_CASES 10)
+  set(BULLETFEM_STRESS_PARTS 2)
 else()
   set(BULLETFEM_STRESS_CASES 200)
+  set(BULLETFEM_STRESS_PARTS 4)
 endif()
-add_test(NAME FemStress.RandomCases
-         COMMAND femstress --seed 1 --cases ${BULLETFEM_STRESS_CASES} --known ${CMAKE_CURRENT_SOURCE_DIR}/known_failures.txt)
-set_tests_properties(FemStress.RandomCases PROPERTIES LABELS stress TIMEOUT 900)
+math(EXPR part_cases "${BULLETFEM_STRESS_CASES} / ${BULLETFEM_STRESS_PARTS}")
+foreach(part RANGE 1 ${BULLETFEM_STRESS_PARTS})
+  math(EXPR first_seed "1 + (${part} - 1) * ${part_cases}")
+  add_test(NAME FemStress.RandomCases.${part}
+           COMMAND femstress --seed ${first_seed} --cases ${part_cases} --known ${CMAKE_CURRENT_SOURCE_DIR}/known_failures.txt)
+  set_tests_properties(FemStress.RandomCases.${part} PROPERTIES LABELS stress TIMEOUT 900)
+endforeach()
 # The long run is a command, not a test (it meets the open known failures beyond seed 200):
 #   ./build/tests/stress/femstress --seed 1 --cases 1000

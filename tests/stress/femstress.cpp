@@ -1,5 +1,5 @@
 // femstress: randomized robustness cases (issue 8, docs/robustness.md).
-//   femstress --seed S --cases N [--mesh-dir DIR] [--known FILE] [--energy-tol X] [--penetration X] [--verbose]
+//   femstress --seed S --cases N [--mesh-dir DIR] [--known FILE] [--energy-tol X] [--penetration X] [--trend-start] [--verbose]
 // Case i uses seed S + i, so a failing case is reproduced alone with --seed (S + i) --cases 1.
 // Seeds listed in --known FILE (one per line, '#' comments) are skipped and counted.
 // Exit status: 0 when every case that ran kept every invariant.
@@ -34,7 +34,7 @@ std::set<uint64_t> readKnown(const std::string& path)
 
 [[noreturn]] void usage(const char* argv0)
 {
-	std::fprintf(stderr, "usage: %s --seed S --cases N [--mesh-dir DIR] [--known FILE] [--energy-tol X] [--penetration X] [--verbose]\n", argv0);
+	std::fprintf(stderr, "usage: %s --seed S --cases N [--mesh-dir DIR] [--known FILE] [--energy-tol X] [--penetration X] [--trend-start] [--verbose]\n", argv0);
 	std::exit(2);
 }
 }  // namespace
@@ -46,6 +46,7 @@ int main(int argc, char** argv)
 	std::string meshDir = BULLETFEM_SOURCE_DIR "/data/meshes/bullet3", knownFile;
 	StressLimits limits;
 	bool verbose = false;
+	bool trendStart = false;  // btFemContactSettings::m_startFromTrend (off by default), to measure it
 	for (int i = 1; i < argc; ++i)
 	{
 		auto value = [&]() -> const char* { return i + 1 < argc ? argv[++i] : (usage(argv[0]), nullptr); };
@@ -56,6 +57,7 @@ int main(int argc, char** argv)
 		else if (!std::strcmp(argv[i], "--energy-tol")) limits.m_energyTolerance = std::atof(value());
 		else if (!std::strcmp(argv[i], "--penetration")) limits.m_penetrationFraction = std::atof(value());
 		else if (!std::strcmp(argv[i], "--verbose")) verbose = true;
+		else if (!std::strcmp(argv[i], "--trend-start")) trendStart = true;
 		else usage(argv[0]);
 	}
 	const std::set<uint64_t> known = knownFile.empty() ? std::set<uint64_t>() : readKnown(knownFile);
@@ -77,6 +79,7 @@ int main(int argc, char** argv)
 		{
 			StressScenario scenario(s, meshDir);
 			description = scenario.description();
+			if (trendStart) scenario.world().getContactSettings().m_startFromTrend = true;
 			StressMonitor monitor(scenario, limits);
 			failure = monitor.run();
 			caseWorst = monitor.worst();

@@ -14,6 +14,7 @@
 #include <chrono>
 #include <cmath>
 #include <map>
+#include <set>
 #include <tuple>
 
 namespace
@@ -125,6 +126,46 @@ void btFemPredict(btFemStepContext& ctx)
 	}
 }
 
+namespace
+{
+/// Adds the pairs of the substep's earlier rounds that the broadphase did not find again to
+/// `pairs` (whose rigid indices point into `rigids`). The FEM bodies' boxes only grow within a
+/// substep, but a dynamic rigid body's box follows the solve's pose, so without this a pair could
+/// drop out and come back, and the rounds would not be sure to end; with it every round that
+/// repeats the solve has a pair or a body more than the one before, so they end.
+void keepEarlierPairs(const btFemStepContext& ctx, std::vector<btFemStepPair>& pairs, std::vector<btFemStepRigid>& rigids,
+					  std::map<const btCollisionObject*, int>& rigidIndex)
+{
+	using Key = std::tuple<int, int, const btCollisionObject*>;
+	auto key = [&](const btFemStepPair& p, const std::vector<btFemStepRigid>& in) {
+		return Key(p.m_a, p.m_b, p.m_rigid >= 0 ? in[size_t(p.m_rigid)].m_object : nullptr);
+	};
+	std::set<Key> found;
+	for (const btFemStepPair& p : pairs) found.insert(key(p, rigids));
+	for (const btFemStepPair& old : ctx.m_pairs)
+	{
+		if (found.count(key(old, ctx.m_rigids))) continue;
+		btFemStepPair kept = old;
+		if (old.m_rigid >= 0)
+		{
+			const btFemStepRigid& was = ctx.m_rigids[size_t(old.m_rigid)];
+			auto at = rigidIndex.find(was.m_object);
+			if (at == rigidIndex.end())
+			{
+				btFemStepRigid r;
+				r.m_object = was.m_object;
+				r.m_rigid = was.m_rigid;
+				r.m_dynamic = was.m_dynamic;
+				at = rigidIndex.emplace(was.m_object, int(rigids.size())).first;
+				rigids.push_back(r);
+			}
+			kept.m_rigid = at->second;
+		}
+		pairs.push_back(kept);
+	}
+}
+}  // namespace
+
 bool btFemFindBodyPairs(btFemStepContext& ctx)
 {
 	const auto start = Clock::now();
@@ -206,6 +247,7 @@ bool btFemFindBodyPairs(btFemStepContext& ctx)
 		pair.m_friction = std::min(10.0, double(o0->getFriction()) * double(o1->getFriction()));
 		pairs.push_back(pair);
 	}
+	keepEarlierPairs(ctx, pairs, rigids, rigidIndex);
 	// Rigid objects in the order of their world index, pairs by (a, b, rigid): a stable order.
 	std::vector<int> order(rigids.size());
 	for (size_t i = 0; i < order.size(); ++i) order[i] = int(i);
@@ -230,7 +272,7 @@ bool btFemFindBodyPairs(btFemStepContext& ctx)
 				ctx.m_bodies[size_t(b)].m_inContact = true;
 				grew = true;
 			}
-	if (ctx.m_pairs.size() != pairs.size()) grew = true;
+	if (pairs.size() > ctx.m_pairs.size()) grew = true;  // the earlier pairs are kept: it can only grow
 	ctx.m_pairs = pairs;
 	ctx.m_stats.m_numBodyPairs = int(pairs.size());
 	ctx.m_stats.m_detectSeconds += std::chrono::duration<double>(Clock::now() - start).count();
@@ -388,8 +430,10 @@ void btFemSolveContactRounds(btFemStepContext& ctx)
 	for (size_t i = 0; i < ctx.m_bodies.size(); ++i) freeDv[i] = ctx.m_bodies[i].m_deltaV;
 	again = btFemGuardInversion(ctx) || again;
 	btFemTakeOverRigidContacts(ctx);
-	const int kMaxRounds = 4;
-	for (int round = 0; again && round < kMaxRounds; ++round)
+	// The rounds go on while the last solve's iterates reached a body or an object that was not in
+	// it: stopping earlier would leave that pair out of the barrier, and nothing would keep the
+	// pair apart. The set of pairs only grows (keepEarlierPairs), so this ends.
+	while (again)
 	{
 		// A new round restarts from every body's own solution, with the grown set of pairs.
 		for (size_t i = 0; i < ctx.m_bodies.size(); ++i)
