@@ -1,8 +1,12 @@
 # Randomized stress (issue 8, docs/robustness.md). femstress runs N random cases from a seed and
 # checks the invariants after every step; a failure prints its seed and a command reproducing it.
-add_executable(femstress femstress.cpp StressScenario.cpp StressMonitor.cpp)
-target_link_libraries(femstress PRIVATE BulletFEM::BulletFEM)
-target_include_directories(femstress PRIVATE ${PROJECT_SOURCE_DIR}/plugin/src)
+# The scenarios and the monitor, a library: femstress runs them, and tests replay single cases
+# (TestFemContactOverload).
+add_library(BulletFEMStress STATIC StressScenario.cpp StressMonitor.cpp)
+target_link_libraries(BulletFEMStress PUBLIC BulletFEM::BulletFEM)
+target_include_directories(BulletFEMStress PUBLIC ${PROJECT_SOURCE_DIR}/plugin/src)
+add_executable(femstress femstress.cpp)
+target_link_libraries(femstress PRIVATE BulletFEMStress)
 target_compile_definitions(femstress PRIVATE BULLETFEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # CI: a fixed seed and a bounded count (fewer under the sanitizers, which run these cases

@@ -26,6 +26,12 @@ struct btFemContactSettings
 	/// Barrier stiffness kappa = this x (effective step mass of the pair) / h^2: at d = dhat / 2 the
 	/// barrier is about as stiff as the inertia and elasticity it acts against.
 	double m_barrierStiffness = 10.0;
+	/// While the closest pair of a Newton solve is nearer than 1e-4 of its dhat and still closing,
+	/// every barrier of the solve doubles its stiffness (IPC's adaptive kappa), up to 1e12 times
+	/// the above: against the force of a stiff body far from rest (a half-inverted start) the
+	/// barrier's equilibrium gap would otherwise fall below round-off and a solve at its
+	/// iteration cap would close it (docs/contact.md, "Barrier stiffness under overload").
+	bool m_adaptiveBarrierStiffness = true;
 
 	/// A body solved in contact in the last substep starts the coupled solve from the trend of its
 	/// last solutions without solving its own step first (the solve's minimiser does not depend
@@ -34,8 +40,8 @@ struct btFemContactSettings
 	/// step is solved. Only a body with a trend (two converged solves behind it) whose trend turns
 	/// no tet beyond m_maxRotationLag starts from it (its own solve would re-linearise there).
 	/// Off by default: stress seed 5 of the CI set then ends with a node 3.9e-3 of its size inside
-	/// an FEM body, while a landing bunny's step costs 38 % less (docs/contact.md, "Where a
-	/// substep starts").
+	/// an FEM body (a solve at its iteration cap closing one gap geometrically), while a landing
+	/// bunny's step costs 38 % less (docs/contact.md, "Where a substep starts").
 	bool m_startFromTrend = false;
 
 	int m_maxNewtonIterations = 30;       ///< Newton iterations of the coupled solve per substep
@@ -69,6 +75,7 @@ struct btFemContactStats
 	int m_lineSearchCuts = 0;         ///< halvings of the line search
 	int m_candidateSearches = 0;      ///< candidate searches of the Newton solve (a step inside the last search's bounds reuses its set)
 	int m_rounds = 0;                 ///< solves (a body that the solve moved near another body joins it and the solve repeats)
+	int m_barrierStiffenings = 0;     ///< Newton iterations that doubled the barriers' stiffness (a pair closer than 1e-4 dhat and closing)
 	bool m_converged = true;          ///< Newton reached its tolerance
 	double m_minDistanceRatio = 1;    ///< smallest distance / dhat among the terms within dhat (> 0 always)
 	double m_seconds = 0;             ///< contact stages in all

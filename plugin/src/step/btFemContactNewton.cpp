@@ -84,6 +84,7 @@ private:
 	void stickGradient(Vectors& g) const;
 	double nonlinearGap(size_t b, double alpha);
 	void findCandidates(std::vector<btFemContactPrimitive>& out, CandidateCover& cover);
+	void stiffenClosingBarriers();
 	void coverTargets(const Vectors& start, const Vectors (&targets)[2], const bool (&usable)[2]);
 	void searchCover(std::vector<btFemContactPrimitive>& out, CandidateCover& cover, bool reusable);
 
@@ -112,6 +113,8 @@ private:
 	bool m_useGroup = false;                     ///< precondition with m_groupFactor
 	bool m_triedLastFactor = false;              ///< whether the factorisation kept from an earlier solve was offered
 	int m_lastCg = 0;                            ///< PCG iterations of the last Newton step
+	double m_kappaScale = 1;                     ///< every barrier's stiffness over its own (stiffenClosingBarriers)
+	double m_lastCloseness = std::numeric_limits<double>::infinity(); ///< smallest d / dhat of the active pairs at the last iteration
 	std::vector<unsigned char> m_nonlinear;      ///< per body: re-linearised in this solve (its line search adds the corotated energy's gap)
 	std::vector<std::vector<int>> m_gapTets;     ///< per body: the tets that gap is summed over (sorted)
 	int m_relinearisations = 0;                  ///< of the group, this solve
@@ -876,6 +879,8 @@ void Newton::searchCover(std::vector<btFemContactPrimitive>& out, CandidateCover
 {
 	const auto begin = Clock::now();
 	btFemFindCandidates(m_ctx, cover.m_bounds, m_disp, out);
+	if (m_kappaScale != 1)
+		for (btFemContactPrimitive& p : out) p.m_kappa *= m_kappaScale;
 	cover.m_valid = reusable;
 	++m_ctx.m_stats.m_candidateSearches;
 	m_ctx.m_stats.m_detectSeconds += std::chrono::duration<double>(Clock::now() - begin).count();
@@ -891,6 +896,29 @@ void Newton::findCandidates(std::vector<btFemContactPrimitive>& out, CandidateCo
 	const bool reusable = m_rigidGroup.empty();
 	btFemSweptBounds(m_ctx, m_disp, reusable ? m_coverMargin : 0.0, cover.m_bounds);
 	searchCover(out, cover, reusable);
+}
+
+void Newton::stiffenClosingBarriers()
+{
+	// A barrier holds a pair pressed with force F at about d = kappa dhat^2 / F. Against the force
+	// of a far-from-rest stiff body (a half-inverted 3.3e7 Pa bunny: the step's quadratic model
+	// puts its minimiser metres away) that is below round-off, and a solve at its iteration cap
+	// closes such a gap geometrically, one CCD-limited step after another, until round-off crosses
+	// it (stress seeds 5 and 90, docs/contact.md). As in IPC (Li et al. 2020, its adaptive kappa):
+	// while the closest active pair is nearer than kClose of its dhat and still closing, every
+	// barrier of the solve doubles its stiffness, up to kMaxScale; the solve's minimiser then
+	// keeps that pair some orders of magnitude further apart. Pairs at rest sit at a good fraction
+	// of dhat and never come this close, so ordinary contact keeps the barrier it had.
+	if (!m_s.m_adaptiveBarrierStiffness) return;
+	const double kClose = 1e-4, kMaxScale = 1e12;
+	double closeness = std::numeric_limits<double>::infinity();
+	for (int k : m_active) closeness = std::min(closeness, m_prims[size_t(k)].m_d / m_prims[size_t(k)].m_dhat);
+	const bool closing = closeness < kClose && closeness < m_lastCloseness;
+	m_lastCloseness = closeness;
+	if (!closing || m_kappaScale >= kMaxScale) return;
+	m_kappaScale *= 2;
+	for (btFemContactPrimitive& p : m_prims) p.m_kappa *= 2;
+	++m_ctx.m_stats.m_barrierStiffenings;
 }
 
 void Newton::solve()
@@ -939,6 +967,7 @@ void Newton::solve()
 	{
 		evaluate(m_prims, m_active);
 		m_inversion.evaluate(m_ctx);
+		stiffenClosingBarriers();
 		if (iteration == 0 && m_freeReached && m_active.empty() && !m_inversion.anyActive())
 		{
 			// Every body reached its own solution and no pair is within dhat there: the bodies'

@@ -1,0 +1,39 @@
+// Barrier stiffness under overload (issue 12, docs/contact.md "Barrier stiffness under
+// overload"). A barrier holds a pair pressed with force F at about d = kappa dhat^2 / F; against
+// a stiff body far from rest that gap can fall below round-off, and a Newton solve at its
+// iteration cap then closes it one CCD-limited step after another. The case is stress seed 5
+// started from the trend (btFemContactSettings::m_startFromTrend): a 13 kPa boot pressed between
+// a 2.8 MPa sphere and the ground, whose contact gap shrank 5.7e-6 -> 6.6e-13 m in one substep
+// and ended 4.8e-4 m (3.9e-3 of its size) inside the sphere. With the adaptive stiffness the
+// barriers of that solve stiffen while the gap closes, and no node goes deeper than the stress
+// bound. (With m_adaptiveBarrierStiffness = false the case fails as it did: measured, not
+// asserted here, since a later change may make it pass for other reasons.)
+#include "stress/StressMonitor.h"
+#include "stress/StressScenario.h"
+#include "ReleasePassOnly.h"
+
+#include <gtest/gtest.h>
+
+namespace
+{
+StressWorst runSeed(uint64_t seed, bool adaptive, std::string& failure)
+{
+	StressScenario scenario(seed, BULLETFEM_SOURCE_DIR "/data/meshes/bullet3");
+	btFemContactSettings& s = scenario.world().getContactSettings();
+	s.m_startFromTrend = true;
+	s.m_adaptiveBarrierStiffness = adaptive;
+	StressMonitor monitor(scenario, StressLimits());
+	failure = monitor.run();
+	return monitor.worst();
+}
+}  // namespace
+
+TEST(FemContactOverload, ABootCrushedUnderAStiffSphereStaysOutOfIt)
+{
+	BULLETFEM_RELEASE_PASS_ONLY("FemStress.RandomCases.1 (seed 5, its own solve first) and FemContactTrend.*");
+	std::string failure;
+	const StressWorst worst = runSeed(5, true, failure);
+	EXPECT_EQ(failure, "");
+	EXPECT_LE(worst.m_penetration, 1e-3);  // of the smallest body's size (StressLimits)
+	std::printf("  worst penetration %.3g of the smallest body size, energy excess %.3g\n", worst.m_penetration, worst.m_energyExcess);
+}
