@@ -28,7 +28,9 @@ foreach(part RANGE 1 ${BULLETFEM_STRESS_PARTS})
   math(EXPR first_seed "1 + (${part} - 1) * ${part_cases}")
   add_test(NAME FemStress.RandomCases.${part}
            COMMAND femstress --seed ${first_seed} --cases ${part_cases} --known ${CMAKE_CURRENT_SOURCE_DIR}/known_failures.txt)
-  set_tests_properties(FemStress.RandomCases.${part} PROPERTIES LABELS stress TIMEOUT 900)
+  # COST: the longest tests of the suite start first, so a fresh clone (no CTest timing history)
+  # does not leave them to run alone at the end of the pass.
+  set_tests_properties(FemStress.RandomCases.${part} PROPERTIES LABELS stress TIMEOUT 900 COST 1000)
 endforeach()
 # The long run is a command, not a test (it meets the open known failures beyond seed 200):
 #   ./build/tests/stress/femstress --seed 1 --cases 1000
