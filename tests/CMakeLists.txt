@@ -23,7 +23,7 @@ foreach(src ${BULLETFEM_TEST_SOURCES})
     # The femplan executable, run as a user would (issue 13).
     if(TARGET femplan)
       bulletfem_test(${name} BulletFEMScene)  # for its nlohmann_json
-      target_compile_definitions(${name} PRIVATE FEMPLAN_EXE="$<TARGET_FILE:femplan>" $<$<BOOL:${BULLETFEM_SANITIZE}>:BULLETFEM_SANITIZED=1>)
+      target_compile_definitions(${name} PRIVATE FEMPLAN_EXE="$<TARGET_FILE:femplan>")
       add_dependencies(${name} femplan)
       if(name STREQUAL "TestFemplanSweep")
         target_link_libraries(${name} PRIVATE BulletFEMSweep)  # its parts, unit-tested (issue 16)

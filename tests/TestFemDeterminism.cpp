@@ -2,6 +2,7 @@
 // thread and on two. The body is large enough (> btFemParallel::kMinParallelItems nodes) that the
 // solver stages really run in parallel; contact with a second FEM body and a rigid box is on.
 #include "FemContactTestUtil.h"
+#include "ReleasePassOnly.h"
 
 #include <gtest/gtest.h>
 #include <vector>
@@ -68,12 +69,9 @@ void expectIdentical(const Final& a, const Final& b, const char* what)
 
 TEST(FemDeterminism, SameWorldTwiceIsBitIdenticalOnOneAndOnTwoThreads)
 {
-#if defined(__SANITIZE_ADDRESS__)
 	// Four runs of a 2,500-node slab in contact: over the 600 s limit under ASan (the group's
-	// factorisation). The sanitizer pass keeps OneAndTwoThreadsAgreeBitForBit (two of the runs);
-	// the Release pass runs this one.
-	GTEST_SKIP() << "four slab runs: Release pass only";
-#endif
+	// factorisation).
+	BULLETFEM_RELEASE_PASS_ONLY("FemDeterminism.OneAndTwoThreadsAgreeBitForBit (two of the four runs)");
 	const Final one = runOnce(1), again = runOnce(1), two = runOnce(2), twoAgain = runOnce(2);
 	expectIdentical(one, again, "one thread, twice");
 	expectIdentical(two, twoAgain, "two threads, twice");

@@ -1,6 +1,7 @@
 // femplan as a user meets it (issue 13): help, option checks, output folders, scene search,
 // progress on a pipe. Each test runs the femplan executable the way a shell would.
 // BULLETFEM_FEMPLAN=/path/to/femplan runs the same tests against another build of it.
+#include "ReleasePassOnly.h"
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -267,10 +268,7 @@ TEST(FemplanCli, RunFindsAShippedSceneByNameFromAnyFolder)
 
 TEST(FemplanCli, Table1RunsFromAnyFolder)
 {
-#ifdef BULLETFEM_SANITIZED
-	// Its four scene runs are SceneRuns' coarse ones, which the sanitizer pass already runs.
-	GTEST_SKIP() << "four full scene runs: not repeated in the sanitizer pass";
-#endif
+	BULLETFEM_RELEASE_PASS_ONLY("SceneRuns' coarse scenes (its four scene runs are theirs)");
 	ScratchFolder scratch;
 	const Result r = femplan("table1 --out table.md", scratch.path());
 	EXPECT_EQ(r.m_status, 0) << r.m_output;

@@ -1,6 +1,7 @@
 // Issue 14: the energy-aware objective on data/scenes/two_routes.json, run end to end; its scene
 // keys and metrics, and their errors.
 #include "scene/SceneRunner.h"
+#include "ReleasePassOnly.h"
 
 #include <BulletFEM/btFemError.h>
 
@@ -8,12 +9,6 @@
 
 #include <algorithm>
 #include <string>
-
-#if defined(__SANITIZE_ADDRESS__)
-#define SKIP_SCENE_RUN_UNDER_SANITIZERS() GTEST_SKIP() << "whole scene runs: in the Release pass only"
-#else
-#define SKIP_SCENE_RUN_UNDER_SANITIZERS() (void)0
-#endif
 
 namespace
 {
@@ -65,7 +60,7 @@ const char* kMinimal = R"({
 // at most twice as long.
 TEST(SceneEnergy, TwoRoutesEnergyObjectiveCostsLessDeformation)
 {
-	SKIP_SCENE_RUN_UNDER_SANITIZERS();
+	BULLETFEM_RELEASE_PASS_ONLY("SceneRuns' coarse scenes (the same scene runner)");
 	SceneDescription scene = twoRoutes();
 	ASSERT_EQ(scene.m_planner.m_objective, "length");
 	const nlohmann::json length = run(scene);

@@ -1,6 +1,7 @@
 // Closed loop (issue 14): femplan re-plans when the robot stalls. staggered_plates stalls for good
 // without re-planning and reaches its goal with it; the planner.replan keys are checked.
 #include "scene/SceneRunner.h"
+#include "ReleasePassOnly.h"
 
 #include <BulletFEM/btFemError.h>
 
@@ -72,15 +73,9 @@ Eigen::Vector3d vec(const nlohmann::json& v) { return Eigen::Vector3d(v[0].get<d
 
 // The whole scene twice (about a minute in Release); under AddressSanitizer (5-10x slower) it is
 // left to the Release pass, like the fine scenes of TestSceneRuns.
-#if defined(__SANITIZE_ADDRESS__)
-#define SKIP_SCENE_RUN_UNDER_SANITIZERS() GTEST_SKIP() << "scene run: Release pass only"
-#else
-#define SKIP_SCENE_RUN_UNDER_SANITIZERS() (void)0
-#endif
-
 TEST(SceneReplan, StaggeredPlatesStallWithoutReplanningAndReachTheGoalWithIt)
 {
-	SKIP_SCENE_RUN_UNDER_SANITIZERS();
+	BULLETFEM_RELEASE_PASS_ONLY("SceneRuns' coarse scenes (the same scene runner)");
 	SceneDescription scene = loadSceneFile(shipped("staggered_plates"));
 	ASSERT_TRUE(scene.m_planner.m_replan.m_enabled);
 

@@ -214,18 +214,13 @@ TEST(SceneRuns, SameSceneTwiceGivesIdenticalMetrics)
 // The fine variants run the same code as the paper-sized scenes above at 10x their tets; under
 // AddressSanitizer (5-10x slower) they would take most of the CI budget, so the sanitizer pass
 // leaves them to the Release pass.
-#if defined(__SANITIZE_ADDRESS__)
-#define SKIP_FINE_SCENE_UNDER_SANITIZERS() GTEST_SKIP() << "fine scene: run in the Release pass only"
-#else
-#define SKIP_FINE_SCENE_UNDER_SANITIZERS() (void)0
-#endif
 
 // The fine variant (4,074 tets, a 512-node robot): its 2 kPa robot met the plates' rims with a
 // few nodes, was frozen by rollbacks that kept nothing of the substep, and lost 2-5 % of its
 // volume while rollbacks suspended the volume constraint (docs/contact.md).
 TEST(SceneRuns, ParallelPlatesSoftRobotFineReachesTheGoal)
 {
-	SKIP_FINE_SCENE_UNDER_SANITIZERS();
+	BULLETFEM_RELEASE_PASS_ONLY("the coarse variant of the same scene");
 	const nlohmann::json m = run("parallel_plates_soft_robot_fine");
 	expectAccepted(m);
 	EXPECT_GT(strain(m, "robot"), 2 * std::max(strain(m, "left_plate"), strain(m, "right_plate")));  // the robot squeezes
@@ -234,7 +229,7 @@ TEST(SceneRuns, ParallelPlatesSoftRobotFineReachesTheGoal)
 // The other finer variants (>= 10x the paper's tets) meet the same acceptance.
 TEST(SceneRuns, ParallelPlatesFineReachesTheGoal)
 {
-	SKIP_FINE_SCENE_UNDER_SANITIZERS();
+	BULLETFEM_RELEASE_PASS_ONLY("the coarse variant of the same scene");
 	const nlohmann::json m = run("parallel_plates_fine");
 	expectAccepted(m);
 	EXPECT_GT(std::min(strain(m, "left_plate"), strain(m, "right_plate")), 2 * strain(m, "robot"));  // the plates bend
@@ -242,13 +237,13 @@ TEST(SceneRuns, ParallelPlatesFineReachesTheGoal)
 
 TEST(SceneRuns, OffsetPlatesFineReachesTheGoal)
 {
-	SKIP_FINE_SCENE_UNDER_SANITIZERS();
+	BULLETFEM_RELEASE_PASS_ONLY("the coarse variant of the same scene");
 	const nlohmann::json m = run("offset_plates_fine");
 	expectAccepted(m);
 	EXPECT_GT(strain(m, "left_plate") + strain(m, "right_plate"), strain(m, "robot"));
 }
 TEST(SceneRuns, SpheresFineReachesTheGoal)
 {
-	SKIP_FINE_SCENE_UNDER_SANITIZERS();
+	BULLETFEM_RELEASE_PASS_ONLY("the coarse variant of the same scene");
 	expectAccepted(run("spheres_fine"));
 }

@@ -2,6 +2,7 @@
 // two scenes that tell the physical shrink from the heuristic one (ring.json, glued_plates.json),
 // each checked by its outcome.
 #include "scene/SceneRunner.h"
+#include "ReleasePassOnly.h"
 #include "scene/SceneWorld.h"
 
 #include <gtest/gtest.h>
@@ -62,11 +63,6 @@ btVector3 crossing(const nlohmann::json& path, double height)
 	return btVector3(0, 0, 0);
 }
 
-#if defined(__SANITIZE_ADDRESS__)
-#define SKIP_SCENE_RUN_UNDER_SANITIZERS() GTEST_SKIP() << "scene run: in the Release pass only"
-#else
-#define SKIP_SCENE_RUN_UNDER_SANITIZERS() (void)0
-#endif
 }  // namespace
 
 TEST(SceneShrink, MethodAndLimitsAreRead)
@@ -109,7 +105,7 @@ TEST(SceneShrink, BadShrinkKeysNameTheKey)
 // fifth about its centre: its path crosses where the ring really is, and the robot stalls on it.
 TEST(SceneShrink, RingPhysicalGoesThroughTheHole)
 {
-	SKIP_SCENE_RUN_UNDER_SANITIZERS();
+	BULLETFEM_RELEASE_PASS_ONLY("SceneRuns' coarse scenes (the same scene runner)");
 	const nlohmann::json m = run(loadSceneFile(kScenes + "ring.json"), 4.0);
 	ASSERT_TRUE(m["planning"]["found"].get<bool>()) << m["planning"]["error"];
 	EXPECT_EQ(m["planning"]["shrink_method"], "physical");
@@ -122,7 +118,7 @@ TEST(SceneShrink, RingPhysicalGoesThroughTheHole)
 
 TEST(SceneShrink, RingHeuristicGoesThroughTheMaterialAndStalls)
 {
-	SKIP_SCENE_RUN_UNDER_SANITIZERS();
+	BULLETFEM_RELEASE_PASS_ONLY("SceneRuns' coarse scenes (the same scene runner)");
 	SceneDescription scene = loadSceneFile(kScenes + "ring.json");
 	scene.m_planner.m_shrinkMethod = "heuristic";
 	const nlohmann::json m = run(scene, 3.0);
@@ -140,7 +136,7 @@ TEST(SceneShrink, RingHeuristicGoesThroughTheMaterialAndStalls)
 // the path goes through the gap, and the robot stalls there.
 TEST(SceneShrink, GluedPlatesPhysicalPlansAroundAndReachesTheGoal)
 {
-	SKIP_SCENE_RUN_UNDER_SANITIZERS();
+	BULLETFEM_RELEASE_PASS_ONLY("SceneRuns' coarse scenes (the same scene runner)");
 	const nlohmann::json m = run(loadSceneFile(kScenes + "glued_plates.json"), 6.0);
 	ASSERT_TRUE(m["planning"]["found"].get<bool>()) << m["planning"]["error"];
 	const btVector3 at = crossing(m["planning"]["path"], 0.3);
@@ -151,7 +147,7 @@ TEST(SceneShrink, GluedPlatesPhysicalPlansAroundAndReachesTheGoal)
 
 TEST(SceneShrink, GluedPlatesHeuristicPlansIntoTheGapAndStalls)
 {
-	SKIP_SCENE_RUN_UNDER_SANITIZERS();
+	BULLETFEM_RELEASE_PASS_ONLY("SceneRuns' coarse scenes (the same scene runner)");
 	SceneDescription scene = loadSceneFile(kScenes + "glued_plates.json");
 	scene.m_planner.m_shrinkMethod = "heuristic";
 	const nlohmann::json m = run(scene, 3.0);

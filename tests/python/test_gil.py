@@ -58,7 +58,9 @@ def test_the_measure_tells_a_held_gil():
 def test_step_releases_the_gil():
     world = bf.World(gravity=(0, 0, -9.81))
     world.add_body(bf.TetMesh.box((0.2, 0.2, 0.2), 8), bf.Material(1e6, 0.3, 1000))
-    during, elapsed = rate(lambda: world.step(20 / 60, 20, 1 / 60))
+    # 100 substeps: a falling body keeps its step matrix since session 10, and 20 of them took
+    # 0.05 s, at the edge of measurable.
+    during, elapsed = rate(lambda: world.step(100 / 60, 100, 1 / 60))
     assert elapsed > 0.05, "the step must be long enough to measure"
     assert during > RELEASED_FRACTION * baseline_rate(), f"{during:.0f} increments/s in {elapsed:.2f} s"
 
