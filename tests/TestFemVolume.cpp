@@ -1,9 +1,11 @@
 // Volume preservation: linear elasticity loses volume when squeezed; the constraint keeps it.
 #include "FemTestUtil.h"
 
+#include "btFemImplicitIntegrator.h"
 #include "btFemVolumeConstraint.h"
 
 #include <gtest/gtest.h>
+#include <Eigen/Geometry>
 #include <cmath>
 
 namespace
@@ -120,4 +122,63 @@ TEST(FemVolume, BadRegionCountIsAnError)
 	EXPECT_THROW(body.setVolumeConstraint(true, 0), btFemError);
 	EXPECT_THROW(body.setVolumeConstraint(true, 7), btFemError);
 	EXPECT_THROW(body.setVolumeConstraint(true, 1, -1), btFemError);
+}
+
+namespace
+{
+/// Elastic energy of `body`'s mesh at positions x, after the volume projection of a uniform
+/// compression to 95 % of the rest volume, in the metric of a step of length h (or of the mass).
+struct CompressedProjection
+{
+	double m_compressedEnergy;  ///< strain energy of the compressed start
+	double m_projectedEnergy;   ///< after the projection
+	double m_volumeError;       ///< |V / V0 - 1| after it
+};
+
+CompressedProjection projectCompressed(const btFemBody& body, double h, bool inStepMetric)
+{
+	const btFemSharedSettings& shared = body.getSharedSettings();
+	const int n = body.getNumNodes();
+	Eigen::VectorXd x(3 * n), v = Eigen::VectorXd::Zero(3 * n), forces = Eigen::VectorXd::Zero(3 * n);
+	const double scale = std::cbrt(0.95);
+	for (int i = 0; i < n; ++i) x.segment<3>(3 * i) = scale * shared.m_restPositions[size_t(i)];
+	std::vector<unsigned char> fixed(size_t(n), 0);
+	std::vector<Eigen::Matrix3d> rotations(shared.m_tets.size(), Eigen::Matrix3d::Identity());
+	btFemImplicitIntegrator integrator(shared);
+	btFemStepStats stats;
+	Eigen::VectorXd xStep = x;
+	integrator.prepare(btFemBodyStateView{xStep, v, forces, fixed, rotations}, h, Eigen::Vector3d::Zero(), btFemSolverSettings(), stats);
+	CompressedProjection r{};
+	r.m_compressedEnergy = integrator.elasticEnergy(x, rotations);
+	btFemVolumeConstraint constraint(shared, 1, 1e-4);
+	constraint.project(x, v, fixed, inStepMetric ? &integrator.getMatrix() : nullptr);
+	integrator.updateRotations(x, rotations);
+	r.m_projectedEnergy = integrator.elasticEnergy(x, rotations);
+	double volume = 0;
+	for (const btFemTetRestData& t : shared.m_tets)
+	{
+		const Eigen::Vector3d p0 = x.segment<3>(3 * t.m_nodes[0]);
+		volume += (x.segment<3>(3 * t.m_nodes[1]) - p0).dot((x.segment<3>(3 * t.m_nodes[2]) - p0).cross(x.segment<3>(3 * t.m_nodes[3]) - p0)) / 6;
+	}
+	r.m_volumeError = std::abs(volume / shared.m_restVolume - 1);
+	std::printf("compressed to 95 %%, h = %g, %s metric: strain energy %.4g J -> %.4g J, volume error %.2g\n", h, inStepMetric ? "step" : "mass",
+				r.m_compressedEnergy, r.m_projectedEnergy, r.m_volumeError);
+	return r;
+}
+}  // namespace
+
+TEST(FemVolume, ProjectionRestoresAUniformlyCompressedBodyByUniformExpansion)
+{
+	// Theory: the consistent nodal load of a uniform pressure on a linear-tet mesh is p dV/dx, and
+	// a uniform dilation is in the element space (patch test), so K^-1 dV/dx is that dilation. A
+	// projection in the metric of A = M (1 + h alpha) + h^2 K, with h large enough that h^2 K
+	// dominates, must therefore undo a uniform compression by a uniform expansion: no strain left.
+	// The mass metric moves only the surface nodes (dV/dx is zero inside) and strains the body.
+	btFemBody body(btFemTetMesh::sphere(0.1f, 4), btFemMaterial(1e4f, 0.3f, 1000));
+	const CompressedProjection step = projectCompressed(body, 1.0, true);
+	const CompressedProjection mass = projectCompressed(body, 1.0, false);
+	EXPECT_LT(step.m_volumeError, 1e-4);
+	EXPECT_LT(mass.m_volumeError, 1e-4);
+	EXPECT_LT(step.m_projectedEnergy, 1e-2 * step.m_compressedEnergy);
+	EXPECT_GT(mass.m_projectedEnergy, 0.1 * mass.m_compressedEnergy);  // why the step metric is used (measured: 47 % left)
 }

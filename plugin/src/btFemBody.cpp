@@ -402,7 +402,7 @@ void btFemBody::commitStep(double h, const Eigen::VectorXd& deltaV)
 	updateAabb();
 }
 
-void btFemBody::projectVolume(const std::vector<unsigned char>* heldNodes)
+void btFemBody::projectVolume(const std::vector<unsigned char>* heldNodes, bool inStepMetric)
 {
 	m_stats.m_constraintSeconds = 0;
 	if (!m_volumeConstraint)
@@ -418,10 +418,10 @@ void btFemBody::projectVolume(const std::vector<unsigned char>* heldNodes)
 	{
 		std::vector<unsigned char> held = m_fixed;
 		for (size_t i = 0; i < held.size(); ++i) held[i] = held[i] || (*heldNodes)[i];
-		m_stats.m_volumeError = m_volumeConstraint->project(m_positions, m_velocities, held);
+		m_stats.m_volumeError = m_volumeConstraint->project(m_positions, m_velocities, held, inStepMetric ? &m_integrator->getMatrix() : nullptr);
 	}
 	else
-		m_stats.m_volumeError = m_volumeConstraint->project(m_positions, m_velocities, m_fixed);
+		m_stats.m_volumeError = m_volumeConstraint->project(m_positions, m_velocities, m_fixed, inStepMetric ? &m_integrator->getMatrix() : nullptr);
 	m_stats.m_constraintSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 	updateAabb();
 }

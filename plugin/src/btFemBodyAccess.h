@@ -17,7 +17,7 @@ struct btFemBodyAccess
 	static void solveFromStart(btFemBody& b, double h) { b.solveFromStart(h); }
 	static void relinearise(btFemBody& b, double h, const Eigen::VectorXd& x1) { b.relinearise(h, x1); }
 	static void commitStep(btFemBody& b, double h, const Eigen::VectorXd& dv) { b.commitStep(h, dv); }
-	static void projectVolume(btFemBody& b, const std::vector<unsigned char>* held) { b.projectVolume(held); }
+	static void projectVolume(btFemBody& b, const std::vector<unsigned char>* held, bool inStepMetric = true) { b.projectVolume(held, inStepMetric); }
 	static int findNonFiniteStateNode(const btFemBody& b) { return b.findNonFiniteStateNode(); }
 	static int findNonFiniteForceNode(const btFemBody& b) { return b.findNonFiniteForceNode(); }
 	static void saveState(btFemBody& b) { b.saveState(); }

@@ -89,7 +89,74 @@ double btFemVolumeConstraint::regionVolumeAndGradient(int region, const Eigen::V
 	return volume;
 }
 
-double btFemVolumeConstraint::project(Eigen::VectorXd& x, Eigen::VectorXd& v, const std::vector<unsigned char>& fixed)
+double btFemVolumeConstraint::allGradients(const Eigen::VectorXd& x, Eigen::VectorXd& errors)
+{
+	const int numRegions = getNumRegions();
+	m_gradients.resize(size_t(numRegions));
+	errors.resize(numRegions);
+	double worst = 0;
+	for (int r = 0; r < numRegions; ++r)
+	{
+		errors[r] = regionVolumeAndGradient(r, x) - m_restVolume[size_t(r)];
+		worst = std::max(worst, std::abs(errors[r]) / m_restVolume[size_t(r)]);
+		Eigen::VectorXd& g = m_gradients[size_t(r)];
+		g.setZero(m_gradient.size());
+		for (int n : m_regionNodes[size_t(r)]) g.segment<3>(3 * n) = m_gradient.segment<3>(3 * n);
+	}
+	return worst;
+}
+
+bool btFemVolumeConstraint::projectInMetric(Eigen::VectorXd& x, const std::vector<unsigned char>& fixed, const btFemBlockMatrix& A, double& worst)
+{
+	const int numRegions = getNumRegions();
+	Eigen::VectorXd errors;
+	worst = allGradients(x, errors);
+	if (worst <= m_tolerance) return true;
+	// Y = A^-1 G, warm-started from the last substep's response (it changes slowly). The
+	// direction only needs to be good, not exact: mu makes C = 0 along whatever Y is, so a loose
+	// tolerance serves.
+	m_response.resize(size_t(numRegions));
+	btFemCgOptions options;
+	options.m_tolerance = 1e-3;
+	options.m_maxIterations = 200;
+	for (int r = 0; r < numRegions; ++r)
+	{
+		Eigen::VectorXd& y = m_response[size_t(r)];
+		if (y.size() != x.size()) y.setZero(x.size());
+		for (size_t n = 0; n < fixed.size(); ++n)
+			if (fixed[n]) m_gradients[size_t(r)].segment<3>(3 * Eigen::Index(n)).setZero(), y.segment<3>(3 * Eigen::Index(n)).setZero();
+		btFemSolveCg(A, m_gradients[size_t(r)], y, fixed, options, m_cg);
+		if (!y.allFinite() || !(m_gradients[size_t(r)].dot(y) > 0))
+		{
+			y.setZero();
+			return false;
+		}
+	}
+	// Newton on C(x + Y mu) = 0 with Y held. It must shrink the error every sweep; if it does not
+	// (A indefinite where tets are inverted, or Y too far from the gradient), x is left as it came.
+	const Eigen::VectorXd start = x;
+	Eigen::MatrixXd S(numRegions, numRegions);
+	for (int sweep = 0; sweep < 30 && worst > m_tolerance; ++sweep)
+	{
+		for (int r = 0; r < numRegions; ++r)
+			for (int s = 0; s < numRegions; ++s) S(r, s) = m_gradients[size_t(r)].dot(m_response[size_t(s)]);
+		const Eigen::VectorXd mu = S.partialPivLu().solve(-errors);
+		for (int s = 0; s < numRegions && mu.allFinite(); ++s) x += mu[s] * m_response[size_t(s)];
+		const double before = worst;
+		worst = allGradients(x, errors);
+		if (!mu.allFinite() || !(worst < before))
+		{
+			x = start;
+			return false;
+		}
+		for (int r = 0; r < numRegions; ++r)
+			for (size_t n = 0; n < fixed.size(); ++n)
+				if (fixed[n]) m_gradients[size_t(r)].segment<3>(3 * Eigen::Index(n)).setZero();
+	}
+	return true;
+}
+
+double btFemVolumeConstraint::projectInMass(Eigen::VectorXd& x, const std::vector<unsigned char>& fixed)
 {
 	double worst = 0;
 	for (int sweep = 0; sweep < 30; ++sweep)
@@ -109,6 +176,21 @@ double btFemVolumeConstraint::project(Eigen::VectorXd& x, Eigen::VectorXd& v, co
 		}
 		if (worst <= m_tolerance) break;
 	}
+	return worst;
+}
+
+double btFemVolumeConstraint::project(Eigen::VectorXd& x, Eigen::VectorXd& v, const std::vector<unsigned char>& fixed, const btFemBlockMatrix* metric)
+{
+	double worst = 0;
+	const bool usable = metric && metric->numRows() * 3 == x.size();
+	// The mass metric finishes what the metric projection left (A not SPD, or not converged).
+	if (!usable || !projectInMetric(x, fixed, *metric, worst) || worst > m_tolerance) worst = projectInMass(x, fixed);
+	projectVelocity(x, v, fixed);
+	return worst;
+}
+
+void btFemVolumeConstraint::projectVelocity(const Eigen::VectorXd& x, Eigen::VectorXd& v, const std::vector<unsigned char>& fixed)
+{
 	// Remove dV_r/dt = grad C_r . v from the velocity (mass-weighted), region by region.
 	for (int r = 0; r < getNumRegions(); ++r)
 	{
@@ -129,5 +211,4 @@ double btFemVolumeConstraint::project(Eigen::VectorXd& x, Eigen::VectorXd& v, co
 		for (int n : m_regionNodes[size_t(r)])
 			if (!fixed[size_t(n)]) v.segment<3>(3 * n) += (lambda / m_shared.m_nodeMass[size_t(n)]) * m_gradient.segment<3>(3 * n);
 	}
-	return worst;
 }

@@ -164,7 +164,8 @@ private:
 	void commitStep(double h, const Eigen::VectorXd& deltaV);
 	/// Applies the volume constraint, if on. Nodes flagged in `heldNodes` (one entry per node: the
 	/// nodes in contact) are held like fixed ones, so restoring volume does not undo contact.
-	void projectVolume(const std::vector<unsigned char>* heldNodes = nullptr);
+	/// `inStepMetric`: correct in the step matrix's metric (btFemVolumeConstraint.h), else the mass metric.
+	void projectVolume(const std::vector<unsigned char>* heldNodes = nullptr, bool inStepMetric = true);
 	/// First node whose position or velocity is not finite or beyond BT_LARGE_FLOAT, or -1.
 	int findNonFiniteStateNode() const;
 	/// First node whose total external force of the next substep is not finite, or -1.

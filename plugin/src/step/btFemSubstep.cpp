@@ -493,6 +493,11 @@ void btFemApplyConstraints(btFemStepContext& ctx)
 	const int kMaxRounds = 6;
 	std::vector<btFemContactPrimitive> prims;
 	std::vector<int> limiting;
+	// The step-metric projection moves interior nodes too; where it keeps reaching new tets near
+	// inversion (a crushed, noisy start: stress seed 698) the rounds run out, and the mass metric,
+	// which moves only the nodes a region's volume depends on, is tried before a partial projection.
+	bool inStepMetric = true;
+	const std::vector<std::vector<unsigned char>> contactHeld = held;
 	for (int round = 0;; ++round)
 	{
 		bool moved = false;
@@ -507,7 +512,7 @@ void btFemApplyConstraints(btFemStepContext& ctx)
 			}
 			btFemBodyAccess::positions(*b.m_body) = x[i];
 			btFemBodyAccess::velocities(*b.m_body) = v[i];
-			btFemBodyAccess::projectVolume(*b.m_body, &held[i]);
+			btFemBodyAccess::projectVolume(*b.m_body, &held[i], inStepMetric);
 			disp[i] = b.m_body->getPositions() - x[i];
 			moved = moved || disp[i].squaredNorm() > 0;
 		}
@@ -557,6 +562,13 @@ void btFemApplyConstraints(btFemStepContext& ctx)
 		}
 		if (!limited) return;
 		if (grew && round + 1 < kMaxRounds) continue;
+		if (inStepMetric)
+		{
+			inStepMetric = false;
+			held = contactHeld;
+			round = -1;
+			continue;
+		}
 		// Out of rounds: the part of the projection CCD allows.
 		for (size_t i = 0; i < numBodies; ++i)
 		{
