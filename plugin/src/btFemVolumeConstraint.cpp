@@ -181,10 +181,27 @@ double btFemVolumeConstraint::projectInMass(Eigen::VectorXd& x, const std::vecto
 
 double btFemVolumeConstraint::project(Eigen::VectorXd& x, Eigen::VectorXd& v, const std::vector<unsigned char>& fixed, const btFemBlockMatrix* metric)
 {
-	double worst = 0;
+	// The mass correction moves only the nodes a region's volume depends on (its boundary); the
+	// step-metric one spreads the same volume change over the body, so its largest node move is
+	// of the same order (equal for a uniformly compressed ball). Where it moves a node more than
+	// kMaxMoveRatio times as far, held nodes or a degenerate start have made it ill-posed (stress
+	// seed 565: 2.3 m for a 0.15 m ball, through the other body) and the mass correction is used.
+	constexpr double kMaxMoveRatio = 4;
+	Eigen::VectorXd inMass = x;
+	double worst = projectInMass(inMass, fixed);
 	const bool usable = metric && metric->numRows() * 3 == x.size();
-	// The mass metric finishes what the metric projection left (A not SPD, or not converged).
-	if (!usable || !projectInMetric(x, fixed, *metric, worst) || worst > m_tolerance) worst = projectInMass(x, fixed);
+	if (usable)
+	{
+		Eigen::VectorXd inMetric = x;
+		double worstInMetric = 0;
+		if (projectInMetric(inMetric, fixed, *metric, worstInMetric) && worstInMetric <= std::max(worst, m_tolerance) &&
+			(inMetric - x).cwiseAbs().maxCoeff() <= kMaxMoveRatio * (inMass - x).cwiseAbs().maxCoeff())
+		{
+			inMass.swap(inMetric);
+			worst = worstInMetric;
+		}
+	}
+	x.swap(inMass);
 	projectVelocity(x, v, fixed);
 	return worst;
 }
