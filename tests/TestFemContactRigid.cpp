@@ -257,3 +257,32 @@ TEST(FemContactRigid, DynamicBallPushedByFemBodyRolls)
 	EXPECT_GT(lowest, -1.6e-4);
 	EXPECT_LT(worst, 1e-3);
 }
+
+TEST(FemContactRigid, DynamicBoxStartingAHairInsideAnFemSlabSinksNoFurther)
+{
+	// A dynamic box whose bottom face starts 1e-6 m below the top nodes of a clamped FEM slab
+	// (the round-off an earlier substep's motion bound can leave; stress seed 753). The motion
+	// limit has no room to advance in for those nodes; it must still not let Bullet's gravity
+	// step carry the box deeper (before: unguarded, 1.1 mm in one substep in seed 753).
+	FemTestWorld w(btVector3(0, -9.81f, 0));
+	auto slab = makeBox(btVector3(0.2f, 0.05f, 0.2f), {{4, 2, 4}}, btFemMaterial(1e6f, 0.3f, 1000, 1.0f), btVector3(0, -0.05f, 0), "slab");
+	slab->fixNodesInAabb(btVector3(-1, -0.1001f, -1), btVector3(1, -0.0999f, 1));
+	w.m_world.addFemBody(slab.get());
+	btBoxShape boxShape(btVector3(0.05f, 0.05f, 0.05f));
+	const btScalar boxMass = 5;
+	btVector3 inertia;
+	boxShape.calculateLocalInertia(boxMass, inertia);
+	btRigidBody box(btRigidBody::btRigidBodyConstructionInfo(boxMass, nullptr, &boxShape, inertia));
+	const double start = 1e-6;
+	box.setWorldTransform(btTransform(btQuaternion::getIdentity(), btVector3(0, btScalar(0.05 - start), 0)));
+	box.setActivationState(DISABLE_DEACTIVATION);
+	RigidInWorld boxInWorld(w.m_world, &box);
+	double worst = 0;
+	for (int step = 0; step < 60; ++step)
+	{
+		w.step(1, kH);
+		worst = std::max(worst, penetration(w.m_world));
+	}
+	std::printf("box started %.1g m inside the slab: deepest %.3g m, box bottom %.6f m\n", start, worst, double(box.getCenterOfMassPosition().y()) - 0.05);
+	EXPECT_LT(worst, start + 1e-5);  // its start depth, plus float round-off of the poses
+}

@@ -281,11 +281,25 @@ bool btFemFindBodyPairs(btFemStepContext& ctx)
 
 namespace
 {
+/// How much deeper (m) a node already inside a rigid shape may end a substep: the round-off of
+/// Bullet's float poses (1e-7 relative at 1 m), so that sliding along a face is not stopped.
+constexpr double kInsideTolerance = 1e-7;
+
 /// How far along [0, 1] of the rigid motion `from -> to` node position p stays clear.
 double rigidMotionBound(const btCollisionShape* shape, const btTransform& from, const btTransform& to, const Eigen::Vector3d& p, double keep)
 {
 	btFemRigidDistance d;
-	if (!btFemRigidSignedDistance(shape, from, p, d) || !(d.m_distance > 0)) return 1.0;
+	if (!btFemRigidSignedDistance(shape, from, p, d)) return 1.0;
+	if (!(d.m_distance > 0))
+	{
+		// Touching or inside at the start (an overlapping start, or an earlier substep's bound
+		// ending a round-off inside: stress seed 753, 9.4e-7 m in a box that then moved 1.1 mm
+		// further in): there is no room to advance in, so the motion may only not take it deeper.
+		// 0 makes the caller take the approach along this node's normal out of the motion.
+		btFemRigidDistance end;
+		if (!btFemRigidSignedDistance(shape, to, p, end)) return 1.0;
+		return end.m_distance >= d.m_distance - kInsideTolerance ? 1.0 : 0.0;
+	}
 	// Lipschitz bound of the distance in t: the shape's points move at most |dc| + |dtheta| r.
 	const double r = (p - toEigen(from.getOrigin())).norm() + d.m_distance;
 	const btQuaternion dq = to.getRotation() * from.getRotation().inverse();
