@@ -16,11 +16,11 @@
 
 namespace
 {
-StressWorst runSeed(uint64_t seed, bool adaptive, std::string& failure)
+StressWorst runSeed(uint64_t seed, bool adaptive, std::string& failure, bool fromTrend = true)
 {
 	StressScenario scenario(seed, BULLETFEM_SOURCE_DIR "/data/meshes/bullet3");
 	btFemContactSettings& s = scenario.world().getContactSettings();
-	s.m_startFromTrend = true;
+	s.m_startFromTrend = fromTrend;
 	s.m_adaptiveBarrierStiffness = adaptive;
 	StressMonitor monitor(scenario, StressLimits());
 	failure = monitor.run();
@@ -33,6 +33,20 @@ TEST(FemContactOverload, ABootCrushedUnderAStiffSphereStaysOutOfIt)
 	BULLETFEM_RELEASE_PASS_ONLY("FemStress.RandomCases.1 (seed 5, its own solve first) and FemContactTrend.*");
 	std::string failure;
 	const StressWorst worst = runSeed(5, true, failure);
+	EXPECT_EQ(failure, "");
+	EXPECT_LE(worst.m_penetration, 1e-3);  // of the smallest body's size (StressLimits)
+	std::printf("  worst penetration %.3g of the smallest body size, energy excess %.3g\n", worst.m_penetration, worst.m_energyExcess);
+}
+
+TEST(FemContactOverload, AFlatTetOfASoftSphereUnderAFoldedStiffBoxDoesNotInvert)
+{
+	// Stress seed 845 (default settings): a 1.2 kPa sphere under a folded 4.8e7 Pa box. A sphere
+	// tet starts a substep at J = 8.2e-8, below the inversion barrier's kDegenerateRatio (1e-4):
+	// held by a step bound of a tenth of its J per Newton step, J closed geometrically to
+	// round-off, crossed zero and inverted to J = -0.031 with a box node 3.1e-4 m (2.1e-3 of the
+	// size) inside it. The step bound now holds such a tet above half its start J for the substep.
+	std::string failure;
+	const StressWorst worst = runSeed(845, true, failure, false);
 	EXPECT_EQ(failure, "");
 	EXPECT_LE(worst.m_penetration, 1e-3);  // of the smallest body's size (StressLimits)
 	std::printf("  worst penetration %.3g of the smallest body size, energy excess %.3g\n", worst.m_penetration, worst.m_energyExcess);

@@ -123,10 +123,16 @@ void btFemInversionBarrier::begin(const btFemStepContext& ctx, const std::vector
 			const btFemTetRestData& tet = shared.m_tets[t];
 			const Eigen::Matrix3d F = deformationGradient(tet, body.m_x, nullptr, 0);
 			band[t] = nextBand(band[t], F.determinant());
-			if (!(band[t] > 0)) continue;
+			// A tet too flat for the barrier (0 < J < kDegenerateRatio) is still kept from
+			// inverting in the substep: the step bound alone holds it above half its start J (no
+			// barrier force, no energy). Left out, a soft body pressed by a stiff one inverted such
+			// a tet and the other body's node ended inside it (stress seeds 845, 857, 255).
+			const bool degenerate = !(band[t] > 0) && F.determinant() > 0;
+			if (!(band[t] > 0) && !degenerate) continue;
 			double gradientSum = 0;
 			for (int a = 0; a < 4; ++a) gradientSum += tet.m_gradients.col(a).norm();
-			m_guarded.push_back({int(b), int(t), (tet.m_lambda + 2 * tet.m_mu) * tet.m_volume, band[t], gradientSum, F, F.norm(), F.determinant()});
+			m_guarded.push_back({int(b), int(t), (tet.m_lambda + 2 * tet.m_mu) * tet.m_volume, band[t], gradientSum, F, F.norm(), F.determinant(),
+								 degenerate ? 0.5 * F.determinant() : 0.0});
 		}
 	}
 }
@@ -199,14 +205,18 @@ double btFemInversionBarrier::stepBound(const btFemStepContext& ctx, const Vecto
 			if (J0 < g.m_band) m_mayEnter.push_back(int(k));
 			continue;
 		}
-		// Most tets never come near the band and need no cubic.
-		if (J0 - determinantReach(g.m_normF, m_maxDisplacement[size_t(g.m_body)] * g.m_gradientSum) >= g.m_band) continue;
+		// Most tets never come near the band (or a degenerate tet's floor) and need no cubic.
+		const double hold = std::max(g.m_band, g.m_floor);
+		if (J0 - determinantReach(g.m_normF, m_maxDisplacement[size_t(g.m_body)] * g.m_gradientSum) >= hold) continue;
 		const Eigen::Matrix3d D = gradientChange(body.m_body->getSharedSettings().m_tets[size_t(g.m_tet)], d);
-		if (J0 - determinantReach(g.m_normF, D.norm()) >= g.m_band) continue;
+		if (J0 - determinantReach(g.m_normF, D.norm()) >= hold) continue;
 		const std::array<double, 4> c = determinantCubic(g.m_F, D);
-		if (c[0] - (std::abs(c[1]) + std::abs(c[2]) + std::abs(c[3])) >= g.m_band) continue;
+		if (c[0] - (std::abs(c[1]) + std::abs(c[2]) + std::abs(c[3])) >= hold) continue;
 		m_mayEnter.push_back(int(k));
-		alpha = std::min(alpha, tetStepBound(c, keep * c[0]));
+		// A barrier tet may lose a fraction of its J a step (the barrier's energy stops it); a
+		// degenerate one has no barrier, so its floor is fixed for the substep: a fraction a step
+		// closed J geometrically to round-off and through zero (seed 845: 5e-13, 5e-14, ... -5e-18).
+		alpha = std::min(alpha, tetStepBound(c, g.m_floor > 0 ? std::min(g.m_floor, c[0]) : keep * c[0]));
 	}
 	return std::max(0.0, alpha);
 }

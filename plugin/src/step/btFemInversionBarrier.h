@@ -35,7 +35,8 @@ public:
 	/// tets of noisy or flattened starts (J = 2e-19 .. 1e-7 in the stress set) against their own
 	/// linearised elasticity kept Newton at its iteration cap and let a dynamic rigid body close
 	/// in on the body by 10x a substep (seeds 27, 30, 35); holding a tet once held however thin it
-	/// got failed four dynamic-rigid stress cases (30, 44, 84, 90) of 100.
+	/// got failed four dynamic-rigid stress cases (30, 44, 84, 90) of 100. Such a tet (J > 0) is
+	/// still kept above half its start J for the substep, by the step bound alone (no force).
 	static constexpr double kDegenerateRatio = 1e-4;
 
 	/// The guarded tets of `group` at the bodies' current iterate (the solve's start), each with
@@ -88,6 +89,7 @@ private:
 		Eigen::Matrix3d m_F;  ///< F at the last begin() / evaluate(): the iterate stepBound() starts from
 		double m_normF;       ///< |F| (Frobenius) there
 		double m_J;           ///< det F there
+		double m_floor;       ///< > 0: a tet too flat for the barrier, kept above this J for the substep by the step bound alone
 	};
 	/// A tet inside the band at the current iterate.
 	struct Active
