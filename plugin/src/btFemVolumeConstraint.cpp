@@ -135,12 +135,16 @@ bool btFemVolumeConstraint::projectInMetric(Eigen::VectorXd& x, const std::vecto
 	// Newton on C(x + Y mu) = 0 with Y held. It must shrink the error every sweep; if it does not
 	// (A indefinite where tets are inverted, or Y too far from the gradient), x is left as it came.
 	const Eigen::VectorXd start = x;
-	Eigen::MatrixXd S(numRegions, numRegions);
+	// A bounded-size matrix type on purpose: PartialPivLU<MatrixXd> instantiated here would
+	// interpose OMPL's own copy (libompl's ProlateHyperspheroid), built with other Eigen settings
+	// (AddressSanitizer: bad-free in TestPlannerGuidePath).
+	using Small = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxMetricRegions, kMaxMetricRegions>;
+	Small S(numRegions, numRegions);
 	for (int sweep = 0; sweep < 30 && worst > m_tolerance; ++sweep)
 	{
 		for (int r = 0; r < numRegions; ++r)
 			for (int s = 0; s < numRegions; ++s) S(r, s) = m_gradients[size_t(r)].dot(m_response[size_t(s)]);
-		const Eigen::VectorXd mu = S.partialPivLu().solve(-errors);
+		const Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxMetricRegions, 1> mu = S.partialPivLu().solve(-errors);
 		for (int s = 0; s < numRegions && mu.allFinite(); ++s) x += mu[s] * m_response[size_t(s)];
 		const double before = worst;
 		worst = allGradients(x, errors);
@@ -189,7 +193,7 @@ double btFemVolumeConstraint::project(Eigen::VectorXd& x, Eigen::VectorXd& v, co
 	constexpr double kMaxMoveRatio = 4;
 	Eigen::VectorXd inMass = x;
 	double worst = projectInMass(inMass, fixed);
-	const bool usable = metric && metric->numRows() * 3 == x.size();
+	const bool usable = metric && metric->numRows() * 3 == x.size() && getNumRegions() <= kMaxMetricRegions;
 	if (usable)
 	{
 		Eigen::VectorXd inMetric = x;

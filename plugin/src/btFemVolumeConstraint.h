@@ -27,6 +27,10 @@ public:
 	/// their centroids along the longest axis.
 	btFemVolumeConstraint(const btFemSharedSettings& shared, int numRegions, double tolerance);
 
+	/// Regions up to which the step-metric projection is used (one A solve per region); with more,
+	/// the mass metric (its cost does not grow with the count).
+	static constexpr int kMaxMetricRegions = 8;
+
 	/// Projects; returns the largest relative volume error |C_r| / V_r0 left. `metric` is the
 	/// step matrix A of the substep (null, or not on this mesh: the mass metric).
 	double project(Eigen::VectorXd& x, Eigen::VectorXd& v, const std::vector<unsigned char>& fixed, const btFemBlockMatrix* metric = nullptr);
