@@ -1,9 +1,9 @@
 #include "btFemBlockLdlt.h"
 
-#include <Eigen/Cholesky>
 #include <Eigen/OrderingMethods>
 #include <Eigen/SparseCore>
 #include <algorithm>
+#include <cmath>
 #include <numeric>
 
 namespace
@@ -26,6 +26,32 @@ std::vector<int> minimumDegreeOrder(int n, const std::vector<btFemBlockLdlt::Ent
 	std::vector<int> newIndex(static_cast<size_t>(n), 0);
 	for (int p = 0; p < n; ++p) newIndex[size_t(inverse.indices()[p])] = p;
 	return newIndex;
+}
+
+/// D^-1 = L^-T L^-1 from the Cholesky factor L of a symmetric 3x3 block, written out: Eigen's
+/// LLT<Matrix3d>::solve goes through its dynamic triangular solver, which cost an eighth of the
+/// factorisation on the plates. False when D is not positive definite or not finite.
+bool choleskyInverse(const Eigen::Matrix3d& d, Eigen::Matrix3d& inverse)
+{
+	const double p0 = d(0, 0);
+	if (!(p0 > 0) || !std::isfinite(p0)) return false;
+	const double l00 = std::sqrt(p0), l10 = d(1, 0) / l00, l20 = d(2, 0) / l00;
+	const double p1 = d(1, 1) - l10 * l10;
+	if (!(p1 > 0) || !std::isfinite(p1)) return false;
+	const double l11 = std::sqrt(p1), l21 = (d(2, 1) - l20 * l10) / l11;
+	const double p2 = d(2, 2) - l20 * l20 - l21 * l21;
+	if (!(p2 > 0) || !std::isfinite(p2)) return false;
+	const double l22 = std::sqrt(p2);
+	// M = L^-1 (lower triangular).
+	const double m00 = 1 / l00, m11 = 1 / l11, m22 = 1 / l22;
+	const double m10 = -l10 * m00 * m11, m21 = -l21 * m11 * m22, m20 = -(l20 * m00 + l21 * m10) * m22;
+	inverse(0, 0) = m00 * m00 + m10 * m10 + m20 * m20;
+	inverse(1, 1) = m11 * m11 + m21 * m21;
+	inverse(2, 2) = m22 * m22;
+	inverse(1, 0) = inverse(0, 1) = m10 * m11 + m20 * m21;
+	inverse(2, 0) = inverse(0, 2) = m20 * m22;
+	inverse(2, 1) = inverse(1, 2) = m21 * m22;
+	return inverse.allFinite();
 }
 }  // namespace
 
@@ -184,12 +210,7 @@ bool btFemBlockLdlt::factorize()
 			++m_count[size_t(i)];
 		}
 		// D_k must be symmetric positive definite (A is): its Cholesky factor says so.
-		const Eigen::Matrix3d symmetric = 0.5 * (d + d.transpose());
-		if (!symmetric.allFinite()) return false;
-		Eigen::LLT<Eigen::Matrix3d> llt(symmetric);
-		if (llt.info() != Eigen::Success) return false;
-		m_dInverse[size_t(k)] = llt.solve(Eigen::Matrix3d::Identity());
-		if (!m_dInverse[size_t(k)].allFinite()) return false;
+		if (!choleskyInverse(0.5 * (d + d.transpose()), m_dInverse[size_t(k)])) return false;
 	}
 	m_valid = true;
 	return true;

@@ -8,14 +8,6 @@
 #include <algorithm>
 #include <cmath>
 
-Eigen::Vector3d btFemIterateView::node(int body, int node) const
-{
-	const btFemStepBody& b = (*m_bodies)[size_t(body)];
-	Eigen::Vector3d x = b.m_x.segment<3>(3 * node);
-	if (m_alpha != 0 && m_displacement && (*m_displacement)[size_t(body)].size()) x += m_alpha * (*m_displacement)[size_t(body)].segment<3>(3 * node);
-	return x;
-}
-
 btTransform btFemDisplaceRigid(const btTransform& T, const Eigen::Matrix<double, 6, 1>& d)
 {
 	const Eigen::Vector3d theta = d.tail<3>();

@@ -83,7 +83,14 @@ struct btFemIterateView
 	const std::vector<btFemStepBody>* m_bodies = nullptr;
 	const std::vector<Eigen::VectorXd>* m_displacement = nullptr;
 	double m_alpha = 0;
-	Eigen::Vector3d node(int body, int node) const;
+	/// Position of a node at this iterate (inline: the CCD and barrier evaluations call it per vertex).
+	Eigen::Vector3d node(int body, int node) const
+	{
+		const btFemStepBody& b = (*m_bodies)[size_t(body)];
+		Eigen::Vector3d x = b.m_x.segment<3>(3 * node);
+		if (m_alpha != 0 && m_displacement && (*m_displacement)[size_t(body)].size()) x += m_alpha * (*m_displacement)[size_t(body)].segment<3>(3 * node);
+		return x;
+	}
 };
 
 /// T moved by d: its origin (a btRigidBody's centre of mass) by d.head(3), its rotation by the

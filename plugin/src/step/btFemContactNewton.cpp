@@ -70,10 +70,13 @@ private:
 	void freezeFriction(const std::vector<btFemContactPrimitive>& prims, const std::vector<int>& active);
 	void gradient(Vectors& g, Vectors& quadPart);
 	void applyHessian(const Vectors& p, Vectors& out);
-	void buildPreconditioner();
+	int buildPreconditioner();
+	void rebuildPreconditioner();
 	bool buildGroupPreconditioner();
 	void buildBodyPreconditioners();
-	int pcg(const Vectors& g, Vectors& x);
+	int pcg(const Vectors& g, Vectors& x, int cap = -1, bool* converged = nullptr);
+	void projectHeld(Vectors& v) const;
+	double unblockFlatTets(double alpha);
 	double contactEnergy(const std::vector<btFemContactPrimitive>& prims, const Vectors& disp, double alpha);
 	double frictionEnergy(const Vectors& dir, double alpha) const;
 	double stepBound(const std::vector<btFemContactPrimitive>& prims, const Vectors& disp);
@@ -113,6 +116,7 @@ private:
 	bool m_useGroup = false;                     ///< precondition with m_groupFactor
 	bool m_triedLastFactor = false;              ///< whether the factorisation kept from an earlier solve was offered
 	int m_lastCg = 0;                            ///< PCG iterations of the last Newton step
+	bool m_factorHasStick = false;               ///< m_groupFactor was built with the stick model (predictSticking)
 	double m_kappaScale = 1;                     ///< every barrier's stiffness over its own (stiffenClosingBarriers)
 	double m_lastCloseness = std::numeric_limits<double>::infinity(); ///< smallest d / dhat of the active pairs at the last iteration
 	std::vector<unsigned char> m_nonlinear;      ///< per body: re-linearised in this solve (its line search adds the corotated energy's gap)
@@ -120,6 +124,8 @@ private:
 	int m_relinearisations = 0;                  ///< of the group, this solve
 	btFemInversionBarrier m_inversion;           ///< keeps every tet's volume positive (btFemInversionBarrier.h)
 	Vectors m_grad, m_quad, m_dir, m_disp, m_r, m_z, m_p, m_q, m_tmp;
+	std::vector<std::vector<unsigned char>> m_held; ///< per stage body: nodes held for the rest of the solve (unblockFlatTets); empty: none
+	bool m_anyHeld = false;                      ///< some node is held
 	Vectors m_exactDir, m_stickGrad;             ///< the exact Newton direction and the stick model's gradient (predictSticking)
 };
 
@@ -393,10 +399,12 @@ int findBlock(const btFemSparsityPattern& pattern, int row, int col)
 	return -1;
 }
 
-void Newton::buildPreconditioner()
+int Newton::buildPreconditioner()
 {
 	// The group's exact Newton matrix is refactorised when the last PCG needed more than a few
-	// iterations with the one in hand: the barriers' curvature changes by orders of magnitude as
+	// iterations with the one in hand, or when that one was built with predictSticking's stick
+	// model (the exact direction's PCG then needed 70-95 iterations against it: refactorising
+	// took the landing bunny -11 %). The barriers' curvature changes by orders of magnitude as
 	// the gaps close, and a stale factorisation then stops being a good preconditioner. While it
 	// still is, reusing it saves the factorisation (the dominant cost of a Newton step). Four:
 	// measured in instructions on the plates scenes, 15 cost 10-16 % more, refactorising every
@@ -411,7 +419,22 @@ void Newton::buildPreconditioner()
 		m_lastCg = 0;
 		m_useGroup = m_groupFactor.bind(m_ctx.m_bodies, m_group, m_rigidGroup);  // an earlier substep's, for the same bodies
 	}
-	if (m_useGroup && m_groupFactor.valid() && m_lastCg <= kRefreshAfterCgIterations) return;
+	// Kept, its PCG stops after two factorisations' worth of iterations (at least 8): where the
+	// matrix moved further than the last step said (the first Newton step of a substep, a gap
+	// closing) the direction is then solved again with a fresh one, so a stale factorisation
+	// costs at most about twice what refactorising at once would have. Measured in instructions
+	// (callgrind): the landing bunny -11 % (70-80 iterations with the last substep's factorisation,
+	// 1 with a fresh one), the paper scenes within 1 %; a cap of one factorisation or a floor of 4
+	// cost the soft robot 2-5 % more.
+	if (m_useGroup && m_groupFactor.valid() && !m_factorHasStick && m_lastCg <= kRefreshAfterCgIterations)
+		return int(std::max(8.0, std::ceil(2 * m_groupFactor.factorizationInIterations())));
+	rebuildPreconditioner();
+	return -1;
+}
+
+void Newton::rebuildPreconditioner()
+{
+	m_factorHasStick = false;
 	m_useGroup = buildGroupPreconditioner();
 	if (!m_useGroup) buildBodyPreconditioners();
 }
@@ -420,7 +443,7 @@ bool Newton::buildGroupPreconditioner()
 {
 	int maxNodes = 0;
 	for (size_t b : m_group) maxNodes = std::max(maxNodes, m_ctx.m_bodies[b].m_body->getSolverSettings().m_directFallbackMaxNodes);
-	if (!m_groupFactor.begin(m_ctx.m_bodies, m_group, m_rigidGroup, maxNodes)) return false;
+	if (!m_groupFactor.begin(m_ctx.m_bodies, m_group, m_rigidGroup, maxNodes, m_anyHeld ? &m_held : nullptr)) return false;
 	for (size_t b : m_group) m_groupFactor.addBody(b, *m_ctx.m_bodies[b].m_matrix);
 	for (size_t k : m_rigidGroup) m_groupFactor.addRigid(k, rigidMass(k));
 	for (int k : m_active)
@@ -526,8 +549,45 @@ void Newton::buildBodyPreconditioners()
 	}
 }
 
-int Newton::pcg(const Vectors& g, Vectors& x)
+void Newton::projectHeld(Vectors& v) const
 {
+	if (!m_anyHeld) return;
+	for (size_t b = 0; b < m_held.size(); ++b)
+		for (size_t i = 0; i < m_held[b].size(); ++i)
+			if (m_held[b][i]) v[b].segment<3>(3 * Eigen::Index(i)).setZero();
+}
+
+double Newton::unblockFlatTets(double alpha)
+{
+	// A flat tet (no barrier, btFemInversionBarrier::kDegenerateRatio) at its floor with a Newton
+	// direction that flattens it further cuts every step to nothing, and the solve stays at its
+	// first guess to the iteration cap: a soft beam swinging at h = 1/30 s froze in mid-air with
+	// its kinetic energy gone (FemDynamics.StableAtLargeStepOverStiffnessRange, a round-off away).
+	// Its floor is then an active constraint: the tet's nodes are held for the rest of the solve
+	// (their velocity change stays the iterate's) and the direction is solved again on the other
+	// nodes: PCG on them, preconditioned by the group's factorisation with the held nodes left
+	// out (a descent direction of Phi still). An active set, as the volume projection holds the
+	// nodes in contact. (Zeroing the direction on them without solving again did not free the
+	// beam; the factorisation with them in made the projected PCG run to its cap.)
+	for (int round = 0; round < 3 && alpha < btFemInversionBarrier::kBlockedStep; ++round)
+	{
+		if (m_held.size() < m_ctx.m_bodies.size()) m_held.resize(m_ctx.m_bodies.size());
+		if (!m_inversion.holdBlockingTets(m_ctx, m_held)) break;
+		m_anyHeld = true;
+		rebuildPreconditioner();
+		m_lastCg = pcg(m_grad, m_dir);
+		m_ctx.m_stats.m_cgIterations += m_lastCg;
+		for (size_t b : m_unknowns) m_disp[b] = m_h * m_dir[b];
+		findCandidates(m_prims, m_cover);
+		alpha = std::min(stepBound(m_prims, m_disp), m_inversion.stepBound(m_ctx, m_disp, m_s.m_ccdKeep));
+	}
+	return alpha;
+}
+
+int Newton::pcg(const Vectors& g, Vectors& x, int cap, bool* converged)
+{
+	if (converged) *converged = true;
+	const int maxIterations = cap >= 0 ? std::min(cap, m_s.m_maxCgIterations) : m_s.m_maxCgIterations;
 	// Solves H x = -g from x = 0: with an SPD H every iterate is a descent direction of Phi.
 	resize(x);
 	resize(m_r, false);
@@ -535,6 +595,7 @@ int Newton::pcg(const Vectors& g, Vectors& x)
 	resize(m_p, false);
 	resize(m_q, false);
 	for (size_t b : m_unknowns) m_r[b] = -g[b];
+	projectHeld(m_r);
 	auto precondition = [&](const Vectors& r, Vectors& z) {
 		if (m_useGroup)
 		{
@@ -551,6 +612,7 @@ int Newton::pcg(const Vectors& g, Vectors& x)
 			for (size_t i = 0; i < m_precond[b].size(); ++i) z[b].segment<3>(3 * Eigen::Index(i)) = m_precond[b][i] * r[b].segment<3>(3 * Eigen::Index(i));
 		}
 		for (size_t k : m_rigidGroup) z[k] = m_rigidPrecond[k - m_ctx.m_bodies.size()] * r[k];
+		projectHeld(z);
 	};
 	precondition(m_r, m_z);
 	for (size_t b : m_unknowns) m_p[b] = m_z[b];
@@ -558,9 +620,10 @@ int Newton::pcg(const Vectors& g, Vectors& x)
 	const double r0 = std::sqrt(dot(m_r, m_r));
 	if (!(r0 > 0)) return 0;
 	int it = 0;
-	for (; it < m_s.m_maxCgIterations; ++it)
+	for (; it < maxIterations; ++it)
 	{
 		applyHessian(m_p, m_q);
+		projectHeld(m_q);
 		const double pq = dot(m_p, m_q);
 		if (!(pq > 0)) break;
 		const double a = rz / pq;
@@ -569,13 +632,14 @@ int Newton::pcg(const Vectors& g, Vectors& x)
 			x[b] += a * m_p[b];
 			m_r[b] -= a * m_q[b];
 		}
-		if (std::sqrt(dot(m_r, m_r)) <= m_s.m_cgTolerance * r0) break;
+		if (std::sqrt(dot(m_r, m_r)) <= m_s.m_cgTolerance * r0) return it + 1;
 		precondition(m_r, m_z);
 		const double rzNew = dot(m_r, m_z);
 		const double beta = rzNew / rz;
 		rz = rzNew;
 		for (size_t b : m_unknowns) m_p[b] = m_z[b] + beta * m_p[b];
 	}
+	if (converged && it == maxIterations) *converged = false;
 	return it + 1;
 }
 
@@ -814,6 +878,7 @@ bool Newton::predictSticking()
 	if (!m_useGroup || 2.0 * stick + 1 > std::max(4.0, 0.5 * m_groupFactor.factorizationInIterations()))
 	{
 		m_useGroup = buildGroupPreconditioner();
+		m_factorHasStick = m_useGroup;
 		if (!m_useGroup) buildBodyPreconditioners();
 	}
 	m_lastCg = pcg(m_stickGrad, m_dir);
@@ -976,9 +1041,16 @@ void Newton::solve()
 			break;
 		}
 		gradient(m_grad, m_quad);
-		buildPreconditioner();
-		m_lastCg = pcg(m_grad, m_dir);
+		const int cap = buildPreconditioner();
+		bool converged = true;
+		m_lastCg = pcg(m_grad, m_dir, cap, &converged);
 		stats.m_cgIterations += m_lastCg;
+		if (!converged && cap >= 0)
+		{
+			rebuildPreconditioner();
+			m_lastCg = pcg(m_grad, m_dir);
+			stats.m_cgIterations += m_lastCg;
+		}
 		++stats.m_newtonIterations;
 		const double stepSize = m_h * maxNorm(m_dir);
 		if (stepSize > tolerance && predictSticking()) stats.m_cgIterations += m_lastCg;
@@ -986,6 +1058,7 @@ void Newton::solve()
 		findCandidates(m_prims, m_cover);
 		stats.m_numCandidates = std::max(stats.m_numCandidates, int(m_prims.size()));
 		double alpha = std::min(stepBound(m_prims, m_disp), m_inversion.stepBound(m_ctx, m_disp, m_s.m_ccdKeep));
+		alpha = unblockFlatTets(alpha);
 		// Phi along the direction: the quadratic part exactly, the contact part by evaluation.
 		resize(m_tmp, false);
 		for (size_t b : m_group) m_ctx.m_bodies[b].m_matrix->multiplyDot(m_dir[b], m_tmp[b], *m_ctx.m_bodies[b].m_fixed);

@@ -14,7 +14,8 @@ bool btFemGroupFactorization::bind(const std::vector<btFemStepBody>& bodies, con
 	return true;
 }
 
-bool btFemGroupFactorization::begin(const std::vector<btFemStepBody>& bodies, const std::vector<size_t>& group, const std::vector<size_t>& rigids, int maxNodes)
+bool btFemGroupFactorization::begin(const std::vector<btFemStepBody>& bodies, const std::vector<size_t>& group, const std::vector<size_t>& rigids, int maxNodes,
+									 const std::vector<std::vector<unsigned char>>* held)
 {
 	m_valid = false;
 	m_group = group;
@@ -28,8 +29,12 @@ bool btFemGroupFactorization::begin(const std::vector<btFemStepBody>& bodies, co
 		const btFemStepBody& body = bodies[group[g]];
 		m_position[group[g]] = int(g);
 		m_ids.push_back(body.m_id);
-		m_fixed.push_back(*body.m_fixed);
-		const std::vector<unsigned char>& fixed = *body.m_fixed;
+		// Held nodes (the solve's active set) are left out like fixed ones; the flags kept for
+		// bind() then differ from the body's, so a later substep factorises afresh.
+		std::vector<unsigned char> fixed = *body.m_fixed;
+		if (held && group[g] < held->size() && (*held)[group[g]].size() == fixed.size())
+			for (size_t i = 0; i < fixed.size(); ++i) fixed[i] = fixed[i] || (*held)[group[g]][i];
+		m_fixed.push_back(fixed);
 		m_freeDof[g].assign(fixed.size(), -1);
 		for (size_t i = 0; i < fixed.size(); ++i)
 			if (!fixed[i])
@@ -83,30 +88,35 @@ void btFemGroupFactorization::addBody(size_t body, const btFemBlockMatrix& A)
 		for (int k = pattern.m_rowStart[size_t(i)]; k < pattern.m_rowStart[size_t(i) + 1]; ++k)
 		{
 			const int col = dof(int(body), pattern.m_column[size_t(k)]);
-			if (col >= 0 && col <= row) add(row, col, A.block(k));
+			if (col >= 0 && col <= row) m_triplets.push_back({row / 3, col / 3, A.block(k)});
 		}
 	}
 }
 
 void btFemGroupFactorization::addTerms(const std::array<btFemContactTerm, 4>& terms, int count, const btFemRigidTerm& rigid, const Eigen::Matrix3d& H)
 {
-	// The relative position's Jacobian as (first DOF, 3 x k block) pieces.
-	std::array<std::pair<int, Eigen::MatrixXd>, 5> pieces;
-	int numPieces = 0;
+	// The relative position's Jacobian: c_i I on each FEM term's node (3 DOFs), the rigid term's
+	// 3 x 6 jacobian() on its body's unknowns. J^T H J block by block, the lower triangle.
+	std::array<std::pair<int, double>, 4> nodes;
+	int numNodes = 0;
 	for (int i = 0; i < count; ++i)
 	{
 		const int dofStart = dof(terms[size_t(i)].m_body, terms[size_t(i)].m_node);
-		if (dofStart >= 0) pieces[size_t(numPieces++)] = {dofStart, terms[size_t(i)].m_coeff * Eigen::Matrix3d::Identity()};
+		if (dofStart >= 0) nodes[size_t(numNodes++)] = {dofStart, terms[size_t(i)].m_coeff};
 	}
+	for (int i = 0; i < numNodes; ++i)
+		for (int j = 0; j < numNodes; ++j)
+			if (nodes[size_t(j)].first <= nodes[size_t(i)].first)
+				m_triplets.push_back({nodes[size_t(i)].first / 3, nodes[size_t(j)].first / 3, (nodes[size_t(i)].second * nodes[size_t(j)].second) * H});
 	for (size_t k = 0; k < m_rigids.size(); ++k)
-		if (rigid.m_unknown >= 0 && m_rigids[k] == size_t(rigid.m_unknown)) pieces[size_t(numPieces++)] = {m_rigidDof[k], rigid.jacobian()};
-	for (int i = 0; i < numPieces; ++i)
-		for (int j = 0; j < numPieces; ++j)
-		{
-			const int row = pieces[size_t(i)].first, col = pieces[size_t(j)].first;
-			if (col > row) continue;
-			add(row, col, pieces[size_t(i)].second.transpose() * H * pieces[size_t(j)].second);
-		}
+	{
+		if (rigid.m_unknown < 0 || m_rigids[k] != size_t(rigid.m_unknown)) continue;
+		// The rigid body's DOFs come after every FEM DOF: its blocks lie below the nodes' rows.
+		const Eigen::Matrix<double, 3, 6> R = rigid.jacobian();
+		const Eigen::Matrix<double, 6, 6> rr = R.transpose() * H * R;
+		add(m_rigidDof[k], m_rigidDof[k], rr);
+		for (int j = 0; j < numNodes; ++j) add(m_rigidDof[k], nodes[size_t(j)].first, Eigen::MatrixXd(nodes[size_t(j)].second * (R.transpose() * H)));
+	}
 }
 
 void btFemGroupFactorization::addNodeBlock(int body, int nodeA, int nodeB, const Eigen::Matrix3d& H)
@@ -119,26 +129,35 @@ bool btFemGroupFactorization::factorize()
 {
 	m_valid = false;
 	if (m_numDofs == 0) return false;
-	// Sum the blocks added at the same place, in (column, row) order.
-	std::sort(m_triplets.begin(), m_triplets.end(),
-			  [](const BlockTriplet& a, const BlockTriplet& b) { return a.m_col < b.m_col || (a.m_col == b.m_col && a.m_row < b.m_row); });
-	m_entries.clear();
-	std::vector<Eigen::Matrix3d> values;
-	for (const BlockTriplet& t : m_triplets)
+	// Sum the blocks added at the same place. The additions come in the same order as last time
+	// while the group's bodies and active contacts stay (most Newton steps of a substep, and
+	// resting contact from one substep to the next): the map from addition to entry is then
+	// reused, and only a changed sequence is sorted again, by (column, row).
+	std::vector<unsigned long long>& keys = m_keyScratch;
+	keys.resize(m_triplets.size());
+	for (size_t t = 0; t < m_triplets.size(); ++t)
+		keys[t] = (static_cast<unsigned long long>(unsigned(m_triplets[t].m_col)) << 32) | unsigned(m_triplets[t].m_row);
+	if (keys != m_keys)
 	{
-		if (!m_entries.empty() && m_entries.back().m_row == t.m_row && m_entries.back().m_col == t.m_col)
-			values.back() += t.m_value;
-		else
+		std::vector<std::pair<unsigned long long, int>> order(m_triplets.size());
+		for (size_t t = 0; t < order.size(); ++t) order[t] = {keys[t], int(t)};
+		std::sort(order.begin(), order.end());
+		m_entries.clear();
+		m_entryOf.assign(m_triplets.size(), 0);
+		for (size_t i = 0; i < order.size(); ++i)
 		{
-			m_entries.push_back({t.m_row, t.m_col});
-			values.push_back(t.m_value);
+			if (i == 0 || order[i].first != order[i - 1].first) m_entries.push_back({int(order[i].first & 0xffffffffu), int(order[i].first >> 32)});
+			m_entryOf[size_t(order[i].second)] = int(m_entries.size()) - 1;
 		}
+		m_keys.swap(keys);
 	}
 	// The ordering and symbolic analysis only depend on the pattern: redo them when the set of
 	// contacts (or the group) changed it.
 	const int numBlocks = m_numDofs / 3;
 	if (!m_ldlt.samePattern(numBlocks, m_entries) && !m_ldlt.analyze(numBlocks, m_entries)) return false;
-	for (size_t i = 0; i < values.size(); ++i) m_ldlt.value(int(i)) = values[i];
+	m_ldlt.setZero();
+	// In addition order: the sums are the same for the same additions, whichever map was used.
+	for (size_t t = 0; t < m_triplets.size(); ++t) m_ldlt.value(m_entryOf[t]) += m_triplets[t].m_value;
 	// The Newton matrix is SPD; a pivot that is not means inverted elements made A indefinite.
 	m_valid = m_ldlt.factorize();
 	++m_numFactorizations;

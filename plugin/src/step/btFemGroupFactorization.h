@@ -29,7 +29,9 @@ public:
 	/// Starts a new assembly over `group` (indices into bodies). False, and nothing to factorise,
 	/// when the group has more than maxNodes free nodes (the caller keeps its per-body preconditioner).
 	/// `rigids`: the vector entries of rigid bodies moving with the solve (six unknowns each).
-	bool begin(const std::vector<btFemStepBody>& bodies, const std::vector<size_t>& group, const std::vector<size_t>& rigids, int maxNodes);
+	/// `held` (per stage body, may be empty): nodes left out as if fixed (z = 0 there).
+	bool begin(const std::vector<btFemStepBody>& bodies, const std::vector<size_t>& group, const std::vector<size_t>& rigids, int maxNodes,
+			   const std::vector<std::vector<unsigned char>>* held = nullptr);
 	/// Adds a body's A (its stored lower triangle, free rows only).
 	void addBody(size_t body, const btFemBlockMatrix& A);
 	/// Adds a rigid body's 6x6 mass matrix (entry as in begin()).
@@ -71,6 +73,9 @@ private:
 	int m_numDofs = 0;                             ///< free DOFs of the group
 	std::vector<BlockTriplet> m_triplets;          ///< lower-triangle blocks added since begin()
 	std::vector<btFemBlockLdlt::Entry> m_entries;  ///< their pattern, duplicates summed
+	std::vector<unsigned long long> m_keys;        ///< (column, row) of each addition of the last factorisation, in order
+	std::vector<unsigned long long> m_keyScratch;  ///< the same for this one
+	std::vector<int> m_entryOf;                    ///< addition -> its entry in m_entries
 	btFemBlockLdlt m_ldlt;                         ///< the factorisation (analysed for the last pattern)
 	Eigen::VectorXd m_rhs, m_solution;             ///< gathered r, M^-1 r
 	bool m_valid = false;                          ///< a factorisation is there to apply
