@@ -75,8 +75,6 @@ private:
 	bool buildGroupPreconditioner();
 	void buildBodyPreconditioners();
 	int pcg(const Vectors& g, Vectors& x, int cap = -1, bool* converged = nullptr);
-	void projectHeld(Vectors& v) const;
-	double unblockFlatTets(double alpha);
 	double contactEnergy(const std::vector<btFemContactPrimitive>& prims, const Vectors& disp, double alpha);
 	double frictionEnergy(const Vectors& dir, double alpha) const;
 	double stepBound(const std::vector<btFemContactPrimitive>& prims, const Vectors& disp);
@@ -124,8 +122,6 @@ private:
 	int m_relinearisations = 0;                  ///< of the group, this solve
 	btFemInversionBarrier m_inversion;           ///< keeps every tet's volume positive (btFemInversionBarrier.h)
 	Vectors m_grad, m_quad, m_dir, m_disp, m_r, m_z, m_p, m_q, m_tmp;
-	std::vector<std::vector<unsigned char>> m_held; ///< per stage body: nodes held for the rest of the solve (unblockFlatTets); empty: none
-	bool m_anyHeld = false;                      ///< some node is held
 	Vectors m_exactDir, m_stickGrad;             ///< the exact Newton direction and the stick model's gradient (predictSticking)
 };
 
@@ -412,7 +408,7 @@ int Newton::buildPreconditioner()
 	// (fill-in grows faster than the matrix): it is refreshed only when the last PCG spent more
 	// than half a factorisation in iterations (a ball of 2,536 tets resting on the ground: one
 	// factorisation is some 40 iterations; refreshed after 4 it was half of its step).
-	const double kRefreshAfterCgIterations = std::max(4.0, 0.5 * m_groupFactor.factorizationInIterations());
+	const double kRefreshAfterCgIterations = std::max(4.0, 0.25 * m_groupFactor.factorizationInIterations());
 	if (!m_triedLastFactor)
 	{
 		m_triedLastFactor = true;
@@ -443,7 +439,7 @@ bool Newton::buildGroupPreconditioner()
 {
 	int maxNodes = 0;
 	for (size_t b : m_group) maxNodes = std::max(maxNodes, m_ctx.m_bodies[b].m_body->getSolverSettings().m_directFallbackMaxNodes);
-	if (!m_groupFactor.begin(m_ctx.m_bodies, m_group, m_rigidGroup, maxNodes, m_anyHeld ? &m_held : nullptr)) return false;
+	if (!m_groupFactor.begin(m_ctx.m_bodies, m_group, m_rigidGroup, maxNodes)) return false;
 	for (size_t b : m_group) m_groupFactor.addBody(b, *m_ctx.m_bodies[b].m_matrix);
 	for (size_t k : m_rigidGroup) m_groupFactor.addRigid(k, rigidMass(k));
 	for (int k : m_active)
@@ -549,41 +545,6 @@ void Newton::buildBodyPreconditioners()
 	}
 }
 
-void Newton::projectHeld(Vectors& v) const
-{
-	if (!m_anyHeld) return;
-	for (size_t b = 0; b < m_held.size(); ++b)
-		for (size_t i = 0; i < m_held[b].size(); ++i)
-			if (m_held[b][i]) v[b].segment<3>(3 * Eigen::Index(i)).setZero();
-}
-
-double Newton::unblockFlatTets(double alpha)
-{
-	// A flat tet (no barrier, btFemInversionBarrier::kDegenerateRatio) at its floor with a Newton
-	// direction that flattens it further cuts every step to nothing, and the solve stays at its
-	// first guess to the iteration cap: a soft beam swinging at h = 1/30 s froze in mid-air with
-	// its kinetic energy gone (FemDynamics.StableAtLargeStepOverStiffnessRange, a round-off away).
-	// Its floor is then an active constraint: the tet's nodes are held for the rest of the solve
-	// (their velocity change stays the iterate's) and the direction is solved again on the other
-	// nodes: PCG on them, preconditioned by the group's factorisation with the held nodes left
-	// out (a descent direction of Phi still). An active set, as the volume projection holds the
-	// nodes in contact. (Zeroing the direction on them without solving again did not free the
-	// beam; the factorisation with them in made the projected PCG run to its cap.)
-	for (int round = 0; round < 3 && alpha < btFemInversionBarrier::kBlockedStep; ++round)
-	{
-		if (m_held.size() < m_ctx.m_bodies.size()) m_held.resize(m_ctx.m_bodies.size());
-		if (!m_inversion.holdBlockingTets(m_ctx, m_held)) break;
-		m_anyHeld = true;
-		rebuildPreconditioner();
-		m_lastCg = pcg(m_grad, m_dir);
-		m_ctx.m_stats.m_cgIterations += m_lastCg;
-		for (size_t b : m_unknowns) m_disp[b] = m_h * m_dir[b];
-		findCandidates(m_prims, m_cover);
-		alpha = std::min(stepBound(m_prims, m_disp), m_inversion.stepBound(m_ctx, m_disp, m_s.m_ccdKeep));
-	}
-	return alpha;
-}
-
 int Newton::pcg(const Vectors& g, Vectors& x, int cap, bool* converged)
 {
 	if (converged) *converged = true;
@@ -595,7 +556,6 @@ int Newton::pcg(const Vectors& g, Vectors& x, int cap, bool* converged)
 	resize(m_p, false);
 	resize(m_q, false);
 	for (size_t b : m_unknowns) m_r[b] = -g[b];
-	projectHeld(m_r);
 	auto precondition = [&](const Vectors& r, Vectors& z) {
 		if (m_useGroup)
 		{
@@ -612,7 +572,6 @@ int Newton::pcg(const Vectors& g, Vectors& x, int cap, bool* converged)
 			for (size_t i = 0; i < m_precond[b].size(); ++i) z[b].segment<3>(3 * Eigen::Index(i)) = m_precond[b][i] * r[b].segment<3>(3 * Eigen::Index(i));
 		}
 		for (size_t k : m_rigidGroup) z[k] = m_rigidPrecond[k - m_ctx.m_bodies.size()] * r[k];
-		projectHeld(z);
 	};
 	precondition(m_r, m_z);
 	for (size_t b : m_unknowns) m_p[b] = m_z[b];
@@ -623,7 +582,6 @@ int Newton::pcg(const Vectors& g, Vectors& x, int cap, bool* converged)
 	for (; it < maxIterations; ++it)
 	{
 		applyHessian(m_p, m_q);
-		projectHeld(m_q);
 		const double pq = dot(m_p, m_q);
 		if (!(pq > 0)) break;
 		const double a = rz / pq;
@@ -1058,7 +1016,6 @@ void Newton::solve()
 		findCandidates(m_prims, m_cover);
 		stats.m_numCandidates = std::max(stats.m_numCandidates, int(m_prims.size()));
 		double alpha = std::min(stepBound(m_prims, m_disp), m_inversion.stepBound(m_ctx, m_disp, m_s.m_ccdKeep));
-		alpha = unblockFlatTets(alpha);
 		// Phi along the direction: the quadratic part exactly, the contact part by evaluation.
 		resize(m_tmp, false);
 		for (size_t b : m_group) m_ctx.m_bodies[b].m_matrix->multiplyDot(m_dir[b], m_tmp[b], *m_ctx.m_bodies[b].m_fixed);

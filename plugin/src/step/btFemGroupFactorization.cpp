@@ -14,8 +14,7 @@ bool btFemGroupFactorization::bind(const std::vector<btFemStepBody>& bodies, con
 	return true;
 }
 
-bool btFemGroupFactorization::begin(const std::vector<btFemStepBody>& bodies, const std::vector<size_t>& group, const std::vector<size_t>& rigids, int maxNodes,
-									 const std::vector<std::vector<unsigned char>>* held)
+bool btFemGroupFactorization::begin(const std::vector<btFemStepBody>& bodies, const std::vector<size_t>& group, const std::vector<size_t>& rigids, int maxNodes)
 {
 	m_valid = false;
 	m_group = group;
@@ -29,12 +28,8 @@ bool btFemGroupFactorization::begin(const std::vector<btFemStepBody>& bodies, co
 		const btFemStepBody& body = bodies[group[g]];
 		m_position[group[g]] = int(g);
 		m_ids.push_back(body.m_id);
-		// Held nodes (the solve's active set) are left out like fixed ones; the flags kept for
-		// bind() then differ from the body's, so a later substep factorises afresh.
-		std::vector<unsigned char> fixed = *body.m_fixed;
-		if (held && group[g] < held->size() && (*held)[group[g]].size() == fixed.size())
-			for (size_t i = 0; i < fixed.size(); ++i) fixed[i] = fixed[i] || (*held)[group[g]][i];
-		m_fixed.push_back(fixed);
+		m_fixed.push_back(*body.m_fixed);
+		const std::vector<unsigned char>& fixed = *body.m_fixed;
 		m_freeDof[g].assign(fixed.size(), -1);
 		for (size_t i = 0; i < fixed.size(); ++i)
 			if (!fixed[i])

@@ -29,9 +29,7 @@ public:
 	/// Starts a new assembly over `group` (indices into bodies). False, and nothing to factorise,
 	/// when the group has more than maxNodes free nodes (the caller keeps its per-body preconditioner).
 	/// `rigids`: the vector entries of rigid bodies moving with the solve (six unknowns each).
-	/// `held` (per stage body, may be empty): nodes left out as if fixed (z = 0 there).
-	bool begin(const std::vector<btFemStepBody>& bodies, const std::vector<size_t>& group, const std::vector<size_t>& rigids, int maxNodes,
-			   const std::vector<std::vector<unsigned char>>* held = nullptr);
+	bool begin(const std::vector<btFemStepBody>& bodies, const std::vector<size_t>& group, const std::vector<size_t>& rigids, int maxNodes);
 	/// Adds a body's A (its stored lower triangle, free rows only).
 	void addBody(size_t body, const btFemBlockMatrix& A);
 	/// Adds a rigid body's 6x6 mass matrix (entry as in begin()).

@@ -117,6 +117,13 @@ void btFemInversionBarrier::begin(const btFemStepContext& ctx, const std::vector
 		const btFemStepBody& body = ctx.m_bodies[b];
 		const btFemSharedSettings& shared = body.m_body->getSharedSettings();
 		std::vector<double>& band = body.m_cache->m_inversionBand;
+		// The floor of flat tets is for bodies that touch another one this substep: an inverted tet
+		// there lets the other body's node inside. A body alone (in the solve for its own tets)
+		// keeps the behaviour before the floor: the floor, which no force backs, locked a soft beam
+		// stretched at a long step (E = 1e3 Pa, h = 1/30 s) in place, at rest 0.3 m below where it
+		// hangs (FemDynamics.StableAtLargeStepOverStiffnessRange at another round-off).
+		bool touches = false;
+		for (const btFemStepPair& pair : ctx.m_pairs) touches = touches || pair.m_a == int(b) || pair.m_b == int(b);
 		band.resize(shared.m_tets.size(), 0.0);
 		for (size_t t = 0; t < shared.m_tets.size(); ++t)
 		{
@@ -127,7 +134,7 @@ void btFemInversionBarrier::begin(const btFemStepContext& ctx, const std::vector
 			// inverting in the substep: the step bound alone holds it above half its start J (no
 			// barrier force, no energy). Left out, a soft body pressed by a stiff one inverted such
 			// a tet and the other body's node ended inside it (stress seeds 845, 857, 255).
-			const bool degenerate = !(band[t] > 0) && F.determinant() > 0;
+			const bool degenerate = touches && !(band[t] > 0) && F.determinant() > 0;
 			if (!(band[t] > 0) && !degenerate) continue;
 			double gradientSum = 0;
 			for (int a = 0; a < 4; ++a) gradientSum += tet.m_gradients.col(a).norm();
