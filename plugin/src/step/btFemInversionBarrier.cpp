@@ -185,24 +185,9 @@ double btFemInversionBarrier::energy(const btFemStepContext& ctx, const Vectors*
 	return sum;
 }
 
-bool btFemInversionBarrier::holdBlockingTets(const btFemStepContext& ctx, std::vector<std::vector<unsigned char>>& held) const
-{
-	bool grew = false;
-	for (int k : m_blocking)
-	{
-		const Guarded& g = m_guarded[size_t(k)];
-		std::vector<unsigned char>& h = held[size_t(g.m_body)];
-		if (h.empty()) h.assign(ctx.m_bodies[size_t(g.m_body)].m_x.size() / 3, 0);
-		for (int node : ctx.m_bodies[size_t(g.m_body)].m_body->getSharedSettings().m_tets[size_t(g.m_tet)].m_nodes)
-			if (!h[size_t(node)]) h[size_t(node)] = 1, grew = true;
-	}
-	return grew;
-}
-
 double btFemInversionBarrier::stepBound(const btFemStepContext& ctx, const Vectors& disp, double keep)
 {
 	m_mayEnter.clear();
-	m_blocking.clear();
 	// The largest node displacement of each body bounds every tet's |D| <= max |d| sum |grad N|,
 	// so most tets are cleared without gathering their nodes.
 	m_maxDisplacement.assign(disp.size(), 0.0);
@@ -238,9 +223,7 @@ double btFemInversionBarrier::stepBound(const btFemStepContext& ctx, const Vecto
 		// A barrier tet may lose a fraction of its J a step (the barrier's energy stops it); a
 		// degenerate one has no barrier, so its floor is fixed for the substep: a fraction a step
 		// closed J geometrically to round-off and through zero (seed 845: 5e-13, 5e-14, ... -5e-18).
-		const double bound = tetStepBound(c, g.m_floor > 0 ? std::min(g.m_floor, c[0]) : keep * c[0]);
-		if (g.m_floor > 0 && bound < kBlockedStep) m_blocking.push_back(int(k));
-		alpha = std::min(alpha, bound);
+		alpha = std::min(alpha, tetStepBound(c, g.m_floor > 0 ? std::min(g.m_floor, c[0]) : keep * c[0]));
 	}
 	return std::max(0.0, alpha);
 }

@@ -36,8 +36,8 @@ public:
 	/// linearised elasticity kept Newton at its iteration cap and let a dynamic rigid body close
 	/// in on the body by 10x a substep (seeds 27, 30, 35); holding a tet once held however thin it
 	/// got failed four dynamic-rigid stress cases (30, 44, 84, 90) of 100. Such a tet (J > 0) is
-	/// still kept above half its start J for the substep, by the step bound alone (no force); where
-	/// that floor blocks a Newton step, the solve holds its nodes (kBlockedStep).
+	/// still kept above half its start J for the substep, by the step bound alone (no force), in
+	/// a body that touches another one (begin(): a floor no force backs locked a body alone).
 	static constexpr double kDegenerateRatio = 1e-4;
 
 	/// The guarded tets of `group` at the bodies' current iterate (the solve's start), each with
@@ -59,12 +59,6 @@ public:
 	/// evaluate(). Also records the tets that may enter the band on the step, for energy().
 	double stepBound(const btFemStepContext& ctx, const Vectors& disp, double keep);
 
-	/// A flat tet's bound below this blocks the step: its floor is a constraint the Newton
-	/// direction does not see (a flat tet has no barrier force).
-	static constexpr double kBlockedStep = 1e-3;
-	/// Flags (in held, per stage body; empty entries are sized here) the nodes of the flat tets
-	/// whose floor blocked the last stepBound()'s step. True if a node was not flagged yet.
-	bool holdBlockingTets(const btFemStepContext& ctx, std::vector<std::vector<unsigned char>>& held) const;
 	/// g += h dE/dx (the unknowns are velocity changes: dx = h ddv).
 	void addGradient(double h, Vectors& g) const;
 	/// out += h^2 H p, H the Gauss-Newton Hessian kappa V b''(J) dJ dJ^T of the active tets
@@ -111,7 +105,6 @@ private:
 	std::vector<Guarded> m_guarded;    ///< every tet held on the positive side
 	std::vector<Active> m_active;      ///< of which inside the band now
 	std::vector<int> m_mayEnter;       ///< indices into m_guarded that the last step may bring into the band
-	std::vector<int> m_blocking;       ///< indices into m_guarded of the flat tets whose floor blocked the last step (kBlockedStep)
 	std::vector<double> m_maxDisplacement; ///< per stage body: largest node displacement of the last stepBound()'s step
 	double m_minRatio = 1;
 };
