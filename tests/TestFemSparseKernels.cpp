@@ -1,8 +1,10 @@
-// The contact solve's two sparse kernels against brute force: the block LDL^T (btFemBlockLdlt)
-// against a dense Cholesky of the same matrix, and the surface BVH (btFemBvh) against testing
+// The contact solve's sparse kernels against brute force: the block LDL^T (btFemBlockLdlt)
+// against a dense Cholesky of the same matrix, its low-rank correction (btFemLowRankUpdate)
+// against a dense solve of the changed matrix, and the surface BVH (btFemBvh) against testing
 // every box.
 #include "btFemBlockLdlt.h"
 #include "contact/btFemBvh.h"
+#include "step/btFemLowRankUpdate.h"
 
 #include <Eigen/Cholesky>
 #include <gtest/gtest.h>
@@ -129,6 +131,107 @@ TEST(FemBlockLdlt, RejectsIndefiniteMatricesAndBadPatterns)
 	EXPECT_FALSE(ldlt.analyze(2, {{0, 0}, {1, 0}}));          // no diagonal block for node 1
 	EXPECT_FALSE(ldlt.analyze(2, {{0, 0}, {1, 1}, {1, 1}}));  // repeated
 	EXPECT_FALSE(ldlt.analyze(2, {{0, 0}, {2, 0}, {1, 1}}));  // out of range
+}
+
+namespace
+{
+/// Adds D (given by its lower-triangle blocks) to a dense symmetric matrix.
+void addBlocks(Eigen::MatrixXd& dense, const std::vector<btFemBlockTriplet>& blocks)
+{
+	for (const btFemBlockTriplet& t : blocks)
+	{
+		dense.block<3, 3>(3 * t.m_row, 3 * t.m_col) += t.m_value;
+		if (t.m_row != t.m_col) dense.block<3, 3>(3 * t.m_col, 3 * t.m_row) += t.m_value.transpose();
+	}
+}
+
+/// Contact-like terms: a barrier k n n^T on single nodes, and one vertex-face coupling
+/// J^T H J over four nodes (coefficients 1, -w0, -w1, -w2), in the lower triangle.
+std::vector<btFemBlockTriplet> contactTerms(double k, const Eigen::Vector3d& normal)
+{
+	std::vector<btFemBlockTriplet> terms;
+	const Eigen::Matrix3d H = k * normal * normal.transpose();
+	for (int node : {3, 17, 29}) terms.push_back({node, node, H});
+	const int nodes[4] = {41, 8, 12, 50};
+	const double coeff[4] = {1, -0.2, -0.3, -0.5};
+	for (int i = 0; i < 4; ++i)
+		for (int j = 0; j < 4; ++j)
+			if (nodes[j] <= nodes[i]) terms.push_back({nodes[i], nodes[j], coeff[i] * coeff[j] * H});
+	return terms;
+}
+}  // namespace
+
+// H = H0 + P^T D P, D on seven of 60 nodes: H0's factorisation corrected by btFemLowRankUpdate
+// solves H as the dense Cholesky of H does (the Woodbury identity is exact), for a change that
+// adds stiff barriers, for one that takes terms out again (D negative: the factorisation was
+// built with them), and for none; and it declines a budget too small for its columns.
+TEST(FemLowRankUpdate, CorrectsAFactorisationExactlyForAChangeOnAFewNodes)
+{
+	const SpringSystem s = makeSpringSystem(60, 1.0, 11);
+	btFemBlockLdlt ldlt;
+	ASSERT_TRUE(ldlt.analyze(s.m_n, s.m_entries));
+	ASSERT_TRUE(factorize(ldlt, s));
+	const int numDofs = 3 * s.m_n;
+	const btFemLowRankUpdate::Solve solve = [&](const Eigen::VectorXd& b, Eigen::VectorXd& x) { ldlt.solve(b, x); };
+	const double solveCost = ldlt.solveOperationCount(), unlimited = 1e300;
+	const Eigen::VectorXd r = Eigen::VectorXd::LinSpaced(numDofs, -1, 2);
+	auto corrected = [&](const btFemLowRankUpdate& update) {
+		Eigen::VectorXd z;
+		ldlt.solve(r, z);
+		update.apply(z);
+		return z;
+	};
+
+	btFemLowRankUpdate update;
+	// Barriers 1e3 and 1e7 times the springs' stiffness along a tilted normal.
+	const Eigen::Vector3d normal = Eigen::Vector3d(1, 2, -0.5).normalized();
+	for (double k : {1e6, 1e10})
+	{
+		const std::vector<btFemBlockTriplet> add = contactTerms(k, normal);
+		ASSERT_TRUE(update.set(add, numDofs, solve, solveCost, unlimited)) << k;
+		EXPECT_EQ(update.size(), 3 * 7);
+		Eigen::MatrixXd H = s.m_dense;
+		addBlocks(H, add);
+		const Eigen::VectorXd reference = H.llt().solve(r);
+		const Eigen::VectorXd x = corrected(update);
+		EXPECT_LT((x - reference).norm(), 1e-8 * reference.norm()) << k;
+		// Backward error: Woodbury's form cancels D's part of the answer, losing about the digits
+		// of D's stiffness over H0's (1e7 here: 1e-16 x 1e7), which PCG takes in its stride.
+		EXPECT_LT((H * x - r).norm(), 10 * 1e-16 * (k / 1e3) * H.norm() * x.norm()) << k;
+	}
+	// Taking terms out: H0 holds soft ones (the factorisation was built with them), H none.
+	{
+		SpringSystem withTerms = s;
+		const std::vector<btFemBlockTriplet> terms = contactTerms(50.0, normal);
+		addBlocks(withTerms.m_dense, terms);
+		withTerms.m_entries.clear();
+		withTerms.m_values.clear();
+		for (int c = 0; c < s.m_n; ++c)
+			for (int row = c; row < s.m_n; ++row)
+				if (row == c || withTerms.m_dense.block<3, 3>(3 * row, 3 * c).norm() > 0)
+				{
+					withTerms.m_entries.push_back({row, c});
+					withTerms.m_values.push_back(withTerms.m_dense.block<3, 3>(3 * row, 3 * c));
+				}
+		ASSERT_TRUE(ldlt.analyze(s.m_n, withTerms.m_entries));
+		ASSERT_TRUE(factorize(ldlt, withTerms));
+		update.clear();
+		std::vector<btFemBlockTriplet> remove = terms;
+		for (btFemBlockTriplet& t : remove) t.m_value = -t.m_value;
+		ASSERT_TRUE(update.set(remove, numDofs, solve, solveCost, unlimited));
+		const Eigen::VectorXd reference = s.m_dense.llt().solve(r);
+		EXPECT_LT((corrected(update) - reference).norm(), 1e-8 * reference.norm());
+		// The same terms added and taken out cancel: no correction, the factorisation as built.
+		std::vector<btFemBlockTriplet> none = terms;
+		none.insert(none.end(), remove.begin(), remove.end());
+		ASSERT_TRUE(update.set(none, numDofs, solve, solveCost, unlimited));
+		EXPECT_EQ(update.size(), 0);
+		EXPECT_LT((corrected(update) - withTerms.m_dense.llt().solve(r)).norm(), 1e-9 * reference.norm());
+	}
+	// Seven nodes' columns cost 21 solves: a budget of 10 is declined, and no correction is left.
+	update.clear();
+	EXPECT_FALSE(update.set(contactTerms(1e6, normal), numDofs, solve, solveCost, 10 * solveCost));
+	EXPECT_EQ(update.size(), 0);
 }
 
 namespace

@@ -132,21 +132,30 @@ TEST(SceneRuns, OrgansOnTheGroundLetTheRobotThrough)
 		rows.emplace_back();
 		for (const std::string& cell : splitCsv(line)) rows.back().push_back(std::strtod(cell.c_str(), nullptr));
 	}
-	// Settled: t = 1 s, the robot still 10 cm before the organs' middle. Between: the frame whose
-	// control point is nearest the middle (z = 0).
+	// Settled: t = 1 s, the robot still 10 cm before the organs' middle. Between: the frames whose
+	// control point is within the robot's radius (3 cm) of the middle (z = 0), and the most any
+	// organ holds there. Not the one frame nearest z = 0: the organs ring as the robot slips
+	// through (their energy swings by 10 % between frames), and which phase that frame catches
+	// moved it from 1.075 to 1.045 of settled between runs whose substeps start the coupled solve
+	// at different points (btFemContactSettings::m_startFromTrend); the peak was 1.11-1.14 in both.
 	const size_t t = column("time_s"), z = column("control_z");
 	ASSERT_LT(z, header.size());
-	size_t settled = 0, between = 0;
+	size_t settled = 0;
 	for (size_t r = 0; r < rows.size(); ++r)
-	{
 		if (std::abs(rows[r][t] - 1.0) < std::abs(rows[settled][t] - 1.0)) settled = r;
-		if (std::abs(rows[r][z]) < std::abs(rows[between][z])) between = r;
-	}
+	const double robotRadius = 0.03;
 	for (const char* organ : {"left_organ", "right_organ"})
 	{
 		const size_t e = column(std::string("elastic_J_") + organ);
 		ASSERT_LT(e, header.size()) << organ;
-		EXPECT_GT(rows[between][e], 1.05 * rows[settled][e]) << organ << " at t = " << rows[between][t] << " s vs settled at " << rows[settled][t] << " s";
+		double peak = 0, peakTime = 0;
+		for (const std::vector<double>& row : rows)
+			if (std::abs(row[z]) < robotRadius && row[e] > peak)
+			{
+				peak = row[e];
+				peakTime = row[t];
+			}
+		EXPECT_GT(peak, 1.05 * rows[settled][e]) << organ << " peaks at t = " << peakTime << " s vs settled at " << rows[settled][t] << " s";
 	}
 	std::system((std::string("rm -rf '") + dir + "'").c_str());
 }

@@ -36,13 +36,12 @@ struct btFemContactSettings
 	/// A body solved in contact in the last substep starts the coupled solve from the trend of its
 	/// last solutions without solving its own step first (the solve's minimiser does not depend
 	/// on where it starts; the trend is the closer start in a lasting contact). It is solved alone
-	/// after all if the broadphase then finds it no pair. false (the default): every body's own
-	/// step is solved. Only a body with a trend (two converged solves behind it) whose trend turns
-	/// no tet beyond m_maxRotationLag starts from it (its own solve would re-linearise there).
-	/// Off by default: stress seed 5 of the CI set then ends with a node 3.9e-3 of its size inside
-	/// an FEM body (a solve at its iteration cap closing one gap geometrically), while a landing
-	/// bunny's step costs 38 % less (docs/contact.md, "Where a substep starts").
-	bool m_startFromTrend = false;
+	/// after all if the broadphase then finds it no pair. false: every body's own step is solved.
+	/// Only a body with a trend (two converged solves behind it) whose trend turns no tet beyond
+	/// m_maxRotationLag starts from it (its own solve would re-linearise there). On by default
+	/// since session 14: a landing bunny's step costs 43 % fewer instructions, and the stress
+	/// cases fail on the same seeds with it as without (docs/contact.md, "Where a substep starts").
+	bool m_startFromTrend = true;
 
 	int m_maxNewtonIterations = 30;       ///< Newton iterations of the coupled solve per substep
 	/// Newton stops when h |delta dv|_inf <= this x dhat (the next step would move no node by more

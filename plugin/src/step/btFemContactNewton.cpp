@@ -73,6 +73,8 @@ private:
 	int buildPreconditioner();
 	void rebuildPreconditioner();
 	bool buildGroupPreconditioner();
+	bool updateGroupPreconditioner();
+	void addContactTerms();
 	void buildBodyPreconditioners();
 	int pcg(const Vectors& g, Vectors& x, int cap = -1, bool* converged = nullptr);
 	double contactEnergy(const std::vector<btFemContactPrimitive>& prims, const Vectors& disp, double alpha);
@@ -113,8 +115,8 @@ private:
 	btFemGroupFactorization& m_groupFactor;      ///< the whole group's Newton matrix, factorised (the preconditioner when valid)
 	bool m_useGroup = false;                     ///< precondition with m_groupFactor
 	bool m_triedLastFactor = false;              ///< whether the factorisation kept from an earlier solve was offered
+	bool m_factorHasStick = false;               ///< m_groupFactor was built with predictSticking's stick model
 	int m_lastCg = 0;                            ///< PCG iterations of the last Newton step
-	bool m_factorHasStick = false;               ///< m_groupFactor was built with the stick model (predictSticking)
 	double m_kappaScale = 1;                     ///< every barrier's stiffness over its own (stiffenClosingBarriers)
 	double m_lastCloseness = std::numeric_limits<double>::infinity(); ///< smallest d / dhat of the active pairs at the last iteration
 	std::vector<unsigned char> m_nonlinear;      ///< per body: re-linearised in this solve (its line search adds the corotated energy's gap)
@@ -422,8 +424,14 @@ int Newton::buildPreconditioner()
 	// (callgrind): the landing bunny -11 % (70-80 iterations with the last substep's factorisation,
 	// 1 with a fresh one), the paper scenes within 1 %; a cap of one factorisation or a floor of 4
 	// cost the soft robot 2-5 % more.
-	if (m_useGroup && m_groupFactor.valid() && !m_factorHasStick && m_lastCg <= kRefreshAfterCgIterations)
-		return int(std::max(8.0, std::ceil(2 * m_groupFactor.factorizationInIterations())));
+	if (m_useGroup && m_groupFactor.valid() && m_lastCg <= kRefreshAfterCgIterations)
+	{
+		// Corrected for this iterate's contact terms where that is cheaper than refactorising;
+		// else as it is, as long as it holds no stick model (which the exact direction's PCG
+		// then fights).
+		const bool updated = updateGroupPreconditioner();
+		if (updated || !m_factorHasStick) return int(std::max(8.0, std::ceil(2 * m_groupFactor.factorizationInIterations())));
+	}
 	rebuildPreconditioner();
 	return -1;
 }
@@ -442,6 +450,20 @@ bool Newton::buildGroupPreconditioner()
 	if (!m_groupFactor.begin(m_ctx.m_bodies, m_group, m_rigidGroup, maxNodes)) return false;
 	for (size_t b : m_group) m_groupFactor.addBody(b, *m_ctx.m_bodies[b].m_matrix);
 	for (size_t k : m_rigidGroup) m_groupFactor.addRigid(k, rigidMass(k));
+	m_groupFactor.beginTerms();
+	addContactTerms();
+	return m_groupFactor.factorize();
+}
+
+bool Newton::updateGroupPreconditioner()
+{
+	m_groupFactor.beginUpdate();
+	addContactTerms();
+	return m_groupFactor.update();
+}
+
+void Newton::addContactTerms()
+{
 	for (int k : m_active)
 	{
 		const btFemContactPrimitive& c = m_prims[size_t(k)];
@@ -449,7 +471,6 @@ bool Newton::buildGroupPreconditioner()
 	}
 	for (const LaggedFriction& f : m_friction) m_groupFactor.addTerms(f.m_terms, f.m_numTerms, f.m_rigidTerm, frictionHessian(m_ctx, f));
 	m_inversion.addToFactorization(m_h, m_groupFactor);
-	return m_groupFactor.factorize();
 }
 
 void Newton::buildBodyPreconditioners()
@@ -833,7 +854,10 @@ bool Newton::predictSticking()
 	// the factorisation in hand converges in about twice their number of iterations more, cheaper
 	// than a factorisation while that is less than half one (buildPreconditioner's rule). Measured
 	// in instructions: always refactorising cost the ball 2 % more, never refactorising the bunny 5 %.
-	if (!m_useGroup || 2.0 * stick + 1 > std::max(4.0, 0.5 * m_groupFactor.factorizationInIterations()))
+	// Where the factorisation in hand can be corrected for the stick model's terms exactly
+	// (btFemLowRankUpdate), that is cheaper than either.
+	const bool corrected = m_useGroup && updateGroupPreconditioner();
+	if (!corrected && (!m_useGroup || 2.0 * stick + 1 > std::max(4.0, 0.5 * m_groupFactor.factorizationInIterations())))
 	{
 		m_useGroup = buildGroupPreconditioner();
 		m_factorHasStick = m_useGroup;

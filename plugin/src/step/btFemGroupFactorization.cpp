@@ -2,6 +2,12 @@
 #include "btFemStepContext.h"
 
 #include <algorithm>
+#include <limits>
+
+namespace
+{
+const size_t kNoTerms = std::numeric_limits<size_t>::max();
+}
 
 bool btFemGroupFactorization::bind(const std::vector<btFemStepBody>& bodies, const std::vector<size_t>& group, const std::vector<size_t>& rigids)
 {
@@ -47,6 +53,8 @@ bool btFemGroupFactorization::begin(const std::vector<btFemStepBody>& bodies, co
 		m_numDofs += 6;
 	}
 	m_triplets.clear();
+	m_target = &m_triplets;
+	m_termsBegin = kNoTerms;
 	return m_numDofs > 0 && femDofs <= 3 * maxNodes;
 }
 
@@ -63,7 +71,7 @@ void btFemGroupFactorization::add(int row, int col, const Eigen::MatrixXd& block
 		for (int bc = 0; bc < int(block.cols()) / 3; ++bc)
 		{
 			const int r = row / 3 + br, c = col / 3 + bc;
-			if (c <= r) m_triplets.push_back({r, c, block.block<3, 3>(3 * br, 3 * bc)});
+			if (c <= r) m_target->push_back({r, c, block.block<3, 3>(3 * br, 3 * bc)});
 		}
 }
 
@@ -88,6 +96,8 @@ void btFemGroupFactorization::addBody(size_t body, const btFemBlockMatrix& A)
 	}
 }
 
+void btFemGroupFactorization::beginTerms() { m_termsBegin = m_triplets.size(); }
+
 void btFemGroupFactorization::addTerms(const std::array<btFemContactTerm, 4>& terms, int count, const btFemRigidTerm& rigid, const Eigen::Matrix3d& H)
 {
 	// The relative position's Jacobian: c_i I on each FEM term's node (3 DOFs), the rigid term's
@@ -102,7 +112,7 @@ void btFemGroupFactorization::addTerms(const std::array<btFemContactTerm, 4>& te
 	for (int i = 0; i < numNodes; ++i)
 		for (int j = 0; j < numNodes; ++j)
 			if (nodes[size_t(j)].first <= nodes[size_t(i)].first)
-				m_triplets.push_back({nodes[size_t(i)].first / 3, nodes[size_t(j)].first / 3, (nodes[size_t(i)].second * nodes[size_t(j)].second) * H});
+				m_target->push_back({nodes[size_t(i)].first / 3, nodes[size_t(j)].first / 3, (nodes[size_t(i)].second * nodes[size_t(j)].second) * H});
 	for (size_t k = 0; k < m_rigids.size(); ++k)
 	{
 		if (rigid.m_unknown < 0 || m_rigids[k] != size_t(rigid.m_unknown)) continue;
@@ -117,7 +127,7 @@ void btFemGroupFactorization::addTerms(const std::array<btFemContactTerm, 4>& te
 void btFemGroupFactorization::addNodeBlock(int body, int nodeA, int nodeB, const Eigen::Matrix3d& H)
 {
 	const int row = dof(body, nodeA), col = dof(body, nodeB);
-	if (row >= 0 && col >= 0 && col <= row) m_triplets.push_back({row / 3, col / 3, H});
+	if (row >= 0 && col >= 0 && col <= row) m_target->push_back({row / 3, col / 3, H});
 }
 
 bool btFemGroupFactorization::factorize()
@@ -156,7 +166,35 @@ bool btFemGroupFactorization::factorize()
 	// The Newton matrix is SPD; a pivot that is not means inverted elements made A indefinite.
 	m_valid = m_ldlt.factorize();
 	++m_numFactorizations;
+	m_update.clear();
+	if (m_termsBegin == kNoTerms)
+		m_factorTerms.clear();
+	else
+		m_factorTerms.assign(m_triplets.begin() + std::ptrdiff_t(m_termsBegin), m_triplets.end());
 	return m_valid;
+}
+
+void btFemGroupFactorization::beginUpdate()
+{
+	m_updateTerms.clear();
+	m_target = &m_updateTerms;
+}
+
+bool btFemGroupFactorization::update()
+{
+	m_target = &m_triplets;
+	if (!m_valid || m_termsBegin == kNoTerms) return false;
+	// The change: this iterate's terms minus the factorisation's.
+	std::vector<btFemBlockTriplet> change = m_updateTerms;
+	for (btFemBlockTriplet t : m_factorTerms)
+	{
+		t.m_value = -t.m_value;
+		change.push_back(t);
+	}
+	const double solve = m_ldlt.solveOperationCount();
+	const double refactorise = m_ldlt.operationCount() - solve;
+	auto solveWith = [this](const Eigen::VectorXd& b, Eigen::VectorXd& x) { m_ldlt.solve(b, x); };
+	return m_update.set(std::move(change), m_numDofs, solveWith, solve, refactorise);
 }
 
 void btFemGroupFactorization::apply(const std::vector<Eigen::VectorXd>& r, std::vector<Eigen::VectorXd>& z)
@@ -167,6 +205,7 @@ void btFemGroupFactorization::apply(const std::vector<Eigen::VectorXd>& r, std::
 			if (m_freeDof[g][i] >= 0) m_rhs.segment<3>(m_freeDof[g][i]) = r[m_group[g]].segment<3>(3 * Eigen::Index(i));
 	for (size_t k = 0; k < m_rigids.size(); ++k) m_rhs.segment<6>(m_rigidDof[k]) = r[m_rigids[k]];
 	m_ldlt.solve(m_rhs, m_solution);
+	m_update.apply(m_solution);
 	for (size_t k = 0; k < m_rigids.size(); ++k) z[m_rigids[k]] = m_solution.segment<6>(m_rigidDof[k]);
 	for (size_t g = 0; g < m_group.size(); ++g)
 		for (size_t i = 0; i < m_freeDof[g].size(); ++i)
@@ -184,5 +223,5 @@ double btFemGroupFactorization::factorizationInIterations() const
 	if (m_entries.empty()) return 0;
 	const double solve = m_ldlt.solveOperationCount();
 	const double multiply = 9.0 * double(2 * m_entries.size()) - 9.0 * double(m_numDofs / 3);  // both triangles of A
-	return (m_ldlt.operationCount() - solve) / (solve + multiply);
+	return (m_ldlt.operationCount() - solve) / (solve + m_update.applyCost() + multiply);
 }

@@ -13,6 +13,7 @@
 
 #include "btFemBlockLdlt.h"
 #include "btFemBlockMatrix.h"
+#include "btFemLowRankUpdate.h"
 #include "contact/btFemContactPrimitive.h"
 
 #include <array>
@@ -34,6 +35,9 @@ public:
 	void addBody(size_t body, const btFemBlockMatrix& A);
 	/// Adds a rigid body's 6x6 mass matrix (entry as in begin()).
 	void addRigid(size_t entry, const Eigen::Matrix<double, 6, 6>& M);
+	/// Ends the bodies' own blocks (addBody, addRigid) of an assembly: what is added after it are
+	/// the contact terms, which update() can later replace without refactorising.
+	void beginTerms();
 	/// Adds J^T H J for one contact, J its relative position's Jacobian: c_i I on each term's node,
 	/// the rigid term's jacobian() on the rigid body's unknowns.
 	void addTerms(const std::array<btFemContactTerm, 4>& terms, int count, const btFemRigidTerm& rigid, const Eigen::Matrix3d& H);
@@ -42,6 +46,14 @@ public:
 	void addNodeBlock(int body, int nodeA, int nodeB, const Eigen::Matrix3d& H);
 	/// Factorises what was added; false if it is not positive definite (then valid() is false).
 	bool factorize();
+	/// Starts collecting this iterate's contact terms (addTerms, addNodeBlock) for update(), on
+	/// the factorisation in hand, instead of a new assembly.
+	void beginUpdate();
+	/// Makes apply() exact for the terms collected since beginUpdate() in place of those the
+	/// factorisation was built with (btFemLowRankUpdate: the bodies' blocks are taken as they
+	/// were). False, leaving the factorisation as it was built, where refactorising is cheaper
+	/// or the factorisation does not know its terms (assembled without beginTerms()).
+	bool update();
 	/// z = M^-1 r on the group's bodies (z = 0 on fixed nodes).
 	void apply(const std::vector<Eigen::VectorXd>& r, std::vector<Eigen::VectorXd>& z);
 	bool valid() const { return m_valid; }
@@ -51,12 +63,6 @@ public:
 	int numFactorizations() const { return m_numFactorizations; }
 
 private:
-	/// A 3x3 block of the lower triangle, at block (row, col).
-	struct BlockTriplet
-	{
-		int m_row, m_col;
-		Eigen::Matrix3d m_value;
-	};
 	int dof(int body, int node) const;  ///< first free DOF of the node, -1 if fixed or outside the group
 	/// Adds `block` at DOF (row, col), a multiple of 3 each: its 3x3 blocks on or below the diagonal.
 	void add(int row, int col, const Eigen::MatrixXd& block);
@@ -69,7 +75,12 @@ private:
 	std::vector<size_t> m_rigids;                  ///< vector entries of the rigid bodies in the assembly
 	std::vector<int> m_rigidDof;                   ///< their first DOF (after every body's)
 	int m_numDofs = 0;                             ///< free DOFs of the group
-	std::vector<BlockTriplet> m_triplets;          ///< lower-triangle blocks added since begin()
+	std::vector<btFemBlockTriplet> m_triplets;     ///< lower-triangle blocks added since begin()
+	std::vector<btFemBlockTriplet>* m_target = &m_triplets; ///< where additions go (m_updateTerms while updating)
+	size_t m_termsBegin = 0;                       ///< first contact term in m_triplets (beginTerms()), kNoTerms if unmarked
+	std::vector<btFemBlockTriplet> m_factorTerms;  ///< the contact terms of the factorisation in hand
+	std::vector<btFemBlockTriplet> m_updateTerms;  ///< this iterate's contact terms (beginUpdate())
+	btFemLowRankUpdate m_update;                   ///< the factorisation's correction to them
 	std::vector<btFemBlockLdlt::Entry> m_entries;  ///< their pattern, duplicates summed
 	std::vector<unsigned long long> m_keys;        ///< (column, row) of each addition of the last factorisation, in order
 	std::vector<unsigned long long> m_keyScratch;  ///< the same for this one
