@@ -408,8 +408,12 @@ int Newton::buildPreconditioner()
 	// measured in instructions on the plates scenes, 15 cost 10-16 % more, refactorising every
 	// iteration 6-11 % more. A larger group's factorisation costs more PCG iterations than that
 	// (fill-in grows faster than the matrix): it is refreshed only when the last PCG spent more
-	// than half a factorisation in iterations (a ball of 2,536 tets resting on the ground: one
-	// factorisation is some 40 iterations; refreshed after 4 it was half of its step).
+	// than a quarter of a factorisation in iterations (a ball of 2,536 tets resting on the
+	// ground: one factorisation is some 40 iterations; refreshed after 4 it was half of its step;
+	// swept, a quarter cost the fewest instructions, docs/results.md "Session 13"). A reused one
+	// is first corrected for this iterate's contact terms where that is cheaper than
+	// refactorising (btFemLowRankUpdate), so what PCG still sees is only the drift of the
+	// bodies' own matrices since it was built.
 	const double kRefreshAfterCgIterations = std::max(4.0, 0.25 * m_groupFactor.factorizationInIterations());
 	if (!m_triedLastFactor)
 	{
@@ -426,9 +430,8 @@ int Newton::buildPreconditioner()
 	// cost the soft robot 2-5 % more.
 	if (m_useGroup && m_groupFactor.valid() && m_lastCg <= kRefreshAfterCgIterations)
 	{
-		// Corrected for this iterate's contact terms where that is cheaper than refactorising;
-		// else as it is, as long as it holds no stick model (which the exact direction's PCG
-		// then fights).
+		// Corrected for this iterate's contact terms where affordable; else reused as it is, as
+		// long as it holds no stick model (which the exact direction's PCG then fights).
 		const bool updated = updateGroupPreconditioner();
 		if (updated || !m_factorHasStick) return int(std::max(8.0, std::ceil(2 * m_groupFactor.factorizationInIterations())));
 	}
