@@ -23,6 +23,7 @@ struct btFemBodyAccess
 	static void saveState(btFemBody& b) { b.saveState(); }
 	static void restoreSavedState(btFemBody& b) { b.restoreSavedState(); }
 	static const btFemImplicitIntegrator& integrator(const btFemBody& b) { return *b.m_integrator; }
+	static const btFemVolumeConstraint* volumeConstraint(const btFemBody& b) { return b.m_volumeConstraint.get(); }
 	static btFemStepStats& stats(btFemBody& b) { return b.m_stats; }
 	/// Writes positions and velocities directly (no AABB update, no fixed-node checks).
 	static Eigen::VectorXd& positions(btFemBody& b) { return b.m_positions; }

@@ -162,24 +162,56 @@ bool btFemVolumeConstraint::projectInMetric(Eigen::VectorXd& x, const std::vecto
 
 double btFemVolumeConstraint::projectInMass(Eigen::VectorXd& x, const std::vector<unsigned char>& fixed)
 {
+	// Newton on each region's C_r along M^-1 grad C_r, safeguarded: C is cubic in x, so with few
+	// free nodes (most held by contact) the linear step can overshoot without bound (stress seed
+	// 162 at a re-linearisation cap of 30: a boot 27 % over its volume thrown 0.475 m, then
+	// non-finite). A step is halved until it shrinks |C_r| and moves no node further than
+	// kMaxMove of the region's size from where the projection began; a region it cannot improve
+	// keeps its error (the rounds and the next substep go on from a finite state).
+	constexpr double kMaxMove = 0.25;
+	const Eigen::VectorXd start = x;
+	Eigen::VectorXd trialNodes;
 	double worst = 0;
 	for (int sweep = 0; sweep < 30; ++sweep)
 	{
 		worst = 0;
 		for (int r = 0; r < getNumRegions(); ++r)
 		{
+			const std::vector<int>& nodes = m_regionNodes[size_t(r)];
 			const double error = regionVolumeAndGradient(r, x) - m_restVolume[size_t(r)];
 			double denominator = 0;
-			for (int n : m_regionNodes[size_t(r)])
+			for (int n : nodes)
 				if (!fixed[size_t(n)]) denominator += m_gradient.segment<3>(3 * n).squaredNorm() / m_shared.m_nodeMass[size_t(n)];
 			worst = std::max(worst, std::abs(error) / m_restVolume[size_t(r)]);
-			if (!(denominator > 0)) continue;
-			const double lambda = -error / denominator;
-			for (int n : m_regionNodes[size_t(r)])
-				if (!fixed[size_t(n)]) x.segment<3>(3 * n) += (lambda / m_shared.m_nodeMass[size_t(n)]) * m_gradient.segment<3>(3 * n);
+			if (!(denominator > 0) || std::abs(error) <= m_tolerance * m_restVolume[size_t(r)]) continue;
+			const double maxMove = kMaxMove * std::cbrt(m_restVolume[size_t(r)]);
+			Eigen::VectorXd step(3 * Eigen::Index(nodes.size()));
+			for (size_t k = 0; k < nodes.size(); ++k)
+			{
+				const int n = nodes[k];
+				step.segment<3>(3 * Eigen::Index(k)) = fixed[size_t(n)] ? Eigen::Vector3d::Zero() : Eigen::Vector3d((-error / denominator / m_shared.m_nodeMass[size_t(n)]) * m_gradient.segment<3>(3 * n));
+			}
+			trialNodes.resize(step.size());
+			for (size_t k = 0; k < nodes.size(); ++k) trialNodes.segment<3>(3 * Eigen::Index(k)) = x.segment<3>(3 * nodes[k]);
+			for (double alpha = 1; alpha > 1.0 / 1024; alpha *= 0.5)
+			{
+				double farthest = 0;
+				for (size_t k = 0; k < nodes.size(); ++k)
+				{
+					const int n = nodes[k];
+					x.segment<3>(3 * n) = trialNodes.segment<3>(3 * Eigen::Index(k)) + alpha * step.segment<3>(3 * Eigen::Index(k));
+					farthest = std::max(farthest, (x.segment<3>(3 * n) - start.segment<3>(3 * n)).norm());
+				}
+				const double trialError = regionVolumeAndGradient(r, x) - m_restVolume[size_t(r)];
+				if (farthest <= maxMove && std::abs(trialError) < std::abs(error)) break;
+				for (size_t k = 0; k < nodes.size(); ++k) x.segment<3>(3 * nodes[k]) = trialNodes.segment<3>(3 * Eigen::Index(k));  // rejected
+			}
 		}
 		if (worst <= m_tolerance) break;
 	}
+	// The error left where the last sweep ended (the loop's `worst` was measured before its steps).
+	worst = 0;
+	for (int r = 0; r < getNumRegions(); ++r) worst = std::max(worst, std::abs(regionVolumeAndGradient(r, x) - m_restVolume[size_t(r)]) / m_restVolume[size_t(r)]);
 	return worst;
 }
 
@@ -212,24 +244,34 @@ double btFemVolumeConstraint::project(Eigen::VectorXd& x, Eigen::VectorXd& v, co
 
 void btFemVolumeConstraint::projectVelocity(const Eigen::VectorXd& x, Eigen::VectorXd& v, const std::vector<unsigned char>& fixed)
 {
-	// Remove dV_r/dt = grad C_r . v from the velocity (mass-weighted), region by region.
+	// Remove dV_r/dt = grad C_r . v from the velocity (mass-weighted), region by region. The held
+	// nodes' motion is prescribed, so its share of the rate is taken out by the free nodes alone:
+	// with few of them that needs large speeds (stress seed 162 at a re-linearisation cap of 30:
+	// 0.36 J of kinetic energy became 255 J). The correction is cut to what keeps the free nodes'
+	// kinetic energy from growing: an inelastic constraint takes energy out, it never puts it in.
 	for (int r = 0; r < getNumRegions(); ++r)
 	{
 		regionVolumeAndGradient(r, x);
-		double rate = 0, denominator = 0;
+		double freeRate = 0, heldRate = 0, denominator = 0;
 		for (int n : m_regionNodes[size_t(r)])
 		{
+			const double rate = m_gradient.segment<3>(3 * n).dot(v.segment<3>(3 * n));
 			if (fixed[size_t(n)])
 			{
-				rate += m_gradient.segment<3>(3 * n).dot(v.segment<3>(3 * n));  // prescribed motion still changes volume
+				heldRate += rate;  // prescribed motion still changes volume
 				continue;
 			}
-			rate += m_gradient.segment<3>(3 * n).dot(v.segment<3>(3 * n));
+			freeRate += rate;
 			denominator += m_gradient.segment<3>(3 * n).squaredNorm() / m_shared.m_nodeMass[size_t(n)];
 		}
 		if (!(denominator > 0)) continue;
-		const double lambda = -rate / denominator;
+		// v + s lambda M^-1 g changes the free nodes' kinetic energy by s lambda freeRate +
+		// s^2 lambda^2 denominator / 2 (<= 0 for s <= -2 freeRate / (lambda denominator)).
+		const double lambda = -(freeRate + heldRate) / denominator;
+		const double cut = lambda * freeRate < 0 ? -2 * freeRate / (lambda * denominator) : 0;
+		const double s = std::clamp(cut, 0.0, 1.0);
+		if (!(s > 0)) continue;
 		for (int n : m_regionNodes[size_t(r)])
-			if (!fixed[size_t(n)]) v.segment<3>(3 * n) += (lambda / m_shared.m_nodeMass[size_t(n)]) * m_gradient.segment<3>(3 * n);
+			if (!fixed[size_t(n)]) v.segment<3>(3 * n) += (s * lambda / m_shared.m_nodeMass[size_t(n)]) * m_gradient.segment<3>(3 * n);
 	}
 }

@@ -36,6 +36,9 @@ public:
 	double project(Eigen::VectorXd& x, Eigen::VectorXd& v, const std::vector<unsigned char>& fixed, const btFemBlockMatrix* metric = nullptr);
 	int getNumRegions() const { return int(m_regionTets.size()); }
 	const std::vector<int>& getRegionTets(int r) const { return m_regionTets[size_t(r)]; }
+	const std::vector<int>& getRegionNodes(int r) const { return m_regionNodes[size_t(r)]; }
+	double getRestVolume(int r) const { return m_restVolume[size_t(r)]; }
+	double getTolerance() const { return m_tolerance; }
 
 private:
 	double regionVolumeAndGradient(int region, const Eigen::VectorXd& x);

@@ -40,7 +40,11 @@ struct btFemSolverSettings
 	/// nonlinear incremental potential (Newton on backward Euler's corotated potential), at most
 	/// m_maxRelinearisations times; the contact solve does the same at convergence.
 	double m_maxRotationLag = 0.05;
-	int m_maxRelinearisations = 4;      ///< cap on those re-linearisations per substep (0: the plain linearised step)
+	/// Cap on those re-linearisations per substep (0: the plain linearised step). 30 since session
+	/// 15: a step stopped short of the backward Euler minimiser can gain energy (stress seeds 335,
+	/// 650, 759, 774, 782, 906 after inverted or folded starts pass from a cap of 10 up; 4 was the
+	/// cap until the volume projection could no longer throw a body, btFemVolumeConstraint.cpp).
+	int m_maxRelinearisations = 30;
 	/// A tet whose rotation at the start of a substep differs from the one its step matrix was
 	/// built with by no more than this (rad, largest entry of the difference) keeps that one.
 	/// When no tet of a body turned further, its step matrix is the last substep's: neither

@@ -5,6 +5,7 @@
 #include "btFemContactCandidates.h"
 #include "btFemGroupFactorization.h"
 #include "btFemInversionBarrier.h"
+#include "btFemVolumeTerm.h"
 #include "btFemConvert.h"
 #include "contact/btFemBarrier.h"
 
@@ -123,6 +124,7 @@ private:
 	std::vector<std::vector<int>> m_gapTets;     ///< per body: the tets that gap is summed over (sorted)
 	int m_relinearisations = 0;                  ///< of the group, this solve
 	btFemInversionBarrier m_inversion;           ///< keeps every tet's volume positive (btFemInversionBarrier.h)
+	btFemVolumeTerm m_volume;                    ///< the volume constraint in the potential (btFemVolumeTerm.h)
 	Vectors m_grad, m_quad, m_dir, m_disp, m_r, m_z, m_p, m_q, m_tmp;
 	Vectors m_exactDir, m_stickGrad;             ///< the exact Newton direction and the stick model's gradient (predictSticking)
 };
@@ -326,6 +328,7 @@ void Newton::gradient(Vectors& g, Vectors& quadPart)
 		if (f.m_rigidTerm.m_unknown >= 0) g[size_t(f.m_rigidTerm.m_unknown)] += f.m_rigidTerm.jacobian().transpose() * force;
 	}
 	m_inversion.addGradient(m_h, g);
+	m_volume.addGradient(m_h, g);
 	for (size_t b : m_group)
 	{
 		const std::vector<unsigned char>& fixed = *m_ctx.m_bodies[b].m_fixed;
@@ -381,6 +384,7 @@ void Newton::applyHessian(const Vectors& p, Vectors& out)
 		if (f.m_rigidTerm.m_unknown >= 0) out[size_t(f.m_rigidTerm.m_unknown)] += f.m_rigidTerm.jacobian().transpose() * u;
 	}
 	m_inversion.applyHessian(m_h, p, out);
+	m_volume.applyHessian(m_h, p, out);
 	for (size_t b : m_group)
 	{
 		const std::vector<unsigned char>& fixed = *m_ctx.m_bodies[b].m_fixed;
@@ -736,6 +740,8 @@ void Newton::chooseFirstGuess()
 		updatePositions(b);
 	}
 	m_inversion.begin(m_ctx, m_group);
+	m_volume.begin(m_ctx, m_group);
+	m_volume.evaluate(m_ctx);
 	m_firstGuess = start;
 	m_alpha0 = 0;
 	m_freeReached = false;
@@ -760,7 +766,7 @@ void Newton::chooseFirstGuess()
 		}
 		findCandidates(m_prims, m_cover);
 		const double alpha = std::min(stepBound(m_prims, m_disp), m_inversion.stepBound(m_ctx, m_disp, m_s.m_ccdKeep));
-		const double barrier = contactEnergy(m_prims, m_disp, alpha) + m_inversion.energy(m_ctx, &m_disp, alpha);
+		const double barrier = contactEnergy(m_prims, m_disp, alpha) + m_inversion.energy(m_ctx, &m_disp, alpha) + m_volume.energy(m_ctx, m_disp, alpha);
 		double phi = barrier;
 		for (size_t b : m_group)
 		{
@@ -1017,8 +1023,9 @@ void Newton::solve()
 	{
 		evaluate(m_prims, m_active);
 		m_inversion.evaluate(m_ctx);
+		m_volume.evaluate(m_ctx);
 		stiffenClosingBarriers();
-		if (iteration == 0 && m_freeReached && m_active.empty() && !m_inversion.anyActive())
+		if (iteration == 0 && m_freeReached && m_active.empty() && !m_inversion.anyActive() && !m_volume.anyActive())
 		{
 			// Every body reached its own solution and no pair is within dhat there: the bodies'
 			// own solves are already the minimiser, nothing to couple.
@@ -1048,12 +1055,12 @@ void Newton::solve()
 		for (size_t b : m_group) m_ctx.m_bodies[b].m_matrix->multiplyDot(m_dir[b], m_tmp[b], *m_ctx.m_bodies[b].m_fixed);
 		for (size_t k : m_rigidGroup) m_tmp[k] = rigidMass(k) * m_dir[k];
 		const double slopeQuad = dot(m_quad, m_dir), curvature = dot(m_dir, m_tmp), slope = dot(m_grad, m_dir);
-		double contact0 = contactEnergy(m_prims, m_disp, 0) + frictionEnergy(m_dir, 0) + m_inversion.energy(m_ctx, &m_disp, 0);
+		double contact0 = contactEnergy(m_prims, m_disp, 0) + frictionEnergy(m_dir, 0) + m_inversion.energy(m_ctx, &m_disp, 0) + m_volume.energy(m_ctx, m_disp, 0);
 		for (size_t b : m_group) contact0 += nonlinearGap(b, 0);
 		for (int halving = 0; halving < 40; ++halving, alpha *= 0.5)
 		{
 			double change = alpha * slopeQuad + 0.5 * alpha * alpha * curvature + contactEnergy(m_prims, m_disp, alpha) + frictionEnergy(m_dir, alpha) +
-							m_inversion.energy(m_ctx, &m_disp, alpha) - contact0;
+							m_inversion.energy(m_ctx, &m_disp, alpha) + m_volume.energy(m_ctx, m_disp, alpha) - contact0;
 			for (size_t b : m_group) change += nonlinearGap(b, alpha);
 			if (change <= 1e-4 * alpha * slope || !(slope < 0)) break;
 			++stats.m_lineSearchCuts;

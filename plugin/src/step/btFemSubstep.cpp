@@ -3,6 +3,7 @@
 #include "btFemContactCandidates.h"
 #include "btFemContactNewton.h"
 #include "btFemInversionBarrier.h"
+#include "btFemVolumeTerm.h"
 #include "btFemConvert.h"
 #include "contact/btFemConservativeAdvance.h"
 #include "contact/btFemRigidDistance.h"
@@ -398,9 +399,9 @@ void btFemLimitRigidMotion(btFemStepContext& ctx, const std::vector<std::pair<bt
 bool btFemGuardInversion(btFemStepContext& ctx)
 {
 	bool marked = false;
-	if (!ctx.m_settings->m_inversionBarrier) return false;
+	const bool barrier = ctx.m_settings->m_inversionBarrier;
 	for (btFemStepBody& b : ctx.m_bodies)
-		if (!b.m_inContact && btFemNearInversion(b.m_body->getSharedSettings(), b.m_x0, b.m_x))
+		if (!b.m_inContact && ((barrier && btFemNearInversion(b.m_body->getSharedSettings(), b.m_x0, b.m_x)) || btFemNeedsVolumeSolve(*b.m_body, b.m_x)))
 		{
 			b.m_inContact = true;
 			marked = true;

@@ -36,7 +36,8 @@ bool btFemFindBodyPairs(btFemStepContext& ctx);
 /// solve starts collision-free and the reaction impulse takes the approach out of it.
 void btFemLimitRigidMotion(btFemStepContext& ctx, const std::vector<std::pair<btRigidBody*, btTransform>>& start);
 /// Marks for the coupled solve every body whose own solution brings a tet near inversion
-/// (btFemInversionBarrier.h): the solve's barrier keeps it from inverting, contact or not.
+/// (btFemInversionBarrier.h): the solve's barrier keeps it from inverting, contact or not; and
+/// every volume-constrained body it leaves far off its volume (btFemVolumeTerm.h).
 /// Returns true when it marked one.
 bool btFemGuardInversion(btFemStepContext& ctx);
 /// The pose on the way from T0 to T1 where rb stops short of the FEM surface nodes and of the
