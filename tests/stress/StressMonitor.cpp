@@ -211,7 +211,7 @@ std::string StressMonitor::checkPenetration(int step)
 	m_worst.m_penetration = std::max(m_worst.m_penetration, depth);
 	if (depth > m_limits.m_penetrationFraction)
 	{
-		out << "step " << step << ": penetration " << p.m_depth << " m (inside " << (p.m_other ? (btFemBody::upcast(p.m_other) ? "an FEM body" : "a rigid object") : "?") << ") of body '" << (p.m_body ? p.m_body->getName() : "?") << "' node " << p.m_node
+		out << "step " << step << ": penetration " << p.m_depth << " m (inside " << (p.m_other ? (btFemBody::upcast(p.m_other) ? std::string("an FEM body") : std::string("a rigid object, ") + p.m_other->getCollisionShape()->getName() + (p.m_other->isStaticObject() ? ", static" : "")) : std::string("?")) << ") of body '" << (p.m_body ? p.m_body->getName() : "?") << "' node " << p.m_node
 			<< " = " << depth << " of the smallest body size (limit " << m_limits.m_penetrationFraction << ")";
 		return out.str();
 	}

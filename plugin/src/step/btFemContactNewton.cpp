@@ -23,6 +23,8 @@ using Clock = std::chrono::steady_clock;
 using Vectors = std::vector<Eigen::VectorXd>;  // one entry per stage body, then one per stage rigid (6: linear, angular); empty outside the solve
 using Vector6 = Eigen::Matrix<double, 6, 1>;
 using Matrix6 = Eigen::Matrix<double, 6, 6>;
+/// Most active volume regions the PCG preconditioner is corrected for (btFemVolumeTerm); with more, PCG takes them as they are.
+constexpr int kMaxVolumeCorrection = 16;
 
 /// Friction of one pair, frozen for a Newton iteration.
 struct LaggedFriction
@@ -127,6 +129,7 @@ private:
 	btFemVolumeTerm m_volume;                    ///< the volume constraint in the potential (btFemVolumeTerm.h)
 	Vectors m_grad, m_quad, m_dir, m_disp, m_r, m_z, m_p, m_q, m_tmp;
 	Vectors m_exactDir, m_stickGrad;             ///< the exact Newton direction and the stick model's gradient (predictSticking)
+	std::vector<Vectors> m_volumeResponse;       ///< P^-1 a_k of each active volume region (pcg's Woodbury correction)
 };
 
 void Newton::resize(Vectors& v, bool zero)
@@ -601,7 +604,41 @@ int Newton::pcg(const Vectors& g, Vectors& x, int cap, bool* converged)
 		}
 		for (size_t k : m_rigidGroup) z[k] = m_rigidPrecond[k - m_ctx.m_bodies.size()] * r[k];
 	};
-	precondition(m_r, m_z);
+	// The volume term's rank-one Hessians (btFemVolumeTerm) are not in the factorisation: without
+	// them PCG took more iterations, which made the cost rule refactorise more often, for nothing
+	// (the plates: +39 % factorisation instructions). With U = P^-1 A, the Woodbury identity
+	// (P + A W A^T)^-1 = P^-1 - U (W^-1 + A^T U)^-1 U^T corrects the preconditioner exactly for
+	// them: one more application of P per active region and per PCG solve.
+	using Small = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxVolumeCorrection, kMaxVolumeCorrection>;
+	using SmallVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxVolumeCorrection, 1>;
+	const int numVolume = m_volume.numActiveRegions() <= kMaxVolumeCorrection ? m_volume.numActiveRegions() : 0;
+	Eigen::LLT<Small> capacitance;
+	if (numVolume > 0)
+	{
+		m_volumeResponse.resize(size_t(numVolume));
+		Small S(numVolume, numVolume);
+		for (int k = 0; k < numVolume; ++k)
+		{
+			resize(m_q);
+			m_volume.addActive(k, 1, m_q);
+			resize(m_volumeResponse[size_t(k)], false);
+			precondition(m_q, m_volumeResponse[size_t(k)]);
+		}
+		for (int k = 0; k < numVolume; ++k)
+			for (int l = 0; l < numVolume; ++l) S(k, l) = m_volume.dotActive(k, m_volumeResponse[size_t(l)]) + (k == l ? 1 / m_volume.activeWeight(k, m_h) : 0);
+		capacitance.compute(S);
+	}
+	const bool corrected = numVolume > 0 && capacitance.info() == Eigen::Success;
+	auto preconditionAll = [&](const Vectors& r, Vectors& z) {
+		precondition(r, z);
+		if (!corrected) return;
+		SmallVector t(numVolume);
+		for (int k = 0; k < numVolume; ++k) t[k] = dot(m_volumeResponse[size_t(k)], r);
+		const SmallVector y = capacitance.solve(t);
+		for (int k = 0; k < numVolume; ++k)
+			for (size_t b : m_unknowns) z[b] -= y[k] * m_volumeResponse[size_t(k)][b];
+	};
+	preconditionAll(m_r, m_z);
 	for (size_t b : m_unknowns) m_p[b] = m_z[b];
 	double rz = dot(m_r, m_z);
 	const double r0 = std::sqrt(dot(m_r, m_r));
@@ -619,7 +656,7 @@ int Newton::pcg(const Vectors& g, Vectors& x, int cap, bool* converged)
 			m_r[b] -= a * m_q[b];
 		}
 		if (std::sqrt(dot(m_r, m_r)) <= m_s.m_cgTolerance * r0) return it + 1;
-		precondition(m_r, m_z);
+		preconditionAll(m_r, m_z);
 		const double rzNew = dot(m_r, m_z);
 		const double beta = rzNew / rz;
 		rz = rzNew;

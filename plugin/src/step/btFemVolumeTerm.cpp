@@ -50,15 +50,8 @@ void btFemVolumeTerm::begin(const btFemStepContext& ctx, const std::vector<size_
 		}
 	}
 	m_numActive = 0;
+	m_activeRegions.clear();
 	m_worst = 0;
-}
-
-double btFemVolumeTerm::regionVolume(const btFemStepContext& ctx, const Region& r, const Eigen::VectorXd& x) const
-{
-	const btFemSharedSettings& shared = ctx.m_bodies[size_t(r.m_body)].m_body->getSharedSettings();
-	double volume = 0;
-	for (int e : *r.m_tets) volume += tetVolume(shared.m_tets[size_t(e)].m_nodes, x);
-	return volume;
 }
 
 double btFemVolumeTerm::excess(const Region& r, double error) const
@@ -70,32 +63,44 @@ int btFemVolumeTerm::evaluate(const btFemStepContext& ctx)
 {
 	m_numActive = 0;
 	m_worst = 0;
+	m_activeRegions.clear();
 	std::vector<Eigen::Vector3d> full;  // gradient on every node of the body, scattered then gathered
-	for (Region& r : m_regions)
+	for (size_t index = 0; index < m_regions.size(); ++index)
 	{
+		Region& r = m_regions[index];
 		const btFemStepBody& body = ctx.m_bodies[size_t(r.m_body)];
-		const btFemSharedSettings& shared = body.m_body->getSharedSettings();
+		const std::vector<btFemTetRestData>& tets = body.m_body->getSharedSettings().m_tets;
 		const Eigen::VectorXd& x = body.m_x;
 		double volume = 0;
+		for (int e : *r.m_tets) volume += tetVolume(tets[size_t(e)].m_nodes, x);
+		r.m_error = volume - r.m_restVolume;
+		m_worst = std::max(m_worst, std::abs(r.m_error) / r.m_restVolume);
+		if (!(excess(r, r.m_error) > 0)) continue;  // inside the dead zone: no force, no gradient needed
+		++m_numActive;
+		m_activeRegions.push_back(int(index));
 		full.assign(size_t(body.m_body->getNumNodes()), Eigen::Vector3d::Zero());
 		for (int e : *r.m_tets)
 		{
-			const std::array<int, 4>& t = shared.m_tets[size_t(e)].m_nodes;
+			const std::array<int, 4>& t = tets[size_t(e)].m_nodes;
 			const Eigen::Vector3d p0 = x.segment<3>(3 * t[0]);
 			const Eigen::Vector3d e1 = x.segment<3>(3 * t[1]) - p0, e2 = x.segment<3>(3 * t[2]) - p0, e3 = x.segment<3>(3 * t[3]) - p0;
-			volume += e1.dot(e2.cross(e3)) / 6;
 			const Eigen::Vector3d g1 = e2.cross(e3) / 6, g2 = e3.cross(e1) / 6, g3 = e1.cross(e2) / 6;
 			full[size_t(t[1])] += g1;
 			full[size_t(t[2])] += g2;
 			full[size_t(t[3])] += g3;
 			full[size_t(t[0])] -= g1 + g2 + g3;
 		}
-		r.m_error = volume - r.m_restVolume;
 		for (size_t k = 0; k < r.m_nodes.size(); ++k) r.m_gradient.segment<3>(3 * Eigen::Index(k)) = full[size_t(r.m_nodes[k])];
-		m_worst = std::max(m_worst, std::abs(r.m_error) / r.m_restVolume);
-		if (excess(r, r.m_error) > 0) ++m_numActive;
 	}
 	return m_numActive;
+}
+
+double btFemVolumeTerm::regionVolume(const btFemStepContext& ctx, const Region& r, const Eigen::VectorXd& x) const
+{
+	const std::vector<btFemTetRestData>& tets = ctx.m_bodies[size_t(r.m_body)].m_body->getSharedSettings().m_tets;
+	double volume = 0;
+	for (int e : *r.m_tets) volume += tetVolume(tets[size_t(e)].m_nodes, x);
+	return volume;
 }
 
 double btFemVolumeTerm::energy(const btFemStepContext& ctx, const Vectors& disp, double alpha) const
@@ -116,6 +121,22 @@ double btFemVolumeTerm::energy(const btFemStepContext& ctx, const Vectors& disp,
 		sum += 0.5 * r.m_stiffness * e * e;
 	}
 	return sum;
+}
+
+double btFemVolumeTerm::dotActive(int k, const Vectors& v) const
+{
+	const Region& r = m_regions[size_t(m_activeRegions[size_t(k)])];
+	const Eigen::VectorXd& in = v[size_t(r.m_body)];
+	double s = 0;
+	for (size_t i = 0; i < r.m_nodes.size(); ++i) s += r.m_gradient.segment<3>(3 * Eigen::Index(i)).dot(in.segment<3>(3 * r.m_nodes[i]));
+	return s;
+}
+
+void btFemVolumeTerm::addActive(int k, double s, Vectors& v) const
+{
+	const Region& r = m_regions[size_t(m_activeRegions[size_t(k)])];
+	Eigen::VectorXd& out = v[size_t(r.m_body)];
+	for (size_t i = 0; i < r.m_nodes.size(); ++i) out.segment<3>(3 * r.m_nodes[i]) += s * r.m_gradient.segment<3>(3 * Eigen::Index(i));
 }
 
 void btFemVolumeTerm::addGradient(double h, Vectors& g) const

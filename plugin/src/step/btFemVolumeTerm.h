@@ -15,7 +15,8 @@
 // zero inside the dead zone, so a body that keeps its volume on its own solves exactly as
 // before (the paper's model untouched). The Hessian is its Gauss-Newton part k_r g_r g_r^T,
 // g_r = dV_r/dx (rank one per region, positive semi-definite): applied matrix-free, it is not in
-// the factorisation (rank one adds one PCG iteration per region).
+// the factorisation; the solve's PCG corrects its preconditioner for it (Woodbury, pcg() in
+// btFemContactNewton.cpp).
 //
 // One instance per coupled solve, on its stacked vectors (one Eigen vector of 3n per stage body).
 
@@ -44,12 +45,24 @@ public:
 	int evaluate(const btFemStepContext& ctx);
 	bool anyActive() const { return m_numActive > 0; }
 
-	/// E_vol at the current iterate plus alpha disp (disp: position change per stage body).
+	/// E_vol at the current iterate plus alpha disp (disp: position change per stage body). One
+	/// volume sum per region per call (a line search's trial; most accept the first): cheaper
+	/// than the cubic in alpha that the volume along a line is, whose coefficients cost seven
+	/// products per tet (measured: 4.8 % of the plates' instructions against 1.9 %).
 	double energy(const btFemStepContext& ctx, const Vectors& disp, double alpha) const;
 	/// g += h dE/dx (the unknowns are velocity changes: dx = h ddv).
 	void addGradient(double h, Vectors& g) const;
 	/// out += h^2 k_r g_r (g_r . p) over the active regions.
 	void applyHessian(double h, const Vectors& p, Vectors& out) const;
+
+	/// The active regions' Hessian is sum_k w_k a_k a_k^T (w_k = h^2 k_r, a_k = g_r on its body's
+	/// entries): for a Woodbury correction of the solve's preconditioner.
+	int numActiveRegions() const { return int(m_activeRegions.size()); }
+	double activeWeight(int k, double h) const { return h * h * m_regions[size_t(m_activeRegions[size_t(k)])].m_stiffness; }
+	/// a_k . v
+	double dotActive(int k, const Vectors& v) const;
+	/// v += s a_k
+	void addActive(int k, double s, Vectors& v) const;
 
 	/// Largest |C_r| / V_r0 at the last evaluate().
 	double worstError() const { return m_worst; }
@@ -65,13 +78,15 @@ private:
 		double m_deadZone;                ///< tau_r (m^3)
 		double m_stiffness;               ///< k_r (Pa / m^3)
 		double m_error = 0;               ///< C_r at the last evaluate()
-		Eigen::VectorXd m_gradient;       ///< g_r on m_nodes (3 per node)
+		Eigen::VectorXd m_gradient;       ///< g_r on m_nodes (3 per node), when active
 	};
 
-	double regionVolume(const btFemStepContext& ctx, const Region& r, const Eigen::VectorXd& x) const;
 	double excess(const Region& r, double error) const;
 
+	double regionVolume(const btFemStepContext& ctx, const Region& r, const Eigen::VectorXd& x) const;
+
 	std::vector<Region> m_regions;
+	std::vector<int> m_activeRegions; ///< indices into m_regions outside the dead zone at the last evaluate()
 	int m_numActive = 0;
 	double m_worst = 0;
 };
