@@ -100,6 +100,9 @@ std::string StressMonitor::run()
 		std::vector<unsigned char> inverted = invertedTets(*body);
 		if (std::find(inverted.begin(), inverted.end(), 1) != inverted.end()) m_invertedAtStart[body.get()] = std::move(inverted);
 	}
+	// A start that already overlaps (a node of one body inside another's tets, which an inverted
+	// or noisy start can give) is held to not getting deeper.
+	m_penetration0 = btFemMeasurePenetration(m_scenario.world()).m_depth / m_scenario.smallestBodySize();
 	takeEnergyBaseline();
 	m_judgingEnergy = statePossible();
 	if (!m_judgingEnergy) m_worst.m_impossibleStarts = 1;
@@ -209,10 +212,12 @@ std::string StressMonitor::checkPenetration(int step)
 	const btFemPenetrationResult p = btFemMeasurePenetration(m_scenario.world());
 	const double depth = p.m_depth / m_scenario.smallestBodySize();
 	m_worst.m_penetration = std::max(m_worst.m_penetration, depth);
-	if (depth > m_limits.m_penetrationFraction)
+	if (depth > std::max(m_limits.m_penetrationFraction, m_penetration0))
 	{
 		out << "step " << step << ": penetration " << p.m_depth << " m (inside " << (p.m_other ? (btFemBody::upcast(p.m_other) ? std::string("an FEM body") : std::string("a rigid object, ") + p.m_other->getCollisionShape()->getName() + (p.m_other->isStaticObject() ? ", static" : "")) : std::string("?")) << ") of body '" << (p.m_body ? p.m_body->getName() : "?") << "' node " << p.m_node
-			<< " = " << depth << " of the smallest body size (limit " << m_limits.m_penetrationFraction << ")";
+			<< " = " << depth << " of the smallest body size (limit " << m_limits.m_penetrationFraction;
+		if (m_penetration0 > 0) out << "; " << m_penetration0 << " at the start";
+		out << ")";
 		return out.str();
 	}
 	return "";

@@ -66,6 +66,7 @@ private:
 	StressLimits m_limits;
 	double m_energy0 = 0, m_work = 0, m_inPlay = 0, m_potential0 = 0;
 	std::map<const btFemBody*, double> m_volumeError0;  ///< |V / V0 - 1| at the start
+	double m_penetration0 = 0;  ///< depth / smallest body size at the start (an overlapping start may not get deeper)
 	std::map<const btFemBody*, std::vector<unsigned char>> m_invertedAtStart; ///< bodies that start with inverted tets: which
 	StressWorst m_worst;
 	bool m_judgingEnergy = true;  ///< false while the state is off its constraints
