@@ -58,9 +58,10 @@ Squeeze squeezeUnderABox(double boxMass, double poisson)
 
 // 5 kg on 0.04 m^2 is 1.2 kPa, a quarter of E: the cube shortens by some 20 %. With its volume
 // kept, its cross-section grows by as much as its height shrinks (w^2 h = V0); a compressible
-// model (nu = 0.1) alone would barely widen. Measured before the volume term: the solve
-// compresses the cube as the model says, and the projection, holding the nodes on the plane
-// and under the box, has only the side nodes to restore the volume with.
+// model (nu = 0.1) alone would barely widen. Measured with the volume term switched off: the
+// solve compressed the cube as the model says, and the projection, holding the nodes on the
+// plane and under the box, had only the side nodes to restore the volume with: 61 % off its
+// volume, 0.37 m wide, nodes still at 0.16 m/s after 3 s. With it: 9e-6, 0.218 m, 3e-3 m/s.
 TEST(FemContactVolume, ACubeSqueezedUnderABoxKeepsItsVolumeByBulging)
 {
 	const Squeeze s = squeezeUnderABox(5, 0.1);
