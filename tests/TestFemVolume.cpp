@@ -6,7 +6,9 @@
 
 #include <gtest/gtest.h>
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 namespace
 {
@@ -181,4 +183,87 @@ TEST(FemVolume, ProjectionRestoresAUniformlyCompressedBodyByUniformExpansion)
 	EXPECT_LT(mass.m_volumeError, 1e-4);
 	EXPECT_LT(step.m_projectedEnergy, 1e-2 * step.m_compressedEnergy);
 	EXPECT_GT(mass.m_projectedEnergy, 0.1 * mass.m_compressedEnergy);  // why the step metric is used (measured: 47 % left)
+}
+
+namespace
+{
+/// A sphere's rest positions, its centre, and the `count` nodes farthest along +x (the free ones
+/// of the tests below: every other node is held, as contact holds nodes in the world's projection).
+struct FewFree
+{
+	Eigen::VectorXd m_x;
+	std::vector<unsigned char> m_fixed;
+	std::vector<int> m_free;
+};
+
+FewFree fewFreeNodes(const btFemBody& body, int count)
+{
+	FewFree f;
+	f.m_x = body.getPositions();
+	const int n = body.getNumNodes();
+	std::vector<int> order(static_cast<size_t>(n));
+	for (int i = 0; i < n; ++i) order[size_t(i)] = i;
+	std::sort(order.begin(), order.end(), [&](int a, int b) { return f.m_x[3 * a] > f.m_x[3 * b]; });
+	f.m_free.assign(order.begin(), order.begin() + count);
+	f.m_fixed.assign(size_t(n), 1);
+	for (int i : f.m_free) f.m_fixed[size_t(i)] = 0;
+	return f;
+}
+
+double freeKinetic(const btFemBody& body, const FewFree& f, const Eigen::VectorXd& v)
+{
+	double e = 0;
+	for (int i : f.m_free) e += 0.5 * double(body.getNodeMass(i)) * v.segment<3>(3 * i).squaredNorm();
+	return e;
+}
+}  // namespace
+
+// The held nodes' motion is prescribed; taking its share of dV/dt out through four free nodes
+// alone needed speeds without bound (stress seed 162: 0.36 J of kinetic energy became 255 J).
+// The velocity projection is an inelastic constraint: it may take kinetic energy out of the
+// nodes it moves, never put it in.
+TEST(FemVolume, VelocityProjectionPutsNoKineticEnergyIntoTheFreeNodes)
+{
+	btFemBody body(btFemTetMesh::sphere(0.1f, 3), btFemMaterial(1e4f, 0.3f, 1000));
+	btFemVolumeConstraint constraint(body.getSharedSettings(), 1, 1e-3);
+	FewFree f = fewFreeNodes(body, 4);
+	const int n = body.getNumNodes();
+	for (bool freeMove : {false, true})
+	{
+		// Every held node moves outward at 1 m/s (the volume grows); the free ones rest, or move
+		// outward too.
+		Eigen::VectorXd v(3 * n), x = f.m_x;
+		for (int i = 0; i < n; ++i) v.segment<3>(3 * i) = f.m_x.segment<3>(3 * i).normalized();
+		if (!freeMove)
+			for (int i : f.m_free) v.segment<3>(3 * i).setZero();
+		const double before = freeKinetic(body, f, v);
+		constraint.project(x, v, f.m_fixed);
+		ASSERT_TRUE(v.allFinite());
+		EXPECT_LE(freeKinetic(body, f, v), before * (1 + 1e-12) + 1e-15) << (freeMove ? "free nodes moving" : "free nodes at rest");
+		for (int i = 0; i < n; ++i)
+			if (f.m_fixed[size_t(i)]) EXPECT_EQ(v.segment<3>(3 * i), f.m_x.segment<3>(3 * i).normalized()) << "held node " << i;
+	}
+}
+
+// Newton on a region's volume (a cubic in x) along M^-1 grad V with four free nodes takes steps
+// without bound: a body 120 % over its volume was thrown metres (stress seed 162: 0.475 m, then
+// NaN). The mass projection moves no node further than a quarter of the region's size, and
+// never leaves the volume further off than it found it.
+TEST(FemVolume, MassProjectionWithFewFreeNodesMovesNoNodeFar)
+{
+	btFemBody body(btFemTetMesh::sphere(0.1f, 3), btFemMaterial(1e4f, 0.3f, 1000));
+	btFemVolumeConstraint constraint(body.getSharedSettings(), 1, 1e-3);
+	FewFree f = fewFreeNodes(body, 4);
+	Eigen::VectorXd x = 1.3 * f.m_x, v = Eigen::VectorXd::Zero(f.m_x.size());  // the centre is the origin
+	const Eigen::VectorXd start = x;
+	const double restVolume = constraint.getRestVolume(0);
+	const double errorBefore = std::abs(constraint.regionVolume(0, x) / restVolume - 1);
+	const double error = constraint.project(x, v, f.m_fixed);
+	ASSERT_TRUE(x.allFinite());
+	double farthest = 0;
+	for (int i = 0; i < body.getNumNodes(); ++i) farthest = std::max(farthest, (x.segment<3>(3 * i) - start.segment<3>(3 * i)).norm());
+	std::printf("few free nodes: volume error %.3f -> %.3f, farthest move %.4f m (bound %.4f m)\n", errorBefore, error, farthest, 0.25 * std::cbrt(restVolume));
+	EXPECT_LE(farthest, 0.25 * std::cbrt(restVolume) * (1 + 1e-12));
+	EXPECT_LT(error, errorBefore);
+	EXPECT_NEAR(error, std::abs(constraint.regionVolume(0, x) / restVolume - 1), 1e-12);  // the error it reports is where it left x
 }

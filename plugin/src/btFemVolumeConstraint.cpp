@@ -70,9 +70,21 @@ btFemVolumeConstraint::btFemVolumeConstraint(const btFemSharedSettings& shared, 
 	m_gradient.setZero(3 * Eigen::Index(shared.m_nodeMass.size()));
 }
 
-double btFemVolumeConstraint::regionVolumeAndGradient(int region, const Eigen::VectorXd& x)
+double btFemVolumeConstraint::regionVolume(int region, const Eigen::VectorXd& x) const
 {
-	for (int n : m_regionNodes[size_t(region)]) m_gradient.segment<3>(3 * n).setZero();
+	double volume = 0;
+	for (int e : m_regionTets[size_t(region)])
+	{
+		const std::array<int, 4>& t = m_shared.m_tets[size_t(e)].m_nodes;
+		const Eigen::Vector3d p0 = x.segment<3>(3 * t[0]);
+		volume += (x.segment<3>(3 * t[1]) - p0).dot((x.segment<3>(3 * t[2]) - p0).cross(x.segment<3>(3 * t[3]) - p0)) / 6;
+	}
+	return volume;
+}
+
+double btFemVolumeConstraint::regionVolumeAndGradient(int region, const Eigen::VectorXd& x, Eigen::VectorXd& gradient) const
+{
+	for (int n : m_regionNodes[size_t(region)]) gradient.segment<3>(3 * n).setZero();
 	double volume = 0;
 	for (int e : m_regionTets[size_t(region)])
 	{
@@ -81,10 +93,10 @@ double btFemVolumeConstraint::regionVolumeAndGradient(int region, const Eigen::V
 		const Eigen::Vector3d e1 = x.segment<3>(3 * t[1]) - p0, e2 = x.segment<3>(3 * t[2]) - p0, e3 = x.segment<3>(3 * t[3]) - p0;
 		volume += e1.dot(e2.cross(e3)) / 6;
 		const Eigen::Vector3d g1 = e2.cross(e3) / 6, g2 = e3.cross(e1) / 6, g3 = e1.cross(e2) / 6;
-		m_gradient.segment<3>(3 * t[1]) += g1;
-		m_gradient.segment<3>(3 * t[2]) += g2;
-		m_gradient.segment<3>(3 * t[3]) += g3;
-		m_gradient.segment<3>(3 * t[0]) -= g1 + g2 + g3;
+		gradient.segment<3>(3 * t[1]) += g1;
+		gradient.segment<3>(3 * t[2]) += g2;
+		gradient.segment<3>(3 * t[3]) += g3;
+		gradient.segment<3>(3 * t[0]) -= g1 + g2 + g3;
 	}
 	return volume;
 }
@@ -172,9 +184,11 @@ double btFemVolumeConstraint::projectInMass(Eigen::VectorXd& x, const std::vecto
 	const Eigen::VectorXd start = x;
 	Eigen::VectorXd trialNodes;
 	double worst = 0;
+	bool moved = false;
 	for (int sweep = 0; sweep < 30; ++sweep)
 	{
 		worst = 0;
+		moved = false;  // by this sweep
 		for (int r = 0; r < getNumRegions(); ++r)
 		{
 			const std::vector<int>& nodes = m_regionNodes[size_t(r)];
@@ -202,16 +216,22 @@ double btFemVolumeConstraint::projectInMass(Eigen::VectorXd& x, const std::vecto
 					x.segment<3>(3 * n) = trialNodes.segment<3>(3 * Eigen::Index(k)) + alpha * step.segment<3>(3 * Eigen::Index(k));
 					farthest = std::max(farthest, (x.segment<3>(3 * n) - start.segment<3>(3 * n)).norm());
 				}
-				const double trialError = regionVolumeAndGradient(r, x) - m_restVolume[size_t(r)];
-				if (farthest <= maxMove && std::abs(trialError) < std::abs(error)) break;
+				const double trialError = regionVolume(r, x) - m_restVolume[size_t(r)];
+				if (farthest <= maxMove && std::abs(trialError) < std::abs(error))
+				{
+					moved = true;
+					break;
+				}
 				for (size_t k = 0; k < nodes.size(); ++k) x.segment<3>(3 * nodes[k]) = trialNodes.segment<3>(3 * Eigen::Index(k));  // rejected
 			}
 		}
 		if (worst <= m_tolerance) break;
 	}
-	// The error left where the last sweep ended (the loop's `worst` was measured before its steps).
+	// The error left where the last sweep ended: the loop's `worst` was measured before its steps
+	// (exact when it took none, the common case of a body already within its tolerance).
+	if (!moved) return worst;
 	worst = 0;
-	for (int r = 0; r < getNumRegions(); ++r) worst = std::max(worst, std::abs(regionVolumeAndGradient(r, x) - m_restVolume[size_t(r)]) / m_restVolume[size_t(r)]);
+	for (int r = 0; r < getNumRegions(); ++r) worst = std::max(worst, std::abs(regionVolume(r, x) - m_restVolume[size_t(r)]) / m_restVolume[size_t(r)]);
 	return worst;
 }
 

@@ -39,9 +39,13 @@ public:
 	const std::vector<int>& getRegionNodes(int r) const { return m_regionNodes[size_t(r)]; }
 	double getRestVolume(int r) const { return m_restVolume[size_t(r)]; }
 	double getTolerance() const { return m_tolerance; }
+	/// V_r at positions x.
+	double regionVolume(int r, const Eigen::VectorXd& x) const;
+	/// V_r at x; dV_r/dx into `gradient` (3n) at the region's nodes (its other entries untouched).
+	double regionVolumeAndGradient(int r, const Eigen::VectorXd& x, Eigen::VectorXd& gradient) const;
 
 private:
-	double regionVolumeAndGradient(int region, const Eigen::VectorXd& x);
+	double regionVolumeAndGradient(int region, const Eigen::VectorXd& x) { return regionVolumeAndGradient(region, x, m_gradient); }
 	/// dV_r/dx of every region at x into m_gradients; returns the largest |C_r| / V_r0.
 	double allGradients(const Eigen::VectorXd& x, Eigen::VectorXd& errors);
 	/// Position projection in A's metric; false if A is not SPD on the free nodes (then the mass

@@ -608,7 +608,9 @@ int Newton::pcg(const Vectors& g, Vectors& x, int cap, bool* converged)
 	// them PCG took more iterations, which made the cost rule refactorise more often, for nothing
 	// (the plates: +39 % factorisation instructions). With U = P^-1 A, the Woodbury identity
 	// (P + A W A^T)^-1 = P^-1 - U (W^-1 + A^T U)^-1 U^T corrects the preconditioner exactly for
-	// them: one more application of P per active region and per PCG solve.
+	// them: one more application of P per active region and per PCG solve. Not btFemLowRankUpdate:
+	// that one corrects a change on a few node blocks, and a region's gradient spans its whole
+	// surface (g g^T would be dense there); this one also serves the per-body preconditioners.
 	using Small = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxVolumeCorrection, kMaxVolumeCorrection>;
 	using SmallVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxVolumeCorrection, 1>;
 	const int numVolume = m_volume.numActiveRegions() <= kMaxVolumeCorrection ? m_volume.numActiveRegions() : 0;

@@ -25,6 +25,8 @@
 #include <Eigen/Core>
 #include <vector>
 
+class btFemVolumeConstraint;
+
 class btFemVolumeTerm
 {
 public:
@@ -72,7 +74,8 @@ private:
 	struct Region
 	{
 		int m_body;                       ///< stage body
-		const std::vector<int>* m_tets;   ///< its tets (btFemVolumeConstraint's)
+		const btFemVolumeConstraint* m_constraint; ///< the body's constraint (its volume sums)
+		int m_region;                     ///< the region of that constraint
 		std::vector<int> m_nodes;         ///< the nodes its volume depends on, free ones only
 		double m_restVolume;              ///< V_r0
 		double m_deadZone;                ///< tau_r (m^3)
@@ -83,10 +86,9 @@ private:
 
 	double excess(const Region& r, double error) const;
 
-	double regionVolume(const btFemStepContext& ctx, const Region& r, const Eigen::VectorXd& x) const;
-
 	std::vector<Region> m_regions;
 	std::vector<int> m_activeRegions; ///< indices into m_regions outside the dead zone at the last evaluate()
+	Eigen::VectorXd m_full;           ///< a region's gradient on every node of its body (evaluate() scratch)
 	int m_numActive = 0;
 	double m_worst = 0;
 };
