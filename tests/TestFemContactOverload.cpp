@@ -51,3 +51,18 @@ TEST(FemContactOverload, AFlatTetOfASoftSphereUnderAFoldedStiffBoxDoesNotInvert)
 	EXPECT_LE(worst.m_penetration, 1e-3);  // of the smallest body's size (StressLimits)
 	std::printf("  worst penetration %.3g of the smallest body size, energy excess %.3g\n", worst.m_penetration, worst.m_energyExcess);
 }
+
+TEST(FemContactOverload, ASoftSphereUnderAStiffBoxKeepsItsVolume)
+{
+	// Stress seed 344 (default settings): a 5.8 kPa volume-constrained sphere hit by a 61 MPa box
+	// carrying 15 J. The volume term is a penalty scaled by the sphere's own modulus; against
+	// this load the solve's minimiser lay 6.8 % (regions summed) off the rest volume, and the
+	// projection, holding the 104 nodes in contact, restored it only to 2.4 % (limit 1 %). The
+	// regions still off after five Newton steps, or at convergence, are now stiffened
+	// (btFemVolumeTerm::stiffenViolated): 0.6 %. Without that it fails as it did (checked).
+	std::string failure;
+	const StressWorst worst = runSeed(344, true, failure);
+	EXPECT_EQ(failure, "");
+	EXPECT_LE(worst.m_volumeError, 0.01);
+	std::printf("  worst volume error %.3g, penetration %.3g of the smallest body size\n", worst.m_volumeError, worst.m_penetration);
+}

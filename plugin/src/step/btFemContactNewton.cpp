@@ -49,6 +49,11 @@ struct CandidateCover
 	bool m_valid = false;           ///< the set may be reused (no rigid body moves with the solve)
 };
 
+/// Newton iterations before the volume term is stiffened where it is violated. Measured on
+/// stress seed 344 (limit 1 %): stiffening from iteration 1, 3, 5, 10 or 20 ended 0.37, 0.62,
+/// 0.60, 0.11 and 0.67 % off its volume; only at convergence (past the cap of 30), 2.4 %.
+constexpr int kVolumeStiffenFrom = 5;
+
 /// Smoothed Coulomb (IPC): f1 rises from 0 to 1 over [0, eps]; F0' = f1.
 double f1(double s, double eps) { return s >= eps ? 1.0 : s / eps * (2 - s / eps); }
 double f0(double s, double eps) { return s >= eps ? s - eps / 3 : s * s / eps - s * s * s / (3 * eps * eps) ; }
@@ -1063,6 +1068,10 @@ void Newton::solve()
 		evaluate(m_prims, m_active);
 		m_inversion.evaluate(m_ctx);
 		m_volume.evaluate(m_ctx);
+		// A region still off its volume after a few Newton steps is held by too soft a penalty
+		// for this load (stiffenViolated(), and at convergence below): a solve that ends at its
+		// iteration cap never reaches that check (seed 344 converged only at iteration 46).
+		if (iteration >= kVolumeStiffenFrom && m_volume.stiffenViolated()) m_volume.evaluate(m_ctx);
 		stiffenClosingBarriers();
 		if (iteration == 0 && m_freeReached && m_active.empty() && !m_inversion.anyActive() && !m_volume.anyActive())
 		{
@@ -1096,13 +1105,29 @@ void Newton::solve()
 		const double slopeQuad = dot(m_quad, m_dir), curvature = dot(m_dir, m_tmp), slope = dot(m_grad, m_dir);
 		double contact0 = contactEnergy(m_prims, m_disp, 0) + frictionEnergy(m_dir, 0) + m_inversion.energy(m_ctx, &m_disp, 0) + m_volume.energy(m_ctx, m_disp, 0);
 		for (size_t b : m_group) contact0 += nonlinearGap(b, 0);
+		bool descended = false;
 		for (int halving = 0; halving < 40; ++halving, alpha *= 0.5)
 		{
 			double change = alpha * slopeQuad + 0.5 * alpha * alpha * curvature + contactEnergy(m_prims, m_disp, alpha) + frictionEnergy(m_dir, alpha) +
 							m_inversion.energy(m_ctx, &m_disp, alpha) + m_volume.energy(m_ctx, m_disp, alpha) - contact0;
 			for (size_t b : m_group) change += nonlinearGap(b, alpha);
-			if (change <= 1e-4 * alpha * slope || !(slope < 0)) break;
+			descended = change <= 1e-4 * alpha * slope || !(slope < 0);
+			if (descended) break;
 			++stats.m_lineSearchCuts;
+		}
+		if (!descended)
+		{
+			// No step along the direction lowers Phi: the iterate is as low as Newton's model
+			// gets it here. Stop, rather than repeat the same failed search to the iteration cap
+			// (seed 762, before the re-linearisation below, repeated one 20 times, each halving
+			// the step 40 times to 1e-12).
+			// The gradient is the quadratic model's at the last re-linearisation's rotations and
+			// the line search adds the energy gap of the tets that lagged, whose gradient is zero
+			// only at that point: away from it the two can disagree (measured: the gap's slope
+			// +0.035 against -0.033 for the rest). Tried instead: re-linearising there failed one
+			// of seeds 5001..6000 (5671, energy +53 %), and adding the gap's gradient to the
+			// gradient failed 5671 too (+2600 %); both are solves that end at the iteration cap.
+			break;
 		}
 		for (size_t b : m_group)
 		{
@@ -1114,15 +1139,27 @@ void Newton::solve()
 			rigidOf(k).m_u += alpha * m_dir[k];
 			updateRigidPose(k);
 		}
-		if (stepSize <= tolerance)
+		if (stepSize > tolerance)
 		{
-			// Converged on the model linearised at the substep's start rotations: where a tet has
-			// turned too far since, re-linearise at this iterate and go on (Newton on the
-			// nonlinear incremental potential; btFemSolverSettings::m_maxRotationLag).
-			if (relineariseLagging()) continue;
-			stats.m_converged = true;
-			break;
+			// Not converged yet: where a tet has turned too far from the rotations its system was
+			// linearised at, re-linearise now, not only at convergence. The quadratic model does
+			// not bound such a tet's energy (a displacement skew in its frame costs nothing in it,
+			// yet rotates the tet and stretches it): contact pushed a spinning bunny's iterates
+			// along those free directions for nine steps, 1.6 -> 325 J (stress seed 762).
+			relineariseLagging();
+			continue;
 		}
+		// Converged on the model linearised at the iterate's rotations: where a tet has turned
+		// too far since, re-linearise at this iterate and go on (Newton on the nonlinear
+		// incremental potential; btFemSolverSettings::m_maxRotationLag).
+		if (relineariseLagging()) continue;
+		// The volume term is a penalty: against a load far beyond the body's modulus its
+		// minimiser can lie well outside the dead zone (stress seed 344: a 5.8 kPa sphere under
+		// a 61 MPa box, converged 6.8 % off, which the projection, holding 104 contact nodes,
+		// could restore only to 2.4 %). Stiffen the regions still off and go on.
+		if (m_volume.stiffenViolated()) continue;
+		stats.m_converged = true;
+		break;
 	}
 	// A reusable set covers the solution: the volume projection's CCD may use it.
 	if (m_cover.m_valid) btFemKeepCandidates(m_ctx, m_prims, m_cover.m_bounds);

@@ -40,12 +40,29 @@ void btFemVolumeTerm::begin(const btFemStepContext& ctx, const std::vector<size_
 			for (int e : constraint->getRegionTets(r)) modulusVolume += (shared.m_tets[size_t(e)].m_lambda + 2 * shared.m_tets[size_t(e)].m_mu) * shared.m_tets[size_t(e)].m_volume;
 			region.m_stiffness = kStiffness * modulusVolume / (region.m_restVolume * region.m_restVolume);
 			region.m_gradient.setZero(3 * Eigen::Index(region.m_nodes.size()));
+			// begin() sees the solve's start positions (the substep's start state).
+			region.m_stiffenable = std::abs(constraint->regionVolume(r, ctx.m_bodies[b].m_x) - region.m_restVolume) <= kStiffenAbove * region.m_deadZone;
 			m_regions.push_back(std::move(region));
 		}
 	}
 	m_numActive = 0;
 	m_activeRegions.clear();
 	m_worst = 0;
+	m_stiffenings = 0;
+}
+
+bool btFemVolumeTerm::stiffenViolated()
+{
+	if (m_stiffenings >= kMaxStiffenings) return false;
+	bool any = false;
+	for (Region& r : m_regions)
+		if (r.m_stiffenable && std::abs(r.m_error) > kStiffenAbove * r.m_deadZone)
+		{
+			r.m_stiffness *= kStiffenFactor;
+			any = true;
+		}
+	m_stiffenings += any ? 1 : 0;
+	return any;
 }
 
 double btFemVolumeTerm::excess(const Region& r, double error) const

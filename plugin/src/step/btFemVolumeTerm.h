@@ -66,6 +66,19 @@ public:
 	/// v += s a_k
 	void addActive(int k, double s, Vectors& v) const;
 
+	/// After evaluate(): every region more than kStiffenAbove dead zones off its rest volume that
+	/// started the substep within that bound gets kStiffenFactor times its k_r, at most
+	/// kMaxStiffenings times per solve. True if one did: the solve goes on with the stiffer term.
+	/// A region that starts far off (a folded or flattened body recovering) is left as it is: its
+	/// penalty already dominates its potential (stress seed 289: a folded 81 MPa box, stiffened,
+	/// held 4.9e9 J in the term and pushed a node 5 mm into an inverted neighbour).
+	bool stiffenViolated();
+	/// A converged solve may leave a region this many dead zones off (the projection restores the
+	/// rest, its contact nodes held).
+	static constexpr double kStiffenAbove = 1.25;
+	static constexpr double kStiffenFactor = 10;
+	static constexpr int kMaxStiffenings = 3;
+
 	/// Largest |C_r| / V_r0 at the last evaluate().
 	double worstError() const { return m_worst; }
 
@@ -81,12 +94,14 @@ private:
 		double m_deadZone;                ///< tau_r (m^3)
 		double m_stiffness;               ///< k_r (Pa / m^3)
 		double m_error = 0;               ///< C_r at the last evaluate()
+		bool m_stiffenable = false;       ///< started the solve within kStiffenAbove dead zones
 		Eigen::VectorXd m_gradient;       ///< g_r on m_nodes (3 per node), when active
 	};
 
 	double excess(const Region& r, double error) const;
 
 	std::vector<Region> m_regions;
+	int m_stiffenings = 0;            ///< stiffenViolated() rounds of this solve
 	std::vector<int> m_activeRegions; ///< indices into m_regions outside the dead zone at the last evaluate()
 	Eigen::VectorXd m_full;           ///< a region's gradient on every node of its body (evaluate() scratch)
 	int m_numActive = 0;
