@@ -66,3 +66,17 @@ TEST(FemContactOverload, ASoftSphereUnderAStiffBoxKeepsItsVolume)
 	EXPECT_LE(worst.m_volumeError, 0.01);
 	std::printf("  worst volume error %.3g, penetration %.3g of the smallest body size\n", worst.m_volumeError, worst.m_penetration);
 }
+
+TEST(FemContactOverload, AFoldedStiffBoxRecoveringItsVolumeDoesNotPushIntoItsNeighbour)
+{
+	// Stress seed 289 (default settings): a folded 81 MPa box, far off its volume at the start,
+	// on an inverted 1.2 kPa box. Its volume penalty already dominates its potential; stiffening
+	// it as well (btFemVolumeTerm::stiffenViolated leaves regions that start a substep off their
+	// volume alone) stored 4.9e9 J in the term and pushed a node 5 mm (1.5e-2 of the smallest
+	// size) into the soft box. Fails without that rule (checked).
+	std::string failure;
+	const StressWorst worst = runSeed(289, true, failure);
+	EXPECT_EQ(failure, "");
+	EXPECT_LE(worst.m_penetration, 1e-3);  // of the smallest body's size (StressLimits)
+	std::printf("  worst penetration %.3g of the smallest body size, energy excess %.3g\n", worst.m_penetration, worst.m_energyExcess);
+}

@@ -1071,7 +1071,7 @@ void Newton::solve()
 		// A region still off its volume after a few Newton steps is held by too soft a penalty
 		// for this load (stiffenViolated(), and at convergence below): a solve that ends at its
 		// iteration cap never reaches that check (seed 344 converged only at iteration 46).
-		if (iteration >= kVolumeStiffenFrom && m_volume.stiffenViolated()) m_volume.evaluate(m_ctx);
+		if (iteration >= kVolumeStiffenFrom) m_volume.stiffenViolated();  // C_r, g_r and the active set do not depend on k_r
 		stiffenClosingBarriers();
 		if (iteration == 0 && m_freeReached && m_active.empty() && !m_inversion.anyActive() && !m_volume.anyActive())
 		{

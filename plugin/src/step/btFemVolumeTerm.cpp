@@ -40,8 +40,6 @@ void btFemVolumeTerm::begin(const btFemStepContext& ctx, const std::vector<size_
 			for (int e : constraint->getRegionTets(r)) modulusVolume += (shared.m_tets[size_t(e)].m_lambda + 2 * shared.m_tets[size_t(e)].m_mu) * shared.m_tets[size_t(e)].m_volume;
 			region.m_stiffness = kStiffness * modulusVolume / (region.m_restVolume * region.m_restVolume);
 			region.m_gradient.setZero(3 * Eigen::Index(region.m_nodes.size()));
-			// begin() sees the solve's start positions (the substep's start state).
-			region.m_stiffenable = std::abs(constraint->regionVolume(r, ctx.m_bodies[b].m_x) - region.m_restVolume) <= kStiffenAbove * region.m_deadZone;
 			m_regions.push_back(std::move(region));
 		}
 	}
@@ -49,6 +47,7 @@ void btFemVolumeTerm::begin(const btFemStepContext& ctx, const std::vector<size_
 	m_activeRegions.clear();
 	m_worst = 0;
 	m_stiffenings = 0;
+	m_startRecorded = false;
 }
 
 bool btFemVolumeTerm::stiffenViolated()
@@ -81,6 +80,7 @@ int btFemVolumeTerm::evaluate(const btFemStepContext& ctx)
 		const Eigen::VectorXd& x = ctx.m_bodies[size_t(r.m_body)].m_x;
 		r.m_error = r.m_constraint->regionVolume(r.m_region, x) - r.m_restVolume;
 		m_worst = std::max(m_worst, std::abs(r.m_error) / r.m_restVolume);
+		if (!m_startRecorded) r.m_stiffenable = std::abs(r.m_error) <= kStiffenAbove * r.m_deadZone;
 		if (!(excess(r, r.m_error) > 0)) continue;  // inside the dead zone: no force, no gradient needed
 		++m_numActive;
 		m_activeRegions.push_back(int(index));
@@ -88,6 +88,7 @@ int btFemVolumeTerm::evaluate(const btFemStepContext& ctx)
 		r.m_constraint->regionVolumeAndGradient(r.m_region, x, m_full);
 		for (size_t k = 0; k < r.m_nodes.size(); ++k) r.m_gradient.segment<3>(3 * Eigen::Index(k)) = m_full.segment<3>(3 * r.m_nodes[k]);
 	}
+	m_startRecorded = true;
 	return m_numActive;
 }
 

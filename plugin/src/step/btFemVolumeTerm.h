@@ -44,6 +44,8 @@ public:
 	bool empty() const { return m_regions.empty(); }
 
 	/// C_r and g_r at the bodies' current iterate m_x. Returns the number of regions outside the dead zone.
+	/// The first call after begin() must be at the solve's start positions (it decides which
+	/// regions stiffenViolated() may stiffen).
 	int evaluate(const btFemStepContext& ctx);
 	bool anyActive() const { return m_numActive > 0; }
 
@@ -94,7 +96,7 @@ private:
 		double m_deadZone;                ///< tau_r (m^3)
 		double m_stiffness;               ///< k_r (Pa / m^3)
 		double m_error = 0;               ///< C_r at the last evaluate()
-		bool m_stiffenable = false;       ///< started the solve within kStiffenAbove dead zones
+		bool m_stiffenable = false;       ///< within kStiffenAbove dead zones at the first evaluate() (the solve's start)
 		Eigen::VectorXd m_gradient;       ///< g_r on m_nodes (3 per node), when active
 	};
 
@@ -102,6 +104,7 @@ private:
 
 	std::vector<Region> m_regions;
 	int m_stiffenings = 0;            ///< stiffenViolated() rounds of this solve
+	bool m_startRecorded = false;     ///< the first evaluate() after begin() (at the start positions) has set m_stiffenable
 	std::vector<int> m_activeRegions; ///< indices into m_regions outside the dead zone at the last evaluate()
 	Eigen::VectorXd m_full;           ///< a region's gradient on every node of its body (evaluate() scratch)
 	int m_numActive = 0;
