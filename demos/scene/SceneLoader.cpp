@@ -199,7 +199,7 @@ ScenePlanner readPlanner(JsonReader r)
 		if (shrink.has("max_force"))
 		{
 			p.m_maxForce = shrink.number("max_force");
-			if (!(p.m_maxForce > 0)) shrink.fail("max_force", "must be > 0 (leave it out for pi r^2 E_robot max_strain)");
+			if (!(p.m_maxForce > 0)) shrink.fail("max_force", "must be > 0 (leave it out for the robot's mass x follower.acceleration, capped by its limits.max_force)");
 		}
 		if (shrink.has("probe_spacing"))
 		{

@@ -135,13 +135,25 @@ public:
 	}
 
 private:
+	/// Issue 31: the physical shrink lets the robot push with its follower's real force (mass x
+	/// follower.acceleration, capped by limits.max_force; planner.shrink.max_force overrides) and
+	/// squeezes it up to its limits.max_strain (0.2 when absent).
+	void applyRobotPush(btFemGuidePathSettings& guide, int body) const
+	{
+		const SceneRobotLimits& limits = m_scene.m_bodies[size_t(body)].m_limits;
+		guide.m_physical.m_pushAcceleration = m_scene.followerOf(body).m_acceleration;
+		guide.m_physical.m_pushForceLimit = limits.m_maxForce;
+		if (std::isfinite(limits.m_maxStrain)) guide.m_physical.m_robotMaxStrain = std::min(limits.m_maxStrain, 0.9);
+	}
+
 	/// One robot: btFemGuidePathPlanner, exactly as before issue 17. The planner is kept for
 	/// re-planning after a stall (issue 14).
 	bool planOne(json& metrics)
 	{
 		btFemBody& robot = m_world.robot();
-		m_planner = std::make_unique<btFemGuidePathPlanner>(&robot, m_world.obstacles(), m_scene.m_boundsMin, m_scene.m_boundsMax,
-															 scenePlannerSettings(m_scene.m_planner));
+		btFemGuidePathSettings guide = scenePlannerSettings(m_scene.m_planner);
+		applyRobotPush(guide, m_world.robotIndex());
+		m_planner = std::make_unique<btFemGuidePathPlanner>(&robot, m_world.obstacles(), m_scene.m_boundsMin, m_scene.m_boundsMax, guide);
 		btFemGuidePathPlanner& planner = *m_planner;
 		// Rigid bodies are solid for the guide path: never shrunk.
 		for (int i = 0; i < m_world.getNumRigidBodies(); ++i) planner.addRigidObstacle(&m_world.rigidBody(i), m_world.rigidDescription(i).m_name);
@@ -161,6 +173,8 @@ private:
 		metrics["planning"]["paths"] = m_plannedPaths;
 		metrics["planning"]["shrink_method"] = m_scene.m_planner.m_shrinkMethod;
 		metrics["planning"]["probe_time_s"] = planner.getProbeComputeTime();
+		metrics["planning"]["push_force_N"] = planner.getPushForce();
+		metrics["planning"]["robot_squeeze_m"] = planner.getRobotSqueeze();
 		if (!plan.found) return false;
 		m_paths = {plan.path};
 		if (m_scene.m_render.m_showShrunk)
@@ -177,7 +191,8 @@ private:
 		btFemMultiRobotPlanner planner(m_world.obstacles(), m_scene.m_boundsMin, m_scene.m_boundsMax, settings);
 		for (int i = 0; i < m_world.getNumRigidBodies(); ++i) planner.addRigidObstacle(&m_world.rigidBody(i), m_world.rigidDescription(i).m_name);
 		for (int i : m_world.robotIndices())
-			planner.addRobot(&m_world.body(i), m_scene.goalOf(i), m_scene.followerOf(i).m_maxSpeed, m_scene.m_bodies[size_t(i)].m_limits.m_maxForce);
+			planner.addRobot(&m_world.body(i), m_scene.goalOf(i), m_scene.followerOf(i).m_maxSpeed, m_scene.m_bodies[size_t(i)].m_limits.m_maxForce,
+							 m_scene.followerOf(i).m_acceleration);
 		const btFemMultiRobotResult plan = planner.plan();
 		json robots = json::object();
 		double length = 0;

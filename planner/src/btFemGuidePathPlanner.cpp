@@ -3,6 +3,7 @@
 #include "btFemDeterministicPRM.h"
 #include "btFemEnergyObjective.h"
 #include "btFemFreeSpace.h"
+#include "btFemMaterialMean.h"
 #include "btFemOmplAdapters.h"
 #include "btFemOmplPlannerFactory.h"
 
@@ -206,9 +207,16 @@ btFemGuidePathPlanner::btFemGuidePathPlanner(btFemBody* robot, const std::vector
 							 " must satisfy min < max on every axis");
 	m_settings.validate();
 	m_robotYoungsModulus = btFemObstacleShrinker::meanYoungsModulus(*robot);
+	m_robotContactModulus =
+		btFemVolumeWeightedMean(*robot, [](const btFemMaterial& m) { return m.m_youngsModulus / (1 - m.m_poissonRatio * m.m_poissonRatio); });
 	m_controlNode = btFemControlNode::find(*robot);
 	for (int n = 0; n < robot->getNumNodes(); ++n)
 		m_robotRadius = std::max(m_robotRadius, double((robot->getNodePosition(n) - robot->getNodePosition(m_controlNode)).length()));
+	// The body's half-width is measured from its centre, not from the control node (which may sit
+	// off-centre): in a passage, contact centres the body whatever node the follower pulls.
+	const btVector3 centre = robot->getCenterOfMass();
+	for (int n = 0; n < robot->getNumNodes(); ++n)
+		m_bodyRadius = std::max(m_bodyRadius, double((robot->getNodePosition(n) - centre).length()));
 	updateObstacles();
 }
 
@@ -226,11 +234,33 @@ std::vector<std::string> btFemGuidePathPlanner::getOptimizingPlanners() { return
 
 btVector3 btFemGuidePathPlanner::getControlPoint() const { return m_robot->getNodePosition(m_controlNode); }
 
-void btFemGuidePathPlanner::updateObstacles()
+double btFemGuidePathPlanner::physicalRadius() const
+{
+	return m_settings.m_physical.m_probeRadius > 0 ? m_settings.m_physical.m_probeRadius : m_bodyRadius;
+}
+
+btFemPhysicalShrinkParameters btFemGuidePathPlanner::resolvedPhysicalParameters() const
+{
+	btFemPhysicalShrinkParameters p = m_settings.m_physical;
+	const double radius = p.m_probeRadius > 0 ? p.m_probeRadius : m_bodyRadius;
+	const double force = p.pushForce(double(m_robot->getTotalMass()));
+	p.m_maxForce = force;
+	p.m_robotContactModulus = m_robotContactModulus;
+	p.m_robotSqueeze = p.robotSqueeze(radius, m_robotContactModulus, force);
+	return p;
+}
+
+void btFemGuidePathPlanner::updateObstacles() { updateObstacles({}); }
+
+void btFemGuidePathPlanner::updateObstacles(const std::vector<Eigen::Vector3d>& exempt)
 {
 	const btFemObstacleShrinker shrinker(m_settings.m_shrink);
 	m_shrunk.clear();
 	m_fields.clear();
+	m_heldClearance.clear();
+	const btFemPhysicalShrinkParameters physical = resolvedPhysicalParameters();
+	m_pushForce = physical.m_maxForce;
+	m_robotSqueeze = physical.m_robotSqueeze;
 	std::vector<std::unique_ptr<btFemShrunkObstacle>> asTheyAre;  // physical: the neighbours that hold an obstacle's nodes
 	if (m_settings.m_shrinkMethod == btFemShrinkMethod::Physical)
 		for (btFemBody* obstacle : m_obstacles)
@@ -251,9 +281,10 @@ void btFemGuidePathPlanner::updateObstacles()
 		// Physical: the probes are cached per rest shape; only placing the core at the obstacle's
 		// current pose is done at every plan.
 		std::shared_ptr<const btFemObstacleProbes> probes =
-			btFemObstacleProbes::get(*obstacle, heldNodes(int(o), asTheyAre), m_settings.m_physical, m_robotRadius, m_robotYoungsModulus);
+			btFemObstacleProbes::get(*obstacle, heldNodes(int(o), asTheyAre), physical, m_bodyRadius, m_robotYoungsModulus);
 		const btFemRestPose pose = btFemRestPose::fit(*obstacle);
-		m_shrunk.push_back(physicalCore(obstacle->getName(), *probes, pose));
+		m_shrunk.push_back(physicalCore(*obstacle, *probes, pose, exempt));
+		m_heldClearance.push_back(probes->getHeldClearance());
 		m_fields.push_back(std::make_unique<btFemProbeDeformationField>(obstacle->getName(), probes, pose));
 	}
 }
@@ -280,13 +311,78 @@ std::vector<unsigned char> btFemGuidePathPlanner::heldNodes(int index, const std
 	return held;
 }
 
-std::unique_ptr<btFemShrunkObstacle> btFemGuidePathPlanner::physicalCore(const std::string& name, const btFemObstacleProbes& probes,
-																		 const btFemRestPose& pose)
+std::unique_ptr<btFemShrunkObstacle> btFemGuidePathPlanner::physicalCore(const btFemBody& obstacle, const btFemObstacleProbes& probes,
+																		 const btFemRestPose& pose, const std::vector<Eigen::Vector3d>& exempt)
 {
+	// The probes' cells (robot-centre space, placed at the obstacle's pose), then the held material
+	// at the obstacle's current nodes (it does not move, so it is where it is).
 	std::vector<Eigen::Vector3d> nodes;
-	nodes.reserve(probes.getCoreNodes().size());
+	nodes.reserve(probes.getCoreNodes().size() + size_t(obstacle.getNumNodes()));
 	for (const Eigen::Vector3d& rest : probes.getCoreNodes()) nodes.push_back(pose.toCurrent(rest));
-	return std::make_unique<btFemShrunkObstacle>(name, nodes, probes.getCoreTets());
+	std::vector<std::array<int, 4>> cells;
+	for (const std::array<int, 4>& tet : probes.getCoreTets())
+	{
+		bool holdsExempt = false;
+		for (const Eigen::Vector3d& q : exempt)
+		{
+			const btFemShrunkObstacle one("", nodes, {tet});
+			holdsExempt = holdsExempt || one.contains(q);
+		}
+		if (!holdsExempt) cells.push_back(tet);
+	}
+	const int offset = int(nodes.size());
+	for (int i = 0; i < obstacle.getNumNodes(); ++i) nodes.push_back(obstacle.getPositions().segment<3>(3 * i));
+	std::vector<std::array<int, 4>> tets = cells;
+	const btFemSharedSettings& shared = obstacle.getSharedSettings();
+	for (int t : probes.getHeldTets())
+	{
+		std::array<int, 4> n = shared.m_tets[size_t(t)].m_nodes;
+		for (int& i : n) i += offset;
+		tets.push_back(n);
+	}
+	std::vector<int> points;
+	for (int i : probes.getHeldPoints()) points.push_back(i + offset);
+	auto core = std::make_unique<btFemShrunkObstacle>(obstacle.getName(), nodes, tets, points);
+	// The constructor drops degenerate tets; the cells are proper boxes, so they stay the first ones.
+	core->setCentreSpaceTets(int(cells.size()));
+	return core;
+}
+
+bool btFemGuidePathPlanner::robotFitsAt(const btVector3& p) const
+{
+	const Eigen::Vector3d shift = toEigen(p) - toEigen(getControlPoint());
+	const double tolerance = 1e-3 * std::max(m_robotRadius, 1e-9);
+	std::vector<std::unique_ptr<btFemShrunkObstacle>> bodies;
+	btFemObstacleShrinker shrinker(m_settings.m_shrink);
+	for (btFemBody* obstacle : m_obstacles)
+	{
+		btFemObstacleShrink none = shrinker.computeShrink(*obstacle, m_robotYoungsModulus);
+		for (double& k : none.m_shrink) k = 0;
+		bodies.push_back(std::make_unique<btFemShrunkObstacle>(*obstacle, none));
+	}
+	// A node counts as inside only when it is deeper than the tolerance: it stays inside when moved
+	// that far along each of the six axis directions.
+	auto deeplyInside = [&](const btFemShrunkObstacle& body, const Eigen::Vector3d& q) {
+		if (!body.contains(q)) return false;
+		for (int k = 0; k < 3; ++k)
+			for (double sign : {1.0, -1.0})
+			{
+				Eigen::Vector3d e = Eigen::Vector3d::Zero();
+				e[k] = sign * tolerance;
+				if (!body.contains(q + e)) return false;
+			}
+		return true;
+	};
+	const Eigen::VectorXd& x = m_robot->getPositions();
+	for (int n = 0; n < m_robot->getNumNodes(); ++n)
+	{
+		const Eigen::Vector3d q = x.segment<3>(3 * n) + shift;
+		for (const auto& body : bodies)
+			if (deeplyInside(*body, q)) return false;
+		for (const auto& rigid : m_rigid)
+			if (rigid->signedDistance(q) < -tolerance) return false;
+	}
+	return true;
 }
 
 double btFemGuidePathPlanner::getProbeComputeTime() const
@@ -326,20 +422,22 @@ bool btFemGuidePathPlanner::isPointFree(const btVector3& p) const
 {
 	const Eigen::Vector3d q = toEigen(p);
 	if ((q.array() < toEigen(m_boundsMin).array()).any() || (q.array() > toEigen(m_boundsMax).array()).any()) return false;
-	for (const auto& obstacle : m_shrunk)
-		if (obstacle->contains(q)) return false;
-	for (const auto& obstacle : m_rigid)
-		if (obstacle->contains(q)) return false;
+	for (size_t i = 0; i < m_shrunk.size(); ++i)
+		if (m_shrunk[i]->contains(q, keptDistance(i))) return false;
+	for (size_t i = 0; i < m_rigid.size(); ++i)
+		if (m_rigid[i]->contains(q, keptDistance(m_shrunk.size() + i))) return false;
 	return true;
 }
+
+double btFemGuidePathPlanner::keptDistance(size_t i) const { return i < m_keptDistances.size() ? m_keptDistances[i] : 0.0; }
 
 bool btFemGuidePathPlanner::isSegmentFree(const btVector3& a, const btVector3& b) const
 {
 	if (!isPointFree(a) || !isPointFree(b)) return false;
-	for (const auto& obstacle : m_shrunk)
-		if (obstacle->intersectsSegment(toEigen(a), toEigen(b))) return false;
-	for (const auto& obstacle : m_rigid)
-		if (obstacle->intersectsSegment(toEigen(a), toEigen(b))) return false;
+	for (size_t i = 0; i < m_shrunk.size(); ++i)
+		if (m_shrunk[i]->intersectsSegment(toEigen(a), toEigen(b), nullptr, keptDistance(i))) return false;
+	for (size_t i = 0; i < m_rigid.size(); ++i)
+		if (m_rigid[i]->intersectsSegment(toEigen(a), toEigen(b), nullptr, keptDistance(m_shrunk.size() + i))) return false;
 	return true;
 }
 
@@ -376,31 +474,45 @@ btFemFreeSpace btFemGuidePathPlanner::freeSpace() const
 std::vector<double> btFemGuidePathPlanner::inflations(const btVector3& start, const btVector3& goal, double clearance) const
 {
 	std::vector<double> out;
-	if (!(clearance > 0)) return out;
+	const bool physical = m_settings.m_shrinkMethod == btFemShrinkMethod::Physical;
+	if (!physical && !(clearance > 0)) return out;
 	const double micro = searchClearance(m_boundsMin, m_boundsMax);
 	const Eigen::Vector3d s = toEigen(start), g = toEigen(goal);
-	// Largest inflation up to the clearance that leaves start and goal outside (bisection): a start
+	// Largest inflation up to `full` that leaves the start and goal outside (bisection): a start
 	// beside a wall must not make the problem invalid, it only gets less room from that wall.
-	auto fit = [&](auto contains) {
-		if (!contains(s, micro + clearance) && !contains(g, micro + clearance)) return clearance;
-		double lo = 0, hi = clearance;
+	// Physical (issue 31): only a start or goal where the robot's body fits (in contact, not in
+	// penetration) lowers it; elsewhere the full distance stands and the point is reported invalid.
+	auto fit = [&](auto contains, double full) {
+		const bool lowerForStart = !physical || m_startFits, lowerForGoal = !physical || m_goalFits;
+		auto blocks = [&](double d) { return (lowerForStart && contains(s, micro + d)) || (lowerForGoal && contains(g, micro + d)); };
+		if (!blocks(full)) return full;
+		double lo = 0, hi = full;
 		for (int i = 0; i < 40; ++i)
 		{
 			const double mid = 0.5 * (lo + hi);
-			(contains(s, micro + mid) || contains(g, micro + mid) ? hi : lo) = mid;
+			(blocks(mid) ? hi : lo) = mid;
 		}
 		return lo;
 	};
-	for (const auto& o : m_shrunk)
+	for (size_t i = 0; i < m_shrunk.size(); ++i)
 	{
+		const auto& o = m_shrunk[i];
+		auto contains = [&](const Eigen::Vector3d& p, double d) { return o->contains(p, d); };
+		if (physical)
+		{
+			// The held material keeps the robot's squeezed half-width; the cells are in the robot
+			// centre's space already (btFemShrunkObstacle::setCentreSpaceTets).
+			out.push_back(fit(contains, m_heldClearance[i]));
+			continue;
+		}
 		const btFemObstacleShrink& k = o->getShrink();
 		// Shrunk obstacles are the paper's soft regions and keep no clearance (Table I stays the paper's).
-		// Physical cores hold the robot's radius already: nothing on top.
-		const bool unshrinkable = m_settings.m_shrinkMethod == btFemShrinkMethod::Heuristic && k.m_shrink[0] == 0 &&
-								  k.m_shrink[1] == 0 && k.m_shrink[2] == 0;
-		out.push_back(unshrinkable ? fit([&](const Eigen::Vector3d& p, double d) { return o->contains(p, d); }) : 0.0);
+		const bool unshrinkable = k.m_shrink[0] == 0 && k.m_shrink[1] == 0 && k.m_shrink[2] == 0;
+		out.push_back(unshrinkable ? fit(contains, clearance) : 0.0);
 	}
-	for (const auto& o : m_rigid) out.push_back(fit([&](const Eigen::Vector3d& p, double d) { return o->contains(p, d); }));
+	// A rigid body gives nothing: the robot's centre keeps its squeezed half-width (physical), or the clearance.
+	const double rigid = physical ? std::max(0.0, physicalRadius() - m_robotSqueeze) : clearance;
+	for (const auto& o : m_rigid) out.push_back(fit([&](const Eigen::Vector3d& p, double d) { return o->contains(p, d); }, rigid));
 	return out;
 }
 
@@ -419,17 +531,22 @@ std::vector<btFemPenaltyRegion> btFemGuidePathPlanner::searchPenalties(const btV
 	return out;
 }
 
-std::string btFemGuidePathPlanner::describeBlocked(const btVector3& p) const
+std::string btFemGuidePathPlanner::describeBlocked(const btVector3& p, const std::vector<double>& inflation) const
 {
-	const btFemFreeSpace space = freeSpace();
+	btFemFreeSpace space = freeSpace();
+	space.setInflations(inflation);
 	if (!space.inBounds(toEigen(p))) return formatPoint(p) + " is outside the bounds " + formatPoint(m_boundsMin) + " - " + formatPoint(m_boundsMax);
 	const int blocking = space.blockingObstacle(toEigen(p));
 	if (blocking < 0) return "";
 	if (blocking >= int(m_shrunk.size()))
 		return formatPoint(p) + " is inside rigid obstacle '" + m_rigid[size_t(blocking) - m_shrunk.size()]->getName() + "'";
 	const std::string& name = m_shrunk[size_t(blocking)]->getName();
-	return formatPoint(p) + " is inside the solid (unshrinkable) part of obstacle " +
-		   (name.empty() ? "#" + std::to_string(blocking) : "'" + name + "'");
+	const std::string which = name.empty() ? "#" + std::to_string(blocking) : "'" + name + "'";
+	if (m_settings.m_shrinkMethod == btFemShrinkMethod::Physical)
+		return formatPoint(p) + " is inside the solid part of obstacle " + which + " (where the robot, pushing with " + formatNumber(m_pushForce) +
+			   " N and squeezed by up to " + formatNumber(m_robotSqueeze) + " m a side, cannot be" +
+			   (robotFitsAt(p) ? "" : "; the robot's body there would overlap an obstacle") + ")";
+	return formatPoint(p) + " is inside the solid (unshrinkable) part of obstacle " + which;
 }
 
 btFemGuidePathResult btFemGuidePathPlanner::plan(const btVector3& goal) { return plan(getControlPoint(), goal); }
@@ -438,10 +555,20 @@ btFemGuidePathResult btFemGuidePathPlanner::plan(const btVector3& start, const b
 {
 	const auto begin = std::chrono::steady_clock::now();
 	m_settings.validate();
-	updateObstacles();
+	const bool physical = m_settings.m_shrinkMethod == btFemShrinkMethod::Physical;
+	// Issue 31: a start or goal where the robot's body fits (touching, not penetrating) is valid,
+	// however close it is to solid material: the robot is (or will be) there.
+	m_startFits = physical && robotFitsAt(start);
+	m_goalFits = physical && robotFitsAt(goal);
+	std::vector<Eigen::Vector3d> exempt;
+	if (m_startFits) exempt.push_back(toEigen(start));
+	if (m_goalFits) exempt.push_back(toEigen(goal));
+	updateObstacles(exempt);
 	btFemGuidePathResult result;
-	const std::string startProblem = describeBlocked(start);
-	const std::string goalProblem = startProblem.empty() ? describeBlocked(goal) : "";
+	const std::vector<double> checked = physical ? inflations(start, goal, 0) : std::vector<double>();
+	m_keptDistances = checked;
+	const std::string startProblem = describeBlocked(start, checked);
+	const std::string goalProblem = startProblem.empty() ? describeBlocked(goal, checked) : "";
 	if (!startProblem.empty())
 	{
 		result.status = btFemGuidePathStatus::InvalidStart;
@@ -456,15 +583,16 @@ btFemGuidePathResult btFemGuidePathPlanner::plan(const btVector3& start, const b
 	{
 		// The full clearance, then half of it, then none (the micro-clearance only): the body keeps
 		// its half-width where the free space allows it, and a narrow passage is still found.
-		double full = m_settings.m_clearance < 0 ? m_robotRadius : m_settings.m_clearance;
-		// Physical: the cores are regions of the robot's centre already; a rigid obstacle, which
-		// cannot give at all, is made one too (inflated by the robot's radius), with the fallback.
-		if (m_settings.m_shrinkMethod == btFemShrinkMethod::Physical) full = std::max(full, m_robotRadius);
-		for (double clearance : {full, 0.5 * full, 0.0})
-		{
-			result = search(start, goal, clearance);
-			if (result.found || clearance == 0) break;
-		}
+		const double full = m_settings.m_clearance < 0 ? m_robotRadius : m_settings.m_clearance;
+		// Physical (issue 31): the distances kept are the physics' (the robot's squeezed half-width
+		// from immovable material), with no fallback: where the robot cannot pass, no path.
+		if (physical) result = search(start, goal, 0);
+		else
+			for (double clearance : {full, 0.5 * full, 0.0})
+			{
+				result = search(start, goal, clearance);
+				if (result.found || clearance == 0) break;
+			}
 	}
 	result.planningTime = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
 	return result;
@@ -554,7 +682,7 @@ btFemGuidePathResult btFemGuidePathPlanner::search(const btVector3& start, const
 	result.status = btFemGuidePathStatus::Found;
 	result.path = std::move(waypoints);
 	result.length = polylineLength(result.path);
-	result.clearance = clearance;
+	result.clearance = m_settings.m_shrinkMethod == btFemShrinkMethod::Physical ? std::max(0.0, physicalRadius() - m_robotSqueeze) : clearance;
 	result.predictedEnergy = btFemPredictedPeakEnergy(fields, corners, energyStep);
 	result.cost = energy ? energyObjective->pathCost(corners) : result.length;
 	return result;

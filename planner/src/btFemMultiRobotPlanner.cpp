@@ -137,7 +137,7 @@ btFemMultiRobotPlanner::btFemMultiRobotPlanner(const std::vector<btFemBody*>& ob
 	m_settings.validate();
 }
 
-int btFemMultiRobotPlanner::addRobot(btFemBody* robot, const btVector3& goal, double maxSpeed, double maxForce)
+int btFemMultiRobotPlanner::addRobot(btFemBody* robot, const btVector3& goal, double maxSpeed, double maxForce, double acceleration)
 {
 	if (!robot) throw btFemError("btFemMultiRobotPlanner: null robot");
 	for (const Robot& r : m_robots)
@@ -148,7 +148,10 @@ int btFemMultiRobotPlanner::addRobot(btFemBody* robot, const btVector3& goal, do
 		throw btFemError("btFemMultiRobotPlanner: maxSpeed of robot '" + robot->getName() + "' = " + formatNumber(maxSpeed) + " must be > 0");
 	if (!(maxForce > 0))
 		throw btFemError("btFemMultiRobotPlanner: maxForce of robot '" + robot->getName() + "' = " + formatNumber(maxForce) + " must be > 0");
-	m_robots.push_back({robot, goal, maxSpeed, maxForce});
+	if (!(acceleration >= 0) || !std::isfinite(acceleration))
+		throw btFemError("btFemMultiRobotPlanner: acceleration of robot '" + robot->getName() + "' = " + formatNumber(acceleration) +
+						 " must be >= 0 and finite (0: the guide settings')");
+	m_robots.push_back({robot, goal, maxSpeed, maxForce, acceleration});
 	return int(m_robots.size()) - 1;
 }
 
@@ -176,6 +179,9 @@ btFemGuidePathResult btFemMultiRobotPlanner::planPath(int k, const std::vector<b
 	btFemBody* robot = m_robots[size_t(k)].m_body;
 	btFemGuidePathSettings guide = m_settings.m_guide;
 	if (guide.m_seed > 0) guide.m_seed += unsigned(k);
+	// Issue 31: the push this robot's follower really has.
+	if (m_robots[size_t(k)].m_acceleration > 0) guide.m_physical.m_pushAcceleration = m_robots[size_t(k)].m_acceleration;
+	guide.m_physical.m_pushForceLimit = std::min(guide.m_physical.m_pushForceLimit, m_robots[size_t(k)].m_maxForce);
 	btFemGuidePathPlanner planner(robot, m_obstacles, m_boundsMin, m_boundsMax, guide);
 	for (const auto& rigid : m_rigid) planner.addRigidObstacle(rigid.first, rigid.second);
 	// Earlier robots end at their goals and stay; later ones sit at their starts until they move.

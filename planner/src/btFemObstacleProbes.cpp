@@ -3,6 +3,8 @@
 #include <BulletFEM/btFemBody.h>
 #include <BulletFEM/btFemError.h>
 
+#include "btFemMaterialMean.h"
+
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <Eigen/SparseCholesky>
@@ -25,7 +27,7 @@ struct CacheEntry
 {
 	std::shared_ptr<const btFemSharedSettings> m_rest; ///< the rest shape (held, so the pointer stays unique)
 	std::vector<unsigned char> m_fixed;                ///< the fixed flags
-	double m_key[6];                                   ///< parameters and robot
+	double m_key[8];                                   ///< parameters and robot
 	std::shared_ptr<const btFemObstacleProbes> m_probes;
 };
 
@@ -101,6 +103,26 @@ void btFemPhysicalShrinkParameters::validate() const
 	requireParameter(true, "m_maxForce", m_maxForce, "finite (<= 0: pi r^2 E_robot m_maxStrain)");
 	requireParameter(true, "m_probeSpacing", m_probeSpacing, "finite (<= 0: half the probe radius)");
 	requireParameter(true, "m_supportDistance", m_supportDistance, "finite (0: 5 % of the probe radius, < 0: neighbours ignored)");
+	requireParameter(m_robotMaxStrain > 0 && m_robotMaxStrain < 1, "m_robotMaxStrain", m_robotMaxStrain, "in (0, 1)");
+	requireParameter(m_pushAcceleration > 0, "m_pushAcceleration", m_pushAcceleration, "> 0");
+	if (!(m_pushForceLimit > 0))
+		throw btFemError("btFemPhysicalShrinkParameters: m_pushForceLimit = " + std::to_string(m_pushForceLimit) + " must be > 0 (HUGE_VAL: none)");
+	requireParameter(m_robotSqueeze >= 0, "m_robotSqueeze", m_robotSqueeze, ">= 0");
+	requireParameter(m_robotContactModulus >= 0, "m_robotContactModulus", m_robotContactModulus, ">= 0");
+}
+
+double btFemPhysicalShrinkParameters::pushForce(double mass) const
+{
+	if (m_maxForce > 0) return m_maxForce;
+	return std::min(mass * m_pushAcceleration, m_pushForceLimit);
+}
+
+double btFemPhysicalShrinkParameters::robotSqueeze(double radius, double contactModulus, double force) const
+{
+	const double byStrain = m_robotMaxStrain * radius;
+	if (!(contactModulus > 0)) return byStrain;
+	const double byForce = std::sqrt(15 * std::sqrt(2.0) * force / (32 * contactModulus));
+	return std::min(byStrain, byForce);
 }
 
 std::shared_ptr<const btFemObstacleProbes> btFemObstacleProbes::get(const btFemBody& obstacle, const btFemPhysicalShrinkParameters& parameters,
@@ -113,12 +135,13 @@ std::shared_ptr<const btFemObstacleProbes> btFemObstacleProbes::get(const btFemB
 																	const btFemPhysicalShrinkParameters& parameters, double robotRadius,
 																	double robotYoungsModulus)
 {
-	const double key[6] = {parameters.m_maxStrain,	parameters.m_maxVolumeChange, parameters.m_probeRadius > 0 ? parameters.m_probeRadius : robotRadius,
-						   parameters.m_maxForce, parameters.m_probeSpacing, robotYoungsModulus};
+	const double key[8] = {parameters.m_maxStrain,	 parameters.m_maxVolumeChange, parameters.m_probeRadius > 0 ? parameters.m_probeRadius : robotRadius,
+						   parameters.m_maxForce,	 parameters.m_probeSpacing,	   robotYoungsModulus,
+						   parameters.m_robotSqueeze, parameters.m_robotContactModulus};
 	{
 		const std::lock_guard<std::mutex> lock(g_cacheMutex);
 		for (const CacheEntry& e : g_cache)
-			if (e.m_rest == obstacle.getSharedSettingsPtr() && e.m_fixed == held && std::equal(key, key + 6, e.m_key))
+			if (e.m_rest == obstacle.getSharedSettingsPtr() && e.m_fixed == held && std::equal(key, key + 8, e.m_key))
 			{
 				++g_hits;
 				return e.m_probes;
@@ -128,7 +151,7 @@ std::shared_ptr<const btFemObstacleProbes> btFemObstacleProbes::get(const btFemB
 	const std::lock_guard<std::mutex> lock(g_cacheMutex);
 	++g_misses;
 	CacheEntry entry{obstacle.getSharedSettingsPtr(), held, {}, probes};
-	std::copy(key, key + 6, entry.m_key);
+	std::copy(key, key + 8, entry.m_key);
 	g_cache.push_back(std::move(entry));
 	return probes;
 }
@@ -172,9 +195,24 @@ btFemObstacleProbes::btFemObstacleProbes(const btFemBody& obstacle, const std::v
 	// stiffer obstacle than that deforms the robot instead (this is what makes the core depend on E).
 	m_maxForce = parameters.m_maxForce > 0 ? parameters.m_maxForce : M_PI * m_radius * m_radius * robotYoungsModulus * parameters.m_maxStrain;
 	m_spacing = parameters.m_probeSpacing > 0 ? parameters.m_probeSpacing : m_radius / 2;
+	// Springs in series (issue 31): against immovable material the robot gives its whole squeeze;
+	// against this obstacle it gives its share by compliance, E*_o / (E*_o + E*_r), and the
+	// obstacle must clear a sphere that much smaller.
+	const double squeeze = std::min(parameters.m_robotSqueeze, 0.999 * m_radius);
+	m_heldClearance = m_radius - squeeze;
+	double share = 1;
+	if (parameters.m_robotContactModulus > 0)
+	{
+		const double obstacleModulus = btFemVolumeWeightedMean(obstacle, [](const btFemMaterial& m) {
+			return m.m_youngsModulus / (1 - m.m_poissonRatio * m.m_poissonRatio);
+		});
+		share = obstacleModulus / (obstacleModulus + parameters.m_robotContactModulus);
+	}
+	m_contactRadius = m_radius - share * squeeze;
 	m_restNodes = obstacle.getSharedSettings().m_restPositions;
 	computeProbes(obstacle, held, parameters);
 	buildCore();
+	collectHeldMaterial(obstacle, held);
 	m_computeTime = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
 }
 
@@ -248,7 +286,7 @@ void btFemObstacleProbes::computeProbes(const btFemBody& obstacle, const std::ve
 	m_energy.assign(numProbes, 0);
 	m_force.assign(numProbes, 0);
 
-	const double r = m_radius;
+	const double r = m_contactRadius;
 	std::vector<int> inside;
 	double largestEnergy = 0;
 	std::vector<size_t> fixedInside;
@@ -259,21 +297,22 @@ void btFemObstacleProbes::computeProbes(const btFemBody& obstacle, const std::ve
 				const size_t probe = size_t(index(i, j, k));
 				const Eigen::Vector3d p = probePoint(i, j, k);
 				inside.clear();
-				bool fixedNode = false;
+				bool heldNode = false;
+				// Held nodes are not pushed: they stay where they are, and the planner keeps the
+				// robot's squeezed half-width from them exactly (getHeldTets, getHeldPoints). What the
+				// probe judges is whether the free nodes in the sphere can be pushed out, against them.
 				for (int n = 0; n < numNodes; ++n)
 					if ((m_restNodes[size_t(n)] - p).squaredNorm() < r * r)
 					{
-						inside.push_back(n);
-						fixedNode = fixedNode || dof[size_t(n)] < 0;
+						if (dof[size_t(n)] >= 0) inside.push_back(n);
+						else heldNode = true;
 					}
-				if (inside.empty()) continue;
-				m_status[probe] = btFemProbeStatus::Blocked;
-				if (fixedNode)
+				if (inside.empty())
 				{
-					// A fixed node cannot leave the sphere: no push clears it.
-					fixedInside.push_back(probe);
+					if (heldNode) fixedInside.push_back(probe);
 					continue;
 				}
+				m_status[probe] = btFemProbeStatus::Blocked;
 				++m_numSolved;
 				const int m = 3 * int(inside.size());
 				Eigen::MatrixXd S(m, m);
@@ -363,6 +402,24 @@ void btFemObstacleProbes::computeProbes(const btFemBody& obstacle, const std::ve
 	// A sphere on a fixed node has no finite push; its energy is taken as the obstacle's largest, so
 	// the field stays finite where the cells are not solid.
 	for (size_t probe : fixedInside) m_energy[probe] = largestEnergy;
+}
+
+void btFemObstacleProbes::collectHeldMaterial(const btFemBody& obstacle, const std::vector<unsigned char>& held)
+{
+	// Material that cannot move at all, whatever the robot's force: the planner keeps the robot's
+	// squeezed half-width from it, exactly (issue 31: a fully fixed wall is solid at any thickness).
+	const btFemSharedSettings& shared = obstacle.getSharedSettings();
+	std::vector<unsigned char> cornerOfHeldTet(m_restNodes.size(), 0);
+	for (size_t t = 0; t < shared.m_tets.size(); ++t)
+	{
+		bool all = true;
+		for (int n : shared.m_tets[t].m_nodes) all = all && held[size_t(n)];
+		if (!all) continue;
+		m_heldTets.push_back(int(t));
+		for (int n : shared.m_tets[t].m_nodes) cornerOfHeldTet[size_t(n)] = 1;
+	}
+	for (size_t n = 0; n < m_restNodes.size(); ++n)
+		if (held[n] && !cornerOfHeldTet[n]) m_heldPoints.push_back(int(n));
 }
 
 void btFemObstacleProbes::buildCore()

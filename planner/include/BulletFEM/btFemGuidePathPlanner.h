@@ -8,6 +8,7 @@
 #include "btFemRigidObstacle.h"
 #include "btFemShrunkObstacle.h"
 
+#include <Eigen/Core>
 #include <LinearMath/btVector3.h>
 #include <memory>
 #include <string>
@@ -145,6 +146,9 @@ public:
 
 	/// Re-shrinks every obstacle from its current node positions (plan() does it first).
 	void updateObstacles();
+	/// The same, leaving out of the probes' cells any that holds one of `exempt` (a start or goal
+	/// where the robot's body fits: the robot is there, the core must not claim it).
+	void updateObstacles(const std::vector<Eigen::Vector3d>& exempt);
 	int getNumObstacles() const { return int(m_shrunk.size()); }
 	const btFemShrunkObstacle& getShrunkObstacle(int i) const { return *m_shrunk[size_t(i)]; }
 	/// The predicted elastic energy of obstacle i about the robot's centre (same indexing as
@@ -154,6 +158,19 @@ public:
 	/// The robot's bounding radius (m): the largest distance of a robot node from the control node.
 	/// The physical shrink's default probe radius.
 	double getRobotRadius() const { return m_robotRadius; }
+	/// The robot body's half-width (m): the largest node distance from its centre of mass. The
+	/// physical shrink's probe radius and the base of the distance it keeps (issue 31).
+	double getBodyRadius() const { return m_bodyRadius; }
+	/// Physical shrink (issue 31): the force the planner lets the robot push with (N): the follower's
+	/// robot mass x a, capped by the robot's force limit (btFemPhysicalShrinkParameters::pushForce).
+	double getPushForce() const { return m_pushForce; }
+	/// Physical shrink: how far the robot itself can be squeezed per side against immovable
+	/// material (m), and so the distance its centre keeps from it, getRobotRadius() - this.
+	double getRobotSqueeze() const { return m_robotSqueeze; }
+	/// Whether the robot's body, moved so that its control point is at p, keeps every node outside
+	/// every obstacle's tets and every rigid obstacle (to 1e-3 of its radius): a start or goal in
+	/// contact, not in penetration (issue 31).
+	bool robotFitsAt(const btVector3& p) const;
 	/// Physical shrink: the seconds the FEM probes of the current obstacles took when they were
 	/// computed (the uncached cost; a cache hit costs nothing now). 0 for the heuristic.
 	double getProbeComputeTime() const;
@@ -176,7 +193,10 @@ public:
 	int getNumPenaltyRegions() const { return int(m_penalties.size()); }
 	const btFemPenaltyRegion& getPenaltyRegion(int i) const { return m_penalties[size_t(i)]; }
 
-	/// Inside the bounds and outside every shrunk and rigid obstacle.
+	/// The distance obstacle i (m_shrunk, then m_rigid) keeps in the queries below (0 before a plan()).
+	double keptDistance(size_t i) const;
+	/// Inside the bounds and outside every shrunk and rigid obstacle (physical: with the distances
+	/// the last plan() kept from their immovable material).
 	bool isPointFree(const btVector3& p) const;
 	/// Every point of the segment is free (exact).
 	bool isSegmentFree(const btVector3& a, const btVector3& b) const;
@@ -193,7 +213,7 @@ private:
 	/// The box minus every shrunk and rigid obstacle, as the search sees it.
 	btFemFreeSpace freeSpace() const;
 	/// Why a point is not free, or empty when it is.
-	std::string describeBlocked(const btVector3& p) const;
+	std::string describeBlocked(const btVector3& p, const std::vector<double>& inflation) const;
 	btFemGuidePathResult search(const btVector3& start, const btVector3& goal, double clearance) const;
 	/// Per-obstacle inflation for a clearance: the clearance for rigid and unshrinkable obstacles,
 	/// 0 for shrunk ones, each lowered so that neither start nor goal is inside (shrunk first, then rigid).
@@ -204,7 +224,14 @@ private:
 	/// (`asTheyAre`: every obstacle unshrunk) or of a rigid obstacle.
 	std::vector<unsigned char> heldNodes(int index, const std::vector<std::unique_ptr<btFemShrunkObstacle>>& asTheyAre) const;
 	/// The physical shrink's solid: the probes' core cells placed at the obstacle's current pose.
-	static std::unique_ptr<btFemShrunkObstacle> physicalCore(const std::string& name, const btFemObstacleProbes& probes, const btFemRestPose& pose);
+	/// Plus the held material (getHeldTets, getHeldPoints) at the obstacle's current nodes; cells
+	/// holding a point of `exempt` are left out.
+	static std::unique_ptr<btFemShrunkObstacle> physicalCore(const btFemBody& obstacle, const btFemObstacleProbes& probes, const btFemRestPose& pose,
+															 const std::vector<Eigen::Vector3d>& exempt);
+	/// The physical shrink's probe parameters with the robot's force and squeeze resolved.
+	btFemPhysicalShrinkParameters resolvedPhysicalParameters() const;
+	/// The physical shrink's robot radius: m_probeRadius if set, else the body radius.
+	double physicalRadius() const;
 
 	btFemBody* m_robot;                       ///< not owned
 	std::vector<btFemBody*> m_obstacles;      ///< not owned, robot excluded
@@ -215,6 +242,13 @@ private:
 	std::vector<std::unique_ptr<btFemShrunkObstacle>> m_shrunk; ///< from the last updateObstacles()
 	std::vector<std::unique_ptr<btFemDeformationField>> m_fields; ///< parallel to m_shrunk: predicted energy per obstacle
 	double m_robotRadius = 0;                 ///< largest node distance from the control node at construction (m)
+	double m_bodyRadius = 0;                  ///< largest node distance from the centre of mass at construction (m)
+	double m_robotContactModulus = 0;         ///< volume-weighted E / (1 - nu^2) of the robot (Pa)
+	double m_pushForce = 0;                   ///< physical: the push force the probes allow (N)
+	double m_robotSqueeze = 0;                ///< physical: the robot's own give per side (m)
+	std::vector<double> m_heldClearance;      ///< physical, parallel to m_shrunk: distance kept from held material (m)
+	std::vector<double> m_keptDistances;      ///< physical: the distance each obstacle (m_shrunk, then m_rigid) keeps, from the last plan()
+	bool m_startFits = false, m_goalFits = false; ///< physical, this plan(): the robot's body fits at the start / goal
 	std::vector<std::unique_ptr<btFemRigidObstacle>> m_rigid;   ///< rigid obstacles, never shrunk
 	std::vector<btFemPenaltyRegion> m_penalties;                ///< addPenaltyRegion, solid for the search
 };

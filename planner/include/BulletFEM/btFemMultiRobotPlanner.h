@@ -125,7 +125,9 @@ public:
 	/// needs more (btFemEstimatePassageForces) gets a helper that can push hard enough, if one
 	/// has a path through the same obstacle: the helper is planned first, holds in the passage
 	/// (a wait at its deepest overlap) while the weak robot passes, then goes on.
-	int addRobot(btFemBody* robot, const btVector3& goal, double maxSpeed, double maxForce = HUGE_VAL);
+	/// acceleration: its follower's a (m/s^2, > 0), the push the physical shrink allows it (robot
+	/// mass x a, capped by maxForce; issue 31); 0: m_guide.m_physical.m_pushAcceleration.
+	int addRobot(btFemBody* robot, const btVector3& goal, double maxSpeed, double maxForce = HUGE_VAL, double acceleration = 0);
 	int getNumRobots() const { return int(m_robots.size()); }
 	/// A solid obstacle for every robot (btFemGuidePathPlanner::addRigidObstacle).
 	void addRigidObstacle(const btCollisionObject* object, const std::string& name);
@@ -145,6 +147,7 @@ private:
 		btVector3 m_goal;
 		double m_maxSpeed;
 		double m_maxForce;
+		double m_acceleration; ///< follower's a (m/s^2); 0: the guide settings'
 	};
 	/// Who helps whom, through which obstacle.
 	struct Help

@@ -2,6 +2,7 @@
 #define BT_FEM_OBSTACLE_PROBES_H
 
 #include <Eigen/Core>
+#include <cmath>
 #include <array>
 #include <memory>
 #include <string>
@@ -19,6 +20,21 @@ struct btFemPhysicalShrinkParameters
 	double m_maxForce = 0;           ///< largest summed contact force of a push (N); <= 0: pi r^2 E_robot m_maxStrain
 	double m_probeSpacing = 0;       ///< probe grid spacing (m); <= 0: half the probe radius
 	double m_supportDistance = 0;    ///< a node this close to another obstacle rests on it and is held (m); < 0: neighbours ignored; 0: 5 % of the probe radius
+	// ---- the robot's side of the contact (issue 31: robot and obstacle are springs in series) ----
+	double m_robotMaxStrain = 0.2;   ///< how far the robot may be squeezed, as a fraction of its radius per side (scene: the robot's limits.max_strain), > 0
+	double m_pushAcceleration = 2;   ///< the follower's acceleration a (m/s^2): the planner's push force is robot mass x a, > 0
+	double m_pushForceLimit = HUGE_VAL; ///< the robot's force cap (N, scene: limits.max_force), > 0; the push force is at most this
+	double m_robotSqueeze = 0;       ///< resolved by btFemGuidePathPlanner (m, >= 0): how much the robot itself gives per side against immovable material; 0: a rigid sphere
+	double m_robotContactModulus = 0; ///< resolved by btFemGuidePathPlanner: the robot's E / (1 - nu^2) (Pa, >= 0); 0: the robot takes the whole squeeze
+
+	/// The push force (N) for a robot of `mass` (kg): m_maxForce if > 0, else min(mass x m_pushAcceleration, m_pushForceLimit).
+	double pushForce(double mass) const;
+	/// How far (m) a robot of radius r and contact modulus E* = E / (1 - nu^2), pushed forward with
+	/// `force`, can be squeezed per side into a slot between immovable walls: the smaller of
+	/// m_robotMaxStrain r and the Hertz depth d at which the forward force needed, 2 U(d) / L(d)
+	/// (U: two Hertz contacts' energy, L = sqrt(2 r d) the entry length, twice the mean as its
+	/// peak), reaches `force`: d = sqrt(15 sqrt(2) F / (32 E*)). docs/planner.md, section 7.
+	double robotSqueeze(double radius, double contactModulus, double force) const;
 
 	/// Throws btFemError naming the bad field (negative or non-finite limits).
 	void validate() const;
@@ -29,7 +45,7 @@ enum class btFemProbeStatus : unsigned char
 {
 	NoContact, ///< the sphere holds no node of the obstacle: nothing to push
 	Clearable, ///< some push moves every node out of the sphere within the limits
-	Blocked    ///< a fixed node is inside, or every push breaks a limit
+	Blocked    ///< every push of the free nodes inside breaks a limit (held nodes are not pushed: they are getHeldTets / getHeldPoints)
 };
 
 /// The probes of one obstacle, in its rest frame: a regular grid of sphere centres over the
@@ -86,6 +102,16 @@ public:
 	/// Wall time of the computation (s).
 	double getComputeTime() const { return m_computeTime; }
 
+	/// The probe sphere's radius for this obstacle: the robot's radius less its share of its own
+	/// squeeze (springs in series: the share is E*_o / (E*_o + E*_r) of m_robotSqueeze).
+	double getContactRadius() const { return m_contactRadius; }
+	/// How close the robot's centre may come to immovable material: radius - m_robotSqueeze (m).
+	double getHeldClearance() const { return m_heldClearance; }
+	/// Tets whose four nodes are all held (fixed or resting on a neighbour): immovable material.
+	const std::vector<int>& getHeldTets() const { return m_heldTets; }
+	/// Held nodes that are not corners of a held tet: immovable points inside yielding material.
+	const std::vector<int>& getHeldPoints() const { return m_heldPoints; }
+
 	/// The core: a cube of side `spacing` centred on every Blocked probe (the region that probe
 	/// stands for); each run of them along x is one box of six tets over getCoreNodes().
 	const std::vector<std::array<int, 4>>& getCoreTets() const { return m_coreTets; }
@@ -102,9 +128,14 @@ public:
 private:
 	void computeProbes(const btFemBody& obstacle, const std::vector<unsigned char>& held, const btFemPhysicalShrinkParameters& parameters);
 	void buildCore();
+	void collectHeldMaterial(const btFemBody& obstacle, const std::vector<unsigned char>& held);
 
 	double m_radius = 0;                 ///< probe sphere radius (m)
 	double m_maxForce = 0;               ///< force limit of one push (N)
+	double m_contactRadius = 0;          ///< probe sphere radius after the robot's share of the squeeze (m)
+	double m_heldClearance = 0;          ///< robot centre's distance from held material (m)
+	std::vector<int> m_heldTets;         ///< tets with every node held
+	std::vector<int> m_heldPoints;       ///< held nodes outside every held tet
 	double m_spacing = 0;                ///< grid spacing (m)
 	Eigen::Vector3d m_origin;            ///< rest-frame position of grid point (0, 0, 0)
 	std::array<int, 3> m_size{{0, 0, 0}}; ///< grid points per axis
