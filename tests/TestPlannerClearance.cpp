@@ -105,8 +105,13 @@ TEST(PlannerClearance, PhysicalShrinkKeepsTheRobotsRadiusFromRigidObstacles)
 	planner.addRigidObstacle(&box.m_object, "box");
 	const btFemGuidePathResult result = planner.plan(btVector3(0.7f, 0, 0));
 	ASSERT_TRUE(result.found) << result.error;
-	EXPECT_DOUBLE_EQ(result.clearance, planner.getRobotRadius());
-	EXPECT_GE(pathBoxDistance(result.path, box.m_centre, box.m_half), planner.getRobotRadius() - 1e-5);
+	// Issue 31: a rigid body gives nothing, so the robot's centre keeps its body's half-width less
+	// what the robot itself can be squeezed (its push force and strain limit).
+	const double kept = planner.getBodyRadius() - planner.getRobotSqueeze();
+	EXPECT_GT(planner.getRobotSqueeze(), 0);
+	EXPECT_LE(planner.getRobotSqueeze(), 0.2 * planner.getBodyRadius() + 1e-12);
+	EXPECT_NEAR(result.clearance, kept, 1e-12);
+	EXPECT_GE(pathBoxDistance(result.path, box.m_centre, box.m_half), kept - 1e-5);
 }
 
 // A wall (two rigid boxes filling the bounds' cross-section) with one slot. Slot half-width 0.08:

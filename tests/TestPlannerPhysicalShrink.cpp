@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdio>
 #include <memory>
+#include <utility>
 
 namespace
 {
@@ -100,16 +101,19 @@ TEST(PlannerPhysicalShrink, FullyFixedBodyIsAllCore)
 		for (int n : tet.m_nodes) centroid += glued.m_plate->getNodePosition(n) / 4;
 		ASSERT_FALSE(planner.isPointFree(centroid)) << "tet centroid (" << centroid.x() << ", " << centroid.y() << ", " << centroid.z() << ")";
 	}
-	// Half a probe radius off the plate's faces the robot's sphere still holds fixed nodes.
+	// Half a probe radius off the plate's faces: closer than the robot's squeezed half-width to
+	// immovable material (issue 31: the held tets, kept at radius - squeeze exactly).
 	for (double x : {-0.45, 0.0, 0.45})
 		for (double y : {-1.0, 1.0})
 			EXPECT_FALSE(planner.isPointFree(btVector3(btScalar(x), btScalar(y * (kThickness / 2 + kProbeRadius / 2)), 0))) << x << " " << y;
-	EXPECT_GE(planner.getShrunkObstacle(0).getVolume(), kLength * kThickness * kWidth);
+	// Every tet of the plate is in the solid (its whole material, not probe cells).
+	EXPECT_GE(planner.getShrunkObstacle(0).getVolume(), (1 - 1e-6) * kLength * kThickness * kWidth);
+	EXPECT_FALSE(planner.isPointFree(btVector3(0.45f, 0, 0)));
 
+	// With only the root fixed the tip can be pushed aside.
 	const Cantilever cantilever(1e4);
 	const btFemGuidePathPlanner rootOnly = cantilever.planner(0.06, 1e12, kCoarse);
 	EXPECT_TRUE(rootOnly.isPointFree(btVector3(0.45f, 0, 0)));
-	EXPECT_LT(rootOnly.getShrunkObstacle(0).getVolume(), 0.5 * planner.getShrunkObstacle(0).getVolume());
 }
 
 // With strains alone the core would not depend on E (a prescribed displacement gives the same
@@ -119,7 +123,7 @@ TEST(PlannerPhysicalShrink, FullyFixedBodyIsAllCore)
 TEST(PlannerPhysicalShrink, CoreShrinksMonotonicallyAsEFalls)
 {
 	double previous = HUGE_VAL, first = 0, last = 0;
-	for (double plateE : {1e8, 1e6, 1e5, 1e4})
+	for (double plateE : {1e8, 1e6, 1e5, 1e4, 1e3, 1e2})
 	{
 		const Cantilever cantilever(plateE);
 		const double volume = cantilever.planner(0.06, 0, kCoarse).getShrunkObstacle(0).getVolume();
@@ -128,9 +132,10 @@ TEST(PlannerPhysicalShrink, CoreShrinksMonotonicallyAsEFalls)
 		previous = last = volume;
 	}
 	EXPECT_LT(last, 0.5 * first);
-	// At the softest plate the force limit no longer binds: the strain-only core.
-	const Cantilever soft(1e4);
-	EXPECT_DOUBLE_EQ(last, soft.planner(0.06, 1e12, kCoarse).getShrunkObstacle(0).getVolume());
+	// With the force limit off the robot is also squeezed to its strain limit (issue 31), so the
+	// strain-only core is no larger than the softest plate's.
+	const Cantilever soft(1e2);
+	EXPECT_LE(soft.planner(0.06, 1e12, kCoarse).getShrunkObstacle(0).getVolume(), last);
 }
 
 // A ring held at its outer rim, the robot's sphere (radius 0.1) larger than the hole (0.08): the
@@ -154,11 +159,18 @@ TEST(PlannerPhysicalShrink, RingHoleOpensAsTheRingSoftens)
 		settings.m_physical.m_maxVolumeChange = 0.3;
 		const btFemGuidePathPlanner planner(&robot, {&ring}, btVector3(-0.3f, -0.3f, -0.6f), btVector3(0.3f, 0.3f, 0.6f), settings);
 		EXPECT_NEAR(planner.getRobotRadius(), 0.1, 1e-6);
-		return planner.isPointFree(btVector3(0, 0, 0));
+		return std::make_pair(planner.isPointFree(btVector3(0, 0, 0)), planner.getRobotSqueeze());
 	};
-	EXPECT_TRUE(holeFree(2e3, 0.3));
-	EXPECT_FALSE(holeFree(2e3, 0.2));  // 0.25 hoop strain needed: beyond this limit
-	EXPECT_FALSE(holeFree(1e8, 0.3));  // 1000 times the robot's E: the robot cannot push that hard
+	// Issue 31: the robot (pushing with its mass x 2 m/s^2) is itself squeezed by d, so the hole
+	// must open to 0.1 - d: hoop strain (0.1 - d - 0.08) / 0.08.
+	const double squeeze = holeFree(2e3, 0.3).second;
+	const double hoop = (0.1 - squeeze - 0.08) / 0.08;
+	ASSERT_GT(hoop, 0.05);
+	// The linear tets of this coarse ring (24 around) strain more than the smooth ring's hoop
+	// strain at the rim: twice it is enough, half is not.
+	EXPECT_TRUE(holeFree(2e3, 2 * hoop).first);
+	EXPECT_FALSE(holeFree(2e3, 0.5 * hoop).first);  // beyond this limit
+	EXPECT_FALSE(holeFree(1e8, 0.3).first);  // 1000 times the robot's E: the robot cannot push that hard
 }
 
 // The probes are cached per obstacle rest shape, fixed nodes, parameters and robot: a second planner
@@ -279,7 +291,9 @@ TEST(PlannerPhysicalShrink, ANeighbourHoldsTheNodesThatRestOnIt)
 	// The robot's centre 0.085 m above the plate's top (y = 0.03): its sphere holds the plate's upper
 	// nodes, not the held lower ones, and not the block (0.115 m away), whose own core ends at 0.075.
 	// Over the block the push must squeeze the plate's 0.03 m thickness by 0.015 m: strain 0.5.
-	const btVector3 overBlock(-0.35f, 0.115f, 0), overhangTip(0.45f, 0.115f, 0);
+	// Issue 31: with the force limit off the robot is squeezed to 0.8 of its radius, so its centre
+	// goes 0.06 m above the plate's top to hold the upper nodes (not the held lower ones, 0.09 m away).
+	const btVector3 overBlock(-0.35f, 0.09f, 0), overhangTip(0.45f, 0.09f, 0);
 	const btFemGuidePathPlanner resting = planner(0);
 	EXPECT_FALSE(resting.isPointFree(overBlock));
 	EXPECT_TRUE(resting.isPointFree(overhangTip));

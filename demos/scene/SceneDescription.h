@@ -128,9 +128,9 @@ struct ScenePlanner
 	// Physical shrink (issue 14, btFemPhysicalShrinkParameters):
 	std::string m_shrinkMethod = "physical"; ///< planner.shrink.method: "heuristic" or "physical"
 	double m_maxStrain = 0.2;                ///< largest principal strain of an admissible push
-	double m_maxVolumeChange = 0.1;          ///< largest |relative volume change| of an admissible push
+	double m_maxVolumeChange = 0.2;          ///< largest |relative volume change| of an admissible push
 	double m_probeRadius = 0;                ///< probe sphere radius (m); 0: the robot's bounding radius
-	double m_maxForce = 0;                   ///< force limit of a push (N); 0: pi r^2 E_robot max_strain
+	double m_maxForce = 0;                   ///< push force (N) overriding the robot's mass x follower.acceleration (capped by limits.max_force); 0: that
 	double m_probeSpacing = 0;               ///< probe grid spacing (m); 0: half the probe radius
 	double m_supportDistance = 0;            ///< a node this close to another obstacle is held (m); 0: 5 % of the probe radius; < 0: off
 };

@@ -254,6 +254,7 @@ void btFemGuidePathPlanner::updateObstacles() { updateObstacles({}); }
 
 void btFemGuidePathPlanner::updateObstacles(const std::vector<Eigen::Vector3d>& exempt)
 {
+	m_keptDistances.clear();
 	const btFemObstacleShrinker shrinker(m_settings.m_shrink);
 	m_shrunk.clear();
 	m_fields.clear();
@@ -429,7 +430,13 @@ bool btFemGuidePathPlanner::isPointFree(const btVector3& p) const
 	return true;
 }
 
-double btFemGuidePathPlanner::keptDistance(size_t i) const { return i < m_keptDistances.size() ? m_keptDistances[i] : 0.0; }
+double btFemGuidePathPlanner::keptDistance(size_t i) const
+{
+	if (i < m_keptDistances.size()) return m_keptDistances[i];
+	if (m_settings.m_shrinkMethod != btFemShrinkMethod::Physical) return 0.0;
+	// Before a plan(): the full distances, with no start or goal to make room for.
+	return i < m_heldClearance.size() ? m_heldClearance[i] : std::max(0.0, physicalRadius() - m_robotSqueeze);
+}
 
 bool btFemGuidePathPlanner::isSegmentFree(const btVector3& a, const btVector3& b) const
 {

@@ -195,20 +195,13 @@ btFemObstacleProbes::btFemObstacleProbes(const btFemBody& obstacle, const std::v
 	// stiffer obstacle than that deforms the robot instead (this is what makes the core depend on E).
 	m_maxForce = parameters.m_maxForce > 0 ? parameters.m_maxForce : M_PI * m_radius * m_radius * robotYoungsModulus * parameters.m_maxStrain;
 	m_spacing = parameters.m_probeSpacing > 0 ? parameters.m_probeSpacing : m_radius / 2;
-	// Springs in series (issue 31): against immovable material the robot gives its whole squeeze;
-	// against this obstacle it gives its share by compliance, E*_o / (E*_o + E*_r), and the
-	// obstacle must clear a sphere that much smaller.
+	// Springs in series (issue 31): the robot may be squeezed up to its limit (m_robotSqueeze, from
+	// its strain limit and its push force) and the obstacle within its own limits. The probe asks
+	// whether both can hold at once, so the obstacle must clear the sphere the squeezed robot
+	// occupies; immovable (held) material must keep out of it altogether.
 	const double squeeze = std::min(parameters.m_robotSqueeze, 0.999 * m_radius);
 	m_heldClearance = m_radius - squeeze;
-	double share = 1;
-	if (parameters.m_robotContactModulus > 0)
-	{
-		const double obstacleModulus = btFemVolumeWeightedMean(obstacle, [](const btFemMaterial& m) {
-			return m.m_youngsModulus / (1 - m.m_poissonRatio * m.m_poissonRatio);
-		});
-		share = obstacleModulus / (obstacleModulus + parameters.m_robotContactModulus);
-	}
-	m_contactRadius = m_radius - share * squeeze;
+	m_contactRadius = m_heldClearance;
 	m_restNodes = obstacle.getSharedSettings().m_restPositions;
 	computeProbes(obstacle, held, parameters);
 	buildCore();
@@ -360,9 +353,16 @@ void btFemObstacleProbes::computeProbes(const btFemBody& obstacle, const std::ve
 				for (const Eigen::VectorXd& u : pushes)
 				{
 					Eigen::VectorXd lambda = schur.solve(u);
-					double force = 0;
-					for (size_t a = 0; a < inside.size(); ++a) force += lambda.segment<3>(3 * int(a)).norm();
-					candidates.push_back({0.5 * u.dot(lambda), force, std::move(lambda)});
+					// The force the robot must push forward with (issue 31), by work: the push's
+					// energy U is done over the entry length L = sqrt(2 r d), d the deepest nodal
+					// push, and the peak is taken as twice the mean, 2 U / L: the same law as the
+					// robot's own squeeze (btFemPhysicalShrinkParameters::robotSqueeze). The summed
+					// nodal reactions would count a hole's opposite sides, which cancel, as a push.
+					double deepest = 0;
+					for (size_t a = 0; a < inside.size(); ++a) deepest = std::max(deepest, u.segment<3>(3 * int(a)).norm());
+					const double energy = 0.5 * u.dot(lambda);
+					const double force = deepest > 0 ? 2 * energy / std::sqrt(2 * r * deepest) : 0.0;
+					candidates.push_back({energy, force, std::move(lambda)});
 				}
 				std::sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) { return a.m_energy < b.m_energy; });
 				m_energy[probe] = candidates.front().m_energy;

@@ -15,9 +15,9 @@ class btFemBody;
 struct btFemPhysicalShrinkParameters
 {
 	double m_maxStrain = 0.2;        ///< largest principal (linear) strain a push may cause in any tet, > 0
-	double m_maxVolumeChange = 0.1;  ///< largest |tr(strain)| (relative volume change) in any tet, > 0
+	double m_maxVolumeChange = 0.2;  ///< largest |tr(strain)| (relative linear volume change) in any tet, > 0 (issue 31: 0.1 closed a soft ring's hole that the robot squeezes through; the prescribed, sticking push overstates it)
 	double m_probeRadius = 0;        ///< probe sphere radius (m); <= 0: the robot's bounding radius
-	double m_maxForce = 0;           ///< largest summed contact force of a push (N); <= 0: pi r^2 E_robot m_maxStrain
+	double m_maxForce = 0;           ///< the push force (N), overriding the follower's; <= 0: pushForce(robot mass), resolved by btFemGuidePathPlanner (used directly: pi r^2 E_robot m_maxStrain)
 	double m_probeSpacing = 0;       ///< probe grid spacing (m); <= 0: half the probe radius
 	double m_supportDistance = 0;    ///< a node this close to another obstacle rests on it and is held (m); < 0: neighbours ignored; 0: 5 % of the probe radius
 	// ---- the robot's side of the contact (issue 31: robot and obstacle are springs in series) ----
@@ -25,7 +25,7 @@ struct btFemPhysicalShrinkParameters
 	double m_pushAcceleration = 2;   ///< the follower's acceleration a (m/s^2): the planner's push force is robot mass x a, > 0
 	double m_pushForceLimit = HUGE_VAL; ///< the robot's force cap (N, scene: limits.max_force), > 0; the push force is at most this
 	double m_robotSqueeze = 0;       ///< resolved by btFemGuidePathPlanner (m, >= 0): how much the robot itself gives per side against immovable material; 0: a rigid sphere
-	double m_robotContactModulus = 0; ///< resolved by btFemGuidePathPlanner: the robot's E / (1 - nu^2) (Pa, >= 0); 0: the robot takes the whole squeeze
+	double m_robotContactModulus = 0; ///< resolved by btFemGuidePathPlanner: the robot's E / (1 - nu^2) (Pa, >= 0), part of the cache key
 
 	/// The push force (N) for a robot of `mass` (kg): m_maxForce if > 0, else min(mass x m_pushAcceleration, m_pushForceLimit).
 	double pushForce(double mass) const;
@@ -95,15 +95,16 @@ public:
 	/// Elastic energy (J) of the cheapest push at that probe (admissible if Clearable; the cheapest
 	/// of all when Blocked; 0 for NoContact).
 	double getEnergy(int probe) const { return m_energy[size_t(probe)]; }
-	/// Summed nodal contact force (N) of that push.
+	/// Forward force (N) the robot needs for that push: 2 U / sqrt(2 r d) (work over the entry
+	/// length, peak twice the mean; d the deepest nodal push, r the contact radius).
 	double getForce(int probe) const { return m_force[size_t(probe)]; }
 	/// Probes that needed an FEM solve (a sphere with nodes in it and no fixed node).
 	int getNumSolved() const { return m_numSolved; }
 	/// Wall time of the computation (s).
 	double getComputeTime() const { return m_computeTime; }
 
-	/// The probe sphere's radius for this obstacle: the robot's radius less its share of its own
-	/// squeeze (springs in series: the share is E*_o / (E*_o + E*_r) of m_robotSqueeze).
+	/// The probe sphere's radius: the robot's radius less its squeeze (springs in series: the push
+	/// is admissible when the squeezed robot and the pushed obstacle are both within their limits).
 	double getContactRadius() const { return m_contactRadius; }
 	/// How close the robot's centre may come to immovable material: radius - m_robotSqueeze (m).
 	double getHeldClearance() const { return m_heldClearance; }
