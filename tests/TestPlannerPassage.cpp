@@ -92,10 +92,14 @@ bool crossing(const std::vector<btVector3>& path, int axis, double value, btVect
 	return false;
 }
 
-btFemGuidePathSettings physicalSettings(double pushAcceleration = 10)
+/// The default method (issue 31 is about the default). A search that must succeed gets a generous
+/// limit (the deterministic PRM stops at its first connection, so it costs nothing when found, and
+/// the sanitizer build is several times slower); one that must fail gets 1 s.
+btFemGuidePathSettings physicalSettings(double pushAcceleration = 10, double timeLimit = 10)
 {
-	btFemGuidePathSettings settings;  // the default method: issue 31 is about the default
+	btFemGuidePathSettings settings;
 	settings.m_physical.m_pushAcceleration = pushAcceleration;
+	settings.m_timeLimit = timeLimit;
 	return settings;
 }
 }  // namespace
@@ -109,7 +113,7 @@ TEST(PlannerPassage, AFullyFixedStiffWallSpanningTheBoxLeavesNoPathAtAnyThicknes
 		auto robot = makeRobot(1e5, btVector3(0, -0.4f, 0));
 		auto wall = makeBox("wall", btVector3(1.2f, btScalar(thickness / 2), 0.7f), {12, 1, 7}, btVector3(0, 0, 0), 1e10);
 		fixAll(*wall);
-		btFemGuidePathPlanner planner(robot.get(), {wall.get()}, btVector3(-1, -0.6f, -0.5f), btVector3(1, 0.6f, 0.5f), physicalSettings());
+		btFemGuidePathPlanner planner(robot.get(), {wall.get()}, btVector3(-1, -0.6f, -0.5f), btVector3(1, 0.6f, 0.5f), physicalSettings(10, 1));
 		const btFemGuidePathResult plan = planner.plan(btVector3(0, 0.4f, 0));
 		EXPECT_FALSE(plan.found) << "thickness " << thickness << ": path of length " << plan.length;
 		EXPECT_EQ(plan.status, btFemGuidePathStatus::NoPath) << plan.error;
@@ -188,7 +192,8 @@ TEST(PlannerPassage, ASoftRobotPassesASoftRingsHoleNarrowerThanItself)
 			const btVector3 x = ring->getNodePosition(i);
 			if (std::sqrt(double(x.x() * x.x() + x.y() * x.y())) > 0.3 - 1e-4) ring->fixNode(i);
 		}
-		btFemGuidePathPlanner planner(robot.get(), {ring.get()}, btVector3(-0.2f, -0.2f, -0.4f), btVector3(0.2f, 0.2f, 0.4f), physicalSettings());
+		btFemGuidePathPlanner planner(robot.get(), {ring.get()}, btVector3(-0.2f, -0.2f, -0.4f), btVector3(0.2f, 0.2f, 0.4f),
+									  physicalSettings(10, ringE < 1e4 ? 10 : 1));
 		const btFemGuidePathResult plan = planner.plan(btVector3(0, 0, 0.3f));
 		if (ringE < 1e4)
 		{
