@@ -1,6 +1,8 @@
 #ifndef BT_FEM_CLOSEST_POINT_H
 #define BT_FEM_CLOSEST_POINT_H
 
+#include "contact/btFemContactGeometry.h"
+
 #include <Eigen/Core>
 #include <algorithm>
 
@@ -26,40 +28,13 @@ inline Eigen::Vector3d btFemClosestOnTriangle(const Eigen::Vector3d& p, const Ei
 	return a + ab * (vb * denom) + ac * (vc * denom);
 }
 
-/// Squared distance between the segments p1-q1 and p2-q2 (Ericson, 5.1.9, with the degenerate
-/// cases: a segment of zero length is its point).
+/// Squared distance between the segments p1-q1 and p2-q2 (the contact's closest-segment
+/// parameters; a segment of zero length is its point).
 inline double btFemSegmentSegmentDistanceSq(const Eigen::Vector3d& p1, const Eigen::Vector3d& q1, const Eigen::Vector3d& p2, const Eigen::Vector3d& q2)
 {
-	const Eigen::Vector3d d1 = q1 - p1, d2 = q2 - p2, r = p1 - p2;
-	const double a = d1.squaredNorm(), e = d2.squaredNorm(), f = d2.dot(r);
-	const double tiny = 1e-300;
-	double s = 0, t = 0;
-	if (a <= tiny && e <= tiny) return r.squaredNorm();
-	if (a <= tiny)
-		t = std::clamp(f / e, 0.0, 1.0);
-	else
-	{
-		const double c = d1.dot(r);
-		if (e <= tiny)
-			s = std::clamp(-c / a, 0.0, 1.0);
-		else
-		{
-			const double b = d1.dot(d2), denom = a * e - b * b;
-			s = denom > tiny ? std::clamp((b * f - c * e) / denom, 0.0, 1.0) : 0.0;
-			t = (b * s + f) / e;
-			if (t < 0)
-			{
-				t = 0;
-				s = std::clamp(-c / a, 0.0, 1.0);
-			}
-			else if (t > 1)
-			{
-				t = 1;
-				s = std::clamp((b - c) / a, 0.0, 1.0);
-			}
-		}
-	}
-	return ((p1 + s * d1) - (p2 + t * d2)).squaredNorm();
+	double s = 0, u = 0;
+	btFemClosestSegmentParams(p1, q1, p2, q2, s, u);
+	return ((p1 + s * (q1 - p1)) - (p2 + u * (q2 - p2))).squaredNorm();
 }
 
 /// Squared distance between the segment a-b and the triangle (t0, t1, t2), for a segment that does

@@ -4,6 +4,7 @@
 #include "btFemEnergyObjective.h"
 #include "btFemFreeSpace.h"
 #include "btFemMaterialMean.h"
+#include "contact/btFemContactGeometry.h"
 #include "btFemOmplAdapters.h"
 #include "btFemOmplPlannerFactory.h"
 
@@ -245,7 +246,6 @@ btFemPhysicalShrinkParameters btFemGuidePathPlanner::resolvedPhysicalParameters(
 	const double radius = p.m_probeRadius > 0 ? p.m_probeRadius : m_bodyRadius;
 	const double force = p.pushForce(double(m_robot->getTotalMass()));
 	p.m_maxForce = force;
-	p.m_robotContactModulus = m_robotContactModulus;
 	p.m_robotSqueeze = p.robotSqueeze(radius, m_robotContactModulus, force);
 	return p;
 }
@@ -262,14 +262,9 @@ void btFemGuidePathPlanner::updateObstacles(const std::vector<Eigen::Vector3d>& 
 	const btFemPhysicalShrinkParameters physical = resolvedPhysicalParameters();
 	m_pushForce = physical.m_maxForce;
 	m_robotSqueeze = physical.m_robotSqueeze;
-	std::vector<std::unique_ptr<btFemShrunkObstacle>> asTheyAre;  // physical: the neighbours that hold an obstacle's nodes
-	if (m_settings.m_shrinkMethod == btFemShrinkMethod::Physical)
-		for (btFemBody* obstacle : m_obstacles)
-		{
-			btFemObstacleShrink none = shrinker.computeShrink(*obstacle, m_robotYoungsModulus);
-			for (double& s : none.m_shrink) s = 0;
-			asTheyAre.push_back(std::make_unique<btFemShrunkObstacle>(*obstacle, none));
-		}
+	// Physical: the neighbours that hold an obstacle's nodes.
+	const std::vector<std::unique_ptr<btFemShrunkObstacle>> asTheyAre =
+		m_settings.m_shrinkMethod == btFemShrinkMethod::Physical ? obstaclesAsTheyAre() : std::vector<std::unique_ptr<btFemShrunkObstacle>>();
 	for (size_t o = 0; o < m_obstacles.size(); ++o)
 	{
 		btFemBody* obstacle = m_obstacles[o];
@@ -323,12 +318,9 @@ std::unique_ptr<btFemShrunkObstacle> btFemGuidePathPlanner::physicalCore(const b
 	std::vector<std::array<int, 4>> cells;
 	for (const std::array<int, 4>& tet : probes.getCoreTets())
 	{
-		bool holdsExempt = false;
-		for (const Eigen::Vector3d& q : exempt)
-		{
-			const btFemShrunkObstacle one("", nodes, {tet});
-			holdsExempt = holdsExempt || one.contains(q);
-		}
+		const bool holdsExempt = std::any_of(exempt.begin(), exempt.end(), [&](const Eigen::Vector3d& q) {
+			return btFemPointInTet(q, nodes[size_t(tet[0])], nodes[size_t(tet[1])], nodes[size_t(tet[2])], nodes[size_t(tet[3])]);
+		});
 		if (!holdsExempt) cells.push_back(tet);
 	}
 	const int offset = int(nodes.size());
@@ -349,18 +341,24 @@ std::unique_ptr<btFemShrunkObstacle> btFemGuidePathPlanner::physicalCore(const b
 	return core;
 }
 
-bool btFemGuidePathPlanner::robotFitsAt(const btVector3& p) const
+std::vector<std::unique_ptr<btFemShrunkObstacle>> btFemGuidePathPlanner::obstaclesAsTheyAre() const
 {
-	const Eigen::Vector3d shift = toEigen(p) - toEigen(getControlPoint());
-	const double tolerance = 1e-3 * std::max(m_robotRadius, 1e-9);
-	std::vector<std::unique_ptr<btFemShrunkObstacle>> bodies;
-	btFemObstacleShrinker shrinker(m_settings.m_shrink);
+	const btFemObstacleShrinker shrinker(m_settings.m_shrink);
+	std::vector<std::unique_ptr<btFemShrunkObstacle>> out;
 	for (btFemBody* obstacle : m_obstacles)
 	{
 		btFemObstacleShrink none = shrinker.computeShrink(*obstacle, m_robotYoungsModulus);
 		for (double& k : none.m_shrink) k = 0;
-		bodies.push_back(std::make_unique<btFemShrunkObstacle>(*obstacle, none));
+		out.push_back(std::make_unique<btFemShrunkObstacle>(*obstacle, none));
 	}
+	return out;
+}
+
+bool btFemGuidePathPlanner::robotFitsAt(const btVector3& p) const
+{
+	const Eigen::Vector3d shift = toEigen(p) - toEigen(getControlPoint());
+	const double tolerance = 1e-3 * std::max(m_robotRadius, 1e-9);
+	const std::vector<std::unique_ptr<btFemShrunkObstacle>> bodies = obstaclesAsTheyAre();
 	// A node counts as inside only when it is deeper than the tolerance: it stays inside when moved
 	// that far along each of the six axis directions.
 	auto deeplyInside = [&](const btFemShrunkObstacle& body, const Eigen::Vector3d& q) {

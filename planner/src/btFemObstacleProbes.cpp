@@ -3,7 +3,6 @@
 #include <BulletFEM/btFemBody.h>
 #include <BulletFEM/btFemError.h>
 
-#include "btFemMaterialMean.h"
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
@@ -27,7 +26,7 @@ struct CacheEntry
 {
 	std::shared_ptr<const btFemSharedSettings> m_rest; ///< the rest shape (held, so the pointer stays unique)
 	std::vector<unsigned char> m_fixed;                ///< the fixed flags
-	double m_key[8];                                   ///< parameters and robot
+	double m_key[7];                                   ///< parameters and robot
 	std::shared_ptr<const btFemObstacleProbes> m_probes;
 };
 
@@ -108,7 +107,6 @@ void btFemPhysicalShrinkParameters::validate() const
 	if (!(m_pushForceLimit > 0))
 		throw btFemError("btFemPhysicalShrinkParameters: m_pushForceLimit = " + std::to_string(m_pushForceLimit) + " must be > 0 (HUGE_VAL: none)");
 	requireParameter(m_robotSqueeze >= 0, "m_robotSqueeze", m_robotSqueeze, ">= 0");
-	requireParameter(m_robotContactModulus >= 0, "m_robotContactModulus", m_robotContactModulus, ">= 0");
 }
 
 double btFemPhysicalShrinkParameters::pushForce(double mass) const
@@ -135,13 +133,13 @@ std::shared_ptr<const btFemObstacleProbes> btFemObstacleProbes::get(const btFemB
 																	const btFemPhysicalShrinkParameters& parameters, double robotRadius,
 																	double robotYoungsModulus)
 {
-	const double key[8] = {parameters.m_maxStrain,	 parameters.m_maxVolumeChange, parameters.m_probeRadius > 0 ? parameters.m_probeRadius : robotRadius,
-						   parameters.m_maxForce,	 parameters.m_probeSpacing,	   robotYoungsModulus,
-						   parameters.m_robotSqueeze, parameters.m_robotContactModulus};
+	const double key[7] = {parameters.m_maxStrain,	parameters.m_maxVolumeChange, parameters.m_probeRadius > 0 ? parameters.m_probeRadius : robotRadius,
+						   parameters.m_maxForce,	parameters.m_probeSpacing,	  robotYoungsModulus,
+						   parameters.m_robotSqueeze};
 	{
 		const std::lock_guard<std::mutex> lock(g_cacheMutex);
 		for (const CacheEntry& e : g_cache)
-			if (e.m_rest == obstacle.getSharedSettingsPtr() && e.m_fixed == held && std::equal(key, key + 8, e.m_key))
+			if (e.m_rest == obstacle.getSharedSettingsPtr() && e.m_fixed == held && std::equal(key, key + 7, e.m_key))
 			{
 				++g_hits;
 				return e.m_probes;
@@ -151,7 +149,7 @@ std::shared_ptr<const btFemObstacleProbes> btFemObstacleProbes::get(const btFemB
 	const std::lock_guard<std::mutex> lock(g_cacheMutex);
 	++g_misses;
 	CacheEntry entry{obstacle.getSharedSettingsPtr(), held, {}, probes};
-	std::copy(key, key + 8, entry.m_key);
+	std::copy(key, key + 7, entry.m_key);
 	g_cache.push_back(std::move(entry));
 	return probes;
 }

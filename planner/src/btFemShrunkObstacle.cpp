@@ -73,34 +73,19 @@ btFemShrunkObstacle::btFemShrunkObstacle(const btFemBody& obstacle, const btFemO
 
 btFemShrunkObstacle::btFemShrunkObstacle(const std::string& name, const std::vector<Eigen::Vector3d>& nodes,
 										 const std::vector<std::array<int, 4>>& tets)
-	: m_name(name), m_nodes(nodes)
+	: btFemShrunkObstacle(name, nodes, tets, {})
 {
-	m_shrink.m_axes[0] = btVector3(1, 0, 0);
-	m_shrink.m_axes[1] = btVector3(0, 1, 0);
-	m_shrink.m_axes[2] = btVector3(0, 0, 1);
-	std::vector<std::array<int, 4>> proper;
-	for (const std::array<int, 4>& n : tets)
-	{
-		for (int i : n)
-			if (i < 0 || i >= int(nodes.size()))
-				throw btFemError("btFemShrunkObstacle '" + m_name + "': tet node " + std::to_string(i) + " out of range");
-		const Eigen::Vector3d& p = nodes[size_t(n[0])];
-		const double volume = std::abs((nodes[size_t(n[1])] - p).cross(nodes[size_t(n[2])] - p).dot(nodes[size_t(n[3])] - p));
-		const double size = (nodes[size_t(n[1])] - p).norm() + (nodes[size_t(n[2])] - p).norm() + (nodes[size_t(n[3])] - p).norm();
-		if (volume > 1e-12 * size * size * size) proper.push_back(n);
-	}
-	build(proper);
 }
 
 btFemShrunkObstacle::btFemShrunkObstacle(const std::string& name, const std::vector<Eigen::Vector3d>& nodes,
 										 const std::vector<std::array<int, 4>>& tets, const std::vector<int>& points)
-	: btFemShrunkObstacle(name, nodes, std::vector<std::array<int, 4>>())
+	: m_name(name), m_nodes(nodes), m_points(points)
 {
-	// Rebuild with the points: build() inserts them after the tets.
+	m_shrink.m_axes[0] = btVector3(1, 0, 0);
+	m_shrink.m_axes[1] = btVector3(0, 1, 0);
+	m_shrink.m_axes[2] = btVector3(0, 0, 1);
 	for (int i : points)
 		if (i < 0 || i >= int(nodes.size())) throw btFemError("btFemShrunkObstacle '" + m_name + "': point node " + std::to_string(i) + " out of range");
-	m_tree.clear();
-	m_points = points;
 	std::vector<std::array<int, 4>> proper;
 	for (const std::array<int, 4>& n : tets)
 	{

@@ -228,6 +228,8 @@ private:
 	/// holding a point of `exempt` are left out.
 	static std::unique_ptr<btFemShrunkObstacle> physicalCore(const btFemBody& obstacle, const btFemObstacleProbes& probes, const btFemRestPose& pose,
 															 const std::vector<Eigen::Vector3d>& exempt);
+	/// Every obstacle as it is (unshrunk, at its current nodes): what rests on what, and where the robot's body fits.
+	std::vector<std::unique_ptr<btFemShrunkObstacle>> obstaclesAsTheyAre() const;
 	/// The physical shrink's probe parameters with the robot's force and squeeze resolved.
 	btFemPhysicalShrinkParameters resolvedPhysicalParameters() const;
 	/// The physical shrink's robot radius: m_probeRadius if set, else the body radius.

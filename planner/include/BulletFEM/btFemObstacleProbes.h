@@ -25,7 +25,6 @@ struct btFemPhysicalShrinkParameters
 	double m_pushAcceleration = 2;   ///< the follower's acceleration a (m/s^2): the planner's push force is robot mass x a, > 0
 	double m_pushForceLimit = HUGE_VAL; ///< the robot's force cap (N, scene: limits.max_force), > 0; the push force is at most this
 	double m_robotSqueeze = 0;       ///< resolved by btFemGuidePathPlanner (m, >= 0): how much the robot itself gives per side against immovable material; 0: a rigid sphere
-	double m_robotContactModulus = 0; ///< resolved by btFemGuidePathPlanner: the robot's E / (1 - nu^2) (Pa, >= 0), part of the cache key
 
 	/// The push force (N) for a robot of `mass` (kg): m_maxForce if > 0, else min(mass x m_pushAcceleration, m_pushForceLimit).
 	double pushForce(double mass) const;
