@@ -128,7 +128,7 @@ struct ScenePlanner
 	// Physical shrink (issue 14, btFemPhysicalShrinkParameters):
 	std::string m_shrinkMethod = "physical"; ///< planner.shrink.method: "heuristic" or "physical"
 	double m_maxStrain = 0.2;                ///< largest principal strain of an admissible push
-	double m_maxVolumeChange = 0.2;          ///< largest |relative volume change| of an admissible push
+	double m_maxVolumeChange = 0.1;          ///< largest |relative volume change| of an admissible push
 	double m_probeRadius = 0;                ///< probe sphere radius (m); 0: the robot's bounding radius
 	double m_maxForce = 0;                   ///< push force (N) overriding the robot's mass x follower.acceleration (capped by limits.max_force); 0: that
 	double m_probeSpacing = 0;               ///< probe grid spacing (m); 0: half the probe radius

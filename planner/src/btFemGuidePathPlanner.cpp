@@ -327,6 +327,7 @@ std::unique_ptr<btFemShrunkObstacle> btFemGuidePathPlanner::physicalCore(const b
 	for (int i = 0; i < obstacle.getNumNodes(); ++i) nodes.push_back(obstacle.getPositions().segment<3>(3 * i));
 	std::vector<std::array<int, 4>> tets = cells;
 	const btFemSharedSettings& shared = obstacle.getSharedSettings();
+	const int centreSpace = int(tets.size());
 	for (int t : probes.getHeldTets())
 	{
 		std::array<int, 4> n = shared.m_tets[size_t(t)].m_nodes;
@@ -336,8 +337,8 @@ std::unique_ptr<btFemShrunkObstacle> btFemGuidePathPlanner::physicalCore(const b
 	std::vector<int> points;
 	for (int i : probes.getHeldPoints()) points.push_back(i + offset);
 	auto core = std::make_unique<btFemShrunkObstacle>(obstacle.getName(), nodes, tets, points);
-	// The constructor drops degenerate tets; the cells are proper boxes, so they stay the first ones.
-	core->setCentreSpaceTets(int(cells.size()));
+	// The constructor drops degenerate tets only; cells and body tets have volume, so they stay the first ones.
+	core->setCentreSpaceTets(centreSpace);
 	return core;
 }
 

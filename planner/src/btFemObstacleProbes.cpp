@@ -362,6 +362,27 @@ void btFemObstacleProbes::computeProbes(const btFemBody& obstacle, const std::ve
 					const double force = deepest > 0 ? 2 * energy / std::sqrt(2 * r * deepest) : 0.0;
 					candidates.push_back({energy, force, std::move(lambda)});
 				}
+				// The radial push once more with sliding (frictionless) contact: only each node's
+				// normal displacement is prescribed (u_a . n_a = depth_a), the tangential part relaxes.
+				// The sticking pushes above pin every node of the patch in place, which overstates
+				// the strain at the patch's edge (a ring's hole looked closed for its volume change).
+				if (radialDefined)
+				{
+					const int count = int(inside.size());
+					Eigen::MatrixXd normals = Eigen::MatrixXd::Zero(m, count);
+					Eigen::VectorXd depth(count);
+					for (int a = 0; a < count; ++a)
+					{
+						const Eigen::Vector3d d = m_restNodes[size_t(inside[size_t(a)])] - p;
+						normals.block<3, 1>(3 * a, a) = d.normalized();
+						depth[a] = r - d.norm();
+					}
+					const Eigen::MatrixXd sliding = normals.transpose() * S * normals;
+					const Eigen::VectorXd normalForce = Eigen::LDLT<Eigen::MatrixXd>(0.5 * (sliding + sliding.transpose())).solve(depth);
+					const double energy = 0.5 * depth.dot(normalForce);
+					const double force = 2 * energy / std::sqrt(2 * r * depth.maxCoeff());
+					candidates.push_back({energy, force, normals * normalForce});
+				}
 				std::sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) { return a.m_energy < b.m_energy; });
 				m_energy[probe] = candidates.front().m_energy;
 				m_force[probe] = candidates.front().m_force;

@@ -15,7 +15,7 @@ class btFemBody;
 struct btFemPhysicalShrinkParameters
 {
 	double m_maxStrain = 0.2;        ///< largest principal (linear) strain a push may cause in any tet, > 0
-	double m_maxVolumeChange = 0.2;  ///< largest |tr(strain)| (relative linear volume change) in any tet, > 0 (issue 31: 0.1 closed a soft ring's hole that the robot squeezes through; the prescribed, sticking push overstates it)
+	double m_maxVolumeChange = 0.1;  ///< largest |tr(strain)| (relative volume change) in any tet, > 0
 	double m_probeRadius = 0;        ///< probe sphere radius (m); <= 0: the robot's bounding radius
 	double m_maxForce = 0;           ///< the push force (N), overriding the follower's; <= 0: pushForce(robot mass), resolved by btFemGuidePathPlanner (used directly: pi r^2 E_robot m_maxStrain)
 	double m_probeSpacing = 0;       ///< probe grid spacing (m); <= 0: half the probe radius
