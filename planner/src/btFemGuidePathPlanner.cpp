@@ -37,6 +37,16 @@ namespace
 Eigen::Vector3d toEigen(const btVector3& v) { return Eigen::Vector3d(v.x(), v.y(), v.z()); }
 btVector3 toBullet(const Eigen::Vector3d& v) { return btVector3(btScalar(v.x()), btScalar(v.y()), btScalar(v.z())); }
 
+/// Exact distance of p to the tet (a, b, c, d): 0 inside.
+double pointTetDistance(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c, const Eigen::Vector3d& d)
+{
+	if (btFemPointInTet(p, a, b, c, d)) return 0;
+	double best = (btFemClosestPointOnTriangle(p, a, b, c) - p).norm();
+	best = std::min(best, (btFemClosestPointOnTriangle(p, a, b, d) - p).norm());
+	best = std::min(best, (btFemClosestPointOnTriangle(p, a, c, d) - p).norm());
+	return std::min(best, (btFemClosestPointOnTriangle(p, b, c, d) - p).norm());
+}
+
 std::string formatPoint(const btVector3& p)
 {
 	std::ostringstream out;
@@ -279,7 +289,10 @@ void btFemGuidePathPlanner::updateObstacles(const std::vector<Eigen::Vector3d>& 
 		std::shared_ptr<const btFemObstacleProbes> probes =
 			btFemObstacleProbes::get(*obstacle, heldNodes(int(o), asTheyAre), physical, m_bodyRadius, m_robotYoungsModulus);
 		const btFemRestPose pose = btFemRestPose::fit(*obstacle);
-		m_shrunk.push_back(physicalCore(*obstacle, *probes, pose, exempt));
+		// The robot at a start where it fits shows that the cells about it were predicted wrong (the
+		// obstacle has deformed since rest, or the robot pressed in dynamically): the cells within
+		// its radius of that point are left out, so that the path can leave the way the body can.
+		m_shrunk.push_back(physicalCore(*obstacle, *probes, exempt, probes->getContactRadius()));
 		m_heldClearance.push_back(probes->getHeldClearance());
 		m_fields.push_back(std::make_unique<btFemProbeDeformationField>(obstacle->getName(), probes, pose));
 	}
@@ -308,20 +321,20 @@ std::vector<unsigned char> btFemGuidePathPlanner::heldNodes(int index, const std
 }
 
 std::unique_ptr<btFemShrunkObstacle> btFemGuidePathPlanner::physicalCore(const btFemBody& obstacle, const btFemObstacleProbes& probes,
-																		 const btFemRestPose& pose, const std::vector<Eigen::Vector3d>& exempt)
+																		 const std::vector<Eigen::Vector3d>& exempt,
+																		 double exemptRadius)
 {
-	// The probes' cells (robot-centre space, placed at the obstacle's pose), then the held material
-	// at the obstacle's current nodes (it does not move, so it is where it is).
-	std::vector<Eigen::Vector3d> nodes;
-	nodes.reserve(probes.getCoreNodes().size() + size_t(obstacle.getNumNodes()));
-	for (const Eigen::Vector3d& rest : probes.getCoreNodes()) nodes.push_back(pose.toCurrent(rest));
+	// The probes' cells (robot-centre space, carried by the obstacle's deformation), then the held
+	// material at the obstacle's current nodes.
+	std::vector<Eigen::Vector3d> nodes = probes.placeCoreNodes(obstacle.getPositions());
+	nodes.reserve(nodes.size() + size_t(obstacle.getNumNodes()));
 	std::vector<std::array<int, 4>> cells;
 	for (const std::array<int, 4>& tet : probes.getCoreTets())
 	{
-		const bool holdsExempt = std::any_of(exempt.begin(), exempt.end(), [&](const Eigen::Vector3d& q) {
-			return btFemPointInTet(q, nodes[size_t(tet[0])], nodes[size_t(tet[1])], nodes[size_t(tet[2])], nodes[size_t(tet[3])]);
+		const bool nearExempt = std::any_of(exempt.begin(), exempt.end(), [&](const Eigen::Vector3d& q) {
+			return pointTetDistance(q, nodes[size_t(tet[0])], nodes[size_t(tet[1])], nodes[size_t(tet[2])], nodes[size_t(tet[3])]) < exemptRadius;
 		});
-		if (!holdsExempt) cells.push_back(tet);
+		if (!nearExempt) cells.push_back(tet);
 	}
 	const int offset = int(nodes.size());
 	for (int i = 0; i < obstacle.getNumNodes(); ++i) nodes.push_back(obstacle.getPositions().segment<3>(3 * i));

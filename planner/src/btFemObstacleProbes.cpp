@@ -6,6 +6,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include <Eigen/LU>
 #include <Eigen/SparseCholesky>
 #include <algorithm>
 #include <chrono>
@@ -203,6 +204,7 @@ btFemObstacleProbes::btFemObstacleProbes(const btFemBody& obstacle, const std::v
 	m_restNodes = obstacle.getSharedSettings().m_restPositions;
 	computeProbes(obstacle, held, parameters);
 	buildCore();
+	embedCore(obstacle.getSharedSettings());
 	collectHeldMaterial(obstacle, held);
 	m_computeTime = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
 }
@@ -483,6 +485,51 @@ void btFemObstacleProbes::buildCore()
 				}
 				i = end - 1;
 			}
+}
+
+void btFemObstacleProbes::embedCore(const btFemSharedSettings& shared)
+{
+	std::vector<Eigen::Vector3d> centroids;
+	centroids.reserve(shared.m_tets.size());
+	for (const btFemTetRestData& tet : shared.m_tets)
+	{
+		Eigen::Vector3d c = Eigen::Vector3d::Zero();
+		for (int n : tet.m_nodes) c += 0.25 * m_restNodes[size_t(n)];
+		centroids.push_back(c);
+	}
+	m_coreCarrier.clear();
+	m_coreWeights.clear();
+	for (const Eigen::Vector3d& x : m_coreNodes)
+	{
+		size_t best = 0;
+		double bestDistance = HUGE_VAL;
+		for (size_t t = 0; t < centroids.size(); ++t)
+		{
+			const double d = (centroids[t] - x).squaredNorm();
+			if (d < bestDistance)
+			{
+				bestDistance = d;
+				best = t;
+			}
+		}
+		const std::array<int, 4>& n = shared.m_tets[best].m_nodes;
+		Eigen::Matrix3d edges;
+		for (int k = 0; k < 3; ++k) edges.col(k) = m_restNodes[size_t(n[size_t(k + 1)])] - m_restNodes[size_t(n[0])];
+		const Eigen::Vector3d w = edges.partialPivLu().solve(x - m_restNodes[size_t(n[0])]);
+		m_coreCarrier.push_back(n);
+		m_coreWeights.emplace_back(1 - w.sum(), w[0], w[1], w[2]);
+	}
+}
+
+std::vector<Eigen::Vector3d> btFemObstacleProbes::placeCoreNodes(const Eigen::VectorXd& positions) const
+{
+	std::vector<Eigen::Vector3d> out(m_coreNodes.size());
+	for (size_t i = 0; i < m_coreNodes.size(); ++i)
+	{
+		out[i].setZero();
+		for (int k = 0; k < 4; ++k) out[i] += m_coreWeights[i][k] * positions.segment<3>(3 * m_coreCarrier[i][size_t(k)]);
+	}
+	return out;
 }
 
 double btFemObstacleProbes::getCoreVolume() const { return m_numBlocked * m_spacing * m_spacing * m_spacing; }

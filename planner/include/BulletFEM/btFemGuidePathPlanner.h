@@ -146,8 +146,9 @@ public:
 
 	/// Re-shrinks every obstacle from its current node positions (plan() does it first).
 	void updateObstacles();
-	/// The same, leaving out of the probes' cells any that holds one of `exempt` (a start or goal
-	/// where the robot's body fits: the robot is there, the core must not claim it).
+	/// The same, leaving out of the probes' cells those within the robot's (squeezed) radius of one
+	/// of `exempt` (a start or goal where the robot's body fits: the robot is there, so the cells
+	/// about it were predicted wrong, and the path must be able to leave it).
 	void updateObstacles(const std::vector<Eigen::Vector3d>& exempt);
 	int getNumObstacles() const { return int(m_shrunk.size()); }
 	const btFemShrunkObstacle& getShrunkObstacle(int i) const { return *m_shrunk[size_t(i)]; }
@@ -223,11 +224,11 @@ private:
 	/// Obstacle `index`'s fixed nodes and those within the support distance of another obstacle
 	/// (`asTheyAre`: every obstacle unshrunk) or of a rigid obstacle.
 	std::vector<unsigned char> heldNodes(int index, const std::vector<std::unique_ptr<btFemShrunkObstacle>>& asTheyAre) const;
-	/// The physical shrink's solid: the probes' core cells placed at the obstacle's current pose.
+	/// The physical shrink's solid: the probes' core cells carried to the obstacle's current shape.
 	/// Plus the held material (getHeldTets, getHeldPoints) at the obstacle's current nodes; cells
-	/// holding a point of `exempt` are left out.
-	static std::unique_ptr<btFemShrunkObstacle> physicalCore(const btFemBody& obstacle, const btFemObstacleProbes& probes, const btFemRestPose& pose,
-															 const std::vector<Eigen::Vector3d>& exempt);
+	/// closer than `exemptRadius` to a point of `exempt` are left out.
+	static std::unique_ptr<btFemShrunkObstacle> physicalCore(const btFemBody& obstacle, const btFemObstacleProbes& probes,
+															 const std::vector<Eigen::Vector3d>& exempt, double exemptRadius);
 	/// Every obstacle as it is (unshrunk, at its current nodes): what rests on what, and where the robot's body fits.
 	std::vector<std::unique_ptr<btFemShrunkObstacle>> obstaclesAsTheyAre() const;
 	/// The physical shrink's probe parameters with the robot's force and squeeze resolved.

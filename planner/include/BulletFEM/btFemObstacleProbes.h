@@ -9,6 +9,7 @@
 #include <vector>
 
 class btFemBody;
+struct btFemSharedSettings;
 
 /// Parameters of the physically based shrink (issue 14, the paper's section V): the limits within
 /// which a robot-sized push may deform an obstacle. See docs/planner.md, "Physical shrinking".
@@ -117,6 +118,10 @@ public:
 	const std::vector<std::array<int, 4>>& getCoreTets() const { return m_coreTets; }
 	/// Rest-frame corners of the core cubes that getCoreTets() index.
 	const std::vector<Eigen::Vector3d>& getCoreNodes() const { return m_coreNodes; }
+	/// getCoreNodes() carried by the obstacle's deformation: each corner moves with the affine map
+	/// of the rest tet whose centroid is nearest to it (extrapolated outside it), so the cells follow
+	/// a bent plate, not only its best-fit rigid pose. `positions`: the obstacle's current nodes.
+	std::vector<Eigen::Vector3d> placeCoreNodes(const Eigen::VectorXd& positions) const;
 	/// Volume of the core in the rest frame (m^3).
 	double getCoreVolume() const;
 	/// Trilinear interpolation of the probe energies at a rest-frame point; 0 outside the grid.
@@ -129,6 +134,7 @@ private:
 	void computeProbes(const btFemBody& obstacle, const std::vector<unsigned char>& held, const btFemPhysicalShrinkParameters& parameters);
 	void buildCore();
 	void collectHeldMaterial(const btFemBody& obstacle, const std::vector<unsigned char>& held);
+	void embedCore(const btFemSharedSettings& shared);
 
 	double m_radius = 0;                 ///< probe sphere radius (m)
 	double m_maxForce = 0;               ///< force limit of one push (N)
@@ -144,6 +150,8 @@ private:
 	std::vector<double> m_force;         ///< per grid point (N)
 	std::vector<std::array<int, 4>> m_coreTets; ///< Kuhn tets of the blocked probes' cubes
 	std::vector<Eigen::Vector3d> m_coreNodes;   ///< rest positions of their corners
+	std::vector<std::array<int, 4>> m_coreCarrier; ///< per core node: the obstacle nodes of the tet that carries it
+	std::vector<Eigen::Vector4d> m_coreWeights;    ///< per core node: its barycentric weights in that tet (any sign)
 	std::vector<Eigen::Vector3d> m_restNodes;   ///< rest positions of the obstacle's nodes
 	int m_numSolved = 0;                 ///< probes that needed a solve
 	int m_numBlocked = 0;                ///< Blocked probes
