@@ -24,9 +24,9 @@ target_include_directories(BulletFEMScene PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(BulletFEMScene PUBLIC BulletFEM::BulletFEM nlohmann_json::nlohmann_json)
 
 if(TARGET BulletFEM::Planner)
-  # A scene run (femplan run / table1): planner, follower, metrics, frames, plots.
-  add_library(BulletFEMSceneRunner STATIC scene/SceneRunner.cpp scene/SceneOutputFolder.cpp scene/SceneBodyVolume.cpp scene/SceneFrameRenderer.cpp
-              scene/SceneStartCheck.cpp scene/SceneVtkOutput.cpp)
+  # A scene run (femplan run / table1): planner (ScenePlanning), follower, metrics, frames, plots.
+  add_library(BulletFEMSceneRunner STATIC scene/SceneRunner.cpp scene/ScenePlanning.cpp scene/SceneOutputFolder.cpp scene/SceneBodyVolume.cpp
+              scene/SceneFrameRenderer.cpp scene/SceneStartCheck.cpp scene/SceneVtkOutput.cpp)
   target_link_libraries(BulletFEMSceneRunner PUBLIC BulletFEMScene BulletFEMRender BulletFEM::Planner)
 
   # Sweeps (femplan sweep, issue 16): SWEEP.json, variants, job lists for GNU parallel / Slurm,

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <regex>
 #include <system_error>
 
@@ -65,4 +66,11 @@ void prepareSceneOutputFolder(const std::string& folder)
 	removeMatching(fs::path(folder) / "frames", std::regex("frame_[0-9]+\\.png"));
 	removeMatching(fs::path(folder) / "vtk", std::regex(".*\\.vtu|series\\.pvd"));
 	removeMatching(fs::path(folder) / "vtk" / "series_data", std::regex("frame_[0-9]+\\.vtu"));  // btFemPvdSeries's frames
+}
+
+void writeSceneMetrics(const std::string& folder, const nlohmann::json& metrics)
+{
+	std::ofstream out(folder + "/metrics.json");
+	out << metrics.dump(2) << "\n";
+	if (!out.flush()) throw btFemError("cannot write " + folder + "/metrics.json");
 }

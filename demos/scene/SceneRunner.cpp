@@ -21,40 +21,6 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-btFemGuidePathSettings scenePlannerSettings(const ScenePlanner& p)
-{
-	const std::vector<std::string> optimizing = btFemGuidePathPlanner::getOptimizingPlanners();
-	if (p.m_objective == "energy" && std::find(optimizing.begin(), optimizing.end(), p.m_name) == optimizing.end())
-	{
-		std::string names;
-		for (const std::string& n : optimizing) names += (names.empty() ? "" : ", ") + n;
-		throw btFemError("planner.objective: \"energy\" needs an optimizing planner, and planner.name '" + p.m_name +
-						 "' stops at its first path (use one of: " + names + ")");
-	}
-	btFemGuidePathSettings s;
-	s.m_plannerName = p.m_name;
-	s.m_seed = p.m_seed;
-	s.m_timeLimit = p.m_timeLimit;
-	s.m_simplify = p.m_simplify;
-	s.m_interpolationStep = p.m_interpolationStep;
-	s.m_shrink.m_maxShrink = p.m_maxShrink;
-	s.m_shrink.m_extentExponent = p.m_extentExponent;
-	s.m_shrink.m_halfShrinkStiffnessRatio = p.m_halfShrinkStiffnessRatio;
-	s.m_shrink.m_rigidStiffnessRatio = p.m_rigidStiffnessRatio;
-	s.m_objective = p.m_objective == "energy" ? btFemPlanningObjective::Energy : btFemPlanningObjective::Length;
-	s.m_energyWeight = p.m_energyWeight;
-	s.m_energyMilestones = p.m_energyMilestones;
-	s.m_clearance = p.m_clearance;
-	s.m_shrinkMethod = p.m_shrinkMethod == "heuristic" ? btFemShrinkMethod::Heuristic : btFemShrinkMethod::Physical;
-	s.m_physical.m_maxStrain = p.m_maxStrain;
-	s.m_physical.m_maxVolumeChange = p.m_maxVolumeChange;
-	s.m_physical.m_probeRadius = p.m_probeRadius;
-	s.m_physical.m_maxForce = p.m_maxForce;
-	s.m_physical.m_probeSpacing = p.m_probeSpacing;
-	s.m_physical.m_supportDistance = p.m_supportDistance;
-	return s;
-}
-
 namespace
 {
 using Clock = std::chrono::steady_clock;
@@ -68,15 +34,6 @@ void makeDirectory(const std::string& path)
 	size_t pos = 0;
 	while ((pos = path.find('/', pos + 1)) != std::string::npos) ::mkdir(path.substr(0, pos).c_str(), 0755);
 	::mkdir(path.c_str(), 0755);
-}
-
-
-/// The rest size of the smallest robot: the penetration limit must hold for each of them.
-double smallestRobotSize(SceneWorld& world)
-{
-	double size = HUGE_VAL;
-	for (int i : world.robotIndices()) size = std::min(size, robotRestSize(world.body(i)));
-	return size;
 }
 
 /// Per-frame record (series.csv, plots.png).
@@ -98,7 +55,7 @@ class Runner
 {
 public:
 	Runner(const SceneDescription& scene, const SceneRunOptions& options)
-		: m_scene(scene), m_options(options), m_world(scene), m_penetrationLimit(1e-3 * smallestRobotSize(m_world))
+		: m_scene(scene), m_options(options), m_world(scene), m_penetrationLimit(scenePenetrationLimit(m_world))
 	{
 		if (m_options.m_numThreads >= 0)
 			for (int i = 0; i < m_world.getNumBodies(); ++i) m_world.body(i).getSolverSettings().m_numThreads = m_options.m_numThreads;
@@ -118,16 +75,16 @@ public:
 		metrics["tets_total"] = m_world.totalTets();
 		metrics["nodes_total"] = m_world.totalNodes();
 		checkRobotStartsFree(m_world, m_penetrationLimit);
-		std::vector<std::vector<btFemPathFollowerWait>> waits(m_world.robotIndices().size());
-		if (!(m_world.robotIndices().size() == 1 ? planOne(metrics) : planSeveral(metrics, waits)))
+		ScenePlan plan = planScene(m_scene, m_world);
+		metrics["planning"] = plan.m_metrics;
+		if (!plan.m_found)
 		{
 			metrics["passed"] = false;
 			metrics["failures"] = json::array({"planning: " + metrics["planning"]["error"].get<std::string>()});
 			writeMetrics(metrics);  // the failure, in place of any earlier run's metrics
 			return metrics;
 		}
-		m_path = m_paths.front();
-		for (size_t k = 0; k < m_world.robotIndices().size(); ++k) m_followers.push_back(makeFollower(k, waits[k]));
+		adoptPlan(std::move(plan));
 		for (auto& f : m_followers) m_world.world().addAction(f.get());
 		simulate(metrics);
 		for (auto& f : m_followers) m_world.world().removeAction(f.get());
@@ -135,101 +92,21 @@ public:
 	}
 
 private:
-	/// Issue 31: the physical shrink lets the robot push with its follower's real force (mass x
-	/// follower.acceleration, capped by limits.max_force; planner.shrink.max_force overrides) and
-	/// squeezes it up to its limits.max_strain (0.2 when absent).
-	void applyRobotPush(btFemGuidePathSettings& guide, int body) const
+	/// Takes over the paths, the planner (one robot: for re-planning) and the schedules (several
+	/// robots), and makes every robot's follower.
+	void adoptPlan(ScenePlan plan)
 	{
-		const SceneRobotLimits& limits = m_scene.m_bodies[size_t(body)].m_limits;
-		guide.m_physical.m_pushAcceleration = m_scene.followerOf(body).m_acceleration;
-		guide.m_physical.m_pushForceLimit = limits.m_maxForce;
-		if (std::isfinite(limits.m_maxStrain)) guide.m_physical.m_robotMaxStrain = std::min(limits.m_maxStrain, 0.9);
-	}
-
-	/// One robot: btFemGuidePathPlanner, exactly as before issue 17. The planner is kept for
-	/// re-planning after a stall (issue 14).
-	bool planOne(json& metrics)
-	{
-		btFemBody& robot = m_world.robot();
-		btFemGuidePathSettings guide = scenePlannerSettings(m_scene.m_planner);
-		applyRobotPush(guide, m_world.robotIndex());
-		m_planner = std::make_unique<btFemGuidePathPlanner>(&robot, m_world.obstacles(), m_scene.m_boundsMin, m_scene.m_boundsMax, guide);
-		btFemGuidePathPlanner& planner = *m_planner;
-		// Rigid bodies are solid for the guide path: never shrunk.
-		for (int i = 0; i < m_world.getNumRigidBodies(); ++i) planner.addRigidObstacle(&m_world.rigidBody(i), m_world.rigidDescription(i).m_name);
-		const btVector3 start = planner.getControlPoint();
-		for (int n = 0; n < robot.getNumNodes(); ++n) m_robotRadius = std::max(m_robotRadius, double((robot.getNodePosition(n) - start).length()));
-		const btFemGuidePathResult plan = planner.plan(m_scene.goalOf(m_world.robotIndex()));
-		metrics["planning"] = {{"found", plan.found}, {"time_s", plan.planningTime}, {"length_m", plan.length}, {"path", pathJson(plan.path)}, {"error", plan.error}};
-		// Issue 14: how the path was planned and what it is predicted to cost.
-		const btFemGuidePathSettings& used = planner.getSettings();
-		metrics["planning"]["method"] = used.m_shrinkMethod == btFemShrinkMethod::Physical ? "physical" : "heuristic";
-		metrics["planning"]["objective"] = used.m_objective == btFemPlanningObjective::Energy ? "energy" : "length";
-		metrics["planning"]["energy_weight"] = used.m_energyWeight;
-		metrics["planning"]["predicted_energy_J"] = plan.predictedEnergy;
-		metrics["planning"]["cost"] = plan.cost;
-		metrics["planning"]["clearance_m"] = plan.clearance;
-		m_plannedPaths.push_back(plannedPathJson(0, start, plan, "initial"));
-		metrics["planning"]["paths"] = m_plannedPaths;
-		metrics["planning"]["shrink_method"] = m_scene.m_planner.m_shrinkMethod;
-		metrics["planning"]["probe_time_s"] = planner.getProbeComputeTime();
-		metrics["planning"]["push_force_N"] = planner.getPushForce();
-		metrics["planning"]["robot_squeeze_m"] = planner.getRobotSqueeze();
-		if (!plan.found) return false;
-		m_paths = {plan.path};
-		if (m_scene.m_render.m_showShrunk)
-			for (int i = 0; i < planner.getNumObstacles(); ++i) m_shrunk.push_back(planner.getShrunkObstacle(i).getNodes());
-		return true;
-	}
-
-	/// Several robots: btFemMultiRobotPlanner (priority = scene order, wait and yield).
-	bool planSeveral(json& metrics, std::vector<std::vector<btFemPathFollowerWait>>& waits)
-	{
-		btFemMultiRobotSettings settings;
-		settings.m_guide = scenePlannerSettings(m_scene.m_planner);
-		settings.m_timeLimit = std::max(10.0, 2 * m_scene.m_planner.m_timeLimit * double(m_world.robotIndices().size()));
-		btFemMultiRobotPlanner planner(m_world.obstacles(), m_scene.m_boundsMin, m_scene.m_boundsMax, settings);
-		for (int i = 0; i < m_world.getNumRigidBodies(); ++i) planner.addRigidObstacle(&m_world.rigidBody(i), m_world.rigidDescription(i).m_name);
-		for (int i : m_world.robotIndices())
-			planner.addRobot(&m_world.body(i), m_scene.goalOf(i), m_scene.followerOf(i).m_maxSpeed, m_scene.m_bodies[size_t(i)].m_limits.m_maxForce,
-							 m_scene.followerOf(i).m_acceleration);
-		const btFemMultiRobotResult plan = planner.plan();
-		json robots = json::object();
-		double length = 0;
-		for (const btFemRobotPlan& p : plan.m_robots)
-		{
-			robots[p.m_name] = {{"length_m", p.m_length}, {"start_delay_s", p.m_startDelay}, {"priority", p.m_priority},
-								{"needed_force_N", p.m_neededForce},
-								{"helper", p.m_helper >= 0 ? json(plan.m_robots[size_t(p.m_helper)].m_name) : json(nullptr)},
-								{"helps", p.m_helps >= 0 ? json(plan.m_robots[size_t(p.m_helps)].m_name) : json(nullptr)},
-								{"path", pathJson(p.m_path)}};
-			length += p.m_length;
-		}
-		metrics["planning"] = {{"found", plan.m_found},
-							   {"time_s", plan.m_planningTime},
-							   {"length_m", length},
-							   {"path", plan.m_robots.empty() ? json::array() : pathJson(plan.m_robots.front().m_path)},
-							   {"error", plan.m_error},
-							   {"robots", robots}};
-		// Issue 14: every robot's guide path is planned with these settings.
-		metrics["planning"]["method"] = settings.m_guide.m_shrinkMethod == btFemShrinkMethod::Physical ? "physical" : "heuristic";
-		metrics["planning"]["objective"] = settings.m_guide.m_objective == btFemPlanningObjective::Energy ? "energy" : "length";
-		if (!plan.m_found) return false;
-		for (size_t k = 0; k < plan.m_robots.size(); ++k)
-		{
-			m_paths.push_back(plan.m_robots[k].m_path);
-			waits[k] = plan.m_robots[k].m_waits;
-			m_startGates.push_back(plan.m_robots[k].m_startGates);
-			m_plans.push_back(plan.m_robots[k]);
-		}
-		return true;
-	}
-
-	/// One entry of planning.paths: when and from where a path was planned, and why.
-	static json plannedPathJson(double time, const btVector3& start, const btFemGuidePathResult& plan, const std::string& reason)
-	{
-		return {{"time_s", time}, {"start", {start.x(), start.y(), start.z()}}, {"found", plan.found}, {"length_m", plan.length},
-				{"path", pathJson(plan.path)}, {"reason", reason}, {"error", plan.error}};
+		m_paths = std::move(plan.m_paths);
+		m_path = m_paths.front();
+		m_planner = std::move(plan.m_planner);
+		m_robotRadius = plan.m_robotRadius;
+		if (m_planner) m_plannedPaths = plan.m_metrics["paths"];
+		if (m_planner && m_scene.m_render.m_showShrunk)
+			for (int i = 0; i < m_planner->getNumObstacles(); ++i) m_shrunk.push_back(m_planner->getShrunkObstacle(i).getNodes());
+		m_plans = std::move(plan.m_robots);
+		for (const btFemRobotPlan& p : m_plans) m_startGates.push_back(p.m_startGates);
+		const std::vector<btFemPathFollowerWait> noWaits;  // one robot
+		for (size_t k = 0; k < m_paths.size(); ++k) m_followers.push_back(makeFollower(k, k < m_plans.size() ? m_plans[k].m_waits : noWaits));
 	}
 
 	/// Every penalty region the planner holds (planning.paths[i].penalties).
@@ -241,13 +118,6 @@ private:
 			const btFemPenaltyRegion& r = m_planner->getPenaltyRegion(i);
 			out.push_back({{"center", {r.m_center.x(), r.m_center.y(), r.m_center.z()}}, {"radius_m", r.m_radius}});
 		}
-		return out;
-	}
-
-	static json pathJson(const std::vector<btVector3>& path)
-	{
-		json out = json::array();
-		for (const btVector3& p : path) out.push_back({p.x(), p.y(), p.z()});
 		return out;
 	}
 
@@ -355,7 +225,7 @@ private:
 		m_lastReplan = t;
 		char reason[160];
 		std::snprintf(reason, sizeof reason, "stalled at s = %.3f m of %.3f m for %.2f s", s, old.getPath().getLength(), old.getTimeWithoutProgress());
-		m_plannedPaths.push_back(plannedPathJson(t, start, plan, reason));
+		m_plannedPaths.push_back(scenePlannedPathJson(t, start, plan, reason));
 		m_plannedPaths.back()["penalties"] = penaltiesJson();
 		if (!plan.found) return;  // keep the old path; retried after another stall time
 		m_world.world().removeAction(m_followers.front().get());
@@ -689,10 +559,7 @@ private:
 
 	void writeMetrics(const json& metrics) const
 	{
-		if (m_options.m_outDir.empty()) return;
-		std::ofstream out(m_options.m_outDir + "/metrics.json");
-		out << metrics.dump(2) << "\n";
-		if (!out.flush()) throw btFemError("cannot write " + m_options.m_outDir + "/metrics.json");
+		if (!m_options.m_outDir.empty()) writeSceneMetrics(m_options.m_outDir, metrics);
 	}
 
 	void writeSeries() const

@@ -2,8 +2,7 @@
 #define BULLETFEM_DEMOS_SCENE_RUNNER_H
 
 #include "SceneDescription.h"
-
-#include <BulletFEM/btFemGuidePathPlanner.h>
+#include "ScenePlanning.h"  // scenePlannerSettings
 
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
@@ -29,9 +28,5 @@ struct SceneRunOptions
 /// with no failed check. With an output folder, the previous run's outputs there are deleted
 /// first (SceneOutputFolder.h), and metrics.json is written even when no guide path is found.
 nlohmann::json runScene(const SceneDescription& scene, const SceneRunOptions& options);
-
-/// The guide-path settings a scene's "planner" object asks for. Throws btFemError naming the key
-/// for objective "energy" with a planner that does not optimise.
-btFemGuidePathSettings scenePlannerSettings(const ScenePlanner& planner);
 
 #endif

@@ -2,6 +2,8 @@
 
 #include <BulletFEM/btFemRigidObstacle.h>
 
+#include <algorithm>
+#include <cmath>
 #include <sstream>
 
 namespace
@@ -68,4 +70,11 @@ double robotRestSize(const btFemBody& robot)
 		hi.setMax(robot.getNodeRestPosition(n));
 	}
 	return double((hi - lo).length());
+}
+
+double scenePenetrationLimit(SceneWorld& world)
+{
+	double size = HUGE_VAL;
+	for (int i : world.robotIndices()) size = std::min(size, robotRestSize(world.body(i)));
+	return 1e-3 * size;
 }

@@ -13,4 +13,8 @@ void checkRobotStartsFree(SceneWorld& world, double tolerance);
 /// which no deformation during the run changes.
 double robotRestSize(const btFemBody& robot);
 
+/// The penetration limit of a scene (m): 1e-3 of the smallest robot's rest size, since it must
+/// hold for each robot. The start check's tolerance and a run's penetration check.
+double scenePenetrationLimit(SceneWorld& world);
+
 #endif
