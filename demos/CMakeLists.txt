@@ -24,7 +24,7 @@ target_include_directories(BulletFEMScene PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(BulletFEMScene PUBLIC BulletFEM::BulletFEM nlohmann_json::nlohmann_json)
 
 if(TARGET BulletFEM::Planner)
-  # A scene run (femplan run / table1): planner (ScenePlanning), follower, metrics, frames, plots.
+  # A scene run (femplan run / table1) and a scene's plan (femplan plan): planner, follower, metrics, frames, plots.
   add_library(BulletFEMSceneRunner STATIC scene/SceneRunner.cpp scene/ScenePlanning.cpp scene/SceneOutputFolder.cpp scene/SceneBodyVolume.cpp
               scene/SceneFrameRenderer.cpp scene/SceneStartCheck.cpp scene/SceneVtkOutput.cpp)
   target_link_libraries(BulletFEMSceneRunner PUBLIC BulletFEMScene BulletFEMRender BulletFEM::Planner)
@@ -35,9 +35,9 @@ if(TARGET BulletFEM::Planner)
               sweep/SweepCollect.cpp sweep/SweepPlot.cpp)
   target_link_libraries(BulletFEMSweep PUBLIC BulletFEMScene BulletFEMRender)
 
-  # femplan: the command-line tool (mesh-info, convert, run, table1, sweep), options parsed by CLI11.
+  # femplan: the command-line tool (mesh-info, convert, run, plan, table1, sweep), options parsed by CLI11.
   find_package(CLI11 2 REQUIRED)
-  add_executable(femplan femplan.cpp FemplanMesh.cpp FemplanRun.cpp FemplanSceneSearch.cpp FemplanSweep.cpp)
+  add_executable(femplan femplan.cpp FemplanMesh.cpp FemplanPlan.cpp FemplanRun.cpp FemplanSceneSearch.cpp FemplanSweep.cpp)
   target_link_libraries(femplan PRIVATE BulletFEMSceneRunner BulletFEMSweep BulletFEM::BulletFEM CLI11::CLI11)
   # Scene search (FemplanSceneSearch.h): the source tree's scenes for the build tree's femplan,
   # PREFIX/share/BulletFEM/scenes for an installed PREFIX/bin/femplan.

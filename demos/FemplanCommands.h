@@ -22,6 +22,8 @@ FemplanCommand addMeshInfoCommand(CLI::App& app);
 FemplanCommand addConvertCommand(CLI::App& app);
 /// femplan run SCENE --out DIR [--no-render] [--duration S] [--quiet] [--vtk] (demos/FemplanRun.cpp)
 FemplanCommand addRunCommand(CLI::App& app);
+/// femplan plan SCENE --out DIR [--no-render] [--quiet]: guide paths only, no simulation (demos/FemplanPlan.cpp)
+FemplanCommand addPlanCommand(CLI::App& app);
 /// femplan table1 [--scenes DIR] [--out FILE.md]: the paper's Table I beside ours (demos/FemplanRun.cpp)
 FemplanCommand addTable1Command(CLI::App& app);
 /// femplan sweep SWEEP.json --out DIR [--jobs N] [--resume] [--emit slurm] (demos/FemplanSweep.cpp)

@@ -3,11 +3,13 @@
 //   femplan mesh-info FILE [--edge H]     quality report of a tet mesh, or of a surface (tetrahedralized with --edge)
 //   femplan convert IN OUT [--edge H]     tet mesh format conversion, or surface -> tet mesh (--edge)
 //   femplan run SCENE --out DIR ...       plan, simulate, render a scene (docs/scene-format.md)
+//   femplan plan SCENE --out DIR ...      plan only: metrics.json, plan.png, vtk/plan.vtu (docs/planner.md)
 //   femplan table1 [--scenes DIR] ...     the paper's Table I beside ours
 //   femplan sweep SWEEP.json --out DIR    scene variants run by GNU parallel or Slurm (docs/sweeps.md)
 //   femplan sweep-collect DIR             a sweep folder's summary (after a Slurm array)
 //   femplan help [COMMAND]                the list, or one command's options
-// Exit status: 0 success, 1 the command failed (a one-line message on stderr), 2 a usage error.
+// Exit status: 0 success, 1 the command failed (a one-line message on stderr), 2 a usage error
+// (femplan plan: also a scene it cannot load or plan for, so that 1 means no path).
 #include "FemplanCommands.h"
 
 #include <CLI/CLI.hpp>
@@ -81,8 +83,8 @@ int main(int argc, char** argv)
 
 	CLI::App app("femplan: plans and simulates BulletFEM scenes, inspects and converts tet meshes.", "femplan");
 	app.require_subcommand(0, 1);  // one command at most: in `femplan help run`, run is help's argument
-	const std::vector<FemplanCommand> commands = {addMeshInfoCommand(app), addConvertCommand(app), addRunCommand(app), addTable1Command(app),
-												  addSweepCommand(app), addSweepCollectCommand(app)};
+	const std::vector<FemplanCommand> commands = {addMeshInfoCommand(app), addConvertCommand(app), addRunCommand(app), addPlanCommand(app),
+												  addTable1Command(app), addSweepCommand(app), addSweepCollectCommand(app)};
 	std::string helpTopic;
 	CLI::App* help = app.add_subcommand("help", "this list, or one command's options (femplan help run)");
 	help->add_option("COMMAND", helpTopic, "the command to describe");

@@ -11,9 +11,11 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <string>
 #include <sys/wait.h>
+#include <utility>
 #include <unistd.h>
 #include <vector>
 
@@ -102,6 +104,39 @@ fs::path spheresWithGoal(const fs::path& folder, const json& goal)
 	std::ofstream(path) << scene.dump(2);
 	return path;
 }
+
+/// A PNG's size from its IHDR chunk; {0, 0} when the file is not a PNG.
+std::pair<int, int> pngSize(const fs::path& path)
+{
+	const std::string bytes = readText(path);
+	const std::string signature = "\x89PNG\r\n\x1a\n";
+	if (bytes.size() < 24 || bytes.compare(0, 8, signature) != 0 || bytes.compare(12, 4, "IHDR") != 0) return {0, 0};
+	const auto bigEndian = [&](size_t at) {
+		int value = 0;
+		for (size_t k = 0; k < 4; ++k) value = value * 256 + int(static_cast<unsigned char>(bytes[at + k]));
+		return value;
+	};
+	return {bigEndian(16), bigEndian(20)};
+}
+
+/// How many cells of each VTK type a .vtu holds (its "types" array).
+std::map<int, int> vtuCellTypes(const std::string& vtu)
+{
+	std::map<int, int> count;
+	const size_t types = vtu.find("Name=\"types\"");
+	if (types == std::string::npos) return count;
+	std::istringstream cells(vtu.substr(vtu.find('>', types) + 1));
+	for (int type; cells >> type;) ++count[type];
+	return count;
+}
+
+/// The planning section without what differs from one call to the next (wall times) or what
+/// only a simulation adds (replan).
+json comparablePlanning(json planning)
+{
+	for (const char* key : {"time_s", "probe_time_s", "replan"}) planning.erase(key);
+	return planning;
+}
 }  // namespace
 
 // Defect 5: --help and -h were "unknown command" (exit 2); `femplan run --help` a usage error.
@@ -111,9 +146,10 @@ TEST(FemplanCli, HelpExitsZeroForTheToolAndEveryCommand)
 	{
 		const Result r = femplan(args);
 		EXPECT_EQ(r.m_status, 0) << args << ":\n" << r.m_output;
-		for (const char* command : {"mesh-info", "convert", "run", "table1"}) EXPECT_TRUE(contains(r.m_output, command)) << args << ":\n" << r.m_output;
+		for (const char* command : {"mesh-info", "convert", "run", "plan", "table1"}) EXPECT_TRUE(contains(r.m_output, command)) << args << ":\n" << r.m_output;
 	}
-	const std::pair<const char*, const char*> commands[] = {{"run", "--duration"}, {"mesh-info", "--edge"}, {"convert", "--edge"}, {"table1", "--scenes"}};
+	const std::pair<const char*, const char*> commands[] = {
+		{"run", "--duration"}, {"plan", "--out"}, {"mesh-info", "--edge"}, {"convert", "--edge"}, {"table1", "--scenes"}};
 	for (const auto& [command, option] : commands)
 		for (const char* flag : {"--help", "-h"})
 		{
@@ -121,9 +157,12 @@ TEST(FemplanCli, HelpExitsZeroForTheToolAndEveryCommand)
 			EXPECT_EQ(r.m_status, 0) << command << " " << flag << ":\n" << r.m_output;
 			EXPECT_TRUE(contains(r.m_output, option)) << command << " " << flag << ":\n" << r.m_output;
 		}
-	const Result r = femplan("help run");
-	EXPECT_EQ(r.m_status, 0) << r.m_output;
-	EXPECT_TRUE(contains(r.m_output, "--out")) << r.m_output;
+	for (const char* command : {"run", "plan"})
+	{
+		const Result r = femplan(std::string("help ") + command);
+		EXPECT_EQ(r.m_status, 0) << command << ":\n" << r.m_output;
+		EXPECT_TRUE(contains(r.m_output, "--out")) << command << ":\n" << r.m_output;
+	}
 }
 
 TEST(FemplanCli, UsageErrorsExitTwoWithAMessage)
@@ -132,6 +171,8 @@ TEST(FemplanCli, UsageErrorsExitTwoWithAMessage)
 														 {"run", "SCENE is required"},
 														 {"run spheres", "--out is required"},
 														 {"run spheres --out x --frobnicate", "--frobnicate"},
+														 {"plan", "SCENE is required"},
+														 {"plan spheres", "--out is required"},
 														 {"mesh-info", "FILE is required"}};
 	for (const auto& [args, message] : cases)
 	{
@@ -214,13 +255,14 @@ TEST(FemplanCli, ARunDeletesThePreviousRunsOutputsOnly)
 {
 	ScratchFolder scratch;
 	const fs::path out = scratch.path() / "out";
-	for (const char* stale : {"frames/frame_0999.png", "video.mp4", "plots.png", "series.csv", "vtk/series.pvd", "vtk/frame_0999.vtu"})
+	for (const char* stale : {"frames/frame_0999.png", "video.mp4", "plots.png", "series.csv", "vtk/series.pvd", "vtk/frame_0999.vtu", "plan.png", "vtk/plan.vtu"})
 		writeText(out / stale, "stale\n");
 	writeText(out / "notes.txt", "mine\n");
 	writeText(out / "frames" / "notes.txt", "mine\n");
 	const Result r = femplan("run " + quoted(sceneFile("spheres")) + " --out " + quoted(out.string()) + " --no-render --duration 0.05 --quiet");
 	EXPECT_EQ(r.m_status, 1) << r.m_output;  // the goal is not reached in 0.05 s
-	for (const char* stale : {"frames/frame_0999.png", "video.mp4", "vtk/series.pvd", "vtk/frame_0999.vtu"}) EXPECT_FALSE(fs::exists(out / stale)) << stale;
+	for (const char* stale : {"frames/frame_0999.png", "video.mp4", "vtk/series.pvd", "vtk/frame_0999.vtu", "plan.png", "vtk/plan.vtu"})
+		EXPECT_FALSE(fs::exists(out / stale)) << stale;
 	for (const char* rewritten : {"plots.png", "series.csv", "metrics.json"})
 	{
 		EXPECT_TRUE(fs::exists(out / rewritten)) << rewritten;
@@ -276,4 +318,84 @@ TEST(FemplanCli, Table1RunsFromAnyFolder)
 	for (const char* row : {"| Parallel Plates |", "| Parallel Plates (soft robot) |", "| Offset Plates |", "| Spheres |"})
 		EXPECT_TRUE(contains(table, row)) << row << " missing:\n" << table;
 	EXPECT_FALSE(contains(table, "NOT reached")) << table;
+}
+
+// Issue 31, item 7: femplan plan plans and draws the plan without simulating.
+TEST(FemplanCli, PlanWritesThePlanItsPictureAndItsVtu)
+{
+	ScratchFolder scratch;
+	const fs::path out = scratch.path() / "out";
+	const Result r = femplan("plan " + quoted(sceneFile("parallel_plates_soft_robot")) + " --out " + quoted(out.string()));
+	ASSERT_EQ(r.m_status, 0) << r.m_output;
+	const json metrics = readJson(out / "metrics.json");
+	EXPECT_EQ(metrics["scene"], "parallel_plates_soft_robot");
+	EXPECT_TRUE(metrics["planning"]["found"].get<bool>()) << metrics.dump(2);
+	EXPECT_FALSE(metrics["planning"]["path"].empty()) << metrics.dump(2);
+	EXPECT_FALSE(metrics.contains("simulation")) << "nothing is simulated";
+	EXPECT_FALSE(fs::exists(out / "series.csv"));
+
+	const json render = readJson(sceneFile("parallel_plates_soft_robot"))["render"];
+	EXPECT_EQ(pngSize(out / "plan.png"), std::make_pair(render["width"].get<int>(), render["height"].get<int>()));
+
+	ASSERT_TRUE(fs::exists(out / "vtk" / "plan.vtu"));
+	const std::string vtu = readText(out / "vtk" / "plan.vtu");
+	const std::map<int, int> types = vtuCellTypes(vtu);
+	EXPECT_GT(types.count(10) ? types.at(10) : 0, 0) << "no tets";
+	EXPECT_EQ(types.count(4) ? types.at(4) : 0, 1) << "one robot, one path";
+	for (const char* part : {"solid of left_plate", "solid of right_plate", "guide path", "Name=\"solid_of_obstacle\"", "Name=\"centre_space\""})
+		EXPECT_TRUE(contains(vtu, part)) << part;
+}
+
+// The plan is the one `femplan run` starts from: one function plans for both.
+TEST(FemplanCli, PlanWritesThePlanningSectionARunWrites)
+{
+	ScratchFolder scratch;
+	const std::string scene = quoted(sceneFile("parallel_plates_soft_robot"));
+	const Result plan = femplan("plan " + scene + " --out plan --no-render --quiet", scratch.path());
+	ASSERT_EQ(plan.m_status, 0) << plan.m_output;
+	EXPECT_FALSE(fs::exists(scratch.path() / "plan" / "plan.png")) << "--no-render";
+	const Result run = femplan("run " + scene + " --out run --no-render --quiet --duration 0.05", scratch.path());
+	EXPECT_EQ(run.m_status, 1) << run.m_output;  // the goal is not reached in 0.05 s
+	const json planned = readJson(scratch.path() / "plan" / "metrics.json")["planning"];
+	const json ran = readJson(scratch.path() / "run" / "metrics.json")["planning"];
+	EXPECT_EQ(comparablePlanning(planned), comparablePlanning(ran)) << planned.dump(2) << "\n" << ran.dump(2);
+}
+
+// Several robots: btFemMultiRobotPlanner plans them all, and every path is drawn.
+TEST(FemplanCli, PlanDrawsEveryRobotsPath)
+{
+	ScratchFolder scratch;
+	const Result r = femplan("plan two_robots_swap --out out --quiet", scratch.path());
+	ASSERT_EQ(r.m_status, 0) << r.m_output;
+	const json metrics = readJson(scratch.path() / "out" / "metrics.json");
+	EXPECT_EQ(metrics["planning"]["robots"].size(), 2u) << metrics.dump(2);
+	const std::map<int, int> types = vtuCellTypes(readText(scratch.path() / "out" / "vtk" / "plan.vtu"));
+	EXPECT_EQ(types.count(4) ? types.at(4) : 0, 2) << "two robots, two paths";
+	EXPECT_NE(pngSize(scratch.path() / "out" / "plan.png"), std::make_pair(0, 0));
+}
+
+// No path: exit 1 with the planner's message, and metrics.json says so; a bad scene: exit 2.
+TEST(FemplanCli, PlanWithoutAPathExitsOneAndABadSceneTwo)
+{
+	ScratchFolder scratch;
+	const json outside = {0, 2.5, 0};              // above bounds.max.y = 0.9
+	const json insideObstacle = {-0.19, 0, -0.19}; // the centre of sphere_a
+	for (const json& goal : {outside, insideObstacle})
+	{
+		const fs::path out = scratch.path() / "out";
+		const Result r = femplan("plan " + quoted(spheresWithGoal(scratch.path(), goal).string()) + " --out " + quoted(out.string()) + " --no-render");
+		EXPECT_EQ(r.m_status, 1) << goal << ":\n" << r.m_output;
+		EXPECT_TRUE(contains(r.m_output, "femplan plan: btFemGuidePathPlanner: invalid goal")) << goal << ":\n" << r.m_output;
+		const json metrics = readJson(out / "metrics.json");
+		EXPECT_FALSE(metrics["planning"]["found"].get<bool>()) << metrics.dump(2);
+		EXPECT_TRUE(contains(r.m_output, metrics["planning"]["error"].get<std::string>())) << r.m_output;
+		EXPECT_TRUE(fs::exists(out / "vtk" / "plan.vtu")) << "the solids that block the goal, to look at";
+	}
+	const Result missing = femplan("plan no_such_scene --out out", scratch.path());
+	EXPECT_EQ(missing.m_status, 2) << missing.m_output;
+	EXPECT_TRUE(contains(missing.m_output, "scene 'no_such_scene' not found")) << missing.m_output;
+	writeText(scratch.path() / "broken.json", "{\"name\": \"broken\", \"bodies\": 3}\n");
+	const Result broken = femplan("plan broken.json --out out", scratch.path());
+	EXPECT_EQ(broken.m_status, 2) << broken.m_output;
+	EXPECT_EQ(std::count(broken.m_output.begin(), broken.m_output.end(), '\n'), 1) << broken.m_output;
 }

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <map>
 
 namespace
 {
@@ -16,6 +17,34 @@ Eigen::Vector3f heat(double t)
 {
 	t = std::min(1.0, std::max(0.0, t));
 	return Eigen::Vector3f(float(0.2 + 0.8 * t), float(0.3 + 0.5 * (1 - std::abs(2 * t - 1))), float(0.9 - 0.8 * t));
+}
+
+const Eigen::Vector3f kSolidMaterial(0.75f, 0.1f, 0.1f), kSolidCentreSpace(0.95f, 0.6f, 0.1f);
+
+/// The surface of tets [first, end) of a solid: the faces no other of them shares. Each triangle
+/// gets corners of its own, so it is shaded flat: a solid of cells has sharp edges. The shader is
+/// two-sided, so the faces' orientation does not matter.
+RenderMesh solidSurface(const SceneSolid& solid, int first, int end, const Eigen::Vector3f& color)
+{
+	std::map<std::array<int, 3>, int> faceCount;  // sorted corners -> tets having the face
+	for (int t = first; t < end; ++t)
+		for (int k = 0; k < 4; ++k)
+		{
+			const std::array<int, 4>& c = solid.m_tets[size_t(t)];
+			std::array<int, 3> face = {c[size_t((k + 1) % 4)], c[size_t((k + 2) % 4)], c[size_t((k + 3) % 4)]};
+			std::sort(face.begin(), face.end());
+			++faceCount[face];
+		}
+	std::vector<Eigen::Vector3f> positions;
+	std::vector<std::array<int, 3>> triangles;
+	for (const auto& [face, count] : faceCount)
+	{
+		if (count != 1) continue;
+		const int base = int(positions.size());
+		for (int n : face) positions.push_back(solid.m_nodes[size_t(n)].cast<float>());
+		triangles.push_back({base, base + 1, base + 2});
+	}
+	return SceneRenderer::makeSurface(positions, triangles, {color});
 }
 }  // namespace
 
@@ -32,6 +61,7 @@ void SceneFrameRenderer::renderFrame(const SceneFrameInfo& info, const std::stri
 	addFemMeshes();
 	const bool hasGround = addRigidMeshes();
 	addShrunkMeshes();
+	addSolidMeshes();
 	const Eigen::Vector3f boundsMin = toEigen(m_scene.m_boundsMin), boundsMax = toEigen(m_scene.m_boundsMax);
 	const float size = (boundsMax - boundsMin).norm();
 	for (size_t k = 0; k < m_guidePaths.size(); ++k)
@@ -92,7 +122,9 @@ void SceneFrameRenderer::addFemMeshes()
 			for (double d : densities[size_t(i)]) colors.push_back(heat(std::sqrt(d / maxDensity)));
 		else
 			colors.push_back(toEigen(m_world.bodyDescription(i).m_color));
-		m_renderer.addMesh(SceneRenderer::makeSurface(positions, body.getMesh().getBoundaryTriangles(), colors));
+		RenderMesh mesh = SceneRenderer::makeSurface(positions, body.getMesh().getBoundaryTriangles(), colors);
+		if (!m_solids.empty() && !m_world.isRobot(i)) mesh.m_alpha = 0.3f;  // the solid inside shows through
+		m_renderer.addMesh(std::move(mesh));
 	}
 }
 
@@ -111,6 +143,40 @@ void SceneFrameRenderer::addShrunkMeshes()
 		mesh.m_castsShadow = false;
 		m_renderer.addMesh(std::move(mesh));
 	}
+}
+
+void SceneFrameRenderer::addSolidMeshes()
+{
+	for (const SceneSolid& solid : m_solids)
+	{
+		const int numTets = int(solid.m_tets.size()), centre = std::min(solid.m_numCentreSpaceTets, numTets);
+		// Translucent too, though barely: an opaque solid that is the obstacle's own shape (a stiff
+		// obstacle hardly shrinks) fights with its surface for the depth buffer, in speckles.
+		RenderMesh material = solidSurface(solid, centre, numTets, kSolidMaterial);
+		material.m_alpha = 0.8f;
+		m_renderer.addMesh(std::move(material));
+		// The probe cells reach past the material by the robot's radius: translucent, so that
+		// the obstacle and the material inside them show.
+		RenderMesh cells = solidSurface(solid, 0, centre, kSolidCentreSpace);
+		cells.m_alpha = 0.35f;
+		cells.m_castsShadow = false;
+		m_renderer.addMesh(std::move(cells));
+	}
+}
+
+std::vector<std::pair<std::string, Eigen::Vector3f>> SceneFrameRenderer::solidLegend() const
+{
+	bool material = false, centreSpace = false;
+	for (const SceneSolid& solid : m_solids)
+	{
+		centreSpace = centreSpace || solid.m_numCentreSpaceTets > 0;
+		material = material || int(solid.m_tets.size()) > solid.m_numCentreSpaceTets;
+	}
+	const bool heuristic = m_scene.m_planner.m_shrinkMethod == "heuristic";
+	std::vector<std::pair<std::string, Eigen::Vector3f>> rows;
+	if (material) rows.emplace_back(heuristic ? "solid: the obstacles shrunk" : "solid: immovable material", kSolidMaterial);
+	if (centreSpace) rows.emplace_back("solid: no place for the robot's centre (probe cells)", kSolidCentreSpace);
+	return rows;
 }
 
 bool SceneFrameRenderer::addRigidMeshes()
@@ -141,7 +207,9 @@ Eigen::Vector3f SceneFrameRenderer::pathColor(size_t k) const
 void SceneFrameRenderer::drawLegend(Image& image, const SceneFrameInfo& r)
 {
 	const Rgb ink{0.1f, 0.1f, 0.1f};
-	image.fillRect(8, 8, 400, 40 + 20 * (m_world.getNumBodies() + m_world.getNumRigidBodies() + int(m_guidePaths.size()) + 1), {1, 1, 1}, 0.75f);
+	const std::vector<std::pair<std::string, Eigen::Vector3f>> solidRows = solidLegend();
+	const int rows = m_world.getNumBodies() + m_world.getNumRigidBodies() + int(m_guidePaths.size() + solidRows.size()) + 1;
+	image.fillRect(8, 8, 400, 40 + 20 * rows, {1, 1, 1}, 0.75f);
 	image.drawText(18, 32, m_scene.m_name, ink, 18);
 	char line[128];
 	std::snprintf(line, sizeof line, "t = %.2f s   frame %d   goal distance %.3f m", r.m_time, r.m_index, r.m_distanceToGoal);
@@ -171,5 +239,11 @@ void SceneFrameRenderer::drawLegend(Image& image, const SceneFrameInfo& r)
 		image.fillRect(18, y - 7, 32, y - 3, {c.x(), c.y(), c.z()});
 		const std::string label = m_guidePaths.size() == 1 ? "guide path" : "guide path of " + m_world.bodyDescription(m_world.robotIndices()[k]).m_name;
 		image.drawText(40, y, label, ink, 13);
+	}
+	for (const auto& [label, c] : solidRows)
+	{
+		image.fillRect(18, y - 11, 32, y + 1, {c.x(), c.y(), c.z()});
+		image.drawText(40, y, label, ink, 13);
+		y += 20;
 	}
 }

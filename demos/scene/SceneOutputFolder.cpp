@@ -15,8 +15,8 @@ namespace fs = std::filesystem;
 
 namespace
 {
-/// The files a run writes at the top of its folder.
-const char* const kRunFiles[] = {"metrics.json", "series.csv", "plots.png", "video.mp4"};
+/// The files a run or a plan writes at the top of its folder.
+const char* const kRunFiles[] = {"metrics.json", "series.csv", "plots.png", "video.mp4", "plan.png"};
 
 [[noreturn]] void fail(const std::string& folder, const std::string& why)
 {

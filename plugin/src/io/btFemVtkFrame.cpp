@@ -87,6 +87,23 @@ int btFemVtkFrame::addBody(const btFemBody& body)
 	return part;
 }
 
+int btFemVtkFrame::addTets(const std::string& name, const std::vector<btVector3>& nodes, const std::vector<std::array<int, 4>>& tets)
+{
+	if (!m_data->m_triangles.empty() || !m_data->m_polylines.empty())
+		throw btFemError("btFemVtkFrame::addTets('" + name + "'): add every tet part before surfaces and polylines");
+	for (const auto& t : tets)
+		for (int n : t)
+			if (n < 0 || n >= int(nodes.size())) throw btFemError("btFemVtkFrame::addTets('" + name + "'): node index " + std::to_string(n) + " out of range");
+	const int part = addPart(name), first = int(m_data->m_points.size());
+	for (const btVector3& x : nodes) addPoint(x, btVector3(0, 0, 0), btVector3(0, 0, 0), false);
+	for (const auto& t : tets)
+	{
+		m_data->m_tets.push_back({t[0] + first, t[1] + first, t[2] + first, t[3] + first});
+		addCellValues(part, 0, 0, 1);
+	}
+	return part;
+}
+
 int btFemVtkFrame::addSurface(const std::string& name, const std::vector<btVector3>& vertices, const std::vector<std::array<int, 3>>& triangles,
 							  const std::vector<btVector3>& velocities)
 {
@@ -119,6 +136,18 @@ int btFemVtkFrame::addPolyline(const std::string& name, const std::vector<btVect
 	addCellValues(part, 0, 0, 1);
 	return part;
 }
+
+void btFemVtkFrame::addCellField(const std::string& name, const std::vector<double>& values)
+{
+	for (const btFemVtuField& f : m_data->m_cellFields)
+		if (f.m_name == name) throw btFemError("btFemVtkFrame::addCellField('" + name + "'): a cell field of that name exists");
+	if (values.size() != m_data->numCells())
+		throw btFemError("btFemVtkFrame::addCellField('" + name + "'): " + std::to_string(values.size()) + " values for " +
+						 std::to_string(m_data->numCells()) + " cells");
+	m_data->m_cellFields.push_back({name, 1, values});
+}
+
+int btFemVtkFrame::getNumCells() const { return int(m_data->numCells()); }
 
 void btFemVtkFrame::write(const std::string& path) const
 {
