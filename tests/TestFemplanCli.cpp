@@ -320,12 +320,22 @@ TEST(FemplanCli, Table1RunsFromAnyFolder)
 	EXPECT_FALSE(contains(table, "NOT reached")) << table;
 }
 
+// The sanitizer pass plans without the picture: Mesa's EGL driver leaks 240 bytes in a module it
+// has unloaded by exit, which LeakSanitizer cannot name (so no suppression can single it out).
+// The picture is checked in the Release pass; everything else in both.
+#if defined(__SANITIZE_ADDRESS__)
+const bool kDrawsPicture = false;
+#else
+const bool kDrawsPicture = true;
+#endif
+const std::string kPictureOption = kDrawsPicture ? "" : " --no-render";
+
 // Issue 31, item 7: femplan plan plans and draws the plan without simulating.
 TEST(FemplanCli, PlanWritesThePlanItsPictureAndItsVtu)
 {
 	ScratchFolder scratch;
 	const fs::path out = scratch.path() / "out";
-	const Result r = femplan("plan " + quoted(sceneFile("parallel_plates_soft_robot")) + " --out " + quoted(out.string()));
+	const Result r = femplan("plan " + quoted(sceneFile("parallel_plates_soft_robot")) + " --out " + quoted(out.string()) + kPictureOption);
 	ASSERT_EQ(r.m_status, 0) << r.m_output;
 	const json metrics = readJson(out / "metrics.json");
 	EXPECT_EQ(metrics["scene"], "parallel_plates_soft_robot");
@@ -335,7 +345,7 @@ TEST(FemplanCli, PlanWritesThePlanItsPictureAndItsVtu)
 	EXPECT_FALSE(fs::exists(out / "series.csv"));
 
 	const json render = readJson(sceneFile("parallel_plates_soft_robot"))["render"];
-	EXPECT_EQ(pngSize(out / "plan.png"), std::make_pair(render["width"].get<int>(), render["height"].get<int>()));
+	if (kDrawsPicture) EXPECT_EQ(pngSize(out / "plan.png"), std::make_pair(render["width"].get<int>(), render["height"].get<int>()));
 
 	ASSERT_TRUE(fs::exists(out / "vtk" / "plan.vtu"));
 	const std::string vtu = readText(out / "vtk" / "plan.vtu");
@@ -365,13 +375,13 @@ TEST(FemplanCli, PlanWritesThePlanningSectionARunWrites)
 TEST(FemplanCli, PlanDrawsEveryRobotsPath)
 {
 	ScratchFolder scratch;
-	const Result r = femplan("plan two_robots_swap --out out --quiet", scratch.path());
+	const Result r = femplan("plan two_robots_swap --out out --quiet" + kPictureOption, scratch.path());
 	ASSERT_EQ(r.m_status, 0) << r.m_output;
 	const json metrics = readJson(scratch.path() / "out" / "metrics.json");
 	EXPECT_EQ(metrics["planning"]["robots"].size(), 2u) << metrics.dump(2);
 	const std::map<int, int> types = vtuCellTypes(readText(scratch.path() / "out" / "vtk" / "plan.vtu"));
 	EXPECT_EQ(types.count(4) ? types.at(4) : 0, 2) << "two robots, two paths";
-	EXPECT_NE(pngSize(scratch.path() / "out" / "plan.png"), std::make_pair(0, 0));
+	if (kDrawsPicture) EXPECT_NE(pngSize(scratch.path() / "out" / "plan.png"), std::make_pair(0, 0));
 }
 
 // No path: exit 1 with the planner's message, and metrics.json says so; a bad scene: exit 2.
