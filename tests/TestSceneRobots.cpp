@@ -54,6 +54,52 @@ TEST(SceneRobots, TwoRobotsSwapThroughOneGapAndBothArrive)
 	EXPECT_LT(m["outcome"]["robots"]["robot_a"]["time_to_goal_s"].get<double>(), m["outcome"]["robots"]["robot_b"]["time_to_goal_s"].get<double>());
 }
 
+// Issue 31, robots in space and time: each goal exactly where the other robot starts, one gap,
+// the default (physical) planner. The other's start is not a wall for ever: one robot steps aside,
+// waits there until the other is by, and both arrive without touching.
+TEST(SceneRobots, TwoRobotsTradePlacesThroughOneGapAndBothArrive)
+{
+	const nlohmann::json m = run(shipped("two_robots_trade"));
+	expectAllArrived(m, 2);
+	const nlohmann::json& plans = m["planning"]["robots"];
+	const bool aParks = !plans["robot_a"]["parking"].is_null(), bParks = !plans["robot_b"]["parking"].is_null();
+	ASSERT_NE(aParks, bParks);  // exactly one makes room
+	const std::string parked = aParks ? "robot_a" : "robot_b", other = aParks ? "robot_b" : "robot_a";
+	ASSERT_FALSE(plans[parked]["waits_aside_for"].empty());
+	EXPECT_EQ(plans[parked]["waits_aside_for"][0]["robot"], other);
+	const nlohmann::json& outcome = m["outcome"]["robots"];
+	EXPECT_LT(outcome[other]["time_to_goal_s"].get<double>(), outcome[parked]["time_to_goal_s"].get<double>());
+}
+
+// The schedule is nominal; the robot that goes first may be far slower (capped at 0.3 N against
+// its damping, about a third of its planned speed). The parked robot waits for its progress
+// (btFemRobotHoldGate), not for its planned time, so they still never touch.
+TEST(SceneRobots, AParkedRobotWaitsForALateOne)
+{
+	SceneDescription scene = shipped("two_robots_trade");
+	const nlohmann::json planned = run(scene)["planning"]["robots"];
+	const std::string first = planned["robot_a"]["parking"].is_null() ? "robot_a" : "robot_b";
+	for (SceneBody& b : scene.m_bodies)
+		if (b.m_name == first) b.m_limits.m_maxForce = 0.3;
+	scene.m_duration = 60;
+	const nlohmann::json m = run(scene);
+	expectAllArrived(m, 2);
+	const nlohmann::json& outcome = m["outcome"]["robots"];
+	const std::string parked = first == "robot_a" ? "robot_b" : "robot_a";
+	EXPECT_GT(outcome[first]["time_to_goal_s"].get<double>(), m["planning"]["robots"][first]["length_m"].get<double>() / 0.3 + 2);  // late
+	EXPECT_LT(outcome[first]["time_to_goal_s"].get<double>(), outcome[parked]["time_to_goal_s"].get<double>());
+}
+
+// Three robots rotate places (a to b's start, b to c's, c to a's): a cycle; all arrive.
+TEST(SceneRobots, ThreeRobotsRotatePlacesAndAllArrive)
+{
+	const nlohmann::json m = run(shipped("three_robots_rotate"));
+	expectAllArrived(m, 3);
+	int parked = 0;
+	for (const auto& r : m["planning"]["robots"].items()) parked += !r.value()["parking"].is_null();
+	EXPECT_GE(parked, 1);
+}
+
 TEST(SceneRobots, SixRobotsCrossTheSoftFieldAndAllArrive)
 {
 	const SceneDescription scene = shipped("crowd");

@@ -115,6 +115,12 @@ ScenePlan planSeveral(const SceneDescription& scene, SceneWorld& world)
 							{"helper", p.m_helper >= 0 ? json(plan.m_robots[size_t(p.m_helper)].m_name) : json(nullptr)},
 							{"helps", p.m_helps >= 0 ? json(plan.m_robots[size_t(p.m_helps)].m_name) : json(nullptr)},
 							{"path", pathJson(p.m_path)}};
+		// Issue 31: where a robot steps aside for another, and whom it waits for there.
+		json waitsFor = json::array();
+		for (const btFemRobotHoldGate& g : p.m_holdGates) waitsFor.push_back({{"robot", plan.m_robots[size_t(g.m_robot)].m_name}, {"progress_m", g.m_s}});
+		robots[p.m_name]["parking"] = p.m_parkS >= 0 ? json({p.m_parking.x(), p.m_parking.y(), p.m_parking.z()}) : json(nullptr);
+		robots[p.m_name]["parking_s_m"] = p.m_parkS >= 0 ? json(p.m_parkS) : json(nullptr);
+		robots[p.m_name]["waits_aside_for"] = waitsFor;
 		length += p.m_length;
 	}
 	ScenePlan out;

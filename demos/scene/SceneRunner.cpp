@@ -149,7 +149,26 @@ private:
 	/// since a robot stopped on its way could block a passage.
 	void applyHolds()
 	{
-		for (size_t k = 0; k < m_startGates.size() && k < m_followers.size(); ++k) m_followers[k]->setHeld(startGateClosed(k) || holdingForAnother(k));
+		for (size_t k = 0; k < m_startGates.size() && k < m_followers.size(); ++k) m_followers[k]->setHeld(startGateClosed(k) || holdingForAnother(k) || waitingAside(k));
+	}
+
+	/// A robot that stepped aside (btFemRobotPlan::m_parkS) stays at its parking point until the
+	/// robots it yields to are as far as the schedule has them when it leaves (m_holdGates), however
+	/// late they are; then it goes on and is not held there again.
+	bool waitingAside(size_t k)
+	{
+		const btFemRobotPlan& p = m_plans[k];
+		if (p.m_holdGates.empty() || m_leftParking.count(k)) return false;
+		const btFemPathFollower& f = *m_followers[k];
+		if (f.getProgress() < p.m_parkS - 1e-6) return false;  // not there yet
+		bool open = true;
+		for (const btFemRobotHoldGate& g : p.m_holdGates)
+		{
+			const btFemPathFollower& other = *m_followers[size_t(g.m_robot)];
+			open = open && (other.goalReached() || other.getProgress() >= g.m_s - 1e-6);
+		}
+		if (open) m_leftParking.insert(k);
+		return !open;
 	}
 
 	/// A helper that has reached its hold point stays there until the robot it helps has come
@@ -633,6 +652,7 @@ private:
 	std::vector<std::vector<btFemRobotStartGate>> m_startGates;  ///< per robot (several robots only)
 	std::set<size_t> m_started;                                  ///< robots whose start gates have opened
 	std::vector<btFemRobotPlan> m_plans;                         ///< per robot (several robots only)
+	std::set<size_t> m_leftParking;                              ///< parked robots whose hold gates have opened
 	std::set<size_t> m_released;                                 ///< helpers whose helped robot is through
 	std::vector<std::vector<Eigen::Vector3d>> m_shrunk;
 	std::unique_ptr<btFemGuidePathPlanner> m_planner;            ///< one robot: kept for re-planning

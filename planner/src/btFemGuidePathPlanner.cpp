@@ -250,6 +250,12 @@ double btFemGuidePathPlanner::physicalRadius() const
 	return m_settings.m_physical.m_probeRadius > 0 ? m_settings.m_physical.m_probeRadius : m_bodyRadius;
 }
 
+double btFemGuidePathPlanner::getRigidKeptDistance() const
+{
+	if (m_settings.m_shrinkMethod != btFemShrinkMethod::Physical) return 0;
+	return std::max(0.0, physicalRadius() - resolvedPhysicalParameters().m_robotSqueeze);
+}
+
 btFemPhysicalShrinkParameters btFemGuidePathPlanner::resolvedPhysicalParameters() const
 {
 	btFemPhysicalShrinkParameters p = m_settings.m_physical;

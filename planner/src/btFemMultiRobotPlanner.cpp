@@ -174,7 +174,13 @@ double btFemMultiRobotPlanner::scheduleClearance(const btFemRobotPlan& a, const 
 	return clearance;
 }
 
-btFemGuidePathResult btFemMultiRobotPlanner::planPath(int k, const std::vector<btFemRobotPlan>& plans, const std::vector<bool>& planned) const
+btVector3 btFemMultiRobotPlanner::restingPlace(const btFemRobotPlan& p, Stage stage)
+{
+	return stage == Stage::Unscheduled ? p.m_path.front() : p.m_path.back();
+}
+
+btFemGuidePathResult btFemMultiRobotPlanner::planPath(int k, const std::vector<btFemRobotPlan>& plans, const std::vector<Stage>& stage,
+													   const btVector3& to, bool ignoreUnscheduled) const
 {
 	btFemBody* robot = m_robots[size_t(k)].m_body;
 	btFemGuidePathSettings guide = m_settings.m_guide;
@@ -184,19 +190,24 @@ btFemGuidePathResult btFemMultiRobotPlanner::planPath(int k, const std::vector<b
 	guide.m_physical.m_pushForceLimit = std::min(guide.m_physical.m_pushForceLimit, m_robots[size_t(k)].m_maxForce);
 	btFemGuidePathPlanner planner(robot, m_obstacles, m_boundsMin, m_boundsMax, guide);
 	for (const auto& rigid : m_rigid) planner.addRigidObstacle(rigid.first, rigid.second);
-	// Earlier robots end at their goals and stay; later ones sit at their starts until they move.
+	// Where the others stay put while k moves: scheduled robots at their goals (they end there and
+	// stay), the others at their parking points or starts (until they move).
 	std::vector<std::unique_ptr<btFemRobotBlocker>> blockers;
 	const double radius = plans[size_t(k)].m_radius;
+	// The sphere is where k's control point must not come: the planner keeps its own distance from
+	// a rigid surface on top (physical: k's squeezed half-width), which the radius already holds.
+	const double kept = planner.getRigidKeptDistance();
 	for (size_t j = 0; j < m_robots.size(); ++j)
 	{
-		if (int(j) == k) continue;
-		const bool earlier = planned[j];
-		const btVector3 at = earlier ? m_robots[j].m_goal : plans[j].m_path.front();
-		blockers.push_back(std::make_unique<btFemRobotBlocker>(at, radius + plans[j].m_radius + m_settings.m_margin,
-															   (earlier ? "goal of robot '" : "start of robot '") + plans[j].m_name + "'"));
+		if (int(j) == k || (ignoreUnscheduled && stage[j] == Stage::Unscheduled)) continue;
+		const btVector3 at = stage[j] == Stage::Scheduled ? m_robots[j].m_goal : restingPlace(plans[j], stage[j]);
+		const char* what = stage[j] == Stage::Scheduled ? "goal of robot '" : stage[j] == Stage::Parked ? "parking point of robot '" : "start of robot '";
+		const double reach = radius + plans[j].m_radius + m_settings.m_margin;
+		blockers.push_back(std::make_unique<btFemRobotBlocker>(at, std::max(0.5 * reach, reach - kept), what + plans[j].m_name + "'"));
 		planner.addRigidObstacle(&blockers.back()->m_object, blockers.back()->m_name);
 	}
-	return planner.plan(m_robots[size_t(k)].m_goal);
+	if (stage[size_t(k)] == Stage::Parked) return planner.plan(restingPlace(plans[size_t(k)], Stage::Parked), to);
+	return planner.plan(to);
 }
 
 bool btFemMultiRobotPlanner::findDelay(btFemRobotPlan& plan, const std::vector<btFemRobotPlan>& earlier, double minDelay, std::string& blocker) const
@@ -226,10 +237,10 @@ std::vector<btFemMultiRobotPlanner::Help> btFemMultiRobotPlanner::findHelpers(st
 	if (!limited) return help;  // nobody is weak: plan exactly as without limits
 	// Each robot's path alone (no other robot), and the force each obstacle on it needs.
 	std::vector<std::vector<btFemPassageForce>> needs(m_robots.size());
-	const std::vector<bool> nobody(m_robots.size(), true);
+	const std::vector<Stage> nobody(m_robots.size(), Stage::Scheduled);  // only the others' goals
 	for (size_t k = 0; k < m_robots.size(); ++k)
 	{
-		const btFemGuidePathResult alone = planPath(int(k), plans, nobody);
+		const btFemGuidePathResult alone = planPath(int(k), plans, nobody, m_robots[k].m_goal);
 		if (alone.found) needs[k] = btFemEstimatePassageForces(*m_robots[k].m_body, volumeRadius(*m_robots[k].m_body), alone.path, plans[k].m_speed, m_obstacles);
 		for (const btFemPassageForce& f : needs[k]) plans[k].m_neededForce = std::max(plans[k].m_neededForce, f.m_force);
 	}
@@ -314,10 +325,270 @@ bool btFemMultiRobotPlanner::scheduleRobot(int k, const std::vector<Help>& help,
 	return true;
 }
 
+namespace
+{
+/// Distance of a point from a polyline (m).
+double distanceToPath(const btVector3& p, const std::vector<btVector3>& path)
+{
+	double best = path.empty() ? HUGE_VAL : double((p - path.front()).length());
+	for (size_t i = 1; i < path.size(); ++i)
+	{
+		const btVector3 d = path[i] - path[i - 1];
+		const double len2 = double(d.length2());
+		const double t = len2 > 0 ? std::clamp(double((p - path[i - 1]).dot(d)) / len2, 0.0, 1.0) : 0.0;
+		best = std::min(best, double((p - (path[i - 1] + btScalar(t) * d)).length()));
+	}
+	return best;
+}
+
+/// Arc length of the point of a polyline nearest to p (m).
+double arcLengthNearest(const btVector3& p, const std::vector<btVector3>& path)
+{
+	double best = HUGE_VAL, at = 0, s = 0;
+	for (size_t i = 1; i < path.size(); ++i)
+	{
+		const btVector3 d = path[i] - path[i - 1];
+		const double len = double(d.length());
+		const double t = len > 0 ? std::clamp(double((p - path[i - 1]).dot(d)) / (len * len), 0.0, 1.0) : 0.0;
+		const double dist = double((p - (path[i - 1] + btScalar(t) * d)).length());
+		if (dist < best) best = dist, at = s + t * len;
+		s += len;
+	}
+	return at;
+}
+
+/// Unit directions to step aside in: a Fibonacci sphere, with the axes along which the planning
+/// box is too thin for the robot to move flattened out (a box one robot thick is a plane).
+std::vector<btVector3> asideDirections(const btVector3& boundsMin, const btVector3& boundsMax, double radius)
+{
+	const int count = 64;
+	std::vector<btVector3> out;
+	for (int i = 0; i < count; ++i)
+	{
+		const double z = 1 - (2 * i + 1) / double(count), ring = std::sqrt(std::max(0.0, 1 - z * z));
+		const double phi = i * M_PI * (3 - std::sqrt(5.0));
+		btVector3 d(btScalar(ring * std::cos(phi)), btScalar(ring * std::sin(phi)), btScalar(z));
+		for (int a = 0; a < 3; ++a)
+			if (double(boundsMax[a] - boundsMin[a]) < 2 * radius) d[a] = 0;
+		if (d.length2() < 1e-6) continue;
+		d.normalize();
+		bool seen = false;
+		for (const btVector3& e : out) seen = seen || e.dot(d) > btScalar(0.999);
+		if (!seen) out.push_back(d);
+	}
+	return out;
+}
+}  // namespace
+
+std::vector<btFemRobotPlan> btFemMultiRobotPlanner::scheduledOthers(int k, const Progress& progress) const
+{
+	std::vector<btFemRobotPlan> out;
+	for (size_t j = 0; j < m_robots.size(); ++j)
+		if (int(j) != k && progress.m_stage[j] != Stage::Unscheduled) out.push_back(progress.m_plans[j]);
+	return out;
+}
+
+std::vector<int> btFemMultiRobotPlanner::robotsInTheWay(int k, const std::vector<btVector3>& path, const Progress& progress) const
+{
+	std::vector<std::pair<double, int>> found;  // (arc length where the path passes it, robot)
+	for (size_t j = 0; j < m_robots.size(); ++j)
+	{
+		if (int(j) == k || progress.m_stage[j] != Stage::Unscheduled) continue;
+		const btFemRobotPlan& other = progress.m_plans[j];
+		const double reach = progress.m_plans[size_t(k)].m_radius + other.m_radius + m_settings.m_margin;
+		if (distanceToPath(other.m_path.front(), path) < reach) found.emplace_back(arcLengthNearest(other.m_path.front(), path), int(j));
+	}
+	std::sort(found.begin(), found.end());  // the first in the way first
+	std::vector<int> out;
+	for (const auto& f : found) out.push_back(f.second);
+	return out;
+}
+
+bool btFemMultiRobotPlanner::park(int j, int k, const std::vector<btVector3>& way, Progress& progress)
+{
+	btFemRobotPlan& p = progress.m_plans[size_t(j)];
+	const btVector3 from = p.m_path.front();
+	const double needed = p.m_radius + progress.m_plans[size_t(k)].m_radius + m_settings.m_margin;
+	// Candidates about the start, nearest first and, at one distance, farthest from the way first.
+	struct Candidate
+	{
+		double m_distance, m_offWay;
+		btVector3 m_point;
+	};
+	std::vector<Candidate> candidates;
+	for (double step : {0.5, 0.75, 1.0, 1.25, 1.5, 2.0, 2.5, 3.0, 4.0})
+		for (const btVector3& d : asideDirections(m_boundsMin, m_boundsMax, p.m_radius))
+		{
+			const btVector3 q = from + btScalar(step * needed) * d;
+			bool ok = q.x() >= m_boundsMin.x() && q.y() >= m_boundsMin.y() && q.z() >= m_boundsMin.z() &&
+					  q.x() <= m_boundsMax.x() && q.y() <= m_boundsMax.y() && q.z() <= m_boundsMax.z();
+			const double offWay = distanceToPath(q, way);
+			ok = ok && offWay >= needed * (1 + 1e-3);
+			for (size_t i = 0; i < m_robots.size() && ok; ++i)
+			{
+				if (int(i) == j || int(i) == k) continue;
+				const btVector3 at = progress.m_stage[i] == Stage::Scheduled ? m_robots[i].m_goal : restingPlace(progress.m_plans[i], progress.m_stage[i]);
+				ok = double((q - at).length()) >= p.m_radius + progress.m_plans[i].m_radius + m_settings.m_margin;
+			}
+			if (ok) candidates.push_back({step * needed, offWay, q});
+		}
+	std::stable_sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) {
+		return a.m_distance != b.m_distance ? a.m_distance < b.m_distance : a.m_offWay > b.m_offWay;
+	});
+	const int maxTries = 12;  // each is a guide-path search
+	btFemGuidePathResult leg;
+	for (int n = 0; n < int(candidates.size()) && n < maxTries && !leg.found; ++n) leg = planPath(j, progress.m_plans, progress.m_stage, candidates[size_t(n)].m_point);
+	if (!leg.found)
+	{
+		progress.m_error = "btFemMultiRobotPlanner: robot '" + p.m_name + "' sits in the only way of robot '" + progress.m_plans[size_t(k)].m_name +
+						   "' and has no reachable place to step aside to (" + std::to_string(std::min(int(candidates.size()), maxTries)) +
+						   " tried, " + formatNumber(needed) + " m off that way)";
+		return false;
+	}
+	p.m_path = leg.path;
+	p.m_length = polylineLength(p.m_path);
+	p.m_parkS = p.m_length;
+	p.m_parking = p.m_path.back();
+	if (!findDelay(p, scheduledOthers(j, progress), 0, m_blocker))
+	{
+		progress.m_error = "btFemMultiRobotPlanner: robot '" + p.m_name + "': no start delay up to " + formatNumber(m_settings.m_maxDelay) +
+						   " s keeps its way to its parking point clear of robot '" + m_blocker + "'";
+		return false;
+	}
+	if (p.m_startDelay > 0) p.m_waits.push_back({0.0, p.m_startDelay});
+	for (size_t i = 0; i < m_robots.size() && p.m_startDelay > 0; ++i)
+		if (int(i) != j && progress.m_stage[i] != Stage::Unscheduled && progress.m_plans[i].progressAt(p.m_startDelay) > 0)
+			p.m_startGates.push_back({int(i), progress.m_plans[i].progressAt(p.m_startDelay)});
+	progress.m_stage[size_t(j)] = Stage::Parked;
+	return true;
+}
+
+namespace
+{
+/// The arc length along `path` after which it keeps farther than `reach` from `other` (m): 0 when
+/// it never comes that close, its length when its end does.
+double clearOfAfter(const std::vector<btVector3>& path, const std::vector<btVector3>& other, double reach)
+{
+	const double step = 0.25 * reach;
+	double s = 0, last = -1;
+	for (size_t i = 1; i < path.size(); ++i)
+	{
+		const btVector3 d = path[i] - path[i - 1];
+		const double len = double(d.length());
+		const int n = std::max(1, int(std::ceil(len / step)));
+		for (int m = 0; m <= n; ++m)
+			if (distanceToPath(path[i - 1] + btScalar(double(m) / n) * d, other) < reach) last = s + len * m / n;
+		s += len;
+	}
+	return last < 0 ? 0 : std::min(s, last + step);
+}
+}  // namespace
+
+bool btFemMultiRobotPlanner::scheduleContinuation(int k, const std::vector<btVector3>& leg, Progress& progress)
+{
+	btFemRobotPlan& p = progress.m_plans[size_t(k)];
+	const double holdS = p.m_length;
+	const double arrival = p.timeAt(holdS);  // at the parking point
+	// It leaves only once each scheduled robot is past every place within reach of its way on (or
+	// arrived): then their speeds cannot bring them together, however late one is. Gates on that
+	// progress hold it in the simulation; the nominal hold lasts at least as long.
+	double earliest = arrival;
+	for (size_t j = 0; j < m_robots.size(); ++j)
+	{
+		if (int(j) == k || progress.m_stage[j] == Stage::Unscheduled) continue;
+		const btFemRobotPlan& other = progress.m_plans[j];
+		const double s = clearOfAfter(other.m_path, leg, p.m_radius + other.m_radius + m_settings.m_margin);
+		if (s <= 0) continue;
+		p.m_holdGates.push_back({holdS, int(j), s});
+		earliest = std::max(earliest, other.timeAt(s));
+	}
+	p.m_path.insert(p.m_path.end(), leg.begin() + 1, leg.end());
+	p.m_length = polylineLength(p.m_path);
+	p.m_waits.push_back({holdS, arrival});
+	const size_t hold = p.m_waits.size() - 1;
+	const std::vector<btFemRobotPlan> others = scheduledOthers(k, progress);
+	const double first = m_settings.m_delayStep * std::ceil(earliest / m_settings.m_delayStep - 1e-9);
+	bool clear = false;
+	for (double until = first; until <= first + m_settings.m_maxDelay + 1e-9 && !clear; until += m_settings.m_delayStep)
+	{
+		p.m_waits[hold].m_until = until;
+		p.updateArrival();
+		clear = true;
+		for (const btFemRobotPlan& other : others)
+			if (scheduleClearance(p, other, m_settings.m_margin, m_settings.m_timeStep, m_settings.m_timeSlack) < 0)
+			{
+				m_blocker = other.m_name, clear = false;
+				break;
+			}
+	}
+	if (!clear)
+	{
+		progress.m_error = "btFemMultiRobotPlanner: robot '" + p.m_name + "': no hold at its parking point up to " + formatNumber(m_settings.m_maxDelay) +
+						   " s keeps it clear of robot '" + m_blocker + "'";
+		return false;
+	}
+	return true;
+}
+
+bool btFemMultiRobotPlanner::planRobot(int k, const std::vector<Help>& help, Progress& progress, const std::function<double()>& elapsed)
+{
+	std::vector<btFemRobotPlan>& plans = progress.m_plans;
+	btFemRobotPlan& p = plans[size_t(k)];
+	if (progress.m_stage[size_t(k)] == Stage::Scheduled) return true;
+	if (elapsed() > m_settings.m_timeLimit)
+	{
+		progress.m_error = "btFemMultiRobotPlanner: time limit of " + formatNumber(m_settings.m_timeLimit) + " s reached before robot '" + p.m_name + "'";
+		return false;
+	}
+	progress.m_open.push_back(k);
+	const btVector3& goal = m_robots[size_t(k)].m_goal;
+	btFemGuidePathResult path = planPath(k, plans, progress.m_stage, goal);
+	if (!path.found)
+	{
+		// Blocked by robots that are only waiting where they are? Then they go first, so that they
+		// have left in time; one whose planning is open (it waits on k: a cycle) steps aside.
+		const btFemGuidePathResult way = planPath(k, plans, progress.m_stage, goal, true);
+		const std::vector<int> inTheWay = way.found ? robotsInTheWay(k, way.path, progress) : std::vector<int>();
+		for (int j : inTheWay)
+		{
+			if (progress.m_stage[size_t(j)] != Stage::Unscheduled) continue;  // scheduled meanwhile
+			const bool open = std::find(progress.m_open.begin(), progress.m_open.end(), j) != progress.m_open.end();
+			if (open ? !park(j, k, way.path, progress) : !planRobot(j, help, progress, elapsed)) return false;
+		}
+		if (!inTheWay.empty()) path = planPath(k, plans, progress.m_stage, goal);
+	}
+	if (!path.found)
+	{
+		progress.m_error = "btFemMultiRobotPlanner: robot '" + p.m_name + "': " + path.error;
+		return false;
+	}
+	if (progress.m_stage[size_t(k)] == Stage::Parked)
+	{
+		if (!scheduleContinuation(k, path.path, progress)) return false;
+	}
+	else
+	{
+		p.m_path = path.path;
+		p.m_length = polylineLength(p.m_path);
+		std::vector<bool> scheduled(m_robots.size());
+		for (size_t j = 0; j < m_robots.size(); ++j) scheduled[j] = int(j) != k && progress.m_stage[j] != Stage::Unscheduled;
+		if (!scheduleRobot(k, help, plans, scheduled))
+		{
+			progress.m_error = "btFemMultiRobotPlanner: robot '" + p.m_name + "': no start delay up to " + formatNumber(m_settings.m_maxDelay) +
+							   " s keeps it clear of robot '" + m_blocker + "'";
+			return false;
+		}
+	}
+	progress.m_stage[size_t(k)] = Stage::Scheduled;
+	p.m_priority = progress.m_nextPriority++;
+	progress.m_open.pop_back();
+	return true;
+}
+
 btFemMultiRobotResult btFemMultiRobotPlanner::plan()
 {
 	const auto begin = std::chrono::steady_clock::now();
-	auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count(); };
+	const std::function<double()> elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count(); };
 	m_settings.validate();
 	btFemMultiRobotResult result;
 	// Starts and radii first: a robot's path keeps clear of the later robots' starts.
@@ -331,34 +602,13 @@ btFemMultiRobotResult btFemMultiRobotPlanner::plan()
 		result.m_robots.push_back(p);
 	}
 	const std::vector<Help> help = findHelpers(result.m_robots);
-	const std::vector<int> order = planningOrder(help);
-	std::vector<bool> planned(m_robots.size(), false);
-	for (size_t n = 0; n < order.size(); ++n)
-	{
-		const size_t k = size_t(order[n]);
-		btFemRobotPlan& p = result.m_robots[k];
-		p.m_priority = int(n);
-		if (elapsed() > m_settings.m_timeLimit)
+	Progress progress{result.m_robots, std::vector<Stage>(m_robots.size(), Stage::Unscheduled), {}, 0, ""};
+	for (int k : planningOrder(help))
+		if (!planRobot(k, help, progress, elapsed))
 		{
-			result.m_error = "btFemMultiRobotPlanner: time limit of " + formatNumber(m_settings.m_timeLimit) + " s reached before robot '" + p.m_name + "'";
+			result.m_error = progress.m_error;
 			break;
 		}
-		const btFemGuidePathResult path = planPath(int(k), result.m_robots, planned);
-		if (!path.found)
-		{
-			result.m_error = "btFemMultiRobotPlanner: robot '" + p.m_name + "': " + path.error;
-			break;
-		}
-		p.m_path = path.path;
-		p.m_length = polylineLength(p.m_path);
-		if (!scheduleRobot(int(k), help, result.m_robots, planned))
-		{
-			result.m_error = "btFemMultiRobotPlanner: robot '" + p.m_name + "': no start delay up to " + formatNumber(m_settings.m_maxDelay) +
-							 " s keeps it clear of robot '" + m_blocker + "'";
-			break;
-		}
-		planned[k] = true;
-	}
 	result.m_found = result.m_error.empty();
 	result.m_planningTime = elapsed();
 	return result;

@@ -49,8 +49,9 @@ def baseline_rate():
 
 
 def test_the_measure_tells_a_held_gil():
-    """Control: a C++ call that keeps the GIL (building a 15,625-cell mesh) stops the counter."""
-    held, elapsed = rate(lambda: bf.TetMesh.box((1, 1, 1), 25))
+    """Control: a C++ call that keeps the GIL (building a 42,875-cell mesh) stops the counter."""
+    # 35^3 cells: 25^3 took 0.048 s on a quiet machine, under the measurable 0.05 s.
+    held, elapsed = rate(lambda: bf.TetMesh.box((1, 1, 1), 35))
     assert elapsed > 0.05
     assert held < RELEASED_FRACTION * baseline_rate()
 

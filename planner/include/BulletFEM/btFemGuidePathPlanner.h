@@ -168,6 +168,11 @@ public:
 	/// Physical shrink: how far the robot itself can be squeezed per side against immovable
 	/// material (m), and so the distance its centre keeps from it, getRobotRadius() - this.
 	double getRobotSqueeze() const { return m_robotSqueeze; }
+	/// The distance the path keeps from a rigid obstacle's surface whatever happens (m): physical,
+	/// the robot's squeezed half-width (getBodyRadius() - getRobotSqueeze()); heuristic, 0 (its
+	/// clearance is a preference that falls back to none). A solid that already stands for the
+	/// robot's body (another robot's reach, btFemMultiRobotPlanner) is made this much smaller.
+	double getRigidKeptDistance() const;
 	/// Whether the robot's body, moved so that its control point is at p, keeps every node outside
 	/// every obstacle's tets and every rigid obstacle (to 1e-3 of its radius): a start or goal in
 	/// contact, not in penetration (issue 31).

@@ -7,6 +7,7 @@
 
 #include <LinearMath/btVector3.h>
 #include <cmath>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -48,6 +49,17 @@ struct btFemRobotStartGate
 	double m_s = 0;   ///< arc length it must have reached (m)
 };
 
+/// A hold on the way that waits for another robot's progress: a robot that stepped aside (to its
+/// parking point) stays there until each robot it yields to is past every place within reach of
+/// its way on (or arrived). The schedule's timing is nominal; the gates keep them apart when one
+/// is late, however late.
+struct btFemRobotHoldGate
+{
+	double m_holdS = 0; ///< arc length of this robot's path where it holds (m)
+	int m_robot = 0;    ///< the robot it waits for (index in the plan)
+	double m_s = 0;     ///< arc length that robot must have reached, or its goal (m)
+};
+
 /// One robot's part of the plan.
 struct btFemRobotPlan
 {
@@ -72,6 +84,12 @@ struct btFemRobotPlan
 	/// m_releaseS along its own path (the end of its overlap with the obstacle), at the earliest at
 	/// the wait's nominal time.
 	double m_holdS = 0, m_releaseS = 0;
+	/// Yielding (issue 31): a robot whose place another robot's only way runs through steps aside
+	/// first, to m_parking (at arc length m_parkS of m_path; -1: it does not park), holds there
+	/// (a wait, and m_holdGates) until the others are by, then goes on to its goal.
+	double m_parkS = -1;
+	btVector3 m_parking = btVector3(0, 0, 0);
+	std::vector<btFemRobotHoldGate> m_holdGates;
 
 	/// Nominal position of the control point at time t (s): at the start until the delay is over,
 	/// then along the path at m_speed, holding at each wait (s > 0) until its time, then at the goal.
@@ -97,13 +115,22 @@ struct btFemMultiRobotResult
 /// prioritized planning with a reservation table in space-time.
 ///
 /// Robots are planned one at a time in the order they were added (deterministic; the scene's
-/// order). Robot k's guide path is btFemGuidePathPlanner's among the shrunk obstacles, with two
-/// kinds of solid spheres added: each earlier robot's goal (where it ends up and stays) and each
-/// later robot's start (where it sits until it moves), of radius r_k + r_j + margin about the
-/// control point. In time, robot k then waits: the smallest start delay (0, step, 2 step, ...)
-/// whose timed schedule keeps its control point at least r_k + r_j + margin from every earlier
-/// robot's reserved positions (its nominal position within +-m_timeSlack) is taken. Robots are
-/// never obstacles that get pushed: they wait and yield.
+/// order). Robot k's guide path is btFemGuidePathPlanner's among the shrunk obstacles, with
+/// solid spheres, of radius r_k + r_j + margin about the control point, where the other robots
+/// stay put while k moves: each scheduled robot's goal (it ends up there and stays), and each
+/// unscheduled robot's start (it sits there until it moves) or parking point. A scheduled robot's
+/// start is no sphere: it is reserved only over the time the robot is there, by its schedule. In
+/// time, robot k then waits: the smallest start delay (0, step, 2 step, ...) whose timed schedule
+/// keeps its control point at least r_k + r_j + margin from every scheduled robot's reserved
+/// positions (its nominal position within +-m_timeSlack) is taken. Robots are never obstacles
+/// that get pushed: they wait and yield.
+///
+/// Yielding (issue 31, "robots in space and time"): when k's only way runs through the place of
+/// an unscheduled robot j (each goal where another starts: a swap, a rotation), j is scheduled
+/// first, recursively, so that it has left in time; where that comes back round to a robot
+/// whose planning is in progress (a cycle), that robot steps aside first, to the nearest point
+/// off the way of the robot it blocks (m_parkS, m_parking), waits there until it is by
+/// (m_holdGates), and goes on afterwards.
 ///
 /// Bodies and rigid objects are not owned and must outlive the planner.
 class btFemMultiRobotPlanner
@@ -155,9 +182,45 @@ private:
 		int m_helper = -1, m_obstacle = -1;
 	};
 
-	/// Robot k's guide path among the obstacles and the other robots' start and goal spheres
-	/// (goals of the robots already planned, starts of the others).
-	btFemGuidePathResult planPath(int k, const std::vector<btFemRobotPlan>& plans, const std::vector<bool>& planned) const;
+	/// Where a robot is in the planning: not yet scheduled (at its start), scheduled up to its
+	/// parking point (and waiting there), or scheduled to its goal.
+	enum class Stage
+	{
+		Unscheduled,
+		Parked,
+		Scheduled
+	};
+	/// Planning in progress: the plans, each robot's stage and the robots whose planning is open.
+	struct Progress
+	{
+		std::vector<btFemRobotPlan>& m_plans;
+		std::vector<Stage> m_stage;
+		std::vector<int> m_open;   ///< robots whose planning has begun and not ended (a stack)
+		int m_nextPriority = 0;    ///< the next robot scheduled to its goal gets this priority
+		std::string m_error;
+	};
+
+	/// Where a robot stays put while another robot moves, by its stage: its start, its parking
+	/// point, or its goal (a scheduled robot's start is reserved in time only, by its schedule).
+	static btVector3 restingPlace(const btFemRobotPlan& p, Stage stage);
+	/// Robot k's guide path among the obstacles and the spheres about where the other robots stay
+	/// put, from k's start (or its parking point) to `to`. ignoreUnscheduled: leave out the
+	/// unscheduled robots' starts (the way k would take if they had left).
+	btFemGuidePathResult planPath(int k, const std::vector<btFemRobotPlan>& plans, const std::vector<Stage>& stage, const btVector3& to,
+								  bool ignoreUnscheduled = false) const;
+	/// Plans and schedules robot k to its goal, scheduling first the robots in its way (yielding).
+	bool planRobot(int k, const std::vector<Help>& help, Progress& progress, const std::function<double()>& elapsed);
+	/// The unscheduled robots (other than k) whose starts lie within reach of robot k's path.
+	std::vector<int> robotsInTheWay(int k, const std::vector<btVector3>& path, const Progress& progress) const;
+	/// Robot j steps aside: the nearest reachable point off `way` (robot k's path) and off every
+	/// place where another robot stays put; its path there is scheduled (stage Parked).
+	bool park(int j, int k, const std::vector<btVector3>& way, Progress& progress);
+	/// A parked robot's way on from its parking point: it holds there until every scheduled robot
+	/// is past the places within reach of `leg` (gates on their progress, so that lateness cannot
+	/// bring them together) and its timed schedule keeps clear of them all.
+	bool scheduleContinuation(int k, const std::vector<btVector3>& leg, Progress& progress);
+	/// The scheduled robots' plans other than k's (what k must keep clear of).
+	std::vector<btFemRobotPlan> scheduledOthers(int k, const Progress& progress) const;
 	/// For each robot, the helper it needs (Help::m_helper -1: none), from each robot's path alone.
 	std::vector<Help> findHelpers(std::vector<btFemRobotPlan>& plans) const;
 	/// The planning order: the robots as added, each helper moved just before the robot it helps.
