@@ -89,6 +89,7 @@ ScenePlan planOne(const SceneDescription& scene, SceneWorld& world)
 	metrics["probe_time_s"] = planner.getProbeComputeTime();
 	metrics["push_force_N"] = planner.getPushForce();
 	metrics["robot_squeeze_m"] = planner.getRobotSqueeze();
+	metrics["kept_off_sheet_edges"] = plan.keptOffSheetEdges;
 	out.m_found = plan.found;
 	if (plan.found) out.m_paths = {plan.path};
 	return out;

@@ -326,6 +326,26 @@ std::vector<unsigned char> btFemGuidePathPlanner::heldNodes(int index, const std
 	return held;
 }
 
+void btFemGuidePathPlanner::placePieces(const btFemBody& obstacle, const std::vector<btFemTetPiece>& pieces, std::vector<Eigen::Vector3d>& nodes,
+										std::vector<std::array<int, 4>>& tets)
+{
+	const btFemSharedSettings& shared = obstacle.getSharedSettings();
+	const Eigen::VectorXd& x = obstacle.getPositions();
+	for (const btFemTetPiece& piece : pieces)
+	{
+		const std::array<int, 4>& n = shared.m_tets[size_t(piece.m_tet)].m_nodes;
+		std::array<int, 4> corners;
+		for (size_t c = 0; c < 4; ++c)
+		{
+			Eigen::Vector3d p = Eigen::Vector3d::Zero();
+			for (size_t k = 0; k < 4; ++k) p += piece.m_corners[c][Eigen::Index(k)] * x.segment<3>(3 * n[k]);
+			corners[c] = int(nodes.size());
+			nodes.push_back(p);
+		}
+		tets.push_back(corners);
+	}
+}
+
 std::unique_ptr<btFemShrunkObstacle> btFemGuidePathPlanner::physicalCore(const btFemBody& obstacle, const btFemObstacleProbes& probes,
 																		 const std::vector<Eigen::Vector3d>& exempt,
 																		 double exemptRadius)
@@ -342,10 +362,11 @@ std::unique_ptr<btFemShrunkObstacle> btFemGuidePathPlanner::physicalCore(const b
 		});
 		if (!nearExempt) cells.push_back(tet);
 	}
-	const int offset = int(nodes.size());
-	for (int i = 0; i < obstacle.getNumNodes(); ++i) nodes.push_back(obstacle.getPositions().segment<3>(3 * i));
-	std::vector<std::array<int, 4>> tets = cells;
 	const btFemSharedSettings& shared = obstacle.getSharedSettings();
+	const Eigen::VectorXd& x = obstacle.getPositions();
+	const int offset = int(nodes.size());
+	for (int i = 0; i < obstacle.getNumNodes(); ++i) nodes.push_back(x.segment<3>(3 * i));
+	std::vector<std::array<int, 4>> tets = cells;
 	const int centreSpace = int(tets.size());
 	for (int t : probes.getHeldTets())
 	{
@@ -353,6 +374,12 @@ std::unique_ptr<btFemShrunkObstacle> btFemGuidePathPlanner::physicalCore(const b
 		for (int& i : n) i += offset;
 		tets.push_back(n);
 	}
+	// Thin sheets (btFemFindSheets; issue 31, staggered plates), each piece carried by its tet's
+	// current nodes, kept at the robot's squeezed half-width like held material: their insides
+	// always, their edge strips in the first of the two searches (plan()).
+	std::vector<btFemTetPiece> sheet = probes.getSheets().m_inside;
+	if (m_keepOffSheetEdges) sheet.insert(sheet.end(), probes.getSheets().m_edges.begin(), probes.getSheets().m_edges.end());
+	placePieces(obstacle, sheet, nodes, tets);
 	std::vector<int> points;
 	for (int i : probes.getHeldPoints()) points.push_back(i + offset);
 	auto core = std::make_unique<btFemShrunkObstacle>(obstacle.getName(), nodes, tets, points);
@@ -610,9 +637,33 @@ btFemGuidePathResult btFemGuidePathPlanner::plan(const btVector3& start, const b
 		// its half-width where the free space allows it, and a narrow passage is still found.
 		const double full = m_settings.m_clearance < 0 ? m_robotRadius : m_settings.m_clearance;
 		// Physical (issue 31): the distances kept are the physics' (the robot's squeezed half-width
-		// from immovable material), with no fallback: where the robot cannot pass, no path.
+		// from immovable material), with no fallback: where the robot cannot pass, no path. One
+		// exception, thin sheets' edges: a path may push one aside (the paper's plates: a gap
+		// narrower than the robot between two sheets' edges), but not then turn back over that
+		// sheet, into which the pushed edge springs back (staggered plates). Such a path is replaced
+		// by one that keeps the robot's body off every sheet edge, where there is one.
 		if (physical) result = search(start, goal, 0);
-		else
+		if (physical && result.found && turnsBackOverAPushedSheet(result.path))
+		{
+			m_keepOffSheetEdges = true;
+			updateObstacles(exempt);
+			const std::vector<double> strict = inflations(start, goal, 0);
+			btFemGuidePathResult offEdges;
+			if (describeBlocked(start, strict).empty() && describeBlocked(goal, strict).empty()) offEdges = search(start, goal, 0, true);
+			m_keepOffSheetEdges = false;
+			if (offEdges.found)
+			{
+				result = offEdges;
+				result.keptOffSheetEdges = true;
+				m_keptDistances = strict;
+			}
+			else
+			{
+				updateObstacles(exempt);
+				m_keptDistances = checked;
+			}
+		}
+		else if (!physical)
 			for (double clearance : {full, 0.5 * full, 0.0})
 			{
 				result = search(start, goal, clearance);
@@ -623,7 +674,61 @@ btFemGuidePathResult btFemGuidePathPlanner::plan(const btVector3& start, const b
 	return result;
 }
 
-btFemGuidePathResult btFemGuidePathPlanner::search(const btVector3& start, const btVector3& goal, double clearance) const
+namespace
+{
+/// Distance from p to the nearest of a set of tets (brute force: a sheet has a few hundred pieces).
+double distanceToTets(const Eigen::Vector3d& p, const std::vector<Eigen::Vector3d>& nodes, const std::vector<std::array<int, 4>>& tets)
+{
+	double best = HUGE_VAL;
+	for (const std::array<int, 4>& t : tets)
+		best = std::min(best, pointTetDistance(p, nodes[size_t(t[0])], nodes[size_t(t[1])], nodes[size_t(t[2])], nodes[size_t(t[3])]));
+	return best;
+}
+}  // namespace
+
+bool btFemGuidePathPlanner::turnsBackOverAPushedSheet(const std::vector<btVector3>& path) const
+{
+	if (m_settings.m_shrinkMethod != btFemShrinkMethod::Physical || path.size() < 2) return false;
+	const double reach = std::max(0.0, physicalRadius() - m_robotSqueeze);
+	for (size_t i = 0; i < m_fields.size() && i < m_obstacles.size(); ++i)
+	{
+		const auto* field = dynamic_cast<const btFemProbeDeformationField*>(m_fields[i].get());
+		if (!field || field->getProbes().getSheets().m_inside.empty() || field->getProbes().getSheets().m_edges.empty()) continue;
+		std::vector<Eigen::Vector3d> edgeNodes, insideNodes;
+		std::vector<std::array<int, 4>> edges, inside;
+		placePieces(*m_obstacles[i], field->getProbes().getSheets().m_edges, edgeNodes, edges);
+		placePieces(*m_obstacles[i], field->getProbes().getSheets().m_inside, insideNodes, inside);
+		// Once the body has pushed an edge (the centre within its reach of it), the centre must get
+		// clear of the sheet (twice its reach) before it comes over the sheet's inside (the sheet's
+		// nearest material is inside material): the pushed edge, carried along or springing back,
+		// is then between the robot and where it goes.
+		bool pushed = false;
+		for (const btVector3& q : path)
+		{
+			const Eigen::Vector3d p = toEigen(q);
+			const double toEdge = distanceToTets(p, edgeNodes, edges);
+			if (toEdge < reach)
+			{
+				pushed = true;
+				continue;
+			}
+			if (!pushed) continue;
+			const double toInside = distanceToTets(p, insideNodes, inside), toSheet = std::min(toEdge, toInside);
+			if (toSheet >= 2 * reach) pushed = false;
+			else if (toInside <= toSheet + 0.1 * reach) return true;
+		}
+	}
+	return false;
+}
+
+namespace
+{
+/// The first, preferred search of two may fail: it stops after this many PRM milestones (a count,
+/// not the clock: one seed, one outcome). staggered_plates connects within a few hundred.
+constexpr unsigned int kPreferenceMilestones = 2000;
+}  // namespace
+
+btFemGuidePathResult btFemGuidePathPlanner::search(const btVector3& start, const btVector3& goal, double clearance, bool preference) const
 {
 	btFemGuidePathResult result;
 	std::string noPath = "btFemGuidePathPlanner: no guide path in " + formatNumber(m_settings.m_timeLimit) + " s";
@@ -676,7 +781,14 @@ btFemGuidePathResult btFemGuidePathPlanner::search(const btVector3& start, const
 	if (auto* prm = dynamic_cast<btFemDeterministicPRM*>(planner.get()); prm && energy) prm->setMilestoneBudget(unsigned(m_settings.m_energyMilestones));
 	planner->setProblemDefinition(pdef);
 	planner->setup();
-	const ob::PlannerStatus status = planner->solve(ob::timedPlannerTerminationCondition(m_settings.m_timeLimit));
+	ob::PlannerTerminationCondition stop = ob::timedPlannerTerminationCondition(m_settings.m_timeLimit);
+	if (preference)
+	{
+		if (auto* prm = dynamic_cast<btFemDeterministicPRM*>(planner.get()))
+			stop = ob::plannerOrTerminationCondition(stop, ob::PlannerTerminationCondition([prm] { return prm->milestoneCount() >= kPreferenceMilestones; }));
+		else stop = ob::timedPlannerTerminationCondition(0.2 * m_settings.m_timeLimit);
+	}
+	const ob::PlannerStatus status = planner->solve(stop);
 	// An approximate solution ends somewhere else than the goal: that is no guide path.
 	if (status != ob::PlannerStatus::EXACT_SOLUTION || !pdef->hasExactSolution())
 	{

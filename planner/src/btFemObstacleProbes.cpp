@@ -206,6 +206,7 @@ btFemObstacleProbes::btFemObstacleProbes(const btFemBody& obstacle, const std::v
 	buildCore();
 	embedCore(obstacle.getSharedSettings());
 	collectHeldMaterial(obstacle, held);
+	findSheet(obstacle);
 	m_computeTime = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
 }
 
@@ -441,6 +442,18 @@ void btFemObstacleProbes::collectHeldMaterial(const btFemBody& obstacle, const s
 	}
 	for (size_t n = 0; n < m_restNodes.size(); ++n)
 		if (held[n] && !cornerOfHeldTet[n]) m_heldPoints.push_back(int(n));
+}
+
+void btFemObstacleProbes::findSheet(const btFemBody& obstacle)
+{
+	// A sheet pushed through far from its edges cannot slip off the robot (issue 31, the pinch of
+	// staggered plates): its inside is solid for the robot's centre whatever the probes say.
+	const btFemSharedSettings& shared = obstacle.getSharedSettings();
+	std::vector<std::array<int, 4>> tets;
+	for (const btFemTetRestData& t : shared.m_tets) tets.push_back(t.m_nodes);
+	std::vector<bool> skip(tets.size(), false);
+	for (int t : m_heldTets) skip[size_t(t)] = true;
+	m_sheets = btFemFindSheets(m_restNodes, tets, skip, m_contactRadius);
 }
 
 void btFemObstacleProbes::buildCore()

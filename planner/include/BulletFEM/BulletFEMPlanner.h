@@ -4,6 +4,7 @@
 /// Umbrella header: the guide-path planner and the path follower (BulletFEM::Planner).
 #include "btFemObstacleShrinker.h"
 #include "btFemShrunkObstacle.h"
+#include "btFemSheetCrossing.h"
 #include "btFemObstacleProbes.h"
 #include "btFemProbeDeformationField.h"
 #include "btFemRigidObstacle.h"

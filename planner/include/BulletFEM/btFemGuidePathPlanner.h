@@ -6,6 +6,7 @@
 #include "btFemObstacleShrinker.h"
 #include "btFemPenaltyRegion.h"
 #include "btFemRigidObstacle.h"
+#include "btFemSheetCrossing.h"
 #include "btFemShrunkObstacle.h"
 
 #include <Eigen/Core>
@@ -101,6 +102,9 @@ struct btFemGuidePathResult
 	double predictedEnergy = 0;   ///< sum over obstacles of the largest energy (J) its field predicts along `path`
 	double cost = 0;              ///< the objective's cost of `path` (m; the length for Length)
 	double clearance = 0;         ///< distance kept from rigid and unshrinkable obstacles (m), after any fallback
+	/// Physical (issue 31): the path keeps the robot's body off every thin sheet, edges included
+	/// (the first search); false: only off their insides (the fallback, or no sheet edges at all).
+	bool keptOffSheetEdges = false;
 };
 
 /// Guide path of a deformable robot among deformable obstacles (paper section III.A).
@@ -220,7 +224,16 @@ private:
 	btFemFreeSpace freeSpace() const;
 	/// Why a point is not free, or empty when it is.
 	std::string describeBlocked(const btVector3& p, const std::vector<double>& inflation) const;
-	btFemGuidePathResult search(const btVector3& start, const btVector3& goal, double clearance) const;
+	/// preference: a search that may fail cheaply (the first of two; PRM: at most
+	/// kPreferenceMilestones milestones, other planners a fifth of the time limit).
+	btFemGuidePathResult search(const btVector3& start, const btVector3& goal, double clearance, bool preference = false) const;
+	/// Physical (issue 31): whether the path has the robot's body push a thin sheet's edge (the
+	/// centre within the squeezed half-width of it) and then, before it is clear of that sheet by
+	/// twice that, come over the sheet's inside, where the pushed edge is carried or springs back.
+	bool turnsBackOverAPushedSheet(const std::vector<btVector3>& path) const;
+	/// Appends the pieces, carried by their tets' current nodes, to a solid's nodes and tets.
+	static void placePieces(const btFemBody& obstacle, const std::vector<btFemTetPiece>& pieces, std::vector<Eigen::Vector3d>& nodes,
+							std::vector<std::array<int, 4>>& tets);
 	/// Per-obstacle inflation for a clearance: the clearance for rigid and unshrinkable obstacles,
 	/// 0 for shrunk ones, each lowered so that neither start nor goal is inside (shrunk first, then rigid).
 	std::vector<double> inflations(const btVector3& start, const btVector3& goal, double clearance) const;
@@ -232,7 +245,7 @@ private:
 	/// The physical shrink's solid: the probes' core cells carried to the obstacle's current shape.
 	/// Plus the held material (getHeldTets, getHeldPoints) at the obstacle's current nodes; cells
 	/// closer than `exemptRadius` to a point of `exempt` are left out.
-	static std::unique_ptr<btFemShrunkObstacle> physicalCore(const btFemBody& obstacle, const btFemObstacleProbes& probes,
+	std::unique_ptr<btFemShrunkObstacle> physicalCore(const btFemBody& obstacle, const btFemObstacleProbes& probes,
 															 const std::vector<Eigen::Vector3d>& exempt, double exemptRadius);
 	/// Every obstacle as it is (unshrunk, at its current nodes): what rests on what, and where the robot's body fits.
 	std::vector<std::unique_ptr<btFemShrunkObstacle>> obstaclesAsTheyAre() const;
@@ -257,6 +270,7 @@ private:
 	std::vector<double> m_heldClearance;      ///< physical, parallel to m_shrunk: distance kept from held material (m)
 	std::vector<double> m_keptDistances;      ///< physical: the distance each obstacle (m_shrunk, then m_rigid) keeps, from the last plan()
 	bool m_startFits = false, m_goalFits = false; ///< physical, this plan(): the robot's body fits at the start / goal
+	bool m_keepOffSheetEdges = false;             ///< physical, updateObstacles(): thin sheets' edge strips are solid too (the first search)
 	std::vector<std::unique_ptr<btFemRigidObstacle>> m_rigid;   ///< rigid obstacles, never shrunk
 	std::vector<btFemPenaltyRegion> m_penalties;                ///< addPenaltyRegion, solid for the search
 };

@@ -1,6 +1,8 @@
 #ifndef BT_FEM_OBSTACLE_PROBES_H
 #define BT_FEM_OBSTACLE_PROBES_H
 
+#include "btFemSheetCrossing.h"
+
 #include <Eigen/Core>
 #include <cmath>
 #include <array>
@@ -112,6 +114,9 @@ public:
 	const std::vector<int>& getHeldTets() const { return m_heldTets; }
 	/// Held nodes that are not corners of a held tet: immovable points inside yielding material.
 	const std::vector<int>& getHeldPoints() const { return m_heldPoints; }
+	/// The obstacle's thin sheets for the contact radius (btFemFindSheets; not held tets): their
+	/// uncrossable insides and their edge strips, in pieces of its tets.
+	const btFemSheetPieces& getSheets() const { return m_sheets; }
 
 	/// The core: a cube of side `spacing` centred on every Blocked probe (the region that probe
 	/// stands for); each run of them along x is one box of six tets over getCoreNodes().
@@ -135,6 +140,7 @@ private:
 	void buildCore();
 	void collectHeldMaterial(const btFemBody& obstacle, const std::vector<unsigned char>& held);
 	void embedCore(const btFemSharedSettings& shared);
+	void findSheet(const btFemBody& obstacle);
 
 	double m_radius = 0;                 ///< probe sphere radius (m)
 	double m_maxForce = 0;               ///< force limit of one push (N)
@@ -142,6 +148,7 @@ private:
 	double m_heldClearance = 0;          ///< robot centre's distance from held material (m)
 	std::vector<int> m_heldTets;         ///< tets with every node held
 	std::vector<int> m_heldPoints;       ///< held nodes outside every held tet
+	btFemSheetPieces m_sheets;           ///< thin sheets: insides and edge strips
 	double m_spacing = 0;                ///< grid spacing (m)
 	Eigen::Vector3d m_origin;            ///< rest-frame position of grid point (0, 0, 0)
 	std::array<int, 3> m_size{{0, 0, 0}}; ///< grid points per axis
