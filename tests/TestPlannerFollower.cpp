@@ -196,3 +196,75 @@ TEST(PlannerFollower, BadArgumentsThrow)
 	EXPECT_THROW(btFemPathFollower(&w.m_ball, path, 1, -1, 1), btFemError);
 	EXPECT_THROW(btFemPathFollower(&w.m_ball, path, 1, 1, NAN), btFemError);
 }
+
+namespace
+{
+/// A straight path from the ball's control point, `length` along +y, followed at (a, v_max) with
+/// substeps of h; returns the largest body speed and the largest blocked push seen.
+struct PushRun
+{
+	double m_maxComSpeed = 0, m_maxPush = 0, m_lastForce = 0;
+};
+
+PushRun pushAlong(FollowerWorld& w, double length, double accel, double vMax, double h, double seconds, double maxForce = HUGE_VAL)
+{
+	const int control = btFemControlNode::find(w.m_ball);
+	const btVector3 c = w.m_ball.getNodePosition(control);
+	btFemPathFollowerSettings settings;
+	settings.m_maxForce = maxForce;
+	btFemPathFollower follower(&w.m_ball, {c, c + btVector3(0, btScalar(length), 0)}, btScalar(0.05), btScalar(accel), btScalar(vMax), settings);
+	w.m_world.addAction(&follower);
+	PushRun out;
+	for (int i = 0; i < int(seconds / h); ++i)
+	{
+		w.m_world.stepSimulation(btScalar(h), 1, btScalar(h));
+		out.m_maxComSpeed = std::max(out.m_maxComSpeed, double((w.m_ball.getLinearMomentum() / w.m_ball.getTotalMass()).length()));
+		out.m_maxPush = std::max(out.m_maxPush, follower.getBlockedPush());
+		out.m_lastForce = follower.getLastForce();
+	}
+	w.m_world.removeAction(&follower);
+	return out;
+}
+}  // namespace
+
+// Issue 32: the speed cap predicts the next speed as if the robot moved freely. In free space that
+// is right, and a hard push (40 m/s^2 at 60 Hz, 0.67 m/s a substep against v_max 0.15) must still
+// not overshoot: the blocked push never starts.
+TEST(PlannerFollower, AHardPushInFreeSpaceKeepsTheSpeedCap)
+{
+	FollowerWorld w;
+	const PushRun r = pushAlong(w, 0.6, 40, 0.15, 1.0 / 60, 3.0);
+	EXPECT_LE(r.m_maxComSpeed, 1.05 * 0.15);
+	EXPECT_EQ(r.m_maxPush, 0);
+}
+
+// Held by contact (a fully fixed block 1000 times stiffer across the path), the robot pushes with
+// its whole m a, not the m v_max / h that the predicted speed leaves (the paper's law: the full
+// acceleration while the speed is below the cap); limits.max_force still caps it.
+TEST(PlannerFollower, ARobotHeldByContactPushesWithItsWholeAcceleration)
+{
+	const double accel = 40, vMax = 0.15, h = 1.0 / 60;
+	for (double maxForce : {HUGE_VAL, 5.0})
+	{
+		FollowerWorld w;
+		btFemBody wall(btFemTetMesh::box(btVector3(0.4f, 0.05f, 0.4f), {4, 1, 4}), btFemMaterial(btScalar(1e8), btScalar(0.3), btScalar(1000)));
+		wall.setName("wall");
+		wall.transform(btTransform(btQuaternion::getIdentity(), btVector3(0, 0.2f, 0)));  // 0.05 m above the ball's top
+		for (int i = 0; i < wall.getNumNodes(); ++i) wall.fixNode(i);
+		w.m_world.addFemBody(&wall);
+		const PushRun r = pushAlong(w, 0.6, accel, vMax, h, 2.0, maxForce);
+		w.m_world.removeFemBody(&wall);
+		const double mass = double(w.m_ball.getTotalMass());
+		if (std::isfinite(maxForce))
+		{
+			EXPECT_LE(r.m_lastForce, maxForce * (1 + 1e-9));
+			EXPECT_GT(r.m_lastForce, 0.95 * maxForce);
+		}
+		else
+		{
+			EXPECT_GT(r.m_lastForce, 0.95 * mass * accel) << "the cap alone leaves " << mass * vMax / h << " N";
+			EXPECT_GT(r.m_lastForce, 2 * mass * vMax / h);
+		}
+		EXPECT_LE(r.m_maxComSpeed, 1.05 * vMax);
+	}
+}

@@ -1,5 +1,7 @@
-// Closed loop (issue 14): femplan re-plans when the robot stalls. staggered_plates stalls for good
-// without re-planning and reaches its goal with it; the planner.replan keys are checked.
+// Closed loop (issue 14): femplan re-plans when the robot stalls. staggered_plates planned with the
+// paper's heuristic shrink (its path goes straight up through the plates' tips) stalls for good
+// without re-planning and reaches its goal with it; the planner.replan keys are checked. (With the
+// default physical shrink the path keeps off the plates' edges and needs no re-plan, issue 31.)
 #include "scene/SceneRunner.h"
 #include "ReleasePassOnly.h"
 
@@ -78,6 +80,7 @@ TEST(SceneReplan, StaggeredPlatesStallWithoutReplanningAndReachTheGoalWithIt)
 	BULLETFEM_RELEASE_PASS_ONLY("SceneRuns' coarse scenes (the same scene runner)");
 	SceneDescription scene = loadSceneFile(shipped("staggered_plates"));
 	ASSERT_TRUE(scene.m_planner.m_replan.m_enabled);
+	scene.m_planner.m_shrinkMethod = "heuristic";  // the straight path that stalls
 
 	// Closed loop (the default): stalls, re-plans, arrives.
 	const nlohmann::json with = run(scene);

@@ -5,6 +5,7 @@
 #include "scene/SceneWorld.h"
 
 #include <gtest/gtest.h>
+#include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
@@ -182,4 +183,25 @@ TEST(SceneRigidBodies, RobotStartingInsideARigidBodyIsAnErrorNamingBoth)
 			EXPECT_NE(what.find(position == "[0.5, 0.2, 0]" ? "'post'" : "'ground'"), std::string::npos) << what;
 		}
 	}
+}
+
+// Issue 32, item 5: data/scenes/slit.json. The ball, held by the slit's jaws below v_max, pushes
+// with its whole m a (the blocked push of btFemPathFollower) and gets through; with the push of a
+// speed cap that predicts free motion (m v_max / h = 4.4 N) it stalled for good.
+TEST(SceneRigidBodies, ABlockedBallPushesThroughARigidSlitNarrowerThanItself)
+{
+	const SceneDescription scene = loadSceneFile(std::string(BULLETFEM_SOURCE_DIR) + "/data/scenes/slit.json");
+	SceneRunOptions options;
+	options.m_render = false;
+	options.m_quiet = true;
+	const nlohmann::json m = runScene(scene, options);
+	ASSERT_TRUE(m["planning"]["found"].get<bool>()) << m["planning"]["error"];
+	EXPECT_TRUE(m["outcome"]["goal_reached"].get<bool>()) << m["outcome"].dump();
+	EXPECT_TRUE(m["passed"].get<bool>()) << m["failures"];
+	const SceneBody& ball = scene.m_bodies[size_t(scene.robotIndices()[0])];
+	const double volume = 4.0 / 3.0 * M_PI * 0.05 * 0.05 * 0.05, mass = double(ball.m_material.m_density) * volume;
+	const double a = scene.followerOf(scene.robotIndices()[0]).m_acceleration, vMax = scene.followerOf(scene.robotIndices()[0]).m_maxSpeed;
+	const double peak = m["outcome"]["robots"]["ball"]["peak_force_N"].get<double>();
+	EXPECT_GT(peak, 2 * mass * vMax * 60);  // far more than the predicted-speed cap leaves
+	EXPECT_LT(peak, 1.01 * mass * a);       // never more than m a (the mesh's volume is a little less than the sphere's)
 }

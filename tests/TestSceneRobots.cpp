@@ -128,18 +128,19 @@ TEST(SceneRobots, OneRobotSceneKeepsItsMetricsAndGetsItsRobotEntry)
 	EXPECT_FALSE(m["planning"].contains("robots"));
 }
 
-// limits.max_force: capped at 1 N (a third of what it takes), the robot of parallel_plates cannot
-// bend the plates apart and stalls at the gap, never pushing harder than 1 N; at 3 N it gets through.
+// limits.max_force: capped at 0.5 N (half of what it takes: since the follower pushes with its whole
+// force when blocked, issue 32, 1 N gets through), the robot of parallel_plates cannot
+// bend the plates apart and stalls at the gap, never pushing harder than 0.5 N; at 3 N it gets through.
 TEST(SceneRobots, AWeakRobotStallsAtTheGapAndNeverExceedsItsMaxForce)
 {
 	SceneDescription scene = shipped("parallel_plates");
 	const std::vector<int> robots = scene.robotIndices();
 	ASSERT_EQ(robots.size(), 1u);
 	SceneBody& robot = scene.m_bodies[size_t(robots[0])];
-	robot.m_limits.m_maxForce = 1;
+	robot.m_limits.m_maxForce = 0.5;
 	const nlohmann::json weak = run(scene)["outcome"]["robots"][robot.m_name];
 	EXPECT_FALSE(weak["goal_reached"].get<bool>());
-	EXPECT_LE(weak["peak_force_N"].get<double>(), 1.0);
+	EXPECT_LE(weak["peak_force_N"].get<double>(), 0.5);
 	const double gapHeight = 0.3, goalHeight = scene.m_goal.y();
 	EXPECT_GT(weak["final_distance_m"].get<double>(), 0.5 * (goalHeight - gapHeight));  // not past the plates
 	robot.m_limits.m_maxForce = 3;
@@ -164,7 +165,7 @@ TEST(SceneRobots, ALateRobotDelaysTheStartOfTheNextOne)
 	EXPECT_LT(robots["robot_a"]["time_to_goal_s"].get<double>(), robots["robot_b"]["time_to_goal_s"].get<double>());
 }
 
-// Cooperation (issue 17): in helper_robot.json 'weak' (listed first, max_force 1.5 N) cannot bend
+// Cooperation (issue 17): in helper_robot.json 'weak' (listed first, max_force 1.2 N) cannot bend
 // the plates apart; alone it stalls in the gap. With 'strong' (no limit) in the scene, the
 // planner, from the force estimate and the limits, plans 'strong' first, holds it in the gap, and
 // both arrive, 'weak' never pushing harder than its limit.

@@ -108,6 +108,7 @@ Eigen::Vector3d btFemPathFollower::followAcceleration(const Eigen::Vector3d& x, 
 {
 	const btFemGuidePath::Projection p = m_path.project(x, m_progress, m_progress + m_searchWindow);
 	m_progress = std::max(m_progress, p.m_s);
+	m_tangent = p.m_tangent;
 	m_distance = p.m_distance;
 	const double band = m_settings.m_speedBand * m_maxSpeed;
 	double w = std::min(1.0, m_distance / m_maxDistance);
@@ -149,6 +150,50 @@ Eigen::Vector3d btFemPathFollower::capSpeed(const Eigen::Vector3d& v, const Eige
 	const double norm = capped.norm();
 	if (norm > m_acceleration) capped *= m_acceleration / norm;  // already too fast: brake as hard as allowed
 	return capped;
+}
+
+Eigen::Vector3d btFemPathFollower::bodyVelocity() const
+{
+	const Eigen::VectorXd& v = m_robot->getVelocities();
+	const std::vector<double>& mass = m_robot->getSharedSettings().m_nodeMass;
+	Eigen::Vector3d momentum = Eigen::Vector3d::Zero();
+	double total = 0;
+	for (int n = 0; n < m_robot->getNumNodes(); ++n)
+	{
+		momentum += mass[size_t(n)] * v.segment<3>(3 * n);
+		total += mass[size_t(n)];
+	}
+	return total > 0 ? Eigen::Vector3d(momentum / total) : Eigen::Vector3d::Zero();
+}
+
+Eigen::Vector3d btFemPathFollower::addBlockedPush(const Eigen::Vector3d& uncapped, const Eigen::Vector3d& capped, double h)
+{
+	// The cap predicts the next speed as if the robot moved freely: v + h a. Held by contact it
+	// does not, and the cap would leave it m v_max / h at most, however hard it should push. The
+	// signature of that: the body (its mean velocity: a squeezed soft robot's control node
+	// rattles inside it) took up less than half of the last substep's push along the path while
+	// below the speed limit. Then the push grows, over kPushRise, to the full acceleration along
+	// the path, and shrinks at the same rate while the body takes up most of it or nears the
+	// speed limit (integral action: a squeezed robot's rebound does not undo it, and releasing it
+	// at once would let the squeezed robot spring back); at the limit it is gone.
+	const double kPushRise = 0.25;  // s from nothing to the full a
+	const Eigen::Vector3d body = bodyVelocity();
+	const Eigen::Vector3d& t = m_tangent;
+	const double commanded = m_lastStep * m_lastAcceleration.dot(t);  // along the path, last substep
+	const double realised = (body - m_lastBodyVelocity).dot(t);
+	m_lastBodyVelocity = body;
+	const double limit = speedLimitAt(m_progress), slow = limit - m_settings.m_speedBand * m_maxSpeed;
+	const double speed = body.dot(t);
+	const bool forward = uncapped.dot(t) > 0.5 * uncapped.norm();
+	const bool measurable = commanded > 0.05 * m_lastStep * m_acceleration;
+	const double rate = h * m_acceleration / kPushRise;
+	if (!forward || !(limit > 0) || speed >= limit) m_push = 0;  // braking, held, or fast enough
+	else if (speed < slow && measurable && realised < 0.5 * commanded) m_push = std::min(m_acceleration, m_push + rate);
+	else if (speed >= slow || (measurable && realised > 0.8 * commanded)) m_push = std::max(0.0, m_push - rate);
+	Eigen::Vector3d out = capped + m_push * t;
+	const double norm = out.norm();
+	if (norm > m_acceleration) out *= m_acceleration / norm;
+	return out;
 }
 
 double btFemPathFollower::rmsStrain() const
@@ -199,7 +244,10 @@ void btFemPathFollower::updateAction(btCollisionWorld* world, btScalar timeStep)
 		m_lastAcceleration = holdAcceleration(v, h);
 	}
 	else
-		m_lastAcceleration = capSpeed(v, followAcceleration(x, v), h);
+	{
+		const Eigen::Vector3d command = followAcceleration(x, v);
+		m_lastAcceleration = addBlockedPush(command, capSpeed(v, command, h), h);
+	}
 	m_lastAcceleration = applyLimits(m_lastAcceleration);
 	m_time += h;
 	m_lastStep = h;

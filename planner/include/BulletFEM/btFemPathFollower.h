@@ -103,6 +103,9 @@ public:
 	double getLastForce() const { return m_lastForce; }
 	/// The robot's RMS strain at the last update (0 unless m_maxStrain is finite).
 	double getLastRmsStrain() const { return m_lastRmsStrain; }
+	/// The push added to the capped command because contact holds the robot (m/s^2, 0 when it
+	/// moves freely; docs/planner.md section 4, "Speed cap and a blocked robot").
+	double getBlockedPush() const { return m_push; }
 	/// Simulated time the follower has run (s): the clock of the waits.
 	double getTime() const { return m_time; }
 	/// While held, the speed limit is 0 everywhere: the robot brakes and stays (a wait whose end
@@ -128,6 +131,12 @@ private:
 	Eigen::Vector3d followAcceleration(const Eigen::Vector3d& x, const Eigen::Vector3d& v);
 	Eigen::Vector3d holdAcceleration(const Eigen::Vector3d& v, double h) const;
 	Eigen::Vector3d capSpeed(const Eigen::Vector3d& v, const Eigen::Vector3d& a, double h) const;
+	/// Adds the blocked robot's push (issue 32): while the body, below the speed limit, takes up
+	/// less than half of the capped push along the path, contact is holding it, and m_push grows
+	/// to the full a.
+	Eigen::Vector3d addBlockedPush(const Eigen::Vector3d& uncapped, const Eigen::Vector3d& capped, double h);
+	/// The robot's mass-weighted mean node velocity.
+	Eigen::Vector3d bodyVelocity() const;
 	void computeCornerSpeeds();
 	/// Scales the command down to the robot's limits (max force, strain back-off).
 	Eigen::Vector3d applyLimits(const Eigen::Vector3d& a);
@@ -150,6 +159,9 @@ private:
 	double m_progress = 0;               ///< arc-length parameter, monotone
 	double m_distance = 0;               ///< last distance to the path
 	Eigen::Vector3d m_lastAcceleration = Eigen::Vector3d::Zero();
+	double m_push = 0;                   ///< blocked robot's added push (m/s^2), in [0, a]
+	Eigen::Vector3d m_tangent = Eigen::Vector3d::Zero(); ///< path tangent at the progress, last update
+	Eigen::Vector3d m_lastBodyVelocity = Eigen::Vector3d::Zero(); ///< body's mean velocity at the last update
 	bool m_goalReached = false;
 	double m_time = 0;                   ///< clock of the waits (s)
 	bool m_held = false;                 ///< setHeld
