@@ -206,3 +206,23 @@ TEST(SceneRobots, MaxStrainMakesTheRobotBackOff)
 	EXPECT_LT(careful["peak_rms_strain"].get<double>(), free["peak_rms_strain"].get<double>());
 	EXPECT_TRUE(careful["goal_reached"].get<bool>());
 }
+
+// Issue 34: metrics.json "warnings" says what passed unremarked before. A robot that cannot push
+// (max_force 1e-9 N) never moves; under gravity with nothing below it, it falls out of the bounds.
+// A shipped scene that runs as meant has none.
+TEST(SceneRobots, WarningsNameABodyThatLeavesTheBoundsAndARobotThatNeverMoves)
+{
+	EXPECT_TRUE(run(shipped("parallel_plates"))["warnings"].empty());
+	SceneDescription scene = shipped("parallel_plates");
+	SceneBody& robot = scene.m_bodies[size_t(scene.robotIndices()[0])];
+	robot.m_limits.m_maxForce = 1e-9;
+	scene.m_duration = 1.0;
+	const nlohmann::json still = run(scene)["warnings"];
+	ASSERT_EQ(still.size(), 1u) << still;
+	EXPECT_NE(still[0].get<std::string>().find("robot '" + robot.m_name + "' never moved"), std::string::npos) << still;
+	scene.m_gravity = btVector3(0, -9.81f, 0);
+	const nlohmann::json fell = run(scene)["warnings"];
+	bool left = false;
+	for (const nlohmann::json& w : fell) left = left || w.get<std::string>().find("body '" + robot.m_name + "' left the scene's bounds") != std::string::npos;
+	EXPECT_TRUE(left) << fell;
+}

@@ -275,6 +275,45 @@ private:
 						 (double(m_world.bodyDescription(i).m_material.m_youngsModulus) * m_world.body(i).getRestVolume()));
 	}
 
+	bool insideBounds(const btVector3& p, double margin) const
+	{
+		for (int a = 0; a < 3; ++a)
+			if (double(p[a]) < double(m_scene.m_boundsMin[a]) - margin || double(p[a]) > double(m_scene.m_boundsMax[a]) + margin) return false;
+		return true;
+	}
+
+	/// metrics.json "warnings" (issue 34): what passed the checks but is likely not what was meant.
+	json runWarnings(const std::vector<double>& leftBoundsAt, const std::vector<double>& robotTravel, int cgNotConverged) const
+	{
+		json out = json::array();
+		char line[256];
+		for (int i = 0; i < m_world.getNumBodies(); ++i)
+			if (leftBoundsAt[size_t(i)] >= 0)
+			{
+				std::snprintf(line, sizeof line, "body '%s' left the scene's bounds at t = %.3f s (its centre of mass, by more than its half-size)", m_world.bodyDescription(i).m_name.c_str(),
+							  leftBoundsAt[size_t(i)]);
+				out.push_back(line);
+			}
+		for (size_t k = 0; k < robotTravel.size(); ++k)
+		{
+			// A millimetre, or a thousandth of its size for a tiny robot: it never got going.
+			const btFemPathFollower& f = *m_followers[k];
+			btVector3 lo, hi;
+			f.getRobot()->getAabb(lo, hi);
+			if (robotTravel[k] < std::min(1e-3, 1e-3 * double((hi - lo).length())))
+			{
+				std::snprintf(line, sizeof line, "robot '%s' never moved (its control point came %.2g m from its start)", f.getRobot()->getName().c_str(), robotTravel[k]);
+				out.push_back(line);
+			}
+		}
+		if (cgNotConverged > 0)
+		{
+			std::snprintf(line, sizeof line, "%d body solves hit the conjugate-gradient iteration cap (stability.cg_not_converged_steps)", cgNotConverged);
+			out.push_back(line);
+		}
+		return out;
+	}
+
 	/// outcome.robots.NAME (issue 17).
 	json robotOutcomes(const std::vector<double>& timeToGoal, const std::vector<double>& peakForce, const std::vector<double>& peakStrain)
 	{
@@ -318,6 +357,19 @@ private:
 		if (!m_options.m_outDir.empty() && m_options.m_writeVtk) m_vtk.reset(new SceneVtkOutput(m_options.m_outDir + "/vtk"));
 		recordFrame(0);
 		nextFrame += framePeriod;
+		// Issue 34: warnings (a body that leaves the bounds, a robot that never moves).
+		std::vector<double> leftBoundsAt(size_t(numBodies), -1), robotTravel(numRobots, 0);
+		std::vector<btVector3> robotStart;
+		// Outside by more than its own half-size: a planning box is often only a sheet thick (2-D
+		// scenes), and a body's centre may wobble out of it by a little.
+		std::vector<double> boundsMargin;
+		for (int i = 0; i < numBodies; ++i)
+		{
+			btVector3 lo, hi;
+			m_world.body(i).getAabb(lo, hi);
+			boundsMargin.push_back(0.5 * double((hi - lo).length()));
+		}
+		for (size_t k = 0; k < numRobots; ++k) robotStart.push_back(m_followers[k]->getRobot()->getNodePosition(m_followers[k]->getControlNode()));
 		for (; steps < maxSteps; ++steps)
 		{
 			applyHolds();
@@ -356,6 +408,7 @@ private:
 			for (int i = 0; i < numBodies; ++i)
 			{
 				btFemBody& b = m_world.body(i);
+				if (leftBoundsAt[size_t(i)] < 0 && !insideBounds(b.getCenterOfMass(), boundsMargin[size_t(i)])) leftBoundsAt[size_t(i)] = t;
 				maxCg = std::max(maxCg, b.getLastStepStats().m_cgIterations);
 				cgNotConverged += b.getLastStepStats().m_cgConverged ? 0 : 1;
 				maxVolumeChange[size_t(i)] = std::max(maxVolumeChange[size_t(i)], std::abs(bodyVolumeRatio(b) - 1));
@@ -367,6 +420,8 @@ private:
 			for (size_t k = 0; k < numRobots; ++k)
 			{
 				peakForce[k] = std::max(peakForce[k], m_followers[k]->getLastForce());
+				const btFemPathFollower& f = *m_followers[k];
+				robotTravel[k] = std::max(robotTravel[k], double((f.getRobot()->getNodePosition(f.getControlNode()) - robotStart[k]).length()));
 				peakStrain[k] = std::max(peakStrain[k], rmsStrain(m_world.robotIndices()[k]));
 				if (robotTimeToGoal[k] < 0 && m_followers[k]->goalReached()) robotTimeToGoal[k] = t;
 				if (m_firstStall < 0 && m_followers[k]->isStalled()) m_firstStall = t;
@@ -468,6 +523,13 @@ private:
 		metrics["checks"] = {{"penetration_limit_m", penetrationLimit}, {"volume_limit", 0.01}};
 		metrics["failures"] = failures;
 		metrics["passed"] = failures.empty();
+		metrics["warnings"] = runWarnings(leftBoundsAt, robotTravel, cgNotConverged);
+		if (!m_options.m_quiet && !metrics["warnings"].empty())
+		{
+			std::string line;
+			for (const json& w : metrics["warnings"]) line += (line.empty() ? "" : "; ") + w.get<std::string>();
+			std::fprintf(stderr, "warnings: %s\n", line.c_str());
+		}
 		writeOutputs(metrics);
 	}
 
