@@ -347,7 +347,7 @@ TEST(FemplanSweep, BadSweepFileIsExitOneNamingTheKeyPath)
 // Acceptance: --resume after killing a sweep halfway finishes it without rerunning done variants.
 TEST(FemplanSweep, ResumeAfterAKillRunsOnlyTheVariantsNotDone)
 {
-	if (!haveParallel()) GTEST_SKIP() << "GNU parallel is not installed (tools/install-deps.sh installs it)";
+	if (!haveParallel()) GTEST_SKIP() << "GNU parallel is not installed (tools/install-deps.sh --tests installs it)";
 	Scratch scratch;
 	const fs::path sweep = writeSmallSweep(scratch.m_path), dir = scratch.m_path / "sweep";
 	// Its own process group, so that killing it kills parallel and the running jobs too.
@@ -404,7 +404,7 @@ TEST(FemplanSweep, ResumeAfterAKillRunsOnlyTheVariantsNotDone)
 // reason and does not stop the others; --emit slurm writes the array script without running anything.
 TEST(FemplanSweep, FailedVariantIsRecordedAndSlurmScriptIsAnArrayOverJobsTxt)
 {
-	if (!haveParallel()) GTEST_SKIP() << "GNU parallel is not installed (tools/install-deps.sh installs it)";
+	if (!haveParallel()) GTEST_SKIP() << "GNU parallel is not installed (tools/install-deps.sh --tests installs it)";
 	Scratch scratch;
 	const fs::path sweep = scratch.m_path / "fail.json", dir = scratch.m_path / "sweep";
 	std::ofstream(sweep) << R"({"scene": ")" << kSoftRobot << R"(", "vary": {"bodies[robot].material.poisson_ratio": [0.3, 0.5]},

@@ -4,8 +4,10 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 tools/install-deps.sh --with-video
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
-cmake --build build -j"$(nproc)"
+# Only what the demo runs: femplan and the Python module (no tests, no benchmarks, so none of
+# the test-only packages: tools/install-deps.sh --tests is the test command's).
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DBULLETFEM_BUILD_TESTS=OFF -DBULLETFEM_BUILD_BENCHMARKS=OFF
+cmake --build build -j"$(nproc)" --target femplan bulletfem
 # The bulletfem Python module into the interpreter's site directory for local packages (Debian:
 # /usr/local/lib/python3.11/dist-packages, on /usr/bin/python3's sys.path): `python3 -c "import
 # bulletfem"` then works in any new shell, no PYTHONPATH (docs/python.md; a venv: see there).

@@ -10,8 +10,10 @@
 # only in the Release pass (reasons in tests/CMakeLists.txt). Set BULLETFEM_SKIP_SANITIZERS=1 to skip it.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-tools/install-deps.sh
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
+tools/install-deps.sh --tests
+# Tests and benchmarks on explicitly: build/ may have been configured by the demo command, which
+# leaves them out (a cached OFF would make CTest find no tests and pass).
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DBULLETFEM_BUILD_TESTS=ON -DBULLETFEM_BUILD_BENCHMARKS=ON
 cmake --build build -j"$(nproc)"
 ctest --test-dir build --output-on-failure -j"$(nproc)" -LE slow
 

@@ -16,7 +16,7 @@ skip() { echo "SKIPPED: $*"; exit $SKIP; }
 fail() { echo "FAILED: $*"; exit 1; }
 
 for tool in munged slurmctld slurmd sbatch sinfo scontrol parallel; do
-  command -v "$tool" > /dev/null 2>&1 || skip "$tool is not installed (tools/install-deps.sh installs slurm-wlm, munge and parallel)"
+  command -v "$tool" > /dev/null 2>&1 || skip "$tool is not installed (tools/install-deps.sh --tests installs slurm-wlm, munge and parallel)"
 done
 [ "$(id -u)" -eq 0 ] || skip "needs root: slurmd must start jobs as their user, and this test runs SlurmUser=root (run tools/run-tests.sh as root)"
 
