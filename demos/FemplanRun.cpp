@@ -36,12 +36,21 @@ struct RunArguments
 void printSummary(const SceneDescription& scene, const SceneRunOptions& options, const nlohmann::json& metrics)
 {
 	const bool simulated = metrics.contains("simulation");
-	std::printf("%s: %d tets, planning %.1f ms (%s), %s after %.2f s simulated, %.0f frames/s (physics only), max penetration %.2e m\n",
-				scene.m_name.c_str(), metrics["tets_total"].get<int>(), 1000 * metrics["planning"]["time_s"].get<double>(),
-				metrics["planning"]["found"].get<bool>() ? "found" : "not found",
-				simulated && metrics["outcome"]["goal_reached"].get<bool>() ? "goal reached" : "goal NOT reached",
-				simulated ? metrics["simulation"]["sim_time_s"].get<double>() : 0.0, simulated ? metrics["simulation"]["frames_per_s"].get<double>() : 0.0,
-				simulated ? metrics["contact"]["max_penetration_m"].get<double>() : 0.0);
+	if (!metrics.contains("planning"))  // simulation only (issue 34): no robot, no plan, no goal
+	{
+		std::printf("%s: %d tets, simulation only (no robot), %.2f s simulated, %.0f frames/s (physics only), max penetration %.2e m\n",
+					scene.m_name.c_str(), metrics["tets_total"].get<int>(), metrics["simulation"]["sim_time_s"].get<double>(),
+					metrics["simulation"]["frames_per_s"].get<double>(), metrics["contact"]["max_penetration_m"].get<double>());
+	}
+	else
+	{
+		std::printf("%s: %d tets, planning %.1f ms (%s), %s after %.2f s simulated, %.0f frames/s (physics only), max penetration %.2e m\n",
+					scene.m_name.c_str(), metrics["tets_total"].get<int>(), 1000 * metrics["planning"]["time_s"].get<double>(),
+					metrics["planning"]["found"].get<bool>() ? "found" : "not found",
+					simulated && metrics["outcome"]["goal_reached"].get<bool>() ? "goal reached" : "goal NOT reached",
+					simulated ? metrics["simulation"]["sim_time_s"].get<double>() : 0.0, simulated ? metrics["simulation"]["frames_per_s"].get<double>() : 0.0,
+					simulated ? metrics["contact"]["max_penetration_m"].get<double>() : 0.0);
+	}
 	for (const auto& failure : metrics["failures"]) std::printf("  FAILED: %s\n", failure.get<std::string>().c_str());
 	// Without a guide path nothing is simulated: metrics.json is the only output.
 	const std::string outputs = !simulated ? "metrics.json" : std::string("metrics.json, series.csv, plots.png") + (options.m_render ? ", frames/" : "") + (options.m_writeVtk ? ", vtk/" : "");

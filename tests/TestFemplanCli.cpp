@@ -409,3 +409,17 @@ TEST(FemplanCli, PlanWithoutAPathExitsOneAndABadSceneTwo)
 	EXPECT_EQ(broken.m_status, 2) << broken.m_output;
 	EXPECT_EQ(std::count(broken.m_output.begin(), broken.m_output.end(), '\n'), 1) << broken.m_output;
 }
+
+// Issue 34: a scene without a robot runs as a simulation (exit 0, its one-line summary says so);
+// `femplan plan` on it is a bad invocation (exit 2) that says there is nothing to plan.
+TEST(FemplanCli, ARobotlessSceneRunsAndHasNothingToPlan)
+{
+	ScratchFolder scratch;
+	const Result run = femplan("run drop --out out --no-render --duration 0.5", scratch.path());
+	EXPECT_EQ(run.m_status, 0) << run.m_output;
+	EXPECT_NE(run.m_output.find("simulation only (no robot)"), std::string::npos) << run.m_output;
+	EXPECT_TRUE(fs::exists(scratch.path() / "out" / "series.csv"));
+	const Result plan = femplan("plan drop --out planned --quiet --no-render", scratch.path());
+	EXPECT_EQ(plan.m_status, 2) << plan.m_output;
+	EXPECT_NE(plan.m_output.find("nothing to plan"), std::string::npos) << plan.m_output;
+}

@@ -51,7 +51,6 @@ TEST(SceneFiles, ErrorsNameTheKeyPath)
 	expectError(kMinimal, "\"radius\": 0.1", "\"radius\": \"big\"", "bodies[0].mesh.radius: expected a number");
 	expectError(kMinimal, "\"generator\": \"sphere\"", "\"generator\": \"torus\"", "bodies[0].mesh.generator: unknown generator");
 	expectError(kMinimal, "\"goal\": [0, 0.5, 0]", "\"goal\": [0, 0.5]", "goal: expected an array of 3 numbers");
-	expectError(kMinimal, "\"robot\": true", "\"robot\": false", "at least one body must have \"robot\": true");
 	expectError(kMinimal, "\"max\": [1, 1, 1]", "\"max\": [1, -2, 1]", "bounds: min must be below max");
 	expectError(kMinimal, "\"goal\"", "\"gaol\"", "missing required key");
 	expectError("[1, 2]", "1, 2", "1", "top level: expected a JSON object");

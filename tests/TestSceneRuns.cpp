@@ -6,9 +6,11 @@
 
 #include "SceneTestUtil.h"
 
+#include <BulletFEM/btFemError.h>
 #include <gtest/gtest.h>
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
@@ -255,4 +257,46 @@ TEST(SceneRuns, SpheresFineReachesTheGoal)
 {
 	BULLETFEM_RELEASE_PASS_ONLY("the coarse variant of the same scene");
 	expectAccepted(run("spheres_fine"));
+}
+
+// Issue 34: a scene without a robot is a simulation: data/scenes/drop.json (three soft bodies of
+// three stiffnesses and a rigid box dropped onto a rigid table) runs for its duration with no
+// planner and no follower, passes its checks (the penetration limit from the smallest body), and
+// everything comes to rest: every node and the rigid box slower than 1 cm/s at the end, resting
+// on the table's top (y = 0), not in it.
+TEST(SceneRuns, DropWithoutARobotSimulatesAndComesToRest)
+{
+	const nlohmann::json m = run("drop");
+	EXPECT_TRUE(m["passed"].get<bool>()) << m["failures"];
+	EXPECT_FALSE(m.contains("planning"));
+	EXPECT_FALSE(m.contains("outcome"));
+	EXPECT_TRUE(m["warnings"].empty()) << m["warnings"];
+	EXPECT_NEAR(m["simulation"]["sim_time_s"].get<double>(), 4.0, 1e-9);
+	EXPECT_LE(m["contact"]["max_penetration_m"].get<double>(), m["checks"]["penetration_limit_m"].get<double>());
+	EXPECT_NEAR(m["checks"]["penetration_limit_m"].get<double>(), 1e-3 * 2 * 0.06 * std::sqrt(3.0), 2e-5);  // a 0.12 m cube's diagonal
+	ASSERT_EQ(m["motion"]["final_max_node_speed_m_s"].size(), 3u);
+	for (const auto& body : m["motion"]["final_max_node_speed_m_s"].items()) EXPECT_LT(body.value().get<double>(), 0.01) << body.key();
+	const nlohmann::json& block = m["rigid_bodies"]["block"];
+	EXPECT_LT(block["final_speed_m_s"].get<double>(), 0.01);
+	EXPECT_NEAR(block["final_position"][1].get<double>(), 0.05, 2e-3);  // its half height above the table's top
+	EXPECT_EQ(m["rigid_bodies"]["table"]["moved_m"].get<double>(), 0);
+}
+
+// A robot-less scene is checked like any other: a bad key is named with its path.
+TEST(SceneRuns, ARobotlessSceneWithABadKeyNamesTheKey)
+{
+	std::ifstream in(std::string(BULLETFEM_SOURCE_DIR) + "/data/scenes/drop.json");
+	std::ostringstream text;
+	text << in.rdbuf();
+	std::string scene = text.str();
+	scene.replace(scene.find("\"mass_damping\": 2.0"), 19, "\"mass_dampin\": 2.0");
+	try
+	{
+		parseScene(scene, "drop.json");
+		FAIL() << "expected an error";
+	}
+	catch (const btFemError& e)
+	{
+		EXPECT_NE(std::string(e.what()).find("bodies[0].material.mass_dampin: unknown key"), std::string::npos) << e.what();
+	}
 }

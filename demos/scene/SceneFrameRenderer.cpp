@@ -212,7 +212,8 @@ void SceneFrameRenderer::drawLegend(Image& image, const SceneFrameInfo& r)
 	image.fillRect(8, 8, 400, 40 + 20 * rows, {1, 1, 1}, 0.75f);
 	image.drawText(18, 32, m_scene.m_name, ink, 18);
 	char line[128];
-	std::snprintf(line, sizeof line, "t = %.2f s   frame %d   goal distance %.3f m", r.m_time, r.m_index, r.m_distanceToGoal);
+	if (std::isfinite(r.m_distanceToGoal)) std::snprintf(line, sizeof line, "t = %.2f s   frame %d   goal distance %.3f m", r.m_time, r.m_index, r.m_distanceToGoal);
+	else std::snprintf(line, sizeof line, "t = %.2f s   frame %d", r.m_time, r.m_index);  // no robot
 	image.drawText(18, 54, line, ink, 13);
 	int y = 76;
 	for (int i = 0; i < m_world.getNumBodies(); ++i, y += 20)

@@ -306,7 +306,7 @@ SceneDescription parseScene(const std::string& text, const std::string& file)
 		solver.finish();
 	}
 	const nlohmann::json& bodies = r.array("bodies");
-	if (bodies.empty()) r.fail("bodies", "must list at least the robot");
+	if (bodies.empty()) r.fail("bodies", "must list at least one body");
 	std::set<std::string> names, robotNames;
 	int robots = 0;
 	for (size_t i = 0; i < bodies.size(); ++i)
@@ -319,7 +319,8 @@ SceneDescription parseScene(const std::string& text, const std::string& file)
 		if (b.m_robot) robotNames.insert(b.m_name);
 		robots += b.m_robot ? 1 : 0;
 	}
-	if (robots < 1) r.fail("bodies", "at least one body must have \"robot\": true (found 0)");
+	// No robot (issue 34): a simulation-only scene, run for its duration with no planner and no
+	// follower.
 	if (r.has("rigid_bodies"))
 	{
 		const nlohmann::json& rigid = r.array("rigid_bodies");

@@ -144,6 +144,8 @@ ScenePlan planSeveral(const SceneDescription& scene, SceneWorld& world)
 
 ScenePlan planScene(const SceneDescription& scene, SceneWorld& world)
 {
+	if (world.robotIndices().empty())
+		throw btFemError(scene.m_file + ": no body has \"robot\": true, so there is nothing to plan (femplan run simulates such a scene)");
 	return world.robotIndices().size() == 1 ? planOne(scene, world) : planSeveral(scene, world);
 }
 

@@ -75,6 +75,12 @@ public:
 		metrics["tets_total"] = m_world.totalTets();
 		metrics["nodes_total"] = m_world.totalNodes();
 		checkRobotStartsFree(m_world, m_penetrationLimit);
+		if (m_world.robotIndices().empty())
+		{
+			// Simulation only (issue 34): the bodies run for the duration; no planning, no follower.
+			simulate(metrics);
+			return metrics;
+		}
 		ScenePlan plan = planScene(m_scene, m_world);
 		metrics["planning"] = plan.m_metrics;
 		if (!plan.m_found)
@@ -314,6 +320,36 @@ private:
 		return out;
 	}
 
+	/// outcome and planning.replan (scenes with robots).
+	void robotMetrics(json& metrics, double timeToGoal, const std::vector<double>& robotTimeToGoal, const std::vector<double>& peakForce,
+					  const std::vector<double>& peakStrain)
+	{
+		const size_t numRobots = m_followers.size();
+		const btFemPathFollower& follower = *m_followers.front();  // the last one, after any re-plan
+		const btVector3 controlPoint = m_world.robot().getNodePosition(follower.getControlNode());
+		// Several robots: the goal is reached when every robot has arrived, at the last arrival;
+		// final_distance_m is the largest of the robots'.
+		double finalDistance = double((controlPoint - m_scene.goalOf(m_world.robotIndex())).length());
+		const json robots = robotOutcomes(robotTimeToGoal, peakForce, peakStrain);
+		for (const auto& r : robots.items()) finalDistance = std::max(finalDistance, r.value()["final_distance_m"].get<double>());
+		metrics["outcome"] = {{"goal_reached", allArrived()},
+							  {"time_to_goal_s", timeToGoal >= 0 ? json(timeToGoal) : json(nullptr)},
+							  {"final_distance_m", finalDistance},
+							  {"robots", robots},
+							  {"replans", m_replans},
+							  {"stalled", anyStalled()},
+							  {"first_stall_s", m_firstStall >= 0 ? json(m_firstStall) : json(nullptr)}};
+		// Every path planned, the first one included (planning.path stays the first, as before).
+		if (numRobots == 1) metrics["planning"]["paths"] = m_plannedPaths;
+		metrics["planning"]["replan"] = {{"enabled", replanningEnabled()},
+										 {"stall_time_s", m_scene.m_planner.m_replan.m_stallTime},
+										 {"stall_distance_m", follower.getSettings().m_stallDistance > 0 ? follower.getSettings().m_stallDistance
+																										  : 0.5 * double(follower.getMaxDistance())},
+										 {"max_replans", m_scene.m_planner.m_replan.m_maxReplans}};
+		if (numRobots > 1 && m_scene.m_planner.m_replan.m_enabled)
+			metrics["planning"]["replan"]["note"] = "several robots: not re-planned (their paths share one reservation table)";
+	}
+
 	/// outcome.robots.NAME (issue 17).
 	json robotOutcomes(const std::vector<double>& timeToGoal, const std::vector<double>& peakForce, const std::vector<double>& peakStrain)
 	{
@@ -336,7 +372,6 @@ private:
 	void simulate(json& metrics)
 	{
 		btFemDynamicsWorld& world = m_world.world();
-		btFemBody& robot = m_world.robot();
 		const size_t numRobots = m_followers.size();
 		std::vector<double> robotTimeToGoal(numRobots, -1), peakForce(numRobots, 0), peakStrain(numRobots, 0);
 		double robotPenetration = 0;  // robots in robots only (max_penetration_m covers them too)
@@ -434,7 +469,7 @@ private:
 				nextFrame += framePeriod;
 			}
 			progress(t, duration);
-			if (allArrived())
+			if (numRobots > 0 && allArrived())
 			{
 				timeToGoal = t;
 				++steps;
@@ -446,8 +481,6 @@ private:
 		if (m_options.m_progress && !m_options.m_quiet && isatty(STDOUT_FILENO)) std::printf("\n");
 
 		const double simTime = double(steps) * h;
-		const btFemPathFollower& follower = *m_followers.front();  // the last one, after any re-plan
-		const btVector3 controlPoint = robot.getNodePosition(follower.getControlNode());
 		metrics["simulation"] = {{"dt_s", h},
 								 {"steps", steps},
 								 {"sim_time_s", simTime},
@@ -457,30 +490,19 @@ private:
 								 {"realtime_factor", physicsSeconds > 0 ? simTime / physicsSeconds : 0.0},
 								 {"fem_solve_s", femSeconds},
 								 {"contact_s", contactSeconds}};
-		// Several robots: the goal is reached when every robot has arrived, at the last arrival;
-		// final_distance_m is the largest of the robots'.
-		double finalDistance = double((controlPoint - m_scene.goalOf(m_world.robotIndex())).length());
-		const json robots = robotOutcomes(robotTimeToGoal, peakForce, peakStrain);
-		for (const auto& r : robots.items()) finalDistance = std::max(finalDistance, r.value()["final_distance_m"].get<double>());
-		metrics["outcome"] = {{"goal_reached", allArrived()},
-							  {"time_to_goal_s", timeToGoal >= 0 ? json(timeToGoal) : json(nullptr)},
-							  {"final_distance_m", finalDistance},
-							  {"robots", robots},
-							  {"replans", m_replans},
-							  {"stalled", anyStalled()},
-							  {"first_stall_s", m_firstStall >= 0 ? json(m_firstStall) : json(nullptr)}};
-		// Every path planned, the first one included (planning.path stays the first, as before).
-		if (numRobots == 1) metrics["planning"]["paths"] = m_plannedPaths;
-		metrics["planning"]["replan"] = {{"enabled", replanningEnabled()},
-										 {"stall_time_s", m_scene.m_planner.m_replan.m_stallTime},
-										 {"stall_distance_m", follower.getSettings().m_stallDistance > 0 ? follower.getSettings().m_stallDistance
-																										  : 0.5 * double(follower.getMaxDistance())},
-										 {"max_replans", m_scene.m_planner.m_replan.m_maxReplans}};
-		if (numRobots > 1 && m_scene.m_planner.m_replan.m_enabled)
-			metrics["planning"]["replan"]["note"] = "several robots: not re-planned (their paths share one reservation table)";
+		if (numRobots > 0) robotMetrics(metrics, timeToGoal, robotTimeToGoal, peakForce, peakStrain);
 		metrics["contact"] = {{"max_penetration_m", maxPenetration}, {"max_contacts", maxContacts}, {"deepest", deepest}};
 		if (numRobots > 1) metrics["contact"]["robot_robot_max_penetration_m"] = robotPenetration;
 		metrics["rigid_bodies"] = rigidBodyMetrics();
+		// Issue 34: whether the bodies came to rest (the fastest node of each at the end).
+		json finalSpeed = json::object();
+		for (int i = 0; i < numBodies; ++i)
+		{
+			double fastest = 0;
+			for (int n = 0; n < m_world.body(i).getNumNodes(); ++n) fastest = std::max(fastest, double(m_world.body(i).getNodeVelocity(n).length()));
+			finalSpeed[m_world.bodyDescription(i).m_name] = fastest;
+		}
+		metrics["motion"] = {{"final_max_node_speed_m_s", finalSpeed}};
 		json volume = json::object(), energy = json::object(), strain = json::object();
 		for (int i = 0; i < numBodies; ++i)
 		{
@@ -509,7 +531,7 @@ private:
 
 		// Acceptance checks (issue: goal, penetration < 1e-3 robot size, volume < 1 %, no NaN).
 		json failures = json::array();
-		if (numRobots == 1 && !follower.goalReached()) failures.push_back("goal not reached within " + std::to_string(duration) + " s");
+		if (numRobots == 1 && !m_followers.front()->goalReached()) failures.push_back("goal not reached within " + std::to_string(duration) + " s");
 		for (size_t k = 0; numRobots > 1 && k < numRobots; ++k)
 			if (!m_followers[k]->goalReached())
 				failures.push_back("robot '" + m_followers[k]->getRobot()->getName() + "' did not reach its goal within " + std::to_string(duration) + " s");
@@ -536,11 +558,16 @@ private:
 	void recordFrame(double t)
 	{
 		btFemDynamicsWorld& world = m_world.world();
-		const btFemPathFollower& follower = *m_followers.front();
 		FrameRecord r;
 		r.m_time = t;
-		r.m_controlPoint = m_world.robot().getNodePosition(follower.getControlNode());
-		r.m_distanceToGoal = double((r.m_controlPoint - m_scene.goalOf(m_world.robotIndex())).length());
+		r.m_controlPoint = btVector3(0, 0, 0);
+		r.m_distanceToGoal = std::nan("");  // no robot: simulation only
+		if (!m_followers.empty())
+		{
+			const btFemPathFollower& follower = *m_followers.front();
+			r.m_controlPoint = m_world.robot().getNodePosition(follower.getControlNode());
+			r.m_distanceToGoal = double((r.m_controlPoint - m_scene.goalOf(m_world.robotIndex())).length());
+		}
 		for (size_t k = 0; k < m_followers.size(); ++k)
 		{
 			const btFemPathFollower& f = *m_followers[k];
@@ -589,10 +616,12 @@ private:
 		{
 			const SceneRigidBody& d = m_world.rigidDescription(i);
 			const btVector3 p = m_world.rigidBody(i).getWorldTransform().getOrigin();
+			const double speed = double(m_world.rigidBody(i).getLinearVelocity().length());
 			out[d.m_name] = {{"shape", d.m_shape.m_type},
 							 {"motion", d.m_kinematic ? "kinematic" : d.m_mass > 0 ? "dynamic" : "static"},
 							 {"final_position", {p.x(), p.y(), p.z()}},
-							 {"moved_m", double((p - d.m_position).length())}};
+							 {"moved_m", double((p - d.m_position).length())},
+							 {"final_speed_m_s", speed}};
 		}
 		return out;
 	}
@@ -646,7 +675,8 @@ private:
 	void writeSeries() const
 	{
 		std::ofstream out(m_options.m_outDir + "/series.csv");
-		out << "time_s,control_x,control_y,control_z,distance_to_goal_m";
+		const bool robot = !m_followers.empty();  // simulation only: no control point columns
+		out << (robot ? "time_s,control_x,control_y,control_z,distance_to_goal_m" : "time_s");
 		for (int i = 0; i < m_world.getNumBodies(); ++i) out << ",elastic_J_" << m_world.bodyDescription(i).m_name;
 		for (int i = 0; i < m_world.getNumBodies(); ++i) out << ",volume_ratio_" << m_world.bodyDescription(i).m_name;
 		out << ",penetration_m,cg_iterations,contacts";
@@ -657,7 +687,8 @@ private:
 		for (const FrameRecord& r : m_records)
 		{
 			std::snprintf(buffer, sizeof buffer, "%.6f", r.m_time);
-			out << buffer << "," << r.m_controlPoint.x() << "," << r.m_controlPoint.y() << "," << r.m_controlPoint.z() << "," << r.m_distanceToGoal;
+			out << buffer;
+			if (robot) out << "," << r.m_controlPoint.x() << "," << r.m_controlPoint.y() << "," << r.m_controlPoint.z() << "," << r.m_distanceToGoal;
 			for (double e : r.m_elastic) out << "," << e;
 			// The constraint holds volumes to ~1e-7: six digits would print "1" throughout.
 			for (double v : r.m_volumeRatio)
@@ -701,7 +732,8 @@ private:
 		volume.m_series = volumes;
 		penetration.m_series = {p};
 		Image image(1400, 900);
-		drawPlots(image, {distance, energy, volume, penetration}, 2);
+		if (m_followers.empty()) drawPlots(image, {energy, volume, penetration}, 2);  // simulation only
+		else drawPlots(image, {distance, energy, volume, penetration}, 2);
 		image.writePng(m_options.m_outDir + "/plots.png");
 	}
 

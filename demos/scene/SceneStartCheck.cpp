@@ -74,7 +74,10 @@ double robotRestSize(const btFemBody& robot)
 
 double scenePenetrationLimit(SceneWorld& world)
 {
+	// 1e-3 of the smallest robot's rest size; with no robot (issue 34), of the smallest body's.
 	double size = HUGE_VAL;
 	for (int i : world.robotIndices()) size = std::min(size, robotRestSize(world.body(i)));
+	if (world.robotIndices().empty())
+		for (int i = 0; i < world.getNumBodies(); ++i) size = std::min(size, robotRestSize(world.body(i)));
 	return 1e-3 * size;
 }

@@ -53,7 +53,7 @@ py::object describeScene(py::object path)
 	py::list bodies;
 	for (const SceneBody& b : scene.m_bodies) bodies.append(b.m_name);
 	out["bodies"] = bodies;
-	out["robot"] = scene.robot().m_name;
+	out["robot"] = scene.robotIndices().empty() ? py::object(py::none()) : py::object(py::str(scene.robot().m_name));  // none: simulation only
 	out["bounds_min"] = py::make_tuple(scene.m_boundsMin.x(), scene.m_boundsMin.y(), scene.m_boundsMin.z());
 	out["bounds_max"] = py::make_tuple(scene.m_boundsMax.x(), scene.m_boundsMax.y(), scene.m_boundsMax.z());
 	out["goal"] = py::make_tuple(scene.m_goal.x(), scene.m_goal.y(), scene.m_goal.z());

@@ -57,3 +57,12 @@ def test_describe_scene(scenes):
 def test_bad_duration(scenes):
     with pytest.raises(ValueError, match="duration"):
         bf.run_scene(str(scenes / "parallel_plates.json"), duration=-1)
+
+
+def test_run_scene_without_a_robot(scenes):
+    """Issue 34: a robot-less scene is a simulation: no planning or outcome, its bodies at rest."""
+    m = bf.run_scene(str(scenes / "drop.json"))
+    assert m["passed"], m["failures"]
+    assert "planning" not in m and "outcome" not in m
+    assert max(m["motion"]["final_max_node_speed_m_s"].values()) < 0.01
+    assert bf.describe_scene(str(scenes / "drop.json"))["robot"] is None
