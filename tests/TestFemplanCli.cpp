@@ -423,3 +423,26 @@ TEST(FemplanCli, ARobotlessSceneRunsAndHasNothingToPlan)
 	EXPECT_EQ(plan.m_status, 2) << plan.m_output;
 	EXPECT_NE(plan.m_output.find("nothing to plan"), std::string::npos) << plan.m_output;
 }
+
+// Issue 33: `femplan run --threads N` sets every body's solver threads (0: all hardware threads);
+// the results do not depend on it (the solver is deterministic over thread counts), only the wall
+// time. A negative count is a usage error.
+TEST(FemplanCli, ThreadsOptionGivesTheSameResults)
+{
+	ScratchFolder scratch;
+	json metrics[2];
+	for (int threads = 1; threads <= 2; ++threads)
+	{
+		const std::string out = "out" + std::to_string(threads);
+		const Result r = femplan("run parallel_plates --out " + out + " --no-render --quiet --threads " + std::to_string(threads), scratch.path());
+		ASSERT_EQ(r.m_status, 0) << r.m_output;
+		json m = readJson(scratch.path() / out / "metrics.json");
+		for (const char* key : {"wall_s", "steps_per_s", "frames_per_s", "realtime_factor", "fem_solve_s", "contact_s"}) m["simulation"].erase(key);
+		for (const char* key : {"time_s", "probe_time_s"}) m["planning"].erase(key);
+		metrics[threads - 1] = m;
+	}
+	EXPECT_EQ(metrics[0].dump(), metrics[1].dump());
+	const Result bad = femplan("run parallel_plates --out bad --threads -1", scratch.path());
+	EXPECT_EQ(bad.m_status, 2) << bad.m_output;
+	EXPECT_NE(bad.m_output.find("--threads"), std::string::npos) << bad.m_output;
+}
