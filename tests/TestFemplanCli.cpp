@@ -224,14 +224,18 @@ TEST(FemplanCli, UnwritableOutputFolderIsAOneLineError)
 	if (fs::exists(scratch.path() / "read_only")) fs::permissions(scratch.path() / "read_only", fs::perms::owner_all);
 }
 
+namespace
+{
+/// Goals of spheres.json no path can reach: above bounds.max.y = 0.9, and the centre of sphere_a.
+std::vector<json> unplannableGoals() { return {json{0, 2.5, 0}, json{-0.19, 0, -0.19}}; }
+}  // namespace
+
 // Defect 1: a planning failure printed "outputs in DIR" but wrote nothing, and an earlier
 // run's metrics.json there still said passed: true.
 TEST(FemplanCli, PlanningFailureWritesMetricsSayingSo)
 {
 	ScratchFolder scratch;
-	const json outside = {0, 2.5, 0};              // above bounds.max.y = 0.9
-	const json insideObstacle = {-0.19, 0, -0.19}; // the centre of sphere_a
-	for (const json& goal : {outside, insideObstacle})
+	for (const json& goal : unplannableGoals())
 	{
 		const fs::path out = scratch.path() / "out";
 		writeText(out / "metrics.json", "{\"passed\": true}\n");
@@ -388,9 +392,7 @@ TEST(FemplanCli, PlanDrawsEveryRobotsPath)
 TEST(FemplanCli, PlanWithoutAPathExitsOneAndABadSceneTwo)
 {
 	ScratchFolder scratch;
-	const json outside = {0, 2.5, 0};              // above bounds.max.y = 0.9
-	const json insideObstacle = {-0.19, 0, -0.19}; // the centre of sphere_a
-	for (const json& goal : {outside, insideObstacle})
+	for (const json& goal : unplannableGoals())
 	{
 		const fs::path out = scratch.path() / "out";
 		const Result r = femplan("plan " + quoted(spheresWithGoal(scratch.path(), goal).string()) + " --out " + quoted(out.string()) + " --no-render");
@@ -437,7 +439,8 @@ TEST(FemplanCli, ThreadsOptionGivesTheSameResults)
 		const Result r = femplan("run parallel_plates --out " + out + " --no-render --quiet --threads " + std::to_string(threads), scratch.path());
 		ASSERT_EQ(r.m_status, 0) << r.m_output;
 		json m = readJson(scratch.path() / out / "metrics.json");
-		for (const char* key : {"wall_s", "steps_per_s", "frames_per_s", "realtime_factor", "fem_solve_s", "contact_s"}) m["simulation"].erase(key);
+		EXPECT_EQ(m["simulation"]["threads"].get<int>(), threads);  // the option reached the solver
+		for (const char* key : {"threads", "wall_s", "steps_per_s", "frames_per_s", "realtime_factor", "fem_solve_s", "contact_s"}) m["simulation"].erase(key);
 		for (const char* key : {"time_s", "probe_time_s"}) m["planning"].erase(key);
 		metrics[threads - 1] = m;
 	}

@@ -211,6 +211,8 @@ TEST(SceneRuns, SameSceneTwiceGivesIdenticalMetrics)
 		for (const char* key : {"wall_s", "steps_per_s", "frames_per_s", "realtime_factor", "fem_solve_s", "contact_s"}) (*m)["simulation"].erase(key);
 		(*m)["planning"].erase("time_s");
 	}
+	EXPECT_EQ(c["simulation"]["threads"].get<int>(), 2);  // the setting, the only difference allowed
+	c["simulation"]["threads"] = a["simulation"]["threads"];
 	EXPECT_EQ(a.dump(), b.dump());
 	EXPECT_EQ(a.dump(), c.dump());
 	ASSERT_EQ(xa.size(), xb.size());

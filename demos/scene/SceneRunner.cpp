@@ -489,7 +489,8 @@ private:
 								 {"frames_per_s", physicsSeconds > 0 ? simTime * 30.0 / physicsSeconds : 0.0},
 								 {"realtime_factor", physicsSeconds > 0 ? simTime / physicsSeconds : 0.0},
 								 {"fem_solve_s", femSeconds},
-								 {"contact_s", contactSeconds}};
+								 {"contact_s", contactSeconds},
+								 {"threads", numBodies > 0 ? m_world.body(0).getSolverSettings().m_numThreads : 1}};
 		if (numRobots > 0) robotMetrics(metrics, timeToGoal, robotTimeToGoal, peakForce, peakStrain);
 		metrics["contact"] = {{"max_penetration_m", maxPenetration}, {"max_contacts", maxContacts}, {"deepest", deepest}};
 		if (numRobots > 1) metrics["contact"]["robot_robot_max_penetration_m"] = robotPenetration;

@@ -154,16 +154,8 @@ Eigen::Vector3d btFemPathFollower::capSpeed(const Eigen::Vector3d& v, const Eige
 
 Eigen::Vector3d btFemPathFollower::bodyVelocity() const
 {
-	const Eigen::VectorXd& v = m_robot->getVelocities();
-	const std::vector<double>& mass = m_robot->getSharedSettings().m_nodeMass;
-	Eigen::Vector3d momentum = Eigen::Vector3d::Zero();
-	double total = 0;
-	for (int n = 0; n < m_robot->getNumNodes(); ++n)
-	{
-		momentum += mass[size_t(n)] * v.segment<3>(3 * n);
-		total += mass[size_t(n)];
-	}
-	return total > 0 ? Eigen::Vector3d(momentum / total) : Eigen::Vector3d::Zero();
+	const double mass = double(m_robot->getTotalMass());
+	return mass > 0 ? Eigen::Vector3d(toEigen(m_robot->getLinearMomentum()) / mass) : Eigen::Vector3d::Zero();
 }
 
 Eigen::Vector3d btFemPathFollower::addBlockedPush(const Eigen::Vector3d& uncapped, const Eigen::Vector3d& capped, double h)
