@@ -1,6 +1,7 @@
 #include "BulletFEM/btFemDynamicsWorld.h"
 #include "BulletFEM/btFemError.h"
 #include "btFemBodyAccess.h"
+#include "contact/btFemConservativeAdvance.h"
 #include "step/btFemGroupFactorization.h"
 #include "step/btFemStepContext.h"
 #include "step/btFemSubstep.h"
@@ -86,6 +87,7 @@ void btFemDynamicsWorld::internalSingleStepSimulation(btScalar timeStep)
 {
 	BT_PROFILE("btFemDynamicsWorld::internalSingleStepSimulation");
 	if (m_internalPreTickCallback) (*m_internalPreTickCallback)(this, timeStep);
+	moveKinematicBodies();
 	// Poses of the dynamic rigid bodies before Bullet integrates them: the FEM step limits their
 	// motion so they cannot move into an FEM body (btFemLimitRigidMotion).
 	m_rigidStart.clear();
@@ -121,7 +123,57 @@ int btFemDynamicsWorld::stepSimulation(btScalar timeStep, int maxSubSteps, btSca
 	const btVector3 g = getGravity();
 	if (!std::isfinite(g.x()) || !std::isfinite(g.y()) || !std::isfinite(g.z()))
 		throw btFemError("btFemDynamicsWorld::stepSimulation: gravity is not finite");
-	return btDiscreteDynamicsWorld::stepSimulation(timeStep, maxSubSteps, fixedTimeStep);
+	// The substeps Bullet's stepSimulation (3.24) is about to take, by its own rule.
+	int substeps = 0;
+	if (maxSubSteps)
+	{
+		const btScalar local = m_localTime + timeStep;
+		if (local >= fixedTimeStep) substeps = int(local / fixedTimeStep);
+	}
+	else
+		substeps = btFuzzyZero(timeStep) ? 0 : 1;
+	recordKinematicMotion(maxSubSteps ? std::min(substeps, maxSubSteps) : substeps);
+	const int taken = btDiscreteDynamicsWorld::stepSimulation(timeStep, maxSubSteps, fixedTimeStep);
+	m_kinematicMotion.clear();
+	m_substepsOfCall = 0;
+	return taken;
+}
+
+void btFemDynamicsWorld::recordKinematicMotion(int substeps)
+{
+	m_kinematicMotion.clear();
+	m_substepOfCall = 0;
+	m_substepsOfCall = substeps;
+	if (substeps <= 0) return;
+	// Bullet's saveKinematicState takes the velocity of an awake kinematic body from this change
+	// and then jumps it to its new pose for every substep; the FEM solve instead sweeps it.
+	for (int i = 0; i < getNumCollisionObjects(); ++i)
+	{
+		btRigidBody* rb = btRigidBody::upcast(getCollisionObjectArray()[i]);
+		if (!rb || !rb->isKinematicObject() || rb->getActivationState() == ISLAND_SLEEPING) continue;
+		KinematicMotion motion;
+		motion.m_body = rb;
+		motion.m_from = rb->getInterpolationWorldTransform();
+		motion.m_to = rb->getWorldTransform();
+		if (rb->getMotionState()) rb->getMotionState()->getWorldTransform(motion.m_to);
+		if (motion.m_from == motion.m_to) continue;
+		m_kinematicMotion.push_back(motion);
+	}
+}
+
+void btFemDynamicsWorld::moveKinematicBodies()
+{
+	m_kinematicStart.clear();
+	if (m_substepsOfCall <= 0 || m_substepOfCall >= m_substepsOfCall) return;
+	const double from = double(m_substepOfCall) / m_substepsOfCall, to = double(m_substepOfCall + 1) / m_substepsOfCall;
+	++m_substepOfCall;
+	for (const KinematicMotion& motion : m_kinematicMotion)
+	{
+		const btTransform start = btFemInterpolatePose(motion.m_from, motion.m_to, from);
+		const btTransform end = m_substepOfCall == m_substepsOfCall ? motion.m_to : btFemInterpolatePose(motion.m_from, motion.m_to, to);
+		motion.m_body->setWorldTransform(end);
+		m_kinematicStart.emplace_back(motion.m_body, start);
+	}
 }
 
 bool btFemDynamicsWorld::isFemBodyIsolated(const btFemBody* body) const
@@ -199,6 +251,7 @@ void btFemDynamicsWorld::stepFemBodies(btScalar timeStep)
 	ctx.m_gravity = getGravity();
 	ctx.m_world = this;
 	ctx.m_settings = &m_contactSettings;
+	ctx.m_kinematicStart = m_kinematicStart;
 	if (!m_groupFactor) m_groupFactor.reset(new btFemGroupFactorization);
 	ctx.m_groupFactor = m_groupFactor.get();
 	btFemGatherBodies(ctx, m_active, m_surfaces);

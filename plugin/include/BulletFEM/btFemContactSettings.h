@@ -77,6 +77,8 @@ struct btFemContactStats
 	int m_barrierStiffenings = 0;     ///< Newton iterations that doubled the barriers' stiffness (a pair closer than 1e-4 dhat and closing)
 	bool m_converged = true;          ///< Newton reached its tolerance
 	double m_minDistanceRatio = 1;    ///< smallest distance / dhat among the terms within dhat (> 0 always)
+	int m_numRigidSurface = 0;        ///< of the rigid terms, a rigid shape's surface against an FEM face
+	double m_maxKinematicLag = 0;     ///< how far (m) a swept kinematic body ended from its prescribed pose in the solve (it is then put there)
 	double m_seconds = 0;             ///< contact stages in all
 	double m_detectSeconds = 0;       ///< broadphase and candidate search
 	double m_solveSeconds = 0;        ///< Newton

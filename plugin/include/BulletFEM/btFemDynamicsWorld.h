@@ -94,6 +94,10 @@ public:
 protected:
 	void internalSingleStepSimulation(btScalar timeStep) override;
 	void stepFemBodies(btScalar timeStep);
+	/// Records every awake kinematic body's motion over a stepSimulation call of `substeps` substeps.
+	void recordKinematicMotion(int substeps);
+	/// Puts each recorded kinematic body at its pose at the end of this substep and keeps the one at its start.
+	void moveKinematicBodies();
 	/// Records a fault of `body`, restores its saved state, takes it out of this substep (and, under
 	/// the Isolate policy, out of later ones).
 	void handleFault(btFemBody* body, int node, const char* what);
@@ -114,6 +118,19 @@ private:
 	std::unique_ptr<btFemGroupFactorization> m_groupFactor; ///< the contact solve's preconditioner, reused between substeps
 	double m_lastFemSolveSeconds = 0;    ///< for diagnostics
 	std::vector<std::pair<btRigidBody*, btTransform>> m_rigidStart; ///< dynamic rigid poses at the start of the substep
+	/// A kinematic rigid body's motion over one stepSimulation call: from the pose it had after the
+	/// last step (its interpolation transform) to the one the application set (its world transform
+	/// or its motion state's). Each substep moves it its share of the way, and the contact solve
+	/// sweeps it through that share (btFemStepContext::m_kinematicStart).
+	struct KinematicMotion
+	{
+		btRigidBody* m_body = nullptr;
+		btTransform m_from, m_to;
+	};
+	std::vector<KinematicMotion> m_kinematicMotion; ///< this stepSimulation call's kinematic motions
+	int m_substepOfCall = 0;             ///< substeps of this stepSimulation call taken so far
+	int m_substepsOfCall = 0;            ///< substeps Bullet takes in this call
+	std::vector<std::pair<const btCollisionObject*, btTransform>> m_kinematicStart; ///< moving kinematic bodies' poses at this substep's start
 	btScalar m_lastSubstep = 0;          ///< for diagnostics
 	long m_numSubsteps = 0;              ///< substeps taken
 	btFemFaultPolicy m_faultPolicy = btFemFaultPolicy::Throw; ///< what a fault does

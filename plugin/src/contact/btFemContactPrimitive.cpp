@@ -1,9 +1,11 @@
 #include "btFemContactPrimitive.h"
 #include "btFemContactGeometry.h"
+#include "btFemConvexDistance.h"
 #include "btFemConvert.h"
 #include "btFemRigidCorner.h"
 #include "btFemRigidDistance.h"
 
+#include <BulletCollision/CollisionShapes/btCompoundShape.h>
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
@@ -39,7 +41,11 @@ btTransform btFemRigidFrame(const btFemStepContext& ctx, const btFemIterateView&
 
 namespace
 {
-bool hasVertex(btFemPrimitiveKind k) { return k != btFemPrimitiveKind::CornerFace && k != btFemPrimitiveKind::EdgeEdge && k != btFemPrimitiveKind::RigidCorner; }
+bool hasVertex(btFemPrimitiveKind k)
+{
+	return k != btFemPrimitiveKind::CornerFace && k != btFemPrimitiveKind::EdgeEdge && k != btFemPrimitiveKind::RigidCorner && k != btFemPrimitiveKind::ShapeFace &&
+		   k != btFemPrimitiveKind::RigidEdge;
+}
 
 /// The two edges of an EdgeEdge primitive at the view's positions: a0, a1, b0, b1.
 std::array<Eigen::Vector3d, 4> edgePoints(const btFemContactPrimitive& p, const btFemIterateView& at)
@@ -119,6 +125,49 @@ bool rigidCornerDistance(const btFemStepContext& ctx, const btFemIterateView& at
 {
 	return btFemRigidCornerDistance(ctx.m_rigidPairs[size_t(p.m_rigidPair)], btFemRigidFrame(ctx, at, p.m_rigid), p.m_static[1], p.m_offset, out, point);
 }
+
+/// A RigidEdge's distance at the view (less its offset): the FEM edge against the box's edge at
+/// the box's pose there; s, u the closest points' parameters, delta FEM point minus rigid point.
+double rigidEdgeDistance(const btFemStepContext& ctx, const btFemIterateView& at, const btFemContactPrimitive& p, double& s, double& u, Eigen::Vector3d& delta,
+						 Eigen::Vector3d& onRigid)
+{
+	const btTransform frame = btFemRigidFrame(ctx, at, p.m_rigid);
+	const Eigen::Vector3d a0 = at.node(p.m_bodyA, p.m_edgeA[0]), a1 = at.node(p.m_bodyA, p.m_edgeA[1]);
+	const Eigen::Vector3d r0 = toEigen(frame * toBullet(p.m_static[0])), r1 = toEigen(frame * toBullet(p.m_static[1]));
+	btFemClosestSegmentParams(a0, a1, r0, r1, s, u);
+	onRigid = r0 + u * (r1 - r0);
+	delta = (a0 + s * (a1 - a0)) - onRigid;
+	return delta.norm() - p.m_offset;
+}
+
+/// A ShapeFace's rigid surface and the FEM face at the view: the convex part of the rigid
+/// object at its pose there (or its triangle, kept in the object's frame) against the face.
+bool shapeFaceDistance(const btFemStepContext& ctx, const btFemIterateView& at, const btFemContactPrimitive& p, btFemShapeTriangleDistance& out)
+{
+	const btTransform frame = btFemRigidFrame(ctx, at, p.m_rigid);
+	const std::array<Eigen::Vector3d, 3> face{{at.node(p.m_bodyB, p.m_face[0]), at.node(p.m_bodyB, p.m_face[1]), at.node(p.m_bodyB, p.m_face[2])}};
+	bool found;
+	if (p.m_child == kFemRigidTriangle)
+	{
+		std::array<Eigen::Vector3d, 3> tri;
+		for (int j = 0; j < 3; ++j) tri[size_t(j)] = toEigen(frame * toBullet(p.m_static[size_t(j)]));
+		found = btFemTriangleTriangle(tri, face, out);
+	}
+	else
+	{
+		const btCollisionShape* shape = ctx.m_rigids[size_t(p.m_rigid)].m_object->getCollisionShape();
+		if (p.m_child >= 0)
+		{
+			const btCompoundShape* compound = static_cast<const btCompoundShape*>(shape);
+			found = btFemShapeTriangle(compound->getChildShape(p.m_child), frame * compound->getChildTransform(p.m_child), face, out);
+		}
+		else
+			found = btFemShapeTriangle(shape, frame, face, out);
+	}
+	if (!found) return false;
+	out.m_distance -= p.m_offset;
+	return true;
+}
 }  // namespace
 
 namespace
@@ -160,6 +209,37 @@ bool btFemEvaluatePrimitive(const btFemStepContext& ctx, const btFemIterateView&
 		p.m_d = rd.m_distance;
 		p.m_normal = rd.m_normal;
 		p.m_rigidPoint = corner - p.m_radius * rd.m_normal;  // where a round corner touches (the arm of its friction)
+		setRigidSide(ctx, at, 1.0, p);
+		return true;
+	}
+	if (p.m_kind == btFemPrimitiveKind::RigidEdge)
+	{
+		// The FEM edge is "the vertex": n points from the box's edge to it, the rigid term -1.
+		double s, u;
+		Eigen::Vector3d delta, onRigid;
+		p.m_d = rigidEdgeDistance(ctx, at, p, s, u, delta, onRigid);
+		if (!(p.m_d > 0)) return true;
+		p.m_normal = delta / p.m_d;
+		p.m_rigidPoint = onRigid;
+		if (1 - s != 0) p.m_terms[size_t(p.m_numTerms++)] = {p.m_bodyA, p.m_edgeA[0], 1 - s};
+		if (s != 0) p.m_terms[size_t(p.m_numTerms++)] = {p.m_bodyA, p.m_edgeA[1], s};
+		setRigidSide(ctx, at, -1.0, p);
+		return true;
+	}
+	if (p.m_kind == btFemPrimitiveKind::ShapeFace)
+	{
+		// The rigid surface is "the vertex": n points from the FEM face to it, the rigid term +1.
+		btFemShapeTriangleDistance sd;
+		if (!shapeFaceDistance(ctx, at, p, sd))
+		{
+			p.m_d = 0;  // touching cores: the caller treats d <= 0 as a violation
+			return true;
+		}
+		p.m_d = sd.m_distance;
+		p.m_normal = sd.m_normal;
+		p.m_rigidPoint = sd.m_onShape;
+		for (int j = 0; j < 3; ++j)
+			if (sd.m_weights[size_t(j)] != 0) p.m_terms[size_t(p.m_numTerms++)] = {p.m_bodyB, p.m_face[size_t(j)], -sd.m_weights[size_t(j)]};
 		setRigidSide(ctx, at, 1.0, p);
 		return true;
 	}
@@ -238,6 +318,126 @@ double rigidCornerStepBound(const btFemStepContext& ctx, const btFemIterateView&
 }
 }  // namespace
 
+namespace
+{
+/// Conservative advancement of a rigid surface against an FEM face, with two lower bounds of
+/// the distance along the motion, each valid from the point t it is taken at:
+///  - the separating plane: at t the sets lie on either side of the plane through their closest
+///    points (normal n); the face's corners move along n by at most max_j n.m_j, the rigid core's
+///    points by at least n.dt - |dtheta| r, so the gap falls at most by their difference (a face
+///    sliding along a rigid face is not slowed at all);
+///  - the Lipschitz bound: the face's nodes move by their motion less a common translation c,
+///    the rigid side's points by |dt - c| + |dtheta| r (r: its reach from its centre of mass).
+/// Each advance takes the larger of the two; it stops at the first t where neither lets the
+/// distance stay above keep times its value at the start.
+double shapeFaceStepBound(const btFemStepContext& ctx, const btFemIterateView& from, const btFemContactPrimitive& p, double keep)
+{
+	const std::vector<Eigen::VectorXd>& disp = *from.m_displacement;
+	std::array<Eigen::Vector3d, 3> m;
+	const Eigen::VectorXd& d = disp[size_t(p.m_bodyB)];
+	for (int j = 0; j < 3; ++j) m[size_t(j)] = d.size() ? Eigen::Vector3d(d.segment<3>(3 * p.m_face[size_t(j)])) : Eigen::Vector3d::Zero();
+	Eigen::Vector3d dt = Eigen::Vector3d::Zero();
+	double turn = 0, reach = 0;
+	const btFemStepRigid& r = ctx.m_rigids[size_t(p.m_rigid)];
+	if (r.m_unknown >= 0 && size_t(r.m_unknown) < disp.size() && disp[size_t(r.m_unknown)].size() == 6)
+	{
+		dt = disp[size_t(r.m_unknown)].head<3>();
+		turn = disp[size_t(r.m_unknown)].tail<3>().norm();
+		btVector3 centre;
+		btScalar radius;
+		r.m_object->getCollisionShape()->getBoundingSphere(centre, radius);
+		reach = double(radius) + double(centre.length());
+	}
+	auto lipschitzAbout = [&](const Eigen::Vector3d& c) {
+		double face = 0;
+		for (const Eigen::Vector3d& mj : m) face = std::max(face, (mj - c).norm());
+		return face + (dt - c).norm() + turn * reach;
+	};
+	const double lipschitz = std::min(lipschitzAbout(Eigen::Vector3d::Zero()), lipschitzAbout((m[0] + m[1] + m[2]) / 3));
+	if (!(lipschitz > 0)) return 1.0;
+	btFemIterateView at = from;
+	auto distanceAt = [&](double alpha, Eigen::Vector3d& normal) {
+		at.m_alpha = from.m_alpha + alpha;
+		btFemShapeTriangleDistance sd;
+		if (!shapeFaceDistance(ctx, at, p, sd)) return 0.0;
+		normal = sd.m_normal;
+		return sd.m_distance;
+	};
+	Eigen::Vector3d n;
+	const double d0 = distanceAt(0, n);
+	if (!(d0 > 0)) return 0.0;
+	const double target = keep * d0;
+	double t = 0, dist = d0;
+	for (int iteration = 0; iteration < 100; ++iteration)
+	{
+		if (iteration > 0) dist = distanceAt(t, n);
+		if (!(dist > target)) break;  // cannot happen with true bounds; round-off guard
+		if (iteration > 0 && dist - target < 0.05 * (d0 - target)) break;
+		double approach = n.dot(m[0]);
+		for (int j = 1; j < 3; ++j) approach = std::max(approach, n.dot(m[size_t(j)]));
+		approach += turn * reach - n.dot(dt);
+		const double rate = std::min(lipschitz, approach);
+		if (!(rate > 0)) return 1.0;
+		const double step = 0.9 * (dist - target) / rate;
+		if (t + step >= 1) return 1.0;
+		t += step;
+	}
+	return t;
+}
+}  // namespace
+
+namespace
+{
+/// Conservative advancement of an FEM edge against a box's edge: the separating plane of their
+/// closest points (normal n, from the box to the FEM edge) falls at most by the FEM nodes'
+/// approach -n.m_j and the box's n.dt + |dtheta| r; the Lipschitz bound as for a face.
+double rigidEdgeStepBound(const btFemStepContext& ctx, const btFemIterateView& from, const btFemContactPrimitive& p, double keep)
+{
+	const std::vector<Eigen::VectorXd>& disp = *from.m_displacement;
+	const Eigen::VectorXd& d = disp[size_t(p.m_bodyA)];
+	std::array<Eigen::Vector3d, 2> m;
+	for (int j = 0; j < 2; ++j) m[size_t(j)] = d.size() ? Eigen::Vector3d(d.segment<3>(3 * p.m_edgeA[size_t(j)])) : Eigen::Vector3d::Zero();
+	Eigen::Vector3d dt = Eigen::Vector3d::Zero();
+	double turn = 0, reach = 0;
+	const btFemStepRigid& r = ctx.m_rigids[size_t(p.m_rigid)];
+	if (r.m_unknown >= 0 && size_t(r.m_unknown) < disp.size() && disp[size_t(r.m_unknown)].size() == 6)
+	{
+		dt = disp[size_t(r.m_unknown)].head<3>();
+		turn = disp[size_t(r.m_unknown)].tail<3>().norm();
+		reach = std::max(p.m_static[0].norm(), p.m_static[1].norm());
+	}
+	const double lipschitz = std::max(m[0].norm(), m[1].norm()) + dt.norm() + turn * reach;
+	if (!(lipschitz > 0)) return 1.0;
+	btFemIterateView at = from;
+	auto distanceAt = [&](double alpha, Eigen::Vector3d& normal) {
+		at.m_alpha = from.m_alpha + alpha;
+		double s, u;
+		Eigen::Vector3d delta, onRigid;
+		const double dist = rigidEdgeDistance(ctx, at, p, s, u, delta, onRigid);
+		if (delta.norm() > 0) normal = delta.normalized();
+		return dist;
+	};
+	Eigen::Vector3d n = Eigen::Vector3d::UnitZ();
+	const double d0 = distanceAt(0, n);
+	if (!(d0 > 0)) return 0.0;
+	const double target = keep * d0;
+	double t = 0, dist = d0;
+	for (int iteration = 0; iteration < 100; ++iteration)
+	{
+		if (iteration > 0) dist = distanceAt(t, n);
+		if (!(dist > target)) break;
+		if (iteration > 0 && dist - target < 0.05 * (d0 - target)) break;
+		const double approach = std::max(-n.dot(m[0]), -n.dot(m[1])) + n.dot(dt) + turn * reach;
+		const double rate = std::min(lipschitz, approach);
+		if (!(rate > 0)) return 1.0;
+		const double step = 0.9 * (dist - target) / rate;
+		if (t + step >= 1) return 1.0;
+		t += step;
+	}
+	return t;
+}
+}  // namespace
+
 double btFemPrimitiveStepBound(const btFemStepContext& ctx, const btFemIterateView& from, const btFemContactPrimitive& p, double keep)
 {
 	const std::vector<Eigen::VectorXd>& disp = *from.m_displacement;
@@ -246,6 +446,8 @@ double btFemPrimitiveStepBound(const btFemStepContext& ctx, const btFemIterateVi
 		return d.size() ? Eigen::Vector3d(d.segment<3>(3 * node)) : Eigen::Vector3d::Zero();
 	};
 	if (p.m_kind == btFemPrimitiveKind::RigidCorner) return rigidCornerStepBound(ctx, from, p, keep);
+	if (p.m_kind == btFemPrimitiveKind::ShapeFace) return shapeFaceStepBound(ctx, from, p, keep);
+	if (p.m_kind == btFemPrimitiveKind::RigidEdge) return rigidEdgeStepBound(ctx, from, p, keep);
 	btFemIterateView at = from;
 	auto distanceAt = [&](double alpha) {
 		at.m_alpha = from.m_alpha + alpha;
@@ -381,7 +583,7 @@ Eigen::Vector3d btFemPrimitiveRelativeVelocity(const btFemStepContext& ctx, cons
 	{
 		// The rigid side moves with its own velocity: subtracted on the vertex side, added for a corner.
 		const Eigen::Vector3d vr = rigidVelocity(ctx, p.m_rigid, p.m_rigidPoint);
-		v += p.m_kind == btFemPrimitiveKind::CornerFace ? vr : Eigen::Vector3d(-vr);
+		v += btFemRigidIsPointSide(p.m_kind) ? vr : Eigen::Vector3d(-vr);
 	}
 	return v;
 }

@@ -1,7 +1,12 @@
 #include "btFemContactCandidates.h"
 #include "btFemConvert.h"
 #include "contact/btFemRigidCorner.h"
+#include "contact/btFemConvexDistance.h"
 #include "contact/btFemRigidDistance.h"
+
+#include <BulletCollision/CollisionShapes/btBoxShape.h>
+#include <BulletCollision/CollisionShapes/btCompoundShape.h>
+#include "contact/btFemContactGeometry.h"
 
 #include <Eigen/Eigenvalues>
 
@@ -103,6 +108,163 @@ void edgePairs(btFemStepContext& ctx, int pairIndex, std::vector<btFemContactPri
 	}
 }
 
+/// Where an FEM face starts the substep (free nodes at x0, kinematic nodes where they end).
+std::array<Eigen::Vector3d, 3> startFace(const btFemStepBody& b, const std::array<int, 3>& face, double h)
+{
+	std::array<Eigen::Vector3d, 3> tri;
+	for (int j = 0; j < 3; ++j)
+	{
+		const int n = face[size_t(j)];
+		tri[size_t(j)] = b.m_x0.segment<3>(3 * n) + h * b.m_v0.segment<3>(3 * n) * ((*b.m_fixed)[size_t(n)] ? 1.0 : 0.0);
+	}
+	return tri;
+}
+
+/// A ShapeFace of rigid part `child` against `face`: kept with the offset of a part that starts
+/// touching or inside (it may not go deeper), dropped when their cores start touching (no
+/// direction to push along).
+void addShapeFace(btFemStepContext& ctx, int pairIndex, int child, const btTransform& startFrame, const std::array<int, 3>& face, std::vector<btFemContactPrimitive>& out)
+{
+	const btFemStepPair& pair = ctx.m_pairs[size_t(pairIndex)];
+	const btFemStepBody& A = ctx.m_bodies[size_t(pair.m_a)];
+	const btFemStepRigid& rigid = ctx.m_rigids[size_t(pair.m_rigid)];
+	btFemContactPrimitive p;
+	p.m_kind = btFemPrimitiveKind::ShapeFace;
+	p.m_pair = pairIndex;
+	p.m_bodyB = pair.m_a;
+	p.m_face = face;
+	p.m_rigid = pair.m_rigid;
+	p.m_child = child;
+	p.m_dhat = pair.m_dhat;
+	p.m_friction = pair.m_friction;
+	p.m_kappa = barrierStiffness(ctx, 0, faceMass(A, face));
+	if (!(p.m_kappa > 0)) return;
+	const std::array<Eigen::Vector3d, 3> tri = startFace(A, face, ctx.m_h);
+	btFemShapeTriangleDistance start;
+	const btCollisionShape* shape = rigid.m_object->getCollisionShape();
+	bool found;
+	if (child >= 0)
+	{
+		const btCompoundShape* compound = static_cast<const btCompoundShape*>(shape);
+		found = btFemShapeTriangle(compound->getChildShape(child), startFrame * compound->getChildTransform(child), tri, start);
+	}
+	else
+		found = btFemShapeTriangle(shape, startFrame, tri, start);
+	if (!found) return;
+	if (start.m_distance <= 0) p.m_offset = start.m_distance - 0.01 * pair.m_dhat;
+	out.push_back(p);
+}
+
+/// A box's sharp features against the FEM surface: its corners against the FEM faces
+/// (CornerFace) and its edges against the FEM boundary edges (RigidEdge), each near the box
+/// (grown by `grow`). The FEM nodes against the box's faces are VertexShape terms. A box's flat
+/// face resting on flat FEM faces then has one closest point per term, where a face-to-box
+/// distance would have a whole patch of them.
+void boxFeatures(btFemStepContext& ctx, int pairIndex, const btBoxShape* box, const btTransform& boxFrame, const btTransform& objectFrame, const btTransform& startFrame,
+				 const Eigen::Vector3d& grow, std::vector<btFemContactPrimitive>& out)
+{
+	const btFemStepPair& pair = ctx.m_pairs[size_t(pairIndex)];
+	btFemStepBody& A = ctx.m_bodies[size_t(pair.m_a)];
+	const btTransform toObject = objectFrame.inverse();
+	const btVector3 e = box->getHalfExtentsWithMargin();
+	std::array<Eigen::Vector3d, 8> corners;  // world, at the box's current pose
+	for (int k = 0; k < 8; ++k) corners[size_t(k)] = toEigen(boxFrame * btVector3((k & 1) ? e.x() : -e.x(), (k & 2) ? e.y() : -e.y(), (k & 4) ? e.z() : -e.z()));
+	std::vector<int> found;
+	for (const Eigen::Vector3d& corner : corners)
+	{
+		found.clear();
+		A.m_surface->getTriangleTree().query(btFemBvh::Box(corner - grow, corner + grow), found);
+		for (int triangle : found)
+		{
+			btFemContactPrimitive p;
+			p.m_kind = btFemPrimitiveKind::CornerFace;
+			p.m_pair = pairIndex;
+			p.m_bodyB = pair.m_a;
+			const btFemTetMesh::Triangle& t = A.m_surface->getTriangles()[size_t(triangle)];
+			p.m_face = {{t[0], t[1], t[2]}};
+			p.m_rigid = pair.m_rigid;
+			p.m_static[0] = corner;
+			p.m_static[1] = toEigen(toObject * toBullet(corner));  // in the body's frame, for a body that moves with the solve
+			p.m_dhat = pair.m_dhat;
+			p.m_friction = pair.m_friction;
+			p.m_kappa = barrierStiffness(ctx, 0, faceMass(A, p.m_face));
+			if (p.m_kappa > 0) out.push_back(p);
+		}
+	}
+	for (int i = 0; i < 8; ++i)
+		for (int axis = 0; axis < 3; ++axis)
+		{
+			if (i & (1 << axis)) continue;
+			const int j = i | (1 << axis);  // the box's 12 edges: corners that differ in one bit
+			const Eigen::Vector3d lo = corners[size_t(i)].cwiseMin(corners[size_t(j)]) - grow, hi = corners[size_t(i)].cwiseMax(corners[size_t(j)]) + grow;
+			const Eigen::Vector3d r0 = toEigen(toObject * toBullet(corners[size_t(i)])), r1 = toEigen(toObject * toBullet(corners[size_t(j)]));
+			const Eigen::Vector3d s0 = toEigen(startFrame * toBullet(r0)), s1 = toEigen(startFrame * toBullet(r1));
+			found.clear();
+			A.m_surface->getEdgeTree().query(btFemBvh::Box(lo, hi), found);
+			for (int edge : found)
+			{
+				btFemContactPrimitive p;
+				p.m_kind = btFemPrimitiveKind::RigidEdge;
+				p.m_pair = pairIndex;
+				p.m_bodyA = pair.m_a;
+				p.m_edgeA = A.m_surface->getEdges()[size_t(edge)];
+				p.m_rigid = pair.m_rigid;
+				p.m_static[0] = r0;
+				p.m_static[1] = r1;
+				p.m_dhat = pair.m_dhat;
+				p.m_friction = pair.m_friction;
+				p.m_kappa = barrierStiffness(ctx, edgeMass(A, p.m_edgeA), 0);
+				if (!(p.m_kappa > 0)) continue;
+				// Where it starts: touching or crossing it may not go deeper; crossing: no term.
+				const std::array<int, 2>& ea = p.m_edgeA;
+				const Eigen::Vector3d a0 = A.m_x0.segment<3>(3 * ea[0]) + ctx.m_h * A.m_v0.segment<3>(3 * ea[0]) * ((*A.m_fixed)[size_t(ea[0])] ? 1.0 : 0.0);
+				const Eigen::Vector3d a1 = A.m_x0.segment<3>(3 * ea[1]) + ctx.m_h * A.m_v0.segment<3>(3 * ea[1]) * ((*A.m_fixed)[size_t(ea[1])] ? 1.0 : 0.0);
+				double s, u;
+				btFemClosestSegmentParams(a0, a1, s0, s1, s, u);
+				const double start = ((a0 + s * (a1 - a0)) - (s0 + u * (s1 - s0))).norm();
+				if (!(start > 1e-12)) continue;  // crossing at the start: no direction to push along (the box's faces hold the nodes)
+				out.push_back(p);
+			}
+		}
+}
+
+/// The rigid object's surface against the FEM surface near it (its box grown by `grow`: dhat and
+/// the object's motion in the solve): a box's corners and edges (boxFeatures), every other convex
+/// part's surface (the shape, or a compound's convex children) against the FEM faces (ShapeFace).
+void shapeFaces(btFemStepContext& ctx, int pairIndex, const btTransform& startFrame, const Eigen::Vector3d& grow, std::vector<btFemContactPrimitive>& out)
+{
+	const btFemStepPair& pair = ctx.m_pairs[size_t(pairIndex)];
+	btFemStepBody& A = ctx.m_bodies[size_t(pair.m_a)];
+	const btFemStepRigid& rigid = ctx.m_rigids[size_t(pair.m_rigid)];
+	const btCollisionShape* shape = rigid.m_object->getCollisionShape();
+	const btTransform& frame = rigid.m_object->getWorldTransform();
+	std::vector<int> triangles;
+	auto faceOf = [&](int triangle) {
+		const btFemTetMesh::Triangle& t = A.m_surface->getTriangles()[size_t(triangle)];
+		return std::array<int, 3>{{t[0], t[1], t[2]}};
+	};
+	auto convexPart = [&](const btCollisionShape* part, const btTransform& partFrame, int child) {
+		if (!btFemHasConvexCore(part)) return;
+		if (part->getShapeType() == BOX_SHAPE_PROXYTYPE)
+		{
+			boxFeatures(ctx, pairIndex, static_cast<const btBoxShape*>(part), partFrame, frame, startFrame, grow, out);
+			return;
+		}
+		btVector3 lo, hi;
+		part->getAabb(partFrame, lo, hi);
+		triangles.clear();
+		A.m_surface->getTriangleTree().query(btFemBvh::Box(toEigen(lo) - grow, toEigen(hi) + grow), triangles);
+		for (int triangle : triangles) addShapeFace(ctx, pairIndex, child, startFrame, faceOf(triangle), out);
+	};
+	if (shape->isCompound())
+	{
+		const btCompoundShape* compound = static_cast<const btCompoundShape*>(shape);
+		for (int i = 0; i < compound->getNumChildShapes(); ++i) convexPart(compound->getChildShape(i), frame * compound->getChildTransform(i), i);
+	}
+	else
+		convexPart(shape, frame, kFemWholeShape);
+}
+
 void rigidPair(btFemStepContext& ctx, int pairIndex, const btFemCandidateBounds& bounds, const std::vector<Eigen::VectorXd>& displacement, std::vector<btFemContactPrimitive>& out)
 {
 	const btFemStepPair& pair = ctx.m_pairs[size_t(pairIndex)];
@@ -133,6 +295,7 @@ void rigidPair(btFemStepContext& ctx, int pairIndex, const btFemCandidateBounds&
 	btTransform startFrame = frame;
 	for (const btFemRigidPoses& poses : ctx.m_rigidPoses)
 		if (poses.m_object == rigid.m_object) startFrame = poses.m_limited;
+	if (const btTransform* kinematic = ctx.kinematicStart(rigid.m_object)) startFrame = *kinematic;  // swept from there
 	for (int leaf : nodes)
 	{
 		const int node = A.m_surface->getNodes()[size_t(leaf)];
@@ -167,32 +330,9 @@ void rigidPair(btFemStepContext& ctx, int pairIndex, const btFemCandidateBounds&
 			out.push_back(t);
 		});
 	}
-	// Sharp corners of boxes and small hulls against the FEM faces.
-	std::vector<Eigen::Vector3d> corners;
-	btFemRigidCorners(shape, frame, corners);
-	std::vector<int> triangles;
-	for (const Eigen::Vector3d& corner : corners)
-	{
-		triangles.clear();
-		A.m_surface->getTriangleTree().query(btFemBvh::Box(corner - grow, corner + grow), triangles);
-		for (int triangle : triangles)
-		{
-			btFemContactPrimitive p;
-			p.m_kind = btFemPrimitiveKind::CornerFace;
-			p.m_pair = pairIndex;
-			p.m_bodyB = pair.m_a;
-			const btFemTetMesh::Triangle& t = A.m_surface->getTriangles()[size_t(triangle)];
-			p.m_face = {{t[0], t[1], t[2]}};
-			p.m_rigid = pair.m_rigid;
-			p.m_static[0] = corner;
-			p.m_static[1] = toEigen(frame.inverse() * toBullet(corner));  // in the body's frame, for a body that moves with the solve
-			p.m_dhat = dhat;
-			p.m_friction = pair.m_friction;
-			p.m_kappa = barrierStiffness(ctx, 0, faceMass(A, p.m_face));
-			if (p.m_kappa > 0) out.push_back(p);
-		}
-	}
+	shapeFaces(ctx, pairIndex, startFrame, grow, out);
 }
+
 /// Effective mass of a rigid body at a point `arm` from its centre of mass, in its stiffest
 /// direction: 1 / (1/m + |arm|^2 / I_min), for the barrier's stiffness.
 double rigidPointMass(const btFemStepRigid& r, const Eigen::Vector3d& arm)
@@ -368,7 +508,7 @@ void btFemFindCandidates(btFemStepContext& ctx, const btFemCandidateBounds& boun
 	for (size_t k = 0; k < ctx.m_rigidPairs.size(); ++k) rigidCornerPair(ctx, int(k), displacement, out);
 	auto key = [](const btFemContactPrimitive& p) {
 		return std::make_tuple(p.m_pair, int(p.m_kind), p.m_rigidPair, p.m_bodyA, p.m_nodeA, p.m_edgeA[0], p.m_edgeA[1], p.m_bodyB, p.m_face[0], p.m_face[1], p.m_face[2], p.m_static[0].x(),
-							   p.m_static[0].y(), p.m_static[0].z(), p.m_static[1].x(), p.m_static[2].x());
+							   p.m_static[0].y(), p.m_static[0].z(), p.m_static[1].x(), p.m_static[2].x(), p.m_child);
 	};
 	// Sorted through an index array with the keys computed once: the primitives are large, and
 	// sorting them in place spent more time in the merge than the solve spent on them. The

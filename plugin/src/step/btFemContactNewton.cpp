@@ -25,6 +25,8 @@ using Vector6 = Eigen::Matrix<double, 6, 1>;
 using Matrix6 = Eigen::Matrix<double, 6, 6>;
 /// Most active volume regions the PCG preconditioner is corrected for (btFemVolumeTerm); with more, PCG takes them as they are.
 constexpr int kMaxVolumeCorrection = 16;
+/// A swept kinematic body's mass in the solve over the total mass of the FEM bodies in it.
+constexpr double kKinematicMassRatio = 1e6;
 
 /// Friction of one pair, frozen for a Newton iteration.
 struct LaggedFriction
@@ -70,6 +72,7 @@ private:
 	double maxNorm(const Vectors& a) const;
 	void updatePositions(size_t b);
 	void setUpRigids();
+	bool setUpKinematic(size_t rigid);
 	void updateRigidPose(size_t entry);
 	btFemStepRigid& rigidOf(size_t entry) { return m_ctx.m_rigids[entry - m_ctx.m_bodies.size()]; }
 	const btFemStepRigid& rigidOf(size_t entry) const { return m_ctx.m_rigids[entry - m_ctx.m_bodies.size()]; }
@@ -186,6 +189,8 @@ void Newton::setUpRigids()
 	{
 		btFemStepRigid& rigid = m_ctx.m_rigids[r];
 		rigid.m_unknown = -1;
+		rigid.m_kinematic = false;
+		if (setUpKinematic(r)) continue;
 		if (!rigid.m_dynamic || !rigid.m_rigid) continue;
 		btRigidBody* rb = rigid.m_rigid;
 		btTransform bullet = rb->getWorldTransform(), limited = bullet;
@@ -219,6 +224,38 @@ void Newton::setUpRigids()
 	}
 	m_unknowns = m_group;
 	m_unknowns.insert(m_unknowns.end(), m_rigidGroup.begin(), m_rigidGroup.end());
+}
+
+bool Newton::setUpKinematic(size_t r)
+{
+	// A kinematic body that moves in this substep is swept through it: six unknowns like a
+	// dynamic body's, from its pose at the substep's start towards the prescribed end, with a mass
+	// so far above the FEM bodies' that contact cannot hold it back (it ends within h^2 F / M,
+	// about 3e-8 m for 100 N at 1/60 s). The barriers then see the tool's motion through the
+	// substep, and carry the nodes in front of it, instead of finding it already past them.
+	btFemStepRigid& rigid = m_ctx.m_rigids[r];
+	const btTransform* start = m_ctx.kinematicStart(rigid.m_object);
+	if (!start || !rigid.m_rigid || rigid.m_dynamic) return false;
+	btRigidBody* rb = rigid.m_rigid;
+	const btTransform end = rb->getWorldTransform();
+	double femMass = 0;
+	for (size_t b : m_group) femMass += double(m_ctx.m_bodies[b].m_body->getTotalMass());
+	rigid.m_kinematic = true;
+	rigid.m_endPose = end;
+	rigid.m_startPose = *start;
+	rb->setWorldTransform(*start);
+	rigid.m_u.setZero();
+	rigid.m_target.head<3>() = toEigen(end.getOrigin() - start->getOrigin()) / m_h;
+	rigid.m_target.tail<3>() = btFemRotationVector(end.getRotation(), start->getRotation()) / m_h;
+	btVector3 centre;
+	btScalar radius;
+	rb->getCollisionShape()->getBoundingSphere(centre, radius);
+	m_rigidRadius[r] = double(radius) + double(centre.length());
+	rigid.m_mass = kKinematicMassRatio * std::max(femMass, 1e-6);
+	rigid.m_inertia = rigid.m_mass * std::max(m_rigidRadius[r] * m_rigidRadius[r], 1e-12) * Eigen::Matrix3d::Identity();
+	rigid.m_unknown = int(m_ctx.m_bodies.size() + r);
+	m_rigidGroup.push_back(m_ctx.m_bodies.size() + r);
+	return true;
 }
 
 void Newton::updateRigidPose(size_t entry)
@@ -275,7 +312,7 @@ void Newton::freezeFriction(const std::vector<btFemContactPrimitive>& prims, con
 		f.m_epsilon = std::max(1e-12, m_s.m_frictionVelocity);
 		f.m_rigid = p.m_rigid;
 		f.m_point = p.m_rigidPoint;
-		f.m_cornerFace = p.m_kind == btFemPrimitiveKind::CornerFace;
+		f.m_cornerFace = btFemRigidIsPointSide(p.m_kind);
 		m_friction.push_back(f);
 	}
 }
@@ -718,14 +755,17 @@ void Newton::finish()
 		else if (p.m_kind == btFemPrimitiveKind::EdgeEdge)
 			++stats.m_numEdgeEdge;
 		else
+		{
 			++stats.m_numRigid;
+			if (p.m_kind == btFemPrimitiveKind::ShapeFace) ++stats.m_numRigidSurface;
+		}
 		for (int t = 0; t < p.m_numTerms; ++t) m_ctx.m_bodies[size_t(p.m_terms[size_t(t)].m_body)].m_contactNodes[size_t(p.m_terms[size_t(t)].m_node)] = 1;
 		if (p.m_rigid < 0 || !m_ctx.m_rigids[size_t(p.m_rigid)].m_dynamic || m_ctx.m_rigids[size_t(p.m_rigid)].m_unknown >= 0) continue;
 		// Reaction on a dynamic rigid body: minus the barrier force on the FEM side, as an impulse.
 		// The FEM side's force is -kappa b'(d) n on the vertex (n points from the rigid side to it);
 		// for a rigid corner n points from the FEM face to the corner, the corner being "the vertex".
 		const double force = -p.m_kappa * btFemBarrier::first(p.m_d, p.m_dhat);  // > 0
-		const Eigen::Vector3d onRigid = p.m_kind == btFemPrimitiveKind::CornerFace ? Eigen::Vector3d(force * p.m_normal) : Eigen::Vector3d(-force * p.m_normal);
+		const Eigen::Vector3d onRigid = btFemRigidIsPointSide(p.m_kind) ? Eigen::Vector3d(force * p.m_normal) : Eigen::Vector3d(-force * p.m_normal);
 		btRigidBody* rb = m_ctx.m_rigids[size_t(p.m_rigid)].m_rigid;
 		rb->applyImpulse(toBullet(m_h * onRigid), toBullet(p.m_rigidPoint) - rb->getCenterOfMassPosition());
 		rb->activate();
@@ -748,6 +788,14 @@ void Newton::finish()
 	{
 		btFemStepRigid& r = rigidOf(k);
 		btRigidBody* rb = r.m_rigid;
+		if (r.m_kinematic)
+		{
+			// Its motion is the application's: it ends where it was put, its velocity Bullet's.
+			const Eigen::Vector3d lag = toEigen(rb->getWorldTransform().getOrigin() - r.m_endPose.getOrigin());
+			m_ctx.m_stats.m_maxKinematicLag = std::max(m_ctx.m_stats.m_maxKinematicLag, lag.norm());
+			rb->setWorldTransform(r.m_endPose);
+			continue;
+		}
 		const Vector6 change = r.m_u - r.m_target;
 		const btTransform T = rb->getWorldTransform();
 		rb->setInterpolationWorldTransform(T);

@@ -33,8 +33,9 @@ using Vector6 = Eigen::Matrix<double, 6, 1>;
 
 /// Whether rb's contact with `other` can be a term of the solve: a static or kinematic object
 /// (fixed geometry there) with a convex signed distance (the corner step bound needs convexity).
-bool solvable(const btRigidBody& rb, const btCollisionObject* other)
+bool solvable(const btFemStepContext& ctx, const btRigidBody& rb, const btCollisionObject* other)
 {
+	if (ctx.kinematicStart(other)) return false;  // it moves in the solve: the corner terms take the other object as fixed
 	if (!other || other == &rb || btFemBody::upcast(other) || !other->isStaticOrKinematicObject()) return false;
 	if (!other->hasContactResponse() || !other->getCollisionShape()) return false;
 	if (!rb.checkCollideWith(other) || !other->checkCollideWith(&rb)) return false;
@@ -140,7 +141,7 @@ bool btFemTakeOverRigidContacts(btFemStepContext& ctx)
 		std::vector<const btCollisionObject*> added;
 		for (const btCollisionObject* other : neighbours(*ctx.m_world, rb))
 		{
-			if (!solvable(rb, other)) continue;
+			if (!solvable(ctx, rb, other)) continue;
 			btFemRigidPair pair;
 			pair.m_rigid = int(r);
 			pair.m_other = other;

@@ -65,7 +65,9 @@ struct btFemStepRigid
 	btTransform m_startPose = btTransform::getIdentity(); ///< pose the solve starts from: Bullet's, taken back by btFemLimitRigidMotion
 	Eigen::Matrix<double, 6, 1> m_target = Eigen::Matrix<double, 6, 1>::Zero(); ///< velocity change back to Bullet's own pose (linear, angular)
 	Eigen::Matrix<double, 6, 1> m_u = Eigen::Matrix<double, 6, 1>::Zero();      ///< unknowns: velocity change from m_startPose's motion (linear, angular)
-	double m_mass = 0;                        ///< kg
+	bool m_kinematic = false;                 ///< a kinematic body swept through the substep in the solve (its pose is prescribed: m_endPose)
+	btTransform m_endPose = btTransform::getIdentity(); ///< kinematic: where it ends the substep (its world transform after the solve)
+	double m_mass = 0;                        ///< kg (a kinematic body: a mass far above its FEM bodies', so it keeps its prescribed motion)
 	Eigen::Matrix3d m_inertia = Eigen::Matrix3d::Zero(); ///< world inertia tensor at m_startPose
 };
 
@@ -115,6 +117,14 @@ struct btFemStepContext
 	btFemContactStats m_stats;                ///< what contact did
 	std::vector<btFemRigidPoses> m_rigidPoses; ///< every dynamic rigid body's poses (btFemLimitRigidMotion)
 	std::vector<btFemRigidPair> m_rigidPairs;  ///< contacts of the moving rigid bodies with static / kinematic objects
+	std::vector<std::pair<const btCollisionObject*, btTransform>> m_kinematicStart; ///< each moving kinematic body's pose at the substep's start (its world transform is its end)
+	/// The start pose of a kinematic body that moves in this substep, or null.
+	const btTransform* kinematicStart(const btCollisionObject* o) const
+	{
+		for (const auto& k : m_kinematicStart)
+			if (k.first == o) return &k.second;
+		return nullptr;
+	}
 	btFemGroupFactorization* m_groupFactor = nullptr; ///< the world's factorisation of the contact group (kept between substeps)
 	std::shared_ptr<btFemCandidateCache> m_lastCandidates; ///< the coupled solve's last candidate set, for the CCD of the stages after it
 };

@@ -6,6 +6,7 @@
 #include "btFemVolumeTerm.h"
 #include "btFemConvert.h"
 #include "contact/btFemConservativeAdvance.h"
+#include "contact/btFemConvexDistance.h"
 #include "contact/btFemRigidDistance.h"
 
 #include <BulletCollision/BroadphaseCollision/btBroadphaseInterface.h>
@@ -203,6 +204,19 @@ bool btFemFindBodyPairs(btFemStepContext& ctx)
 		const btVector3 grow(g, g, g);
 		broadphase->setAabb(o->getBroadphaseHandle(), lo - grow, hi + grow, dispatcher);
 	}
+	// A kinematic body swept through the substep: its box covers where it starts and ends.
+	for (const auto& [object, startPose] : ctx.m_kinematicStart)
+	{
+		btCollisionObject* o = const_cast<btCollisionObject*>(object);
+		if (!o->getBroadphaseHandle() || !o->getCollisionShape()) continue;
+		btVector3 lo, hi, lo1, hi1;
+		o->getCollisionShape()->getAabb(startPose, lo, hi);
+		o->getCollisionShape()->getAabb(o->getWorldTransform(), lo1, hi1);
+		lo.setMin(lo1);
+		hi.setMax(hi1);
+		const btScalar g = btScalar(maxDhat);
+		broadphase->setAabb(o->getBroadphaseHandle(), lo - btVector3(g, g, g), hi + btVector3(g, g, g), dispatcher);
+	}
 	broadphase->calculateOverlappingPairs(dispatcher);
 
 	std::vector<btFemStepPair> pairs;
@@ -316,6 +330,43 @@ double rigidMotionBound(const btCollisionShape* shape, const btTransform& from, 
 
 namespace
 {
+/// The rigid surface against the FEM body's boundary faces at their start positions: how far
+/// along the motion T0 -> T1 the shape keeps `keep` of its start distance to every face inside
+/// [lo, hi] (a smooth shape would otherwise pass between the nodes). `normal` gets the shape's
+/// outward normal towards the limiting face when one limits the motion below `alpha`.
+double faceMotionBound(const btFemStepBody& b, const btCollisionShape* shape, const btTransform& T0, const btTransform& T1, const Eigen::Vector3d& lo,
+					   const Eigen::Vector3d& hi, double keep, Eigen::Vector3d& normal)
+{
+	double alpha = 1;
+	btVector3 centre;
+	btScalar radius;
+	shape->getBoundingSphere(centre, radius);
+	const double r = double(radius) + double(centre.length());
+	const btQuaternion dq = T1.getRotation() * T0.getRotation().inverse();
+	const double lipschitz = toEigen(T1.getOrigin() - T0.getOrigin()).norm() + std::abs(double(dq.getAngleShortestPath())) * r;
+	if (!(lipschitz > 0)) return 1.0;
+	for (const btFemTetMesh::Triangle& t : b.m_surface->getTriangles())
+	{
+		const std::array<Eigen::Vector3d, 3> tri{{b.m_x0.segment<3>(3 * t[0]), b.m_x0.segment<3>(3 * t[1]), b.m_x0.segment<3>(3 * t[2])}};
+		const Eigen::Vector3d tlo = tri[0].cwiseMin(tri[1]).cwiseMin(tri[2]), thi = tri[0].cwiseMax(tri[1]).cwiseMax(tri[2]);
+		if ((thi.array() < lo.array()).any() || (tlo.array() > hi.array()).any()) continue;
+		btFemShapeTriangleDistance d;
+		if (!btFemShapePartsTriangle(shape, T0, tri, d) || !(d.m_distance > 0)) continue;  // touching at the start: the solve's offset holds it
+		if (d.m_distance > lipschitz + (hi - lo).norm()) continue;
+		const double bound = btFemConservativeAdvance(d.m_distance, lipschitz, keep, [&](double s, double& dist) {
+			btFemShapeTriangleDistance at;
+			if (!btFemShapePartsTriangle(shape, btFemInterpolatePose(T0, T1, s), tri, at)) return false;
+			dist = at.m_distance;
+			return true;
+		});
+		if (bound >= alpha) continue;
+		alpha = bound;
+		btFemShapeTriangleDistance end;
+		if (btFemShapePartsTriangle(shape, btFemInterpolatePose(T0, T1, bound), tri, end)) normal = -end.m_normal;
+	}
+	return alpha;
+}
+
 /// Smallest rigidMotionBound over the FEM surface nodes near the motion; `normal` gets the
 /// outward normal of the rigid shape at the limiting node.
 double rigidMotionBound(const btFemStepContext& ctx, const btRigidBody& rb, const btTransform& T0, const btTransform& T1, Eigen::Vector3d& normal)
@@ -342,6 +393,7 @@ double rigidMotionBound(const btFemStepContext& ctx, const btRigidBody& rb, cons
 			btFemRigidDistance d;
 			if (btFemRigidSignedDistance(shape, T1, p, d)) normal = d.m_normal;
 		}
+		alpha = std::min(alpha, faceMotionBound(b, shape, T0, T1, lo, hi, ctx.m_settings->m_ccdKeep, normal));
 	}
 	return alpha;
 }
