@@ -108,10 +108,17 @@ inline double rigidDepthInFemBody(const btRigidBody& rigid, const btFemBody& bod
 	auto node = [&](int i) { return Eigen::Vector3d(x.segment<3>(3 * i)); };
 	double deepest = 0;
 	int inside = 0;
+	Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = Eigen::Vector3d::Constant(-1e300);
+	for (int i = 0; i < body.getNumNodes(); ++i)
+	{
+		lo = lo.cwiseMin(node(i));
+		hi = hi.cwiseMax(node(i));
+	}
 	for (const Eigen::Vector3d& local : sampleRigidSurface(*rigid.getCollisionShape(), spacing))
 	{
 		const btVector3 w = T * btVector3(btScalar(local.x()), btScalar(local.y()), btScalar(local.z()));
 		const Eigen::Vector3d p(w.x(), w.y(), w.z());
+		if ((p.array() < lo.array()).any() || (p.array() > hi.array()).any()) continue;  // outside the body's box
 		bool in = false;
 		for (const auto& t : tets)
 			if (btFemPointInTet(p, node(t[0]), node(t[1]), node(t[2]), node(t[3])))

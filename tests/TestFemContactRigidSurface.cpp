@@ -229,3 +229,24 @@ TEST(FemRigidSurface, BoxOnItsEdgeDoesNotCutIntoACoarseSlab)
 	EXPECT_LT(r.m_finalSpeed, 0.01);
 	EXPECT_LT(r.m_nodeSpeed, 0.01);
 }
+
+TEST(FemRigidSurface, PenetrationMeasureCountsARigidShapeInsideAnFemBody)
+{
+	// A static sphere (r 2 cm) sunk 2 cm into a slab whose top nodes are 5 cm apart, between four
+	// of them: no node is inside the sphere, yet half the ball is inside the slab. The measure
+	// finds the ball's lowest point 2 cm below the slab's top face.
+	FemTestWorld w;
+	auto slab = makeBox(btVector3(0.2f, 0.05f, 0.2f), {{8, 2, 8}}, btFemMaterial(5e4f, 0.3f, 1000, 1.0f), btVector3(0, -0.05f, 0), "slab");
+	w.m_world.addFemBody(slab.get());
+	btSphereShape sphere(0.02f);
+	btRigidBody ball(0, nullptr, &sphere);
+	ball.setWorldTransform(btTransform(btQuaternion::getIdentity(), btVector3(0.025f, 0, 0.025f)));
+	RigidInWorld inWorld(w.m_world, &ball);
+	const btFemPenetrationResult r = btFemMeasurePenetration(w.m_world);
+	std::printf("sphere sunk 2 cm between nodes: depth %.4g m, %d nodes and %d rigid surface points inside\n", r.m_depth, r.m_numPenetratingNodes, r.m_numPenetratingRigidPoints);
+	EXPECT_EQ(r.m_numPenetratingNodes, 0);
+	EXPECT_NEAR(r.m_depth, 0.02, 1e-4);  // sampling 1/40 of the radius apart misses at most r / 12800
+	EXPECT_EQ(r.m_rigidInside, &ball);
+	EXPECT_EQ(r.m_other, slab.get());
+	EXPECT_GT(r.m_numPenetratingRigidPoints, 100);
+}

@@ -3,6 +3,7 @@
 #include "scene/SceneDescription.h"
 #include "scene/SceneRunner.h"
 #include "scene/SceneWorld.h"
+#include "RigidSurfaceTestUtil.h"
 
 #include <gtest/gtest.h>
 #include <cmath>
@@ -204,4 +205,118 @@ TEST(SceneRigidBodies, ABlockedBallPushesThroughARigidSlitNarrowerThanItself)
 	const double peak = m["outcome"]["robots"]["ball"]["peak_force_N"].get<double>();
 	EXPECT_GT(peak, 2 * mass * vMax * 60);  // far more than the predicted-speed cap leaves
 	EXPECT_LT(peak, 1.01 * mass * a);       // never more than m a (the mesh's volume is a little less than the sphere's)
+}
+
+namespace
+{
+/// Deepest FEM node inside a sphere, capsule or box rigid body (analytic, in its frame).
+double nodeDepthInRigid(const btFemBody& body, const btRigidBody& rigid)
+{
+	const btTransform inv = rigid.getWorldTransform().inverse();
+	const btCollisionShape* shape = rigid.getCollisionShape();
+	double deepest = 0;
+	for (int i = 0; i < body.getNumNodes(); ++i)
+	{
+		const btVector3 p = inv * body.getNodePosition(i);
+		double depth = 0;
+		if (shape->getShapeType() == SPHERE_SHAPE_PROXYTYPE)
+			depth = static_cast<const btSphereShape*>(shape)->getRadius() - p.length();
+		else if (shape->getShapeType() == CAPSULE_SHAPE_PROXYTYPE)
+		{
+			const btCapsuleShape* c = static_cast<const btCapsuleShape*>(shape);
+			btVector3 q(0, 0, 0);
+			q[c->getUpAxis()] = std::max(-c->getHalfHeight(), std::min(c->getHalfHeight(), p[c->getUpAxis()]));
+			depth = c->getRadius() - (p - q).length();
+		}
+		else if (shape->getShapeType() == BOX_SHAPE_PROXYTYPE)
+		{
+			const btVector3 e = static_cast<const btBoxShape*>(shape)->getHalfExtentsWithMargin();
+			depth = std::min({e.x() - std::abs(p.x()), e.y() - std::abs(p.y()), e.z() - std::abs(p.z())});
+		}
+		deepest = std::max(deepest, depth);
+	}
+	return deepest;
+}
+
+struct RigidSceneRun
+{
+	double m_depth = 0;         ///< deepest node in a rigid shape or rigid surface point in an FEM body (m)
+	double m_smallestSize = 1e9; ///< smallest body's size (m)
+	double m_finalRigidSpeed = 0, m_finalNodeSpeed = 0; ///< at the end (m/s)
+	double m_lowestRigid = 1e9; ///< lowest centre of a dynamic rigid body at the end (m)
+	std::string m_worst;        ///< which pair was deepest
+};
+
+/// Steps a shipped scene for its duration (as femplan does: kinematic bodies placed before each
+/// step) and measures penetration both ways independently of the solver.
+RigidSceneRun runRigidScene(const std::string& name)
+{
+	SceneWorld world(loadSceneFile(std::string(BULLETFEM_SOURCE_DIR) + "/data/scenes/" + name));
+	const SceneDescription& scene = world.scene();
+	RigidSceneRun r;
+	for (int i = 0; i < world.getNumBodies(); ++i)
+	{
+		btVector3 lo, hi;
+		world.body(i).getAabb(lo, hi);
+		r.m_smallestSize = std::min(r.m_smallestSize, double((hi - lo)[(hi - lo).minAxis()]));
+	}
+	for (int k = 0; k < world.getNumRigidBodies(); ++k)
+	{
+		const btRigidBody& rb = world.rigidBody(k);
+		if (rb.isStaticObject()) continue;
+		btVector3 lo, hi;
+		rb.getAabb(lo, hi);
+		r.m_smallestSize = std::min(r.m_smallestSize, double((hi - lo)[(hi - lo).minAxis()]));
+	}
+	const double h = scene.m_timeStep;
+	const int steps = int(scene.m_duration / h + 0.5);
+	for (int step = 1; step <= steps; ++step)
+	{
+		world.moveKinematicBodies(step * h);
+		world.world().stepSimulation(btScalar(h), 1, btScalar(h));
+		for (int i = 0; i < world.getNumBodies(); ++i)
+			for (int k = 0; k < world.getNumRigidBodies(); ++k)
+			{
+				const btRigidBody& rb = world.rigidBody(k);
+				const double depth = std::max(nodeDepthInRigid(world.body(i), rb), rigidDepthInFemBody(rb, world.body(i), 0.002));
+				if (depth > r.m_depth)
+				{
+					r.m_depth = depth;
+					r.m_worst = world.rigidDescription(k).m_name + " / " + world.body(i).getName() + " at step " + std::to_string(step);
+				}
+			}
+	}
+	for (int k = 0; k < world.getNumRigidBodies(); ++k)
+		if (!world.rigidBody(k).isStaticOrKinematicObject())
+		{
+			const btVector3 x = world.rigidBody(k).getCenterOfMassPosition();
+			std::printf("  %s at %.4f %.4f %.4f, %.3g m/s\n", world.rigidDescription(k).m_name.c_str(), x.x(), x.y(), x.z(), world.rigidBody(k).getLinearVelocity().length());
+			r.m_lowestRigid = std::min(r.m_lowestRigid, double(x.y()));
+		}
+	for (int k = 0; k < world.getNumRigidBodies(); ++k)
+		if (!world.rigidBody(k).isStaticOrKinematicObject())
+			r.m_finalRigidSpeed = std::max(r.m_finalRigidSpeed, double(world.rigidBody(k).getLinearVelocity().length()));
+	for (int i = 0; i < world.getNumBodies(); ++i)
+		for (int n = 0; n < world.body(i).getNumNodes(); ++n) r.m_finalNodeSpeed = std::max(r.m_finalNodeSpeed, double(world.body(i).getNodeVelocity(n).length()));
+	std::printf("%s: deepest %.3g m (%s), limit %.3g m; at the end rigid bodies %.3g m/s, nodes %.3g m/s\n", name.c_str(), r.m_depth, r.m_worst.c_str(), 1e-3 * r.m_smallestSize,
+				r.m_finalRigidSpeed, r.m_finalNodeSpeed);
+	return r;
+}
+}  // namespace
+
+TEST(SceneRigidBodies, RigidBodiesDroppedOnTissueRestOnItWithoutSinking)
+{
+	const RigidSceneRun r = runRigidScene("rigid_on_tissue.json");
+	EXPECT_LT(r.m_depth, 1e-3 * r.m_smallestSize) << r.m_worst;
+	EXPECT_GT(r.m_lowestRigid, 0.02);  // every body rests on the slab (top at y = 0; the lowest centre is 2.5 cm above it unloaded)
+	// Resting: the slab quiet; the ball may still roll to and fro across the 5 cm mesh (issue 32 notes it), so the speeds are bounded, not zero.
+	EXPECT_LT(r.m_finalNodeSpeed, 0.01);
+	EXPECT_LT(r.m_finalRigidSpeed, 0.05);
+}
+
+TEST(SceneRigidBodies, AKinematicInstrumentPressesAndSlidesOverTissueWithoutCutting)
+{
+	const RigidSceneRun r = runRigidScene("instrument.json");
+	EXPECT_LT(r.m_depth, 1e-3 * r.m_smallestSize) << r.m_worst;
+	EXPECT_LT(r.m_finalNodeSpeed, 0.2);  // the tissue is dragged along at about the instrument's 0.1 m/s, not thrown
 }

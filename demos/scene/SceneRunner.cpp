@@ -596,9 +596,10 @@ private:
 		if (m_vtk) m_vtk->writeFrame(t, m_world, m_path);
 	}
 
-	/// "A in B": which bodies the deepest penetrating node belongs to and is in.
+	/// "A in B": which bodies the deepest penetrating node (or rigid surface point) belongs to and is in.
 	std::string penetrationPair(const btFemPenetrationResult& r)
 	{
+		if (r.m_rigidInside) return objectName(r.m_rigidInside) + " in " + objectName(r.m_other);
 		return (r.m_body ? r.m_body->getName() : std::string("?")) + " in " + objectName(r.m_other);
 	}
 

@@ -3,19 +3,27 @@
 #include "BulletFEM/btFemBody.h"
 
 #include "btFemContactGeometry.h"
+#include "btFemRigidDistance.h"
 
 #include <BulletCollision/BroadphaseCollision/btDbvt.h>
 #include <BulletCollision/CollisionDispatch/btCollisionWorld.h>
+#include <BulletCollision/CollisionShapes/btBoxShape.h>
+#include <BulletCollision/CollisionShapes/btCapsuleShape.h>
+#include <BulletCollision/CollisionShapes/btCompoundShape.h>
 #include <BulletCollision/CollisionShapes/btConvexShape.h>
+#include <BulletCollision/CollisionShapes/btSphereShape.h>
 #include <BulletCollision/CollisionShapes/btStaticPlaneShape.h>
 #include <BulletCollision/NarrowPhaseCollision/btGjkEpa2.h>
 #include <algorithm>
+#include <cmath>
 #include <limits>
+#include <memory>
 
 namespace
 {
 Eigen::Vector3d node(const btFemBody& b, int i) { return b.getPositions().segment<3>(3 * i); }
 btVector3 toBullet(const Eigen::Vector3d& v) { return btVector3(btScalar(v.x()), btScalar(v.y()), btScalar(v.z())); }
+Eigen::Vector3d toEigenP(const btVector3& v) { return Eigen::Vector3d(double(v.x()), double(v.y()), double(v.z())); }
 
 std::vector<int> surfaceNodes(const btFemBody& b)
 {
@@ -117,6 +125,148 @@ void femAgainstFem(const std::vector<const btFemBody*>& bodies, btFemPenetration
 		}
 	}
 }
+
+/// Unit directions spread evenly over the sphere (Fibonacci lattice).
+std::vector<Eigen::Vector3d> directions(int n)
+{
+	std::vector<Eigen::Vector3d> out;
+	for (int i = 0; i < n; ++i)
+	{
+		const double z = 1 - 2 * (i + 0.5) / n, phi = i * M_PI * (3 - std::sqrt(5.0)), s = std::sqrt(1 - z * z);
+		out.emplace_back(s * std::cos(phi), s * std::sin(phi), z);
+	}
+	return out;
+}
+
+/// World points on the surface of a convex shape at pose T, about `spacing` apart.
+void convexSurfacePoints(const btCollisionShape* shape, const btTransform& T, double spacing, std::vector<Eigen::Vector3d>& out)
+{
+	auto world = [&](const Eigen::Vector3d& p) { return toEigenP(T * toBullet(p)); };
+	auto ball = [&](const Eigen::Vector3d& centre, double r, int axis, int side) {
+		const int n = std::max(64, int(4 * M_PI * r * r / (spacing * spacing)));
+		for (const Eigen::Vector3d& u : directions(n))
+			if (side == 0 || u[axis] * side >= 0) out.push_back(world(centre + r * u));
+	};
+	switch (shape->getShapeType())
+	{
+		case SPHERE_SHAPE_PROXYTYPE: ball(Eigen::Vector3d::Zero(), static_cast<const btSphereShape*>(shape)->getRadius(), 2, 0); return;
+		case CAPSULE_SHAPE_PROXYTYPE:
+		{
+			const btCapsuleShape* c = static_cast<const btCapsuleShape*>(shape);
+			const int axis = c->getUpAxis();
+			const double r = c->getRadius(), half = c->getHalfHeight();
+			Eigen::Vector3d top = Eigen::Vector3d::Zero();
+			top[axis] = half;
+			ball(top, r, axis, 1);
+			ball(-top, r, axis, -1);
+			const int around = std::max(16, int(2 * M_PI * r / spacing)), along = std::max(2, int(2 * half / spacing) + 1);
+			for (int i = 0; i < around; ++i)
+				for (int j = 0; j < along; ++j)
+				{
+					Eigen::Vector3d p = Eigen::Vector3d::Zero();
+					p[(axis + 1) % 3] = r * std::cos(2 * M_PI * i / around);
+					p[(axis + 2) % 3] = r * std::sin(2 * M_PI * i / around);
+					p[axis] = -half + 2 * half * j / (along - 1);
+					out.push_back(world(p));
+				}
+			return;
+		}
+		case BOX_SHAPE_PROXYTYPE:
+		{
+			const btVector3 e = static_cast<const btBoxShape*>(shape)->getHalfExtentsWithMargin();
+			for (int axis = 0; axis < 3; ++axis)
+				for (int side = -1; side <= 1; side += 2)
+				{
+					const int u = (axis + 1) % 3, v = (axis + 2) % 3;
+					const int nu = std::max(2, int(2 * e[u] / spacing) + 1), nv = std::max(2, int(2 * e[v] / spacing) + 1);
+					for (int i = 0; i < nu; ++i)
+						for (int j = 0; j < nv; ++j)
+						{
+							Eigen::Vector3d p;
+							p[axis] = side * e[axis];
+							p[u] = -e[u] + 2 * e[u] * i / (nu - 1);
+							p[v] = -e[v] + 2 * e[v] * j / (nv - 1);
+							out.push_back(world(p));
+						}
+				}
+			return;
+		}
+		default:
+		{
+			// Where a ray from the centre of its box leaves the shape (bisection on the signed distance).
+			btVector3 lo, hi;
+			shape->getAabb(btTransform::getIdentity(), lo, hi);
+			const Eigen::Vector3d centre = toEigenP((lo + hi) * 0.5f);
+			const double reach = double((hi - lo).length());
+			const int n = std::min(2000, std::max(200, int(M_PI * reach * reach / (spacing * spacing))));
+			for (const Eigen::Vector3d& u : directions(n))
+			{
+				double in = 0, outside = reach;
+				for (int k = 0; k < 30; ++k)
+				{
+					const double mid = 0.5 * (in + outside);
+					btFemRigidDistance d;
+					if (!btFemRigidSignedDistance(shape, btTransform::getIdentity(), centre + mid * u, d)) return;
+					(d.m_distance < 0 ? in : outside) = mid;
+				}
+				out.push_back(world(centre + in * u));
+			}
+		}
+	}
+}
+
+/// The surface points of every convex part of `shape` (a compound's children too).
+void rigidSurfacePoints(const btCollisionShape* shape, const btTransform& T, double spacing, std::vector<Eigen::Vector3d>& out)
+{
+	if (shape->isCompound())
+	{
+		const btCompoundShape* compound = static_cast<const btCompoundShape*>(shape);
+		for (int i = 0; i < compound->getNumChildShapes(); ++i) rigidSurfacePoints(compound->getChildShape(i), T * compound->getChildTransform(i), spacing, out);
+		return;
+	}
+	if (shape->isConvex()) convexSurfacePoints(shape, T, spacing, out);
+}
+
+void rigidAgainstFem(const std::vector<const btFemBody*>& fem, const std::vector<const btCollisionObject*>& rigid, btFemPenetrationResult& r)
+{
+	for (const btCollisionObject* object : rigid)
+	{
+		const btCollisionShape* shape = object->getCollisionShape();
+		if (!shape->isConvex() && !shape->isCompound()) continue;
+		btVector3 rlo, rhi;
+		object->getCollisionShape()->getAabb(object->getWorldTransform(), rlo, rhi);
+		std::vector<Eigen::Vector3d> points;
+		for (const btFemBody* body : fem)
+		{
+			btVector3 lo, hi;
+			body->getAabb(lo, hi);
+			if (lo.x() > rhi.x() || rlo.x() > hi.x() || lo.y() > rhi.y() || rlo.y() > hi.y() || lo.z() > rhi.z() || rlo.z() > hi.z()) continue;
+			if (points.empty())
+			{
+				btVector3 centre;
+				btScalar radius;
+				shape->getBoundingSphere(centre, radius);
+				rigidSurfacePoints(shape, object->getWorldTransform(), double(radius) / 40, points);
+			}
+			std::unique_ptr<TetLocator> locator;
+			for (const Eigen::Vector3d& p : points)
+			{
+				if (p.x() < lo.x() || p.y() < lo.y() || p.z() < lo.z() || p.x() > hi.x() || p.y() > hi.y() || p.z() > hi.z()) continue;
+				if (!locator) locator.reset(new TetLocator(*body));
+				if (!locator->contains(p)) continue;
+				++r.m_numPenetratingRigidPoints;
+				const double depth = locator->surfaceDistance(p);
+				if (depth <= r.m_depth) continue;
+				r.m_depth = depth;
+				r.m_body = nullptr;
+				r.m_node = -1;
+				r.m_other = body;
+				r.m_rigidInside = object;
+				r.m_point = toBullet(p);
+			}
+		}
+	}
+}
 }  // namespace
 
 btFemPenetrationResult btFemMeasurePenetration(const std::vector<const btFemBody*>& bodies)
@@ -170,5 +320,6 @@ btFemPenetrationResult btFemMeasurePenetration(const btCollisionWorld& world)
 			}
 		}
 	}
+	rigidAgainstFem(fem, rigid, r);
 	return r;
 }
