@@ -4,7 +4,9 @@
 // An independent measure of rigid shapes inside FEM bodies for the tests (issue 32): points
 // sampled on the rigid shape's surface, from the shape's own analytic formula, tested against
 // the FEM body's tets exactly; the depth of a sample inside is its distance to the body's
-// boundary surface. It does not use the solver's distances or the library's penetration measure.
+// boundary surface. It does not use the solver's distances or the library's penetration measure
+// (btFemPenetration.cpp samples shapes the same way, and is checked by this one: the two are kept
+// apart on purpose).
 
 #include "BulletFEM/btFemBody.h"
 #include "contact/btFemContactGeometry.h"

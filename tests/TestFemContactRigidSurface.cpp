@@ -111,38 +111,6 @@ TEST(FemRigidSurface, ShapeTriangleDistanceMatchesBruteForce)
 	}
 }
 
-TEST(FemRigidSurface, TriangleTriangleDistanceMatchesBruteForce)
-{
-	std::mt19937 rng(7);
-	int tested = 0;
-	for (int trial = 0; trial < 80; ++trial)
-	{
-		std::array<Eigen::Vector3d, 3> a{{randomPoint(rng, 0.1), randomPoint(rng, 0.1), randomPoint(rng, 0.1)}};
-		const Eigen::Vector3d shift = randomPoint(rng, 0.3);
-		std::array<Eigen::Vector3d, 3> b{{shift + randomPoint(rng, 0.1), shift + randomPoint(rng, 0.1), shift + randomPoint(rng, 0.1)}};
-		// Brute force: every vertex against the other triangle, every edge pair.
-		double brute = 1e300;
-		for (int i = 0; i < 3; ++i)
-		{
-			brute = std::min(brute, (a[size_t(i)] - btFemClosestPointOnTriangle(a[size_t(i)], b[0], b[1], b[2])).norm());
-			brute = std::min(brute, (b[size_t(i)] - btFemClosestPointOnTriangle(b[size_t(i)], a[0], a[1], a[2])).norm());
-			for (int j = 0; j < 3; ++j)
-			{
-				double s, u;
-				const Eigen::Vector3d &p1 = a[size_t(i)], &p2 = a[size_t((i + 1) % 3)], &q1 = b[size_t(j)], &q2 = b[size_t((j + 1) % 3)];
-				btFemClosestSegmentParams(p1, p2, q1, q2, s, u);
-				brute = std::min(brute, ((p1 + s * (p2 - p1)) - (q1 + u * (q2 - q1))).norm());
-			}
-		}
-		if (brute < 1e-3) continue;  // crossing or touching (brute force cannot tell them apart)
-		btFemShapeTriangleDistance d;
-		ASSERT_TRUE(btFemTriangleTriangle(a, b, d)) << trial;
-		EXPECT_NEAR(d.m_distance, brute, 1e-9 + 1e-9 * brute) << trial;
-		++tested;
-	}
-	EXPECT_GT(tested, 40);
-}
-
 namespace
 {
 struct SlabResult

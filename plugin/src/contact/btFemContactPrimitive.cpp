@@ -141,29 +141,20 @@ double rigidEdgeDistance(const btFemStepContext& ctx, const btFemIterateView& at
 }
 
 /// A ShapeFace's rigid surface and the FEM face at the view: the convex part of the rigid
-/// object at its pose there (or its triangle, kept in the object's frame) against the face.
+/// object (the shape, or a compound's child) at its pose there against the face.
 bool shapeFaceDistance(const btFemStepContext& ctx, const btFemIterateView& at, const btFemContactPrimitive& p, btFemShapeTriangleDistance& out)
 {
 	const btTransform frame = btFemRigidFrame(ctx, at, p.m_rigid);
 	const std::array<Eigen::Vector3d, 3> face{{at.node(p.m_bodyB, p.m_face[0]), at.node(p.m_bodyB, p.m_face[1]), at.node(p.m_bodyB, p.m_face[2])}};
+	const btCollisionShape* shape = ctx.m_rigids[size_t(p.m_rigid)].m_object->getCollisionShape();
 	bool found;
-	if (p.m_child == kFemRigidTriangle)
+	if (p.m_child >= 0)
 	{
-		std::array<Eigen::Vector3d, 3> tri;
-		for (int j = 0; j < 3; ++j) tri[size_t(j)] = toEigen(frame * toBullet(p.m_static[size_t(j)]));
-		found = btFemTriangleTriangle(tri, face, out);
+		const btCompoundShape* compound = static_cast<const btCompoundShape*>(shape);
+		found = btFemShapeTriangle(compound->getChildShape(p.m_child), frame * compound->getChildTransform(p.m_child), face, out);
 	}
 	else
-	{
-		const btCollisionShape* shape = ctx.m_rigids[size_t(p.m_rigid)].m_object->getCollisionShape();
-		if (p.m_child >= 0)
-		{
-			const btCompoundShape* compound = static_cast<const btCompoundShape*>(shape);
-			found = btFemShapeTriangle(compound->getChildShape(p.m_child), frame * compound->getChildTransform(p.m_child), face, out);
-		}
-		else
-			found = btFemShapeTriangle(shape, frame, face, out);
-	}
+		found = btFemShapeTriangle(shape, frame, face, out);
 	if (!found) return false;
 	out.m_distance -= p.m_offset;
 	return true;
@@ -320,51 +311,52 @@ double rigidCornerStepBound(const btFemStepContext& ctx, const btFemIterateView&
 
 namespace
 {
-/// Conservative advancement of a rigid surface against an FEM face, with two lower bounds of
-/// the distance along the motion, each valid from the point t it is taken at:
-///  - the separating plane: at t the sets lie on either side of the plane through their closest
-///    points (normal n); the face's corners move along n by at most max_j n.m_j, the rigid core's
-///    points by at least n.dt - |dtheta| r, so the gap falls at most by their difference (a face
-///    sliding along a rigid face is not slowed at all);
-///  - the Lipschitz bound: the face's nodes move by their motion less a common translation c,
-///    the rigid side's points by |dt - c| + |dtheta| r (r: its reach from its centre of mass).
-/// Each advance takes the larger of the two; it stops at the first t where neither lets the
-/// distance stay above keep times its value at the start.
-double shapeFaceStepBound(const btFemStepContext& ctx, const btFemIterateView& from, const btFemContactPrimitive& p, double keep)
+/// How the rigid side of a primitive moves over the view's displacement: zero unless it is an
+/// unknown of the solve; `reach` bounds its points' distance from its centre of mass.
+struct RigidSideMotion
 {
-	const std::vector<Eigen::VectorXd>& disp = *from.m_displacement;
-	std::array<Eigen::Vector3d, 3> m;
-	const Eigen::VectorXd& d = disp[size_t(p.m_bodyB)];
-	for (int j = 0; j < 3; ++j) m[size_t(j)] = d.size() ? Eigen::Vector3d(d.segment<3>(3 * p.m_face[size_t(j)])) : Eigen::Vector3d::Zero();
-	Eigen::Vector3d dt = Eigen::Vector3d::Zero();
-	double turn = 0, reach = 0;
+	Eigen::Vector3d m_translation = Eigen::Vector3d::Zero();
+	double m_turn = 0;   ///< rotation angle (rad)
+	double m_reach = 0;  ///< m
+};
+
+RigidSideMotion rigidSideMotion(const btFemStepContext& ctx, const std::vector<Eigen::VectorXd>& disp, const btFemContactPrimitive& p, double reach)
+{
+	RigidSideMotion out;
 	const btFemStepRigid& r = ctx.m_rigids[size_t(p.m_rigid)];
-	if (r.m_unknown >= 0 && size_t(r.m_unknown) < disp.size() && disp[size_t(r.m_unknown)].size() == 6)
-	{
-		dt = disp[size_t(r.m_unknown)].head<3>();
-		turn = disp[size_t(r.m_unknown)].tail<3>().norm();
-		btVector3 centre;
-		btScalar radius;
-		r.m_object->getCollisionShape()->getBoundingSphere(centre, radius);
-		reach = double(radius) + double(centre.length());
-	}
-	auto lipschitzAbout = [&](const Eigen::Vector3d& c) {
-		double face = 0;
-		for (const Eigen::Vector3d& mj : m) face = std::max(face, (mj - c).norm());
-		return face + (dt - c).norm() + turn * reach;
-	};
-	const double lipschitz = std::min(lipschitzAbout(Eigen::Vector3d::Zero()), lipschitzAbout((m[0] + m[1] + m[2]) / 3));
+	if (r.m_unknown < 0 || size_t(r.m_unknown) >= disp.size() || disp[size_t(r.m_unknown)].size() != 6) return out;
+	out.m_translation = disp[size_t(r.m_unknown)].head<3>();
+	out.m_turn = disp[size_t(r.m_unknown)].tail<3>().norm();
+	out.m_reach = reach;
+	return out;
+}
+
+/// Motion of the FEM nodes `nodes` of `body` over the view's displacement.
+template <size_t N>
+std::array<Eigen::Vector3d, N> nodeMotions(const std::vector<Eigen::VectorXd>& disp, int body, const std::array<int, N>& nodes)
+{
+	std::array<Eigen::Vector3d, N> m;
+	const Eigen::VectorXd& d = disp[size_t(body)];
+	for (size_t j = 0; j < N; ++j) m[j] = d.size() ? Eigen::Vector3d(d.segment<3>(3 * nodes[j])) : Eigen::Vector3d::Zero();
+	return m;
+}
+
+/// Conservative advancement of a rigid feature against an FEM feature, with two lower bounds of
+/// the distance along the motion, each valid from the point t it is taken at:
+///  - the separating plane: at t the two convex features lie on either side of the plane
+///    through their closest points (normal n); the gap along n falls at most at `approach(n)`,
+///    the FEM side's largest motion towards the rigid side plus the rigid side's towards it (a
+///    face sliding along a rigid surface is not slowed at all);
+///  - `lipschitz`: how far any two of their points may move relative to each other.
+/// Each advance takes the larger of the two; it stops at the first t where neither lets the
+/// distance stay above keep times its value at the start. distanceAt(t, n) gives the distance
+/// and the separating normal at t.
+template <class DistanceAt, class Approach>
+double separatingPlaneAdvance(double keep, double lipschitz, DistanceAt&& distanceAt, Approach&& approach)
+{
 	if (!(lipschitz > 0)) return 1.0;
-	btFemIterateView at = from;
-	auto distanceAt = [&](double alpha, Eigen::Vector3d& normal) {
-		at.m_alpha = from.m_alpha + alpha;
-		btFemShapeTriangleDistance sd;
-		if (!shapeFaceDistance(ctx, at, p, sd)) return 0.0;
-		normal = sd.m_normal;
-		return sd.m_distance;
-	};
-	Eigen::Vector3d n;
-	const double d0 = distanceAt(0, n);
+	Eigen::Vector3d n = Eigen::Vector3d::UnitZ();
+	const double d0 = distanceAt(0.0, n);
 	if (!(d0 > 0)) return 0.0;
 	const double target = keep * d0;
 	double t = 0, dist = d0;
@@ -373,10 +365,7 @@ double shapeFaceStepBound(const btFemStepContext& ctx, const btFemIterateView& f
 		if (iteration > 0) dist = distanceAt(t, n);
 		if (!(dist > target)) break;  // cannot happen with true bounds; round-off guard
 		if (iteration > 0 && dist - target < 0.05 * (d0 - target)) break;
-		double approach = n.dot(m[0]);
-		for (int j = 1; j < 3; ++j) approach = std::max(approach, n.dot(m[size_t(j)]));
-		approach += turn * reach - n.dot(dt);
-		const double rate = std::min(lipschitz, approach);
+		const double rate = std::min(lipschitz, approach(n));
 		if (!(rate > 0)) return 1.0;
 		const double step = 0.9 * (dist - target) / rate;
 		if (t + step >= 1) return 1.0;
@@ -384,30 +373,44 @@ double shapeFaceStepBound(const btFemStepContext& ctx, const btFemIterateView& f
 	}
 	return t;
 }
-}  // namespace
 
-namespace
+/// A rigid surface against an FEM face (n from the face to the shape): the face's corners
+/// approach by max_j n.m_j, the rigid core's points by |dtheta| r - n.dt; the Lipschitz bound
+/// takes the face's motions less a common translation c and the rigid side's |dt - c| + |dtheta| r.
+double shapeFaceStepBound(const btFemStepContext& ctx, const btFemIterateView& from, const btFemContactPrimitive& p, double keep)
 {
-/// Conservative advancement of an FEM edge against a box's edge: the separating plane of their
-/// closest points (normal n, from the box to the FEM edge) falls at most by the FEM nodes'
-/// approach -n.m_j and the box's n.dt + |dtheta| r; the Lipschitz bound as for a face.
+	const std::array<Eigen::Vector3d, 3> m = nodeMotions(*from.m_displacement, p.m_bodyB, p.m_face);
+	btVector3 centre;
+	btScalar radius;
+	ctx.m_rigids[size_t(p.m_rigid)].m_object->getCollisionShape()->getBoundingSphere(centre, radius);
+	const RigidSideMotion rigid = rigidSideMotion(ctx, *from.m_displacement, p, double(radius) + double(centre.length()));
+	auto lipschitzAbout = [&](const Eigen::Vector3d& c) {
+		double face = 0;
+		for (const Eigen::Vector3d& mj : m) face = std::max(face, (mj - c).norm());
+		return face + (rigid.m_translation - c).norm() + rigid.m_turn * rigid.m_reach;
+	};
+	const double lipschitz = std::min(lipschitzAbout(Eigen::Vector3d::Zero()), lipschitzAbout((m[0] + m[1] + m[2]) / 3));
+	btFemIterateView at = from;
+	auto distanceAt = [&](double alpha, Eigen::Vector3d& normal) {
+		at.m_alpha = from.m_alpha + alpha;
+		btFemShapeTriangleDistance sd;
+		if (!shapeFaceDistance(ctx, at, p, sd)) return 0.0;
+		normal = sd.m_normal;
+		return sd.m_distance;
+	};
+	auto approach = [&](const Eigen::Vector3d& n) {
+		return std::max({n.dot(m[0]), n.dot(m[1]), n.dot(m[2])}) + rigid.m_turn * rigid.m_reach - n.dot(rigid.m_translation);
+	};
+	return separatingPlaneAdvance(keep, lipschitz, distanceAt, approach);
+}
+
+/// An FEM edge against a box's edge (n from the box's edge to the FEM edge): the FEM nodes
+/// approach by max_j -n.m_j, the box's edge by n.dt + |dtheta| r.
 double rigidEdgeStepBound(const btFemStepContext& ctx, const btFemIterateView& from, const btFemContactPrimitive& p, double keep)
 {
-	const std::vector<Eigen::VectorXd>& disp = *from.m_displacement;
-	const Eigen::VectorXd& d = disp[size_t(p.m_bodyA)];
-	std::array<Eigen::Vector3d, 2> m;
-	for (int j = 0; j < 2; ++j) m[size_t(j)] = d.size() ? Eigen::Vector3d(d.segment<3>(3 * p.m_edgeA[size_t(j)])) : Eigen::Vector3d::Zero();
-	Eigen::Vector3d dt = Eigen::Vector3d::Zero();
-	double turn = 0, reach = 0;
-	const btFemStepRigid& r = ctx.m_rigids[size_t(p.m_rigid)];
-	if (r.m_unknown >= 0 && size_t(r.m_unknown) < disp.size() && disp[size_t(r.m_unknown)].size() == 6)
-	{
-		dt = disp[size_t(r.m_unknown)].head<3>();
-		turn = disp[size_t(r.m_unknown)].tail<3>().norm();
-		reach = std::max(p.m_static[0].norm(), p.m_static[1].norm());
-	}
-	const double lipschitz = std::max(m[0].norm(), m[1].norm()) + dt.norm() + turn * reach;
-	if (!(lipschitz > 0)) return 1.0;
+	const std::array<Eigen::Vector3d, 2> m = nodeMotions(*from.m_displacement, p.m_bodyA, p.m_edgeA);
+	const RigidSideMotion rigid = rigidSideMotion(ctx, *from.m_displacement, p, std::max(p.m_static[0].norm(), p.m_static[1].norm()));
+	const double lipschitz = std::max(m[0].norm(), m[1].norm()) + rigid.m_translation.norm() + rigid.m_turn * rigid.m_reach;
 	btFemIterateView at = from;
 	auto distanceAt = [&](double alpha, Eigen::Vector3d& normal) {
 		at.m_alpha = from.m_alpha + alpha;
@@ -417,24 +420,8 @@ double rigidEdgeStepBound(const btFemStepContext& ctx, const btFemIterateView& f
 		if (delta.norm() > 0) normal = delta.normalized();
 		return dist;
 	};
-	Eigen::Vector3d n = Eigen::Vector3d::UnitZ();
-	const double d0 = distanceAt(0, n);
-	if (!(d0 > 0)) return 0.0;
-	const double target = keep * d0;
-	double t = 0, dist = d0;
-	for (int iteration = 0; iteration < 100; ++iteration)
-	{
-		if (iteration > 0) dist = distanceAt(t, n);
-		if (!(dist > target)) break;
-		if (iteration > 0 && dist - target < 0.05 * (d0 - target)) break;
-		const double approach = std::max(-n.dot(m[0]), -n.dot(m[1])) + n.dot(dt) + turn * reach;
-		const double rate = std::min(lipschitz, approach);
-		if (!(rate > 0)) return 1.0;
-		const double step = 0.9 * (dist - target) / rate;
-		if (t + step >= 1) return 1.0;
-		t += step;
-	}
-	return t;
+	auto approach = [&](const Eigen::Vector3d& n) { return std::max(-n.dot(m[0]), -n.dot(m[1])) + n.dot(rigid.m_translation) + rigid.m_turn * rigid.m_reach; };
+	return separatingPlaneAdvance(keep, lipschitz, distanceAt, approach);
 }
 }  // namespace
 

@@ -19,16 +19,15 @@ enum class btFemPrimitiveKind : unsigned char
 	CornerFace = 3,     ///< corner of a polyhedral rigid shape against an FEM face
 	EdgeEdge = 4,       ///< FEM boundary edge against an FEM boundary edge of another body
 	RigidCorner = 5,    ///< corner of a rigid body moving with the solve against a static / kinematic shape (btFemRigidCorner.h)
-	ShapeFace = 6,      ///< surface of a smooth convex rigid shape (sphere, capsule, cylinder, cone, hull) against an FEM face (btFemConvexDistance.h)
+	ShapeFace = 6,      ///< surface of a convex rigid shape other than a box (sphere, capsule, cylinder, cone, hull) against an FEM face (btFemConvexDistance.h)
 	RigidEdge = 7       ///< FEM boundary edge against an edge of a rigid box (m_static[0], [1] in the box's frame)
 };
 
 /// Kinds whose point side is the rigid object (the FEM side is a face): n points from the face to it.
 inline bool btFemRigidIsPointSide(btFemPrimitiveKind k) { return k == btFemPrimitiveKind::CornerFace || k == btFemPrimitiveKind::ShapeFace; }
 
-/// ShapeFace: m_child of a shape that is itself convex, or of a concave shape's triangle (in m_static).
+/// ShapeFace: m_child of a shape that is itself convex (not a compound's child).
 constexpr int kFemWholeShape = -1;
-constexpr int kFemRigidTriangle = -2;
 
 /// dd/dx_node = m_coeff * n for FEM node m_node of stage body m_body.
 struct btFemContactTerm
@@ -66,7 +65,7 @@ struct btFemContactPrimitive
 	std::array<int, 2> m_edgeA{{0, 0}};  ///< EdgeEdge: edge A of body m_bodyA
 	int m_rigid = -1;                    ///< stage rigid object (rigid kinds; RigidCorner: the moving body)
 	int m_rigidPair = -1;                ///< RigidCorner: its btFemRigidPair (ctx.m_rigidPairs)
-	int m_child = kFemWholeShape;        ///< ShapeFace: the convex child of a compound, kFemWholeShape, or kFemRigidTriangle
+	int m_child = kFemWholeShape;        ///< ShapeFace: the convex child of a compound, or kFemWholeShape
 	std::array<Eigen::Vector3d, 3> m_static{{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()}}; ///< rigid geometry: the triangle, or the corner in [0] (world) and [1] (body frame)
 	double m_offset = 0;                 ///< VertexShape, RigidCorner, ShapeFace: a point that starts inside keeps d - offset > 0 (and is pushed out); RigidCorner: plus its radius
 	double m_radius = 0;                 ///< RigidCorner: radius of a round corner (a sphere's centre, a capsule's segment end)

@@ -239,14 +239,3 @@ bool btFemShapePartsTriangle(const btCollisionShape* shape, const btTransform& f
 	}
 	return found;
 }
-
-bool btFemTriangleTriangle(const std::array<Eigen::Vector3d, 3>& rigid, const std::array<Eigen::Vector3d, 3>& tri, btFemShapeTriangleDistance& out)
-{
-	auto support = [&](const Eigen::Vector3d& d) {
-		int best = 0;
-		for (int j = 1; j < 3; ++j)
-			if (rigid[size_t(j)].dot(d) > rigid[size_t(best)].dot(d)) best = j;
-		return rigid[size_t(best)];
-	};
-	return gjk(support, (rigid[0] + rigid[1] + rigid[2]) / 3, tri, 0.0, out);
-}

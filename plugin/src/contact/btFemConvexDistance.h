@@ -7,9 +7,8 @@
 // sphere: its centre and radius; a capsule: its segment and radius; a cylinder, cone or hull:
 // Bullet's shape without margin, grown by the margin); boxes are taken whole and sharp, as the
 // rest of the contact code takes them (btFemRigidDistance.cpp). The core's distance to the
-// triangle is exact for a point and a segment, and GJK (Gilbert, Johnson, Keerthi 1988, in
-// double, brute-force sub-simplex projection) for every other core, a triangle included (the
-// triangles of a concave rigid shape).
+// triangle is found by GJK (Gilbert, Johnson, Keerthi 1988, in double, brute-force sub-simplex
+// projection), which ends exactly for a point, a segment and a box (polytopes).
 
 #include <BulletCollision/CollisionShapes/btCollisionShape.h>
 #include <Eigen/Core>
@@ -34,9 +33,5 @@ bool btFemShapeTriangle(const btCollisionShape* shape, const btTransform& frame,
 /// As btFemShapeTriangle for any shape with convex parts: the nearest of a compound's convex
 /// children (false when none is convex or one touches the triangle).
 bool btFemShapePartsTriangle(const btCollisionShape* shape, const btTransform& frame, const std::array<Eigen::Vector3d, 3>& tri, btFemShapeTriangleDistance& out);
-
-/// Distance of the rigid triangle `rigid` (a face of a concave shape, world) to triangle `tri`;
-/// the normal points from `tri` to `rigid`. False when they touch.
-bool btFemTriangleTriangle(const std::array<Eigen::Vector3d, 3>& rigid, const std::array<Eigen::Vector3d, 3>& tri, btFemShapeTriangleDistance& out);
 
 #endif

@@ -108,16 +108,17 @@ void edgePairs(btFemStepContext& ctx, int pairIndex, std::vector<btFemContactPri
 	}
 }
 
-/// Where an FEM face starts the substep (free nodes at x0, kinematic nodes where they end).
+/// Where an FEM node starts the substep: a free node at x0, a kinematic (fixed) one where it
+/// ends (its prescribed motion is not the solve's).
+Eigen::Vector3d startPosition(const btFemStepBody& b, int n, double h)
+{
+	return b.m_x0.segment<3>(3 * n) + h * b.m_v0.segment<3>(3 * n) * ((*b.m_fixed)[size_t(n)] ? 1.0 : 0.0);
+}
+
+/// Where an FEM face starts the substep.
 std::array<Eigen::Vector3d, 3> startFace(const btFemStepBody& b, const std::array<int, 3>& face, double h)
 {
-	std::array<Eigen::Vector3d, 3> tri;
-	for (int j = 0; j < 3; ++j)
-	{
-		const int n = face[size_t(j)];
-		tri[size_t(j)] = b.m_x0.segment<3>(3 * n) + h * b.m_v0.segment<3>(3 * n) * ((*b.m_fixed)[size_t(n)] ? 1.0 : 0.0);
-	}
-	return tri;
+	return {{startPosition(b, face[0], h), startPosition(b, face[1], h), startPosition(b, face[2], h)}};
 }
 
 /// A ShapeFace of rigid part `child` against `face`: kept with the offset of a part that starts
@@ -217,8 +218,7 @@ void boxFeatures(btFemStepContext& ctx, int pairIndex, const btBoxShape* box, co
 				if (!(p.m_kappa > 0)) continue;
 				// Where it starts: touching or crossing it may not go deeper; crossing: no term.
 				const std::array<int, 2>& ea = p.m_edgeA;
-				const Eigen::Vector3d a0 = A.m_x0.segment<3>(3 * ea[0]) + ctx.m_h * A.m_v0.segment<3>(3 * ea[0]) * ((*A.m_fixed)[size_t(ea[0])] ? 1.0 : 0.0);
-				const Eigen::Vector3d a1 = A.m_x0.segment<3>(3 * ea[1]) + ctx.m_h * A.m_v0.segment<3>(3 * ea[1]) * ((*A.m_fixed)[size_t(ea[1])] ? 1.0 : 0.0);
+				const Eigen::Vector3d a0 = startPosition(A, ea[0], ctx.m_h), a1 = startPosition(A, ea[1], ctx.m_h);
 				double s, u;
 				btFemClosestSegmentParams(a0, a1, s0, s1, s, u);
 				const double start = ((a0 + s * (a1 - a0)) - (s0 + u * (s1 - s0))).norm();
@@ -315,7 +315,7 @@ void rigidPair(btFemStepContext& ctx, int pairIndex, const btFemCandidateBounds&
 			// A node that starts this substep inside (or touching) the shape: the barrier keeps
 			// it from going deeper and pushes it out, instead of being undefined.
 			btFemRigidDistance start;
-			const Eigen::Vector3d x0 = A.m_x0.segment<3>(3 * node) + ctx.m_h * A.m_v0.segment<3>(3 * node) * ((*A.m_fixed)[size_t(node)] ? 1.0 : 0.0);
+			const Eigen::Vector3d x0 = startPosition(A, node, ctx.m_h);
 			// It may not go deeper than it started (by 1 % of dhat at most); touching (d = 0) counts as inside.
 			if (btFemRigidSignedDistance(shape, startFrame, x0, start) && start.m_distance <= 0) p.m_offset = start.m_distance - 0.01 * dhat;
 			out.push_back(p);

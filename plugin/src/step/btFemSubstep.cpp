@@ -352,7 +352,7 @@ double faceMotionBound(const btFemStepBody& b, const btCollisionShape* shape, co
 		if ((thi.array() < lo.array()).any() || (tlo.array() > hi.array()).any()) continue;
 		btFemShapeTriangleDistance d;
 		if (!btFemShapePartsTriangle(shape, T0, tri, d) || !(d.m_distance > 0)) continue;  // touching at the start: the solve's offset holds it
-		if (d.m_distance > lipschitz + (hi - lo).norm()) continue;
+		if (d.m_distance * (1 - keep) >= lipschitz) continue;  // the whole motion cannot bring it within keep of its distance
 		const double bound = btFemConservativeAdvance(d.m_distance, lipschitz, keep, [&](double s, double& dist) {
 			btFemShapeTriangleDistance at;
 			if (!btFemShapePartsTriangle(shape, btFemInterpolatePose(T0, T1, s), tri, at)) return false;
