@@ -188,11 +188,12 @@ TEST(FemRigidSurface, CapsuleAndCylinderLyingOnACoarseSlabStayOut)
 
 TEST(FemRigidSurface, BoxOnItsEdgeDoesNotCutIntoACoarseSlab)
 {
-	// A box balanced on an edge (45 degrees) between two rows of nodes: its corners are off the
-	// slab, only the edge presses.
-	btBoxShape box(btVector3(0.03f, 0.03f, 0.06f));
+	// A long box balanced on an edge (45 degrees) between two rows of nodes, its ends overhanging
+	// the slab (60 cm long over a 40 cm slab): no corner of it touches, only the edge's middle
+	// presses, across the slab's faces.
+	btBoxShape box(btVector3(0.03f, 0.03f, 0.3f));
 	const btQuaternion edge(btVector3(0, 0, 1), btScalar(M_PI / 4));
-	const SlabResult r = dropOnCoarseSlab(box, edge, 0.03 * std::sqrt(2.0), 0.005, 3.0, "box on its edge");
+	const SlabResult r = dropOnCoarseSlab(box, edge, 0.03 * std::sqrt(2.0), 0.005, 3.0, "long box on its edge");
 	EXPECT_LT(r.m_depth, 1e-3 * 0.06);
 	EXPECT_LT(r.m_finalSpeed, 0.01);
 	EXPECT_LT(r.m_nodeSpeed, 0.01);
