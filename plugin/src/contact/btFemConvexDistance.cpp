@@ -63,7 +63,8 @@ void reduceSimplex(Simplex& s, Eigen::Vector3d& v)
 			// A flat sub-simplex (collinear or coplanar points) has no affine projection of its own:
 			// its lower faces cover it.
 			const double det = G.determinant();  // the unused rows and columns are the identity's
-			if (!(std::abs(det) > 1e-12 * std::pow(scale, k))) continue;
+			const double scaleK = k == 1 ? scale : k == 2 ? scale * scale : scale * scale * scale;  // (std::pow was 2.5 % of a rigid scene's run)
+			if (!(std::abs(det) > 1e-12 * scaleK)) continue;
 			const Eigen::Vector3d mu = G.inverse() * rhs;
 			double sum = 0;
 			bool inside = true;
