@@ -3,6 +3,8 @@
 // paddle's own box formula against every FEM node, not with the solver's distances.
 #include "FemContactTestUtil.h"
 
+#include "ReleasePassOnly.h"
+
 #include <gtest/gtest.h>
 #include <cstdio>
 
@@ -99,6 +101,7 @@ TEST(FemContactKinematic, PaddleDrivenBySetWorldTransformPushesCubesWithoutCutti
 
 TEST(FemContactKinematic, PaddleDrivenByAMotionStateWithSubstepsPushesCubesWithoutCuttingIn)
 {
+	BULLETFEM_RELEASE_PASS_ONLY("FemContactKinematic.PaddleDrivenBySetWorldTransformPushesCubesWithoutCuttingIn (the same sweep)");
 	// Bullet reads a kinematic body's pose from its motion state once per stepSimulation call;
 	// each of the call's substeps sweeps it through its share of the motion.
 	const PaddleResult r = pushCubes(true, 3);

@@ -7,6 +7,8 @@
 #include "contact/btFemConvexDistance.h"
 
 #include <BulletCollision/CollisionShapes/btCylinderShape.h>
+#include "ReleasePassOnly.h"
+
 #include <gtest/gtest.h>
 #include <cstdio>
 #include <cstdlib>
@@ -174,6 +176,7 @@ TEST(FemRigidSurface, SphereDroppedOnACoarseSlabDoesNotSinkBetweenNodes)
 
 TEST(FemRigidSurface, CapsuleAndCylinderLyingOnACoarseSlabStayOut)
 {
+	BULLETFEM_RELEASE_PASS_ONLY("FemRigidSurface.SphereDroppedOnACoarseSlabDoesNotSinkBetweenNodes (the same ShapeFace terms) and ShapeTriangleDistanceMatchesBruteForce (capsule and cylinder cores)");
 	btCapsuleShape capsule(0.03f, 0.12f);
 	const btQuaternion lying(btVector3(0, 0, 1), btScalar(M_PI / 2));
 	const SlabResult c = dropOnCoarseSlab(capsule, lying, 0.03, 0.01, 3.0, "capsule r 3 cm lying");

@@ -5,6 +5,8 @@
 #include "scene/SceneWorld.h"
 #include "RigidSurfaceTestUtil.h"
 
+#include "ReleasePassOnly.h"
+
 #include <gtest/gtest.h>
 #include <cmath>
 #include <cstdlib>
@@ -316,6 +318,7 @@ TEST(SceneRigidBodies, RigidBodiesDroppedOnTissueRestOnItWithoutSinking)
 
 TEST(SceneRigidBodies, AKinematicInstrumentPressesAndSlidesOverTissueWithoutCutting)
 {
+	BULLETFEM_RELEASE_PASS_ONLY("FemContactKinematic.PaddleDrivenBySetWorldTransformPushesCubesWithoutCuttingIn (the same sweep) and SceneRigidBodies.RigidBodiesDroppedOnTissueRestOnItWithoutSinking (the scene path)");
 	const RigidSceneRun r = runRigidScene("instrument.json");
 	EXPECT_LT(r.m_depth, 1e-3 * r.m_smallestSize) << r.m_worst;
 	EXPECT_LT(r.m_finalNodeSpeed, 0.2);  // the tissue is dragged along at about the instrument's 0.1 m/s, not thrown
