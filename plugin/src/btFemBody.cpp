@@ -7,6 +7,8 @@
 #include "btFemTetKernels.h"
 #include "btFemVolumeConstraint.h"
 
+#include <BulletDynamics/Dynamics/btRigidBody.h>
+
 #include <atomic>
 #include <Eigen/Geometry>
 #include <algorithm>
@@ -185,6 +187,10 @@ void btFemBody::transform(const btTransform& t)
 void btFemBody::fixNode(int node)
 {
 	checkNode(node, "fixNode");
+	for (const btFemAttachment& a : m_attachments)
+		if (a.m_node == node)
+			throw btFemError("btFemBody" + (m_name.empty() ? std::string() : " '" + m_name + "'") + "::fixNode: node " + std::to_string(node) +
+							 " is attached to a rigid body; a node cannot both be fixed and move with it");
 	m_fixed[size_t(node)] = 1;
 	m_velocities.segment<3>(3 * node).setZero();
 }
@@ -215,6 +221,66 @@ int btFemBody::fixNodesInAabb(const btVector3& aabbMin, const btVector3& aabbMax
 		}
 	}
 	return count;
+}
+
+void btFemBody::attachNodeToRigidBody(int node, btRigidBody* body)
+{
+	checkNode(node, "attachNodeToRigidBody");
+	const std::string who = "btFemBody" + (m_name.empty() ? std::string() : " '" + m_name + "'") + "::attachNodeToRigidBody: ";
+	if (!body) throw btFemError(who + "the rigid body of node " + std::to_string(node) + " is null");
+	if (m_fixed[size_t(node)]) throw btFemError(who + "node " + std::to_string(node) + " is fixed; a fixed node cannot also move with a rigid body");
+	btFemAttachment a;
+	a.m_node = node;
+	a.m_rigidBody = body;
+	a.m_localPoint = body->getCenterOfMassTransform().inverse() * getNodePosition(node);
+	auto same = std::find_if(m_attachments.begin(), m_attachments.end(), [&](const btFemAttachment& o) { return o.m_node == node; });
+	if (same != m_attachments.end())
+		*same = a;
+	else
+		m_attachments.push_back(a);
+	// Like btSoftBody's anchors: the attached nodes sit in or on the rigid shape, and contact
+	// between the two would fight the attachment.
+	setIgnoreCollisionCheck(body, true);
+	body->setIgnoreCollisionCheck(this, true);
+}
+
+int btFemBody::attachNodesInAabbToRigidBody(const btVector3& aabbMin, const btVector3& aabbMax, btRigidBody* body)
+{
+	int count = 0;
+	for (int i = 0; i < getNumNodes(); ++i)
+	{
+		const btVector3 p = getNodePosition(i);
+		if (p.x() >= aabbMin.x() && p.y() >= aabbMin.y() && p.z() >= aabbMin.z() && p.x() <= aabbMax.x() && p.y() <= aabbMax.y() &&
+			p.z() <= aabbMax.z())
+		{
+			attachNodeToRigidBody(i, body);
+			++count;
+		}
+	}
+	if (count == 0)
+	{
+		btVector3 lo, hi;
+		getAabb(lo, hi);
+		std::ostringstream msg;
+		msg << "btFemBody" << (m_name.empty() ? "" : " '" + m_name + "'") << "::attachNodesInAabbToRigidBody: no node lies in the box [" << aabbMin.x() << ", "
+			<< aabbMin.y() << ", " << aabbMin.z() << "] - [" << aabbMax.x() << ", " << aabbMax.y() << ", " << aabbMax.z() << "] (the body spans [" << lo.x()
+			<< ", " << lo.y() << ", " << lo.z() << "] - [" << hi.x() << ", " << hi.y() << ", " << hi.z() << "])";
+		throw btFemError(msg.str());
+	}
+	return count;
+}
+
+int btFemBody::detachFromRigidBody(btRigidBody* body)
+{
+	const size_t before = m_attachments.size();
+	m_attachments.erase(std::remove_if(m_attachments.begin(), m_attachments.end(), [&](const btFemAttachment& a) { return a.m_rigidBody == body; }),
+						m_attachments.end());
+	if (body && m_attachments.size() != before)
+	{
+		setIgnoreCollisionCheck(body, false);
+		body->setIgnoreCollisionCheck(this, false);
+	}
+	return int(before - m_attachments.size());
 }
 
 int btFemBody::getNumFixedNodes() const

@@ -1,6 +1,7 @@
 #ifndef BT_FEM_BODY_H
 #define BT_FEM_BODY_H
 
+#include "btFemAttachment.h"
 #include "btFemMaterial.h"
 #include "btFemSharedSettings.h"
 #include "btFemSolverSettings.h"
@@ -14,6 +15,7 @@
 #include <vector>
 
 class btFemCollisionShape;
+class btRigidBody;
 class btFemDynamicsWorld;
 class btFemImplicitIntegrator;
 class btFemVolumeConstraint;
@@ -79,6 +81,21 @@ public:
 	int fixNodesInAabb(const btVector3& aabbMin, const btVector3& aabbMax);
 	int getNumFixedNodes() const;
 	const std::vector<unsigned char>& getFixedFlags() const { return m_fixed; }
+
+	// ---- attachments to rigid bodies ----
+	/// Ties `node` to `body` where the node is now: the node moves with the rigid body and the
+	/// rigid body feels this body's force on it, two-way inside the world's contact solve (with the
+	/// rigid body's Bullet joints, so a soft body can hang from a hinged rigid one at any mass
+	/// ratio). The two no longer collide with each other (Bullet's setIgnoreCollisionCheck).
+	/// Re-attaching a node moves its attachment. Throws btFemError for a bad node index, a null
+	/// body, or a fixed node (the application holds it already).
+	void attachNodeToRigidBody(int node, btRigidBody* body);
+	/// Attaches every node inside the box (current positions); returns how many. Throws
+	/// btFemError, naming the box and the body's extent, when no node lies inside.
+	int attachNodesInAabbToRigidBody(const btVector3& aabbMin, const btVector3& aabbMax, btRigidBody* body);
+	/// Removes every attachment to `body` (call it before deleting the rigid body); returns how many.
+	int detachFromRigidBody(btRigidBody* body);
+	const std::vector<btFemAttachment>& getAttachments() const { return m_attachments; }
 
 	// ---- forces ----
 	/// Adds a force that acts in every substep until clearForces() (called at the end of
@@ -188,6 +205,7 @@ private:
 	Eigen::VectorXd m_substepForces;      ///< forces of the next substep only (3n)
 	Eigen::VectorXd m_stepForces;         ///< persistent + substep forces of the substep being solved (3n)
 	std::vector<unsigned char> m_fixed;   ///< 1 for kinematic nodes
+	std::vector<btFemAttachment> m_attachments; ///< nodes tied to rigid bodies, in the order attached
 	std::vector<Eigen::Matrix3d> m_rotations; ///< per-tet rotation of the last substep
 	Eigen::VectorXd m_savedPositions, m_savedVelocities;   ///< saveState(): state before the substep
 	std::vector<Eigen::Matrix3d> m_savedRotations;         ///< saveState(): rotations before the substep

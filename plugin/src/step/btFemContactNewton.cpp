@@ -6,6 +6,8 @@
 #include "btFemGroupFactorization.h"
 #include "btFemInversionBarrier.h"
 #include "btFemVolumeTerm.h"
+#include "btFemAttachmentTerm.h"
+#include "btFemJointTerm.h"
 #include "btFemConvert.h"
 #include "contact/btFemBarrier.h"
 
@@ -135,6 +137,8 @@ private:
 	int m_relinearisations = 0;                  ///< of the group, this solve
 	btFemInversionBarrier m_inversion;           ///< keeps every tet's volume positive (btFemInversionBarrier.h)
 	btFemVolumeTerm m_volume;                    ///< the volume constraint in the potential (btFemVolumeTerm.h)
+	btFemAttachmentTerm m_attach;                ///< nodes tied to rigid bodies (btFemAttachmentTerm.h)
+	btFemJointTerm m_joints;                     ///< Bullet joints of the rigid bodies in the solve (btFemJointTerm.h)
 	Vectors m_grad, m_quad, m_dir, m_disp, m_r, m_z, m_p, m_q, m_tmp;
 	Vectors m_exactDir, m_stickGrad;             ///< the exact Newton direction and the stick model's gradient (predictSticking)
 	std::vector<Vectors> m_volumeResponse;       ///< P^-1 a_k of each active volume region (pcg's Woodbury correction)
@@ -374,6 +378,8 @@ void Newton::gradient(Vectors& g, Vectors& quadPart)
 	}
 	m_inversion.addGradient(m_h, g);
 	m_volume.addGradient(m_h, g);
+	m_attach.addGradient(m_h, g);
+	m_joints.addGradient(m_h, g);
 	for (size_t b : m_group)
 	{
 		const std::vector<unsigned char>& fixed = *m_ctx.m_bodies[b].m_fixed;
@@ -430,6 +436,8 @@ void Newton::applyHessian(const Vectors& p, Vectors& out)
 	}
 	m_inversion.applyHessian(m_h, p, out);
 	m_volume.applyHessian(m_h, p, out);
+	m_attach.applyHessian(m_h, p, out);
+	m_joints.applyHessian(m_h, p, out);
 	for (size_t b : m_group)
 	{
 		const std::vector<unsigned char>& fixed = *m_ctx.m_bodies[b].m_fixed;
@@ -523,6 +531,10 @@ void Newton::addContactTerms()
 	}
 	for (const LaggedFriction& f : m_friction) m_groupFactor.addTerms(f.m_terms, f.m_numTerms, f.m_rigidTerm, frictionHessian(m_ctx, f));
 	m_inversion.addToFactorization(m_h, m_groupFactor);
+	m_attach.forEachTerm(m_h, [&](const std::array<btFemContactTerm, 4>& terms, int count, const btFemRigidTerm& rigid, const Eigen::Matrix3d& H) {
+		m_groupFactor.addTerms(terms, count, rigid, H);
+	});
+	m_joints.forEachBlock(m_h, [&](size_t a, size_t b, const Matrix6& H) { m_groupFactor.addRigidBlock(a, b, H); });
 }
 
 void Newton::buildBodyPreconditioners()
@@ -540,6 +552,7 @@ void Newton::buildBodyPreconditioners()
 	for (int k : m_active)
 		for (int t = 0; t < m_prims[size_t(k)].m_numTerms; ++t) hasTerms[size_t(m_prims[size_t(k)].m_terms[size_t(t)].m_body)] = 1;
 	m_inversion.forEachBlock(m_h, [&](int body, int, int, const Eigen::Matrix3d&) { hasTerms[size_t(body)] = 1; });
+	m_attach.forEachNode([&](int body, int) { hasTerms[size_t(body)] = 1; });
 	for (size_t b : m_group)
 	{
 		const btFemStepBody& body = m_ctx.m_bodies[b];
@@ -597,6 +610,14 @@ void Newton::buildBodyPreconditioners()
 		addDiagonal(f.m_terms, f.m_numTerms, tt);
 		addRigid(f.m_rigidTerm, tt);
 	}
+	m_attach.forEachTerm(m_h, [&](const std::array<btFemContactTerm, 4>& terms, int count, const btFemRigidTerm& rigid, const Eigen::Matrix3d& H) {
+		addTerms(terms, count, H);
+		addDiagonal(terms, count, H);
+		addRigid(rigid, H);
+	});
+	m_joints.forEachBlock(m_h, [&](size_t a, size_t b, const Matrix6& H) {
+		if (a == b) rigidBlock[a - numBodies] += H;
+	});
 	m_inversion.forEachBlock(m_h, [&](int body, int a, int b, const Eigen::Matrix3d& H) {
 		if (a == b) diag[size_t(body)][size_t(a)] += H;
 		if (!factorNow[size_t(body)]) return;
@@ -745,6 +766,16 @@ void Newton::finish()
 	stats.m_numContacts = int(m_active.size());
 	stats.m_minDistanceRatio = 1;
 	for (size_t b : m_group) m_ctx.m_bodies[b].m_contactNodes.assign(m_ctx.m_bodies[b].m_x.size() / 3, 0);
+	// Attached nodes are held by the volume projection as contact nodes are: it must not pull
+	// them off their rigid body.
+	m_attach.evaluate(m_ctx);
+	m_attach.forEachNode([&](int body, int node) {
+		m_ctx.m_bodies[size_t(body)].m_contactNodes[size_t(node)] = 1;
+		++stats.m_numAttachments;
+	});
+	stats.m_maxAttachmentOffset = std::max(stats.m_maxAttachmentOffset, m_attach.maxOffset());
+	m_joints.evaluate(m_ctx, m_h);
+	stats.m_maxJointError = std::max(stats.m_maxJointError, m_joints.maxLinearError());
 	for (const btFemContactPrimitive& p : m_prims)
 		if (p.m_d < p.m_dhat) stats.m_minDistanceRatio = std::min(stats.m_minDistanceRatio, p.m_d / p.m_dhat);
 	for (int k : m_active)
@@ -1076,6 +1107,8 @@ void Newton::solve()
 		if (m_ctx.m_bodies[b].m_inContact) m_group.push_back(b);
 	if (m_group.empty()) return;
 	setUpRigids();
+	m_attach.begin(m_ctx, m_group, m_h);
+	m_joints.begin(m_ctx, m_h);
 	const auto start = Clock::now();
 	// A pair's dhat is the smaller of its bodies' (or its body's, against a rigid object), so the
 	// smallest over the group's bodies is the smallest over the pairs; a body solved only for the
@@ -1116,12 +1149,15 @@ void Newton::solve()
 		evaluate(m_prims, m_active);
 		m_inversion.evaluate(m_ctx);
 		m_volume.evaluate(m_ctx);
+		m_attach.evaluate(m_ctx);
+		m_joints.evaluate(m_ctx, m_h);
+		m_ctx.m_stats.m_numJointRows = std::max(m_ctx.m_stats.m_numJointRows, m_joints.numRows());
 		// A region still off its volume after a few Newton steps is held by too soft a penalty
 		// for this load (stiffenViolated(), and at convergence below): a solve that ends at its
 		// iteration cap never reaches that check (seed 344 converged only at iteration 46).
 		if (iteration >= kVolumeStiffenFrom) m_volume.stiffenViolated();  // C_r, g_r and the active set do not depend on k_r
 		stiffenClosingBarriers();
-		if (iteration == 0 && m_freeReached && m_active.empty() && !m_inversion.anyActive() && !m_volume.anyActive())
+		if (iteration == 0 && m_freeReached && m_active.empty() && !m_inversion.anyActive() && !m_volume.anyActive() && m_attach.empty() && m_joints.empty())
 		{
 			// Every body reached its own solution and no pair is within dhat there: the bodies'
 			// own solves are already the minimiser, nothing to couple.
@@ -1151,13 +1187,15 @@ void Newton::solve()
 		for (size_t b : m_group) m_ctx.m_bodies[b].m_matrix->multiplyDot(m_dir[b], m_tmp[b], *m_ctx.m_bodies[b].m_fixed);
 		for (size_t k : m_rigidGroup) m_tmp[k] = rigidMass(k) * m_dir[k];
 		const double slopeQuad = dot(m_quad, m_dir), curvature = dot(m_dir, m_tmp), slope = dot(m_grad, m_dir);
-		double contact0 = contactEnergy(m_prims, m_disp, 0) + frictionEnergy(m_dir, 0) + m_inversion.energy(m_ctx, &m_disp, 0) + m_volume.energy(m_ctx, m_disp, 0);
+		double contact0 = contactEnergy(m_prims, m_disp, 0) + frictionEnergy(m_dir, 0) + m_inversion.energy(m_ctx, &m_disp, 0) + m_volume.energy(m_ctx, m_disp, 0) +
+						  m_attach.energy(m_ctx, m_disp, 0) + m_joints.energy(m_disp, 0);
 		for (size_t b : m_group) contact0 += nonlinearGap(b, 0);
 		bool descended = false;
 		for (int halving = 0; halving < 40; ++halving, alpha *= 0.5)
 		{
 			double change = alpha * slopeQuad + 0.5 * alpha * alpha * curvature + contactEnergy(m_prims, m_disp, alpha) + frictionEnergy(m_dir, alpha) +
-							m_inversion.energy(m_ctx, &m_disp, alpha) + m_volume.energy(m_ctx, m_disp, alpha) - contact0;
+							m_inversion.energy(m_ctx, &m_disp, alpha) + m_volume.energy(m_ctx, m_disp, alpha) + m_attach.energy(m_ctx, m_disp, alpha) +
+							m_joints.energy(m_disp, alpha) - contact0;
 			for (size_t b : m_group) change += nonlinearGap(b, alpha);
 			descended = change <= 1e-4 * alpha * slope || !(slope < 0);
 			if (descended) break;

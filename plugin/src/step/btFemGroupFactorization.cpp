@@ -81,6 +81,17 @@ void btFemGroupFactorization::addRigid(size_t entry, const Eigen::Matrix<double,
 		if (m_rigids[k] == entry) add(m_rigidDof[k], m_rigidDof[k], M);
 }
 
+void btFemGroupFactorization::addRigidBlock(size_t entryA, size_t entryB, const Eigen::Matrix<double, 6, 6>& H)
+{
+	int a = -1, b = -1;
+	for (size_t k = 0; k < m_rigids.size(); ++k)
+	{
+		if (m_rigids[k] == entryA) a = m_rigidDof[k];
+		if (m_rigids[k] == entryB) b = m_rigidDof[k];
+	}
+	if (a >= 0 && b >= a) add(b, a, H.transpose());  // (b, a) is the lower one; add() keeps the blocks on or below the diagonal
+}
+
 void btFemGroupFactorization::addBody(size_t body, const btFemBlockMatrix& A)
 {
 	const btFemSparsityPattern& pattern = A.pattern();

@@ -41,6 +41,9 @@ public:
 	/// Adds J^T H J for one contact, J its relative position's Jacobian: c_i I on each term's node,
 	/// the rigid term's jacobian() on the rigid body's unknowns.
 	void addTerms(const std::array<btFemContactTerm, 4>& terms, int count, const btFemRigidTerm& rigid, const Eigen::Matrix3d& H);
+	/// Adds H at (rigid entry a's rows, rigid entry b's columns) (entries as in begin()); like
+	/// addNodeBlock, the caller adds both (a, b) and (b, a).
+	void addRigidBlock(size_t entryA, size_t entryB, const Eigen::Matrix<double, 6, 6>& H);
 	/// Adds H at (node a, node b) of one body, a symmetric pair's lower half (the caller adds both
 	/// (a, b) and (b, a); the one above the diagonal is dropped).
 	void addNodeBlock(int body, int nodeA, int nodeB, const Eigen::Matrix3d& H);

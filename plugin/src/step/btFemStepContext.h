@@ -104,6 +104,15 @@ struct btFemStepPair
 	double m_friction = 0; ///< Coulomb coefficient (product of the objects' getFriction())
 };
 
+/// A stepped FEM body's node tied to a rigid object of the substep (btFemBody::attachNodeToRigidBody).
+struct btFemStepAttachment
+{
+	int m_body = -1;                          ///< stage FEM body
+	int m_node = -1;                          ///< its node
+	int m_rigid = -1;                         ///< stage rigid object (ctx.m_rigids)
+	Eigen::Vector3d m_localPoint = Eigen::Vector3d::Zero(); ///< the held point in the rigid body's centre-of-mass frame
+};
+
 /// Everything one substep works on. The stages read what the earlier ones wrote.
 struct btFemStepContext
 {
@@ -114,6 +123,7 @@ struct btFemStepContext
 	std::vector<btFemStepBody> m_bodies;      ///< stepped FEM bodies, in id order
 	std::vector<btFemStepRigid> m_rigids;     ///< rigid objects in a pair
 	std::vector<btFemStepPair> m_pairs;       ///< body pairs of the contact solve, sorted
+	std::vector<btFemStepAttachment> m_attachments; ///< attached nodes of the stepped bodies (their rigid objects are in m_rigids)
 	btFemContactStats m_stats;                ///< what contact did
 	std::vector<btFemRigidPoses> m_rigidPoses; ///< every dynamic rigid body's poses (btFemLimitRigidMotion)
 	std::vector<btFemRigidPair> m_rigidPairs;  ///< contacts of the moving rigid bodies with static / kinematic objects

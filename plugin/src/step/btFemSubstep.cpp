@@ -11,6 +11,7 @@
 
 #include <BulletCollision/BroadphaseCollision/btBroadphaseInterface.h>
 #include <BulletCollision/BroadphaseCollision/btOverlappingPairCache.h>
+#include <BulletDynamics/ConstraintSolver/btTypedConstraint.h>
 #include <BulletDynamics/Dynamics/btDiscreteDynamicsWorld.h>
 #include <algorithm>
 #include <chrono>
@@ -40,6 +41,62 @@ void growBounds(btFemStepBody& b, const Eigen::VectorXd& x)
 		b.m_sweptMin = b.m_sweptMin.cwiseMin(x.segment<3>(3 * i));
 		b.m_sweptMax = b.m_sweptMax.cwiseMax(x.segment<3>(3 * i));
 	}
+}
+
+/// The stage rigid object of `object`, added to `rigids` if it is not there yet.
+int rigidEntry(btCollisionObject* object, std::vector<btFemStepRigid>& rigids, std::map<const btCollisionObject*, int>& rigidIndex)
+{
+	auto found = rigidIndex.find(object);
+	if (found != rigidIndex.end()) return found->second;
+	btFemStepRigid r;
+	r.m_object = object;
+	r.m_rigid = btRigidBody::upcast(object);
+	r.m_dynamic = r.m_rigid && !r.m_rigid->isStaticOrKinematicObject() && r.m_rigid->getInvMass() > 0;
+	rigidIndex.emplace(object, int(rigids.size()));
+	rigids.push_back(r);
+	return int(rigids.size()) - 1;
+}
+
+/// Attached bodies always take part in the coupled solve, with their rigid bodies (an attachment
+/// is a term of it, btFemAttachmentTerm.h); and every dynamic rigid body joined by a Bullet
+/// constraint to a dynamic rigid body of the solve joins it too, so that the joint is solved
+/// with the whole load it carries (btFemJointTerm.h). Returns the attachments, their m_rigid
+/// indices into `rigids`.
+std::vector<btFemStepAttachment> addAttachedRigids(btFemStepContext& ctx, std::vector<btFemStepRigid>& rigids,
+												   std::map<const btCollisionObject*, int>& rigidIndex)
+{
+	std::vector<btFemStepAttachment> out;
+	for (size_t b = 0; b < ctx.m_bodies.size(); ++b)
+		for (const btFemAttachment& a : ctx.m_bodies[b].m_body->getAttachments())
+		{
+			btFemStepAttachment s;
+			s.m_body = int(b);
+			s.m_node = a.m_node;
+			s.m_rigid = rigidEntry(a.m_rigidBody, rigids, rigidIndex);
+			s.m_localPoint = toEigen(a.m_localPoint);
+			out.push_back(s);
+		}
+	const int numConstraints = ctx.m_world->getNumConstraints();
+	for (bool grew = true; grew;)
+	{
+		grew = false;
+		for (int c = 0; c < numConstraints; ++c)
+		{
+			btTypedConstraint* joint = ctx.m_world->getConstraint(c);
+			if (!joint->isEnabled()) continue;
+			btRigidBody* ends[2] = {&joint->getRigidBodyA(), &joint->getRigidBodyB()};
+			for (int e = 0; e < 2; ++e)
+			{
+				auto in = rigidIndex.find(ends[e]);
+				btRigidBody* other = ends[1 - e];
+				if (in == rigidIndex.end() || !rigids[size_t(in->second)].m_dynamic || rigidIndex.count(other)) continue;
+				if (other->isStaticOrKinematicObject() || !(other->getInvMass() > 0)) continue;
+				rigidEntry(other, rigids, rigidIndex);
+				grew = true;
+			}
+		}
+	}
+	return out;
 }
 }  // namespace
 
@@ -246,23 +303,14 @@ bool btFemFindBodyPairs(btFemStepContext& ctx)
 		else
 		{
 			if (!s.m_rigidContact || btFemBody::upcast(o1) || !o1->getCollisionShape()) continue;  // an FEM body not stepped (isolated)
-			auto found = rigidIndex.find(o1);
-			if (found == rigidIndex.end())
-			{
-				btFemStepRigid r;
-				r.m_object = o1;
-				r.m_rigid = btRigidBody::upcast(o1);
-				r.m_dynamic = r.m_rigid && !r.m_rigid->isStaticOrKinematicObject() && r.m_rigid->getInvMass() > 0;
-				found = rigidIndex.emplace(o1, int(rigids.size())).first;
-				rigids.push_back(r);
-			}
-			pair.m_rigid = found->second;
+			pair.m_rigid = rigidEntry(o1, rigids, rigidIndex);
 			pair.m_dhat = bodyDhat(s, A.m_meanEdge);
 		}
 		pair.m_friction = std::min(10.0, double(o0->getFriction()) * double(o1->getFriction()));
 		pairs.push_back(pair);
 	}
 	keepEarlierPairs(ctx, pairs, rigids, rigidIndex);
+	std::vector<btFemStepAttachment> attachments = addAttachedRigids(ctx, rigids, rigidIndex);
 	// Rigid objects in the order of their world index, pairs by (a, b, rigid): a stable order.
 	std::vector<int> order(rigids.size());
 	for (size_t i = 0; i < order.size(); ++i) order[i] = int(i);
@@ -276,6 +324,8 @@ bool btFemFindBodyPairs(btFemStepContext& ctx)
 	}
 	for (btFemStepPair& pair : pairs)
 		if (pair.m_rigid >= 0) pair.m_rigid = rank[size_t(pair.m_rigid)];
+	for (btFemStepAttachment& a : attachments) a.m_rigid = rank[size_t(a.m_rigid)];
+	ctx.m_attachments = attachments;
 	std::sort(pairs.begin(), pairs.end(), [](const btFemStepPair& x, const btFemStepPair& y) {
 		return std::make_tuple(x.m_a, x.m_b, x.m_rigid) < std::make_tuple(y.m_a, y.m_b, y.m_rigid);
 	});
@@ -287,6 +337,12 @@ bool btFemFindBodyPairs(btFemStepContext& ctx)
 				ctx.m_bodies[size_t(b)].m_inContact = true;
 				grew = true;
 			}
+	for (const btFemStepAttachment& a : attachments)
+		if (!ctx.m_bodies[size_t(a.m_body)].m_inContact)
+		{
+			ctx.m_bodies[size_t(a.m_body)].m_inContact = true;
+			grew = true;
+		}
 	if (pairs.size() > ctx.m_pairs.size()) grew = true;  // the earlier pairs are kept: it can only grow
 	ctx.m_pairs = pairs;
 	ctx.m_stats.m_numBodyPairs = int(pairs.size());
