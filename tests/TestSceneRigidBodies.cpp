@@ -247,6 +247,8 @@ struct RigidSceneRun
 	double m_finalRigidSpeed = 0, m_finalNodeSpeed = 0; ///< at the end (m/s)
 	double m_lowestRigid = 1e9; ///< lowest centre of a dynamic rigid body at the end (m)
 	std::string m_worst;        ///< which pair was deepest
+	double m_attachmentOffset = 0; ///< largest distance of an attached node from its point on its rigid body (m)
+	double m_hingeError = 0;    ///< largest distance of a hinged rigid body's pivot point from the world pivot (m)
 };
 
 /// Steps a shipped scene for its duration (as femplan does: kinematic bodies placed before each
@@ -270,6 +272,8 @@ RigidSceneRun runRigidScene(const std::string& name)
 		rb.getAabb(lo, hi);
 		r.m_smallestSize = std::min(r.m_smallestSize, double((hi - lo)[(hi - lo).minAxis()]));
 	}
+	std::vector<btVector3> localPivot(size_t(world.getNumRigidBodies()));
+	for (int k = 0; k < world.getNumRigidBodies(); ++k) localPivot[size_t(k)] = world.rigidBody(k).getCenterOfMassTransform().inverse() * world.rigidDescription(k).m_hingePivot;
 	const double h = scene.m_timeStep;
 	const int steps = int(scene.m_duration / h + 0.5);
 	for (int step = 1; step <= steps; ++step)
@@ -280,6 +284,7 @@ RigidSceneRun runRigidScene(const std::string& name)
 			for (int k = 0; k < world.getNumRigidBodies(); ++k)
 			{
 				const btRigidBody& rb = world.rigidBody(k);
+				if (!world.body(i).checkCollideWith(&rb)) continue;  // attached to each other: not meant to collide
 				const double depth = std::max(nodeDepthInRigid(world.body(i), rb), rigidDepthInFemBody(rb, world.body(i), 0.002));
 				if (depth > r.m_depth)
 				{
@@ -287,6 +292,12 @@ RigidSceneRun runRigidScene(const std::string& name)
 					r.m_worst = world.rigidDescription(k).m_name + " / " + world.body(i).getName() + " at step " + std::to_string(step);
 				}
 			}
+		for (int i = 0; i < world.getNumBodies(); ++i)
+			for (const btFemAttachment& a : world.body(i).getAttachments())
+				r.m_attachmentOffset = std::max(r.m_attachmentOffset, double((a.m_rigidBody->getCenterOfMassTransform() * a.m_localPoint - world.body(i).getNodePosition(a.m_node)).length()));
+		for (int k = 0; k < world.getNumRigidBodies(); ++k)
+			if (world.rigidDescription(k).m_hinged)
+				r.m_hingeError = std::max(r.m_hingeError, double((world.rigidBody(k).getCenterOfMassTransform() * localPivot[size_t(k)] - world.rigidDescription(k).m_hingePivot).length()));
 	}
 	for (int k = 0; k < world.getNumRigidBodies(); ++k)
 		if (!world.rigidBody(k).isStaticOrKinematicObject())
@@ -314,6 +325,20 @@ TEST(SceneRigidBodies, RigidBodiesDroppedOnTissueRestOnItWithoutSinking)
 	// Resting: the slab quiet; the ball may still roll to and fro across the 5 cm mesh (issue 32 notes it), so the speeds are bounded, not zero.
 	EXPECT_LT(r.m_finalNodeSpeed, 0.01);
 	EXPECT_LT(r.m_finalRigidSpeed, 0.05);
+}
+
+TEST(SceneRigidBodies, ASoftBallOnAHingedLightArmSwingsIntoASoftWallAndComesToRest)
+{
+	// anchored.json: a 0.9 kg soft ball attached to a 0.05 kg hinged arm (18:1) strikes a soft
+	// wall from 45 degrees and comes to rest leaning on it.
+	const RigidSceneRun r = runRigidScene("anchored.json");
+	std::printf("anchored: attachment offset %.3g m, hinge error %.3g m\n", r.m_attachmentOffset, r.m_hingeError);
+	EXPECT_LT(r.m_depth, 1e-3 * r.m_smallestSize) << r.m_worst;
+	EXPECT_LT(r.m_attachmentOffset, 1e-3 * r.m_smallestSize);
+	EXPECT_LT(r.m_hingeError, 1e-3 * r.m_smallestSize);
+	EXPECT_LT(r.m_finalNodeSpeed, 0.01);
+	EXPECT_LT(r.m_finalRigidSpeed, 0.01);
+	EXPECT_GT(r.m_lowestRigid, 0.29);  // the arm hangs from its hinge (its centre 0.15 m below the pivot at 0.45 m)
 }
 
 TEST(SceneRigidBodies, AKinematicInstrumentPressesAndSlidesOverTissueWithoutCutting)

@@ -46,6 +46,13 @@ struct SceneRobotLimits
 	double m_maxStrain = HUGE_VAL;  ///< RMS strain above which the follower backs off
 };
 
+/// Nodes of an FEM body attached to a rigid body ("bodies[i].attach", issue 32).
+struct SceneAttachment
+{
+	std::string m_rigidBody;                  ///< name of a rigid body of the scene
+	btVector3 m_min{0, 0, 0}, m_max{0, 0, 0}; ///< the nodes inside this box (placed positions, m) move with it
+};
+
 /// One FEM body.
 struct SceneBody
 {
@@ -56,6 +63,7 @@ struct SceneBody
 	btVector3 m_rotationDegrees{0, 0, 0};     ///< placement rotation, XYZ Euler angles (degrees)
 	btFemMaterial m_material;                 ///< elasticity, density, damping
 	std::vector<SceneFixedRegion> m_fixed;    ///< clamped node regions
+	std::vector<SceneAttachment> m_attach;    ///< node regions attached to rigid bodies
 	double m_restitution = 0;                 ///< contact restitution in [0, 1]
 	double m_friction = 0.3;                  ///< Coulomb friction coefficient
 	bool m_volumeConstraint = true;           ///< keep volume with the constraint
@@ -95,6 +103,9 @@ struct SceneRigidBody
 	btVector3 m_color{0.55f, 0.55f, 0.6f};     ///< render colour
 	bool m_kinematic = false;                  ///< moved at m_velocity, not by forces
 	btVector3 m_velocity{0, 0, 0};             ///< kinematic: constant linear velocity (m/s)
+	bool m_hinged = false;                     ///< "hinge": joined to the world by a btHingeConstraint
+	btVector3 m_hingePivot{0, 0, 0};           ///< hinge: pivot in world coordinates (placed)
+	btVector3 m_hingeAxis{0, 0, 1};            ///< hinge: axis in world coordinates (unit)
 };
 
 /// Closed loop (issue 14, "planner.replan"): re-plan when the follower stalls.

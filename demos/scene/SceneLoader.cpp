@@ -142,6 +142,20 @@ SceneBody readBody(JsonReader r)
 			b.m_fixed.push_back(region);
 		}
 	}
+	if (r.has("attach"))
+	{
+		const nlohmann::json& attach = r.array("attach");
+		for (size_t i = 0; i < attach.size(); ++i)
+		{
+			JsonReader a = r.element(attach, i, "attach");
+			SceneAttachment at;
+			at.m_rigidBody = a.string("rigid_body");
+			at.m_min = a.vector3("min");
+			at.m_max = a.vector3("max");
+			a.finish();
+			b.m_attach.push_back(at);
+		}
+	}
 	b.m_restitution = r.nonNegative("restitution", 0);
 	if (b.m_restitution > 1) r.fail("restitution", "must be in [0, 1]");
 	b.m_friction = r.nonNegative("friction", 0.3);

@@ -62,6 +62,17 @@ SceneRigidBody readRigidBody(JsonReader r)
 		// Bullet moves a kinematic body by its pose alone: a mass would mean nothing.
 		if (b.m_mass != 0) r.fail("mass", "a kinematic body has mass 0 (its motion is prescribed)");
 	}
+	if (r.has("hinge"))
+	{
+		JsonReader h = r.child("hinge");
+		b.m_hinged = true;
+		b.m_hingePivot = h.vector3("pivot");
+		b.m_hingeAxis = h.vector3("axis");
+		if (!(b.m_hingeAxis.length2() > 0)) h.fail("axis", "must not be zero");
+		b.m_hingeAxis.normalize();
+		h.finish();
+		if (!(b.m_mass > 0)) r.fail("hinge", "only a dynamic body (mass > 0) can swing on a hinge");
+	}
 	// Bullet's static plane is infinite: it can only be static.
 	if (b.m_shape.m_type == "plane" && b.m_mass != 0) r.fail("mass", "a plane is static: mass must be 0");
 	if (b.m_shape.m_type == "plane" && b.m_kinematic) r.fail("kinematic", "a plane is static: it cannot be kinematic");

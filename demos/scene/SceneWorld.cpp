@@ -39,6 +39,7 @@ SceneWorld::SceneWorld(const SceneDescription& scene) : m_scene(scene)
 	{
 		addFemBodies();
 		addRigidBodies();
+		addAttachmentsAndHinges();
 	}
 	catch (...)
 	{
@@ -107,6 +108,41 @@ void SceneWorld::addRigidBodies()
 	}
 }
 
+void SceneWorld::addAttachmentsAndHinges()
+{
+	for (size_t i = 0; i < m_scene.m_rigidBodies.size(); ++i)
+	{
+		const SceneRigidBody& d = m_scene.m_rigidBodies[i];
+		if (!d.m_hinged) continue;
+		btRigidBody& rb = *m_rigidBodies[i];
+		const btTransform inv = rb.getCenterOfMassTransform().inverse();
+		const btVector3 axis = inv.getBasis() * d.m_hingeAxis;
+		m_joints.push_back(std::make_unique<btHingeConstraint>(rb, inv * d.m_hingePivot, axis));
+		m_world->addConstraint(m_joints.back().get(), true);
+	}
+	for (size_t i = 0; i < m_scene.m_bodies.size(); ++i)
+	{
+		const SceneBody& d = m_scene.m_bodies[i];
+		for (size_t k = 0; k < d.m_attach.size(); ++k)
+		{
+			const std::string where = m_scene.m_file + ": bodies[" + std::to_string(i) + "] '" + d.m_name + "': attach[" + std::to_string(k) + "]";
+			const SceneAttachment& a = d.m_attach[k];
+			btRigidBody* target = nullptr;
+			for (size_t r = 0; r < m_scene.m_rigidBodies.size(); ++r)
+				if (m_scene.m_rigidBodies[r].m_name == a.m_rigidBody) target = m_rigidBodies[r].get();
+			if (!target) throw btFemError(where + ": no rigid body is named '" + a.m_rigidBody + "'");
+			try
+			{
+				m_bodies[i]->attachNodesInAabbToRigidBody(a.m_min, a.m_max, target);
+			}
+			catch (const btFemError& e)
+			{
+				throw btFemError(where + ": " + e.what());
+			}
+		}
+	}
+}
+
 void SceneWorld::moveKinematicBodies(double t)
 {
 	for (size_t i = 0; i < m_rigidBodies.size(); ++i)
@@ -123,6 +159,8 @@ SceneWorld::~SceneWorld() { removeBodies(); }
 
 void SceneWorld::removeBodies()
 {
+	for (auto& joint : m_joints) m_world->removeConstraint(joint.get());
+	m_joints.clear();
 	for (auto& body : m_rigidBodies) m_world->removeRigidBody(body.get());
 	for (auto& body : m_bodies) m_world->removeFemBody(body.get());
 	m_rigidBodies.clear();

@@ -45,6 +45,8 @@ public:
 private:
 	void addFemBodies();
 	void addRigidBodies();
+	/// "attach" of the FEM bodies and "hinge" of the rigid bodies (after both are in the world).
+	void addAttachmentsAndHinges();
 	void removeBodies();
 
 	SceneDescription m_scene;
@@ -58,6 +60,7 @@ private:
 	std::vector<std::unique_ptr<btCollisionShape>> m_rigidShapes;
 	std::vector<std::unique_ptr<btRigidBody>> m_rigidBodies;
 	std::vector<btTransform> m_rigidStartPoses; ///< placement, for kinematic motion
+	std::vector<std::unique_ptr<btTypedConstraint>> m_joints; ///< hinges to the world
 };
 
 #endif

@@ -36,7 +36,8 @@ btFemPenetrationResult btFemMeasurePenetration(const std::vector<btFemBody*>& bo
 /// surface sampled about 1/40 of its bounding radius apart (spheres, capsules and boxes exactly
 /// on it; other convex shapes where rays from their centre leave them), each sample inside an
 /// FEM body's tets counting with its distance to that body's surface. A sample spacing s misses
-/// at most about s^2 / (8 r) of a curved surface's depth (r its radius).
+/// at most about s^2 / (8 r) of a curved surface's depth (r its radius). Pairs that Bullet's filtering keeps
+/// from colliding (checkCollideWith: an FEM body and the rigid body it is attached to) are not measured.
 btFemPenetrationResult btFemMeasurePenetration(const btCollisionWorld& world);
 
 #endif

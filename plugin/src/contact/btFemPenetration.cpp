@@ -238,6 +238,7 @@ void rigidAgainstFem(const std::vector<const btFemBody*>& fem, const std::vector
 		std::vector<Eigen::Vector3d> points;
 		for (const btFemBody* body : fem)
 		{
+			if (!body->checkCollideWith(object) || !object->checkCollideWith(body)) continue;  // not meant to collide (an attached pair)
 			btVector3 lo, hi;
 			body->getAabb(lo, hi);
 			if (lo.x() > rhi.x() || rlo.x() > hi.x() || lo.y() > rhi.y() || rlo.y() > hi.y() || lo.z() > rhi.z() || rlo.z() > hi.z()) continue;
@@ -299,6 +300,7 @@ btFemPenetrationResult btFemMeasurePenetration(const btCollisionWorld& world)
 		const std::vector<int> nodes = surfaceNodes(*body);
 		for (const btCollisionObject* object : rigid)
 		{
+			if (!body->checkCollideWith(object) || !object->checkCollideWith(body)) continue;  // not meant to collide (an attached pair)
 			const btCollisionShape* shape = object->getCollisionShape();
 			const btTransform& T = object->getWorldTransform();
 			for (int n : nodes)
