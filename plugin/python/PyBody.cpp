@@ -122,6 +122,23 @@ void bindBodyConditions(py::class_<PyBody>& c)
 		.def("is_node_fixed", [](const PyBody& b, long i) { const btFemBody& body = b.get("Body.is_node_fixed"); return body.isNodeFixed(checkedNode(body, i, "Body.is_node_fixed")); },
 			 py::arg("i"), "True when node i is fixed.")
 		.def_property_readonly("num_fixed_nodes", [](const PyBody& b) { return b.get("Body.num_fixed_nodes").getNumFixedNodes(); }, "Number of fixed nodes.")
+		.def("attach_nodes_in_aabb", [](const PyBody& b, py::object lo, py::object hi, const PyRigid& rigid) {
+				if (rigid.m_world != b.m_world) throw btFemError("Body.attach_nodes_in_aabb: the rigid body belongs to another world");
+				return b.get("Body.attach_nodes_in_aabb").attachNodesInAabbToRigidBody(toBtVector3(lo, "Body.attach_nodes_in_aabb: min"),
+																					  toBtVector3(hi, "Body.attach_nodes_in_aabb: max"), &rigid.get("Body.attach_nodes_in_aabb")); },
+			py::arg("min"), py::arg("max"), py::arg("rigid_body"),
+			"Attaches every node inside the box (current positions, m) to `rigid_body`: they move with it and it feels this body, "
+			"two-way inside the implicit solve (btFemBody::attachNodesInAabbToRigidBody). The two then do not collide. Returns how "
+			"many; raises bulletfem.Error when the box holds no node or a fixed one.")
+		.def("attach_node", [](const PyBody& b, long i, const PyRigid& rigid) {
+				if (rigid.m_world != b.m_world) throw btFemError("Body.attach_node: the rigid body belongs to another world");
+				btFemBody& body = b.get("Body.attach_node");
+				body.attachNodeToRigidBody(checkedNode(body, i, "Body.attach_node"), &rigid.get("Body.attach_node")); },
+			py::arg("i"), py::arg("rigid_body"), "Attaches node i where it is now to `rigid_body` (see attach_nodes_in_aabb).")
+		.def("detach", [](const PyBody& b, const PyRigid& rigid) { return b.get("Body.detach").detachFromRigidBody(&rigid.get("Body.detach")); },
+			py::arg("rigid_body"), "Removes every attachment to `rigid_body`; returns how many.")
+		.def_property_readonly("num_attachments", [](const PyBody& b) { return int(b.get("Body.num_attachments").getAttachments().size()); },
+							   "Number of nodes attached to rigid bodies.")
 		.def(
 			"add_node_force",
 			[](const PyBody& b, long i, py::object f) {

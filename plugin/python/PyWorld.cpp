@@ -56,6 +56,7 @@ int step(const WorldPtr& world, double timeStep, int maxSubsteps, double fixedTi
 		// No Python object is touched in here: only the C++ world, which the busy flag guards.
 		py::gil_scoped_release release;
 		const auto start = std::chrono::steady_clock::now();
+		world->driveKinematicBodies(timeStep);
 		substeps = world->world().stepSimulation(btScalar(timeStep), maxSubsteps, btScalar(fixedTimeStep));
 		world->m_lastStepSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 	}
@@ -100,27 +101,94 @@ PyRigid addStaticPlane(const WorldPtr& world, py::object normal, double offset, 
 	return PyRigid{world, world->addRigid(std::make_unique<btStaticPlaneShape>(n, btScalar(offset)), 0, btVector3(0, 0, 0), name)};
 }
 
-void checkMass(double mass, const char* what)
+void checkMass(double mass, const char* what, bool kinematic = false)
 {
 	if (!std::isfinite(mass) || mass < 0) throw btFemError(std::string(what) + ": mass must be finite and >= 0 (0: static), got " + std::to_string(mass));
+	if (kinematic && mass != 0) throw btFemError(std::string(what) + ": a kinematic body has mass 0 (its motion is prescribed), got " + std::to_string(mass));
 }
 
-PyRigid addRigidBox(const WorldPtr& world, py::object halfExtents, double mass, py::object position, const std::string& name)
+PyRigid addRigidBox(const WorldPtr& world, py::object halfExtents, double mass, py::object position, const std::string& name, bool kinematic)
 {
 	world->requireIdle("World.add_rigid_box");
 	const btVector3 h = toBtVector3(halfExtents, "World.add_rigid_box: half_extents");
 	if (h.x() <= 0 || h.y() <= 0 || h.z() <= 0) throw btFemError("World.add_rigid_box: half_extents must be > 0");
-	checkMass(mass, "World.add_rigid_box");
-	return PyRigid{world, world->addRigid(std::make_unique<btBoxShape>(h), mass, toBtVector3(position, "World.add_rigid_box: position"), name)};
+	checkMass(mass, "World.add_rigid_box", kinematic);
+	return PyRigid{world, world->addRigid(std::make_unique<btBoxShape>(h), mass, toBtVector3(position, "World.add_rigid_box: position"), name, kinematic)};
 }
 
-PyRigid addRigidSphere(const WorldPtr& world, double radius, double mass, py::object position, const std::string& name)
+PyRigid addRigidSphere(const WorldPtr& world, double radius, double mass, py::object position, const std::string& name, bool kinematic)
 {
 	world->requireIdle("World.add_rigid_sphere");
 	if (!std::isfinite(radius) || radius <= 0) throw btFemError("World.add_rigid_sphere: radius must be finite and > 0, got " + std::to_string(radius));
-	checkMass(mass, "World.add_rigid_sphere");
+	checkMass(mass, "World.add_rigid_sphere", kinematic);
 	return PyRigid{world, world->addRigid(std::make_unique<btSphereShape>(btScalar(radius)), mass,
-										  toBtVector3(position, "World.add_rigid_sphere: position"), name)};
+										  toBtVector3(position, "World.add_rigid_sphere: position"), name, kinematic)};
+}
+
+PyRigid addRigidCapsule(const WorldPtr& world, double radius, double height, double mass, py::object position, const std::string& name, bool kinematic)
+{
+	world->requireIdle("World.add_rigid_capsule");
+	if (!std::isfinite(radius) || radius <= 0) throw btFemError("World.add_rigid_capsule: radius must be finite and > 0, got " + std::to_string(radius));
+	if (!std::isfinite(height) || height < 0) throw btFemError("World.add_rigid_capsule: height must be finite and >= 0, got " + std::to_string(height));
+	checkMass(mass, "World.add_rigid_capsule", kinematic);
+	return PyRigid{world, world->addRigid(std::make_unique<btCapsuleShape>(btScalar(radius), btScalar(height)), mass,
+										  toBtVector3(position, "World.add_rigid_capsule: position"), name, kinematic)};
+}
+
+PyRigid addRigidMesh(const WorldPtr& world, py::object points, double mass, py::object position, const std::string& name, bool kinematic)
+{
+	world->requireIdle("World.add_rigid_mesh");
+	const auto rows = toRowsOf3(points, -1, "World.add_rigid_mesh: points", "a (K, 3) float64 array of points (m), K >= 4, in the body's frame", 4);
+	std::vector<btVector3> p = toBtVectors(rows);
+	checkMass(mass, "World.add_rigid_mesh", kinematic);
+	// The hull's volume must not be zero (flat or collinear points): Bullet would give it no
+	// inertia and a degenerate shape.
+	btVector3 lo = p[0], hi = p[0];
+	for (const btVector3& q : p) lo.setMin(q), hi.setMax(q);
+	const btVector3 e = hi - lo;
+	if (!(e.x() > 0 && e.y() > 0 && e.z() > 0)) throw btFemError("World.add_rigid_mesh: the points span no volume (their box is flat)");
+	auto hull = std::make_unique<btConvexHullShape>();
+	for (const btVector3& q : p) hull->addPoint(q, false);
+	hull->optimizeConvexHull();
+	// Bullet grows a hull outward by its collision margin, 0.04 m by default: a 4 cm tool would
+	// collide as a blob twice its size. 2 % of its smallest extent keeps GJK's rounding and the shape.
+	hull->setMargin(std::min(hull->getMargin(), btScalar(0.02) * e[e.minAxis()]));
+	hull->recalcLocalAabb();
+	return PyRigid{world, world->addRigid(std::move(hull), mass, toBtVector3(position, "World.add_rigid_mesh: position"), name, kinematic)};
+}
+
+void addHinge(const WorldPtr& world, const PyRigid& body, py::object pivot, py::object axis)
+{
+	world->requireIdle("World.add_hinge");
+	if (body.m_world != world) throw btFemError("World.add_hinge: the rigid body belongs to another world");
+	btRigidBody& rb = body.get("World.add_hinge");
+	if (!(rb.getInvMass() > 0)) throw btFemError("World.add_hinge: '" + body.m_entry->m_name + "' is not dynamic (mass 0): only a dynamic body swings on a hinge");
+	const btVector3 a = toBtVector3(axis, "World.add_hinge: axis");
+	if (!(a.length2() > 0)) throw btFemError("World.add_hinge: axis must not be zero");
+	world->addHinge(rb, toBtVector3(pivot, "World.add_hinge: pivot"), a);
+}
+
+btQuaternion toQuaternion(py::object q, const char* what)
+{
+	const py::sequence s = q.cast<py::sequence>();
+	if (s.size() != 4) throw btFemError(std::string(what) + ": expected a quaternion (x, y, z, w)");
+	btQuaternion out(btScalar(s[0].cast<double>()), btScalar(s[1].cast<double>()), btScalar(s[2].cast<double>()), btScalar(s[3].cast<double>()));
+	if (!std::isfinite(double(out.length2())) || !(out.length2() > 0)) throw btFemError(std::string(what) + ": the quaternion must be finite and not zero");
+	return out.normalized();
+}
+
+void setPose(const PyRigid& r, py::object position, py::object orientation, bool teleport)
+{
+	btRigidBody& body = r.get("RigidBody.set_pose");
+	btTransform T = body.getWorldTransform();
+	T.setOrigin(toBtVector3(position, "RigidBody.set_pose: position"));
+	if (!orientation.is_none()) T.setRotation(toQuaternion(orientation, "RigidBody.set_pose: orientation"));
+	body.setWorldTransform(T);
+	// A kinematic body is swept from where the last step left it to this pose over the next
+	// step (unless teleported); any other body simply is here now.
+	if (teleport || !r.m_entry->m_kinematic) body.setInterpolationWorldTransform(T);
+	if (body.getMotionState()) body.getMotionState()->setWorldTransform(T);
+	body.activate(true);
 }
 
 PyFollower addPathFollower(const WorldPtr& world, const PyBody& robot, py::object path, double maxDistance, double acceleration, double maxSpeed,
@@ -140,8 +208,30 @@ void bindRigid(py::module_& m)
 {
 	py::class_<PyRigid>(m, "RigidBody", R"doc(
 A Bullet rigid body of a World: a static plane (World.add_static_plane), a box or a sphere
-(mass 0: static; > 0: dynamic). The handle keeps its World alive.
+(mass 0: static; > 0: dynamic), a capsule or a convex hull; kinematic=True makes one the
+application moves (set_pose, or a drive velocity: linear_velocity / angular_velocity), swept
+through each step so that it pushes FEM bodies instead of cutting into them. The handle keeps
+its World alive.
 )doc")
+		.def("set_pose", &setPose, py::arg("position"), py::arg("orientation") = py::none(), py::arg("teleport") = false,
+			 "Puts the body at `position` (m) with `orientation` (quaternion (x, y, z, w); None keeps it). A kinematic body moves "
+			 "there over the next step (swept through its substeps) unless teleport=True.")
+		.def_property_readonly("orientation", [](const PyRigid& r) {
+			const btQuaternion q = r.get("RigidBody.orientation").getWorldTransform().getRotation();
+			return py::make_tuple(double(q.x()), double(q.y()), double(q.z()), double(q.w())); }, "Orientation as a quaternion (x, y, z, w).")
+		.def_property_readonly("kinematic", [](const PyRigid& r) { return r.m_entry->m_kinematic; }, "True for a body the application moves.")
+		.def_property(
+			"angular_velocity",
+			[](const PyRigid& r) { return r.m_entry->m_kinematic ? tupleOf(r.m_entry->m_driveAngular) : tupleOf(r.get("RigidBody.angular_velocity").getAngularVelocity()); },
+			[](const PyRigid& r, py::object v) {
+				btRigidBody& body = r.get("RigidBody.angular_velocity");
+				if (r.m_entry->m_kinematic)
+					r.m_entry->m_driveAngular = toBtVector3(v, "RigidBody.angular_velocity");
+				else
+					body.setAngularVelocity(toBtVector3(v, "RigidBody.angular_velocity"));
+				body.activate(true);
+			},
+			"Angular velocity (rad/s). For a kinematic body: the drive World.step turns it at.")
 		.def_property(
 			"position", [](const PyRigid& r) { return tupleOf(r.get("RigidBody.position").getWorldTransform().getOrigin()); },
 			[](const PyRigid& r, py::object p) {
@@ -153,13 +243,17 @@ A Bullet rigid body of a World: a static plane (World.add_static_plane), a box o
 			},
 			"Origin of the body's frame (m), as (x, y, z); settable (teleports the body).")
 		.def_property(
-			"linear_velocity", [](const PyRigid& r) { return tupleOf(r.get("RigidBody.linear_velocity").getLinearVelocity()); },
+			"linear_velocity",
+			[](const PyRigid& r) { return r.m_entry->m_kinematic ? tupleOf(r.m_entry->m_driveLinear) : tupleOf(r.get("RigidBody.linear_velocity").getLinearVelocity()); },
 			[](const PyRigid& r, py::object v) {
 				btRigidBody& body = r.get("RigidBody.linear_velocity");
-				body.setLinearVelocity(toBtVector3(v, "RigidBody.linear_velocity"));
+				if (r.m_entry->m_kinematic)
+					r.m_entry->m_driveLinear = toBtVector3(v, "RigidBody.linear_velocity");
+				else
+					body.setLinearVelocity(toBtVector3(v, "RigidBody.linear_velocity"));
 				body.activate(true);
 			},
-			"Linear velocity (m/s).")
+			"Linear velocity (m/s). For a kinematic body: the drive World.step moves it at (each step puts it v dt further).")
 		.def_property_readonly("mass", [](const PyRigid& r) {
 			const btScalar inverse = r.get("RigidBody.mass").getInvMass();
 			return inverse > 0 ? 1.0 / double(inverse) : 0.0; }, "Mass (kg); 0 for a static body.")
@@ -229,9 +323,24 @@ bulletfem.Error (other worlds are independent).
 		.def("add_static_plane", &addStaticPlane, py::arg("normal"), py::arg("offset"), py::arg("name") = "plane",
 			 "Adds a static plane normal . x = offset (normal normalised; the solid is on the other side). Returns a RigidBody.")
 		.def("add_rigid_box", &addRigidBox, py::arg("half_extents"), py::arg("mass"), py::arg("position"), py::arg("name") = "box",
-			 "Adds a box of `half_extents` (m) and `mass` (kg; 0: static) centred at `position` (m). Returns a RigidBody.")
+			 py::arg("kinematic") = false,
+			 "Adds a box of `half_extents` (m) and `mass` (kg; 0: static) centred at `position` (m); kinematic=True (mass 0): moved "
+			 "by the application. Returns a RigidBody.")
 		.def("add_rigid_sphere", &addRigidSphere, py::arg("radius"), py::arg("mass"), py::arg("position"), py::arg("name") = "sphere",
-			 "Adds a sphere of `radius` (m) and `mass` (kg; 0: static) centred at `position` (m). Returns a RigidBody.")
+			 py::arg("kinematic") = false,
+			 "Adds a sphere of `radius` (m) and `mass` (kg; 0: static) centred at `position` (m); kinematic as for add_rigid_box.")
+		.def("add_rigid_capsule", &addRigidCapsule, py::arg("radius"), py::arg("height"), py::arg("mass"), py::arg("position"),
+			 py::arg("name") = "capsule", py::arg("kinematic") = false,
+			 "Adds a capsule (Bullet's btCapsuleShape: its axis along the body's y, `height` (m) between the cap centres) of "
+			 "`radius` (m) and `mass` (kg) centred at `position`; orient it with RigidBody.set_pose. kinematic as for add_rigid_box.")
+		.def("add_rigid_mesh", &addRigidMesh, py::arg("points"), py::arg("mass"), py::arg("position"), py::arg("name") = "mesh",
+			 py::arg("kinematic") = false,
+			 "Adds the convex hull of `points` ((K, 3) float64, m, in the body's frame; e.g. TetMesh.nodes or a surface's vertices) "
+			 "as a btConvexHullShape of `mass` (kg), its frame at `position`, with a collision margin of 2 % of its smallest extent "
+			 "(Bullet's default 0.04 m grows a hull outward by that much). kinematic as for add_rigid_box.")
+		.def("add_hinge", &addHinge, py::arg("rigid_body"), py::arg("pivot"), py::arg("axis"),
+			 "Joins a dynamic rigid body to the world by a btHingeConstraint about `axis` through `pivot` (world coordinates, m). "
+			 "It is solved with the FEM bodies attached to the rigid body (Body.attach_nodes_in_aabb), at any mass ratio.")
 		.def("add_path_follower", &addPathFollower, py::arg("robot"), py::arg("path"), py::arg("max_distance"), py::arg("acceleration"),
 			 py::arg("max_speed"), py::arg("goal_tolerance") = 0.0,
 			 "Drives `robot` along `path` ((K, 3) float64 waypoints in m, e.g. plan_guide_path(...)['path']): max_distance d_max (m), "

@@ -34,6 +34,9 @@ struct PyRigidEntry
 	std::unique_ptr<btRigidBody> m_owned;  ///< null for the rigid bodies of a scene world
 	btRigidBody* m_body = nullptr;
 	std::string m_name;
+	bool m_kinematic = false;                  ///< moved by the application (set_pose, or its drive velocity each step)
+	btVector3 m_driveLinear{0, 0, 0};          ///< kinematic: linear velocity World.step moves it at (m/s)
+	btVector3 m_driveAngular{0, 0, 0};         ///< kinematic: angular velocity World.step turns it at (rad/s)
 };
 
 /// A path follower action, owned by the world. `m_follower` is null once its robot was removed.
@@ -58,7 +61,12 @@ public:
 
 	std::shared_ptr<PyBodyEntry> addBody(std::unique_ptr<btFemBody> body);
 	void removeBody(const std::shared_ptr<PyBodyEntry>& entry);
-	std::shared_ptr<PyRigidEntry> addRigid(std::unique_ptr<btCollisionShape> shape, double mass, const btVector3& position, const std::string& name);
+	std::shared_ptr<PyRigidEntry> addRigid(std::unique_ptr<btCollisionShape> shape, double mass, const btVector3& position, const std::string& name,
+										   bool kinematic = false);
+	/// A btHingeConstraint joining `body` to the world about `axis` through `pivot` (world coordinates).
+	void addHinge(btRigidBody& body, const btVector3& pivot, const btVector3& axis);
+	/// Moves every kinematic rigid body with a drive velocity by dt (before a step of dt).
+	void driveKinematicBodies(double dt);
 	std::shared_ptr<PyFollowerEntry> addFollower(std::unique_ptr<btFemPathFollower> follower, std::shared_ptr<PyBodyEntry> robot);
 
 	const std::vector<std::shared_ptr<PyBodyEntry>>& bodies() const { return m_bodies; }
@@ -87,6 +95,7 @@ private:
 	std::vector<std::shared_ptr<PyBodyEntry>> m_bodies;
 	std::vector<std::shared_ptr<PyRigidEntry>> m_rigids;
 	std::vector<std::shared_ptr<PyFollowerEntry>> m_followers;
+	std::vector<std::unique_ptr<btTypedConstraint>> m_joints;  ///< hinges added by add_hinge
 	std::atomic<bool> m_busy{false};
 };
 

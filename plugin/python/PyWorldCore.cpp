@@ -42,6 +42,8 @@ PyWorldCore::~PyWorldCore()
 	for (auto& follower : m_followers)
 		if (follower->m_follower) m_world->removeAction(follower->m_follower.get());
 	m_followers.clear();
+	for (auto& joint : m_joints) m_world->removeConstraint(joint.get());
+	m_joints.clear();
 	for (auto& entry : m_bodies)
 	{
 		if (entry->m_owned && entry->m_body) m_world->removeFemBody(entry->m_body);
@@ -92,7 +94,8 @@ void PyWorldCore::removeBody(const std::shared_ptr<PyBodyEntry>& entry)
 	m_bodies.erase(it);
 }
 
-std::shared_ptr<PyRigidEntry> PyWorldCore::addRigid(std::unique_ptr<btCollisionShape> shape, double mass, const btVector3& position, const std::string& name)
+std::shared_ptr<PyRigidEntry> PyWorldCore::addRigid(std::unique_ptr<btCollisionShape> shape, double mass, const btVector3& position, const std::string& name,
+													 bool kinematic)
 {
 	btVector3 inertia(0, 0, 0);
 	if (mass > 0) shape->calculateLocalInertia(btScalar(mass), inertia);
@@ -103,9 +106,37 @@ std::shared_ptr<PyRigidEntry> PyWorldCore::addRigid(std::unique_ptr<btCollisionS
 	entry->m_ownedShape = std::move(shape);
 	entry->m_body = entry->m_owned.get();
 	entry->m_name = name;
+	entry->m_kinematic = kinematic;
+	if (kinematic)
+	{
+		entry->m_body->setCollisionFlags(entry->m_body->getCollisionFlags() | btCollisionObject::CF_KINEMATIC_OBJECT);
+		entry->m_body->setActivationState(DISABLE_DEACTIVATION);
+	}
 	m_world->addRigidBody(entry->m_body);
 	m_rigids.push_back(entry);
 	return entry;
+}
+
+void PyWorldCore::addHinge(btRigidBody& body, const btVector3& pivot, const btVector3& axis)
+{
+	const btTransform inv = body.getCenterOfMassTransform().inverse();
+	m_joints.push_back(std::make_unique<btHingeConstraint>(body, inv * pivot, inv.getBasis() * axis.normalized()));
+	m_world->addConstraint(m_joints.back().get(), true);
+}
+
+void PyWorldCore::driveKinematicBodies(double dt)
+{
+	// Bullet moves a kinematic body only by its pose: the world then sweeps it from where the
+	// last step left it to this pose through the step's substeps.
+	for (const auto& entry : m_rigids)
+	{
+		if (!entry->m_kinematic || !entry->m_body || (entry->m_driveLinear.isZero() && entry->m_driveAngular.isZero())) continue;
+		btTransform T = entry->m_body->getWorldTransform();
+		T.setOrigin(T.getOrigin() + btScalar(dt) * entry->m_driveLinear);
+		const btScalar angle = entry->m_driveAngular.length() * btScalar(dt);
+		if (angle > 0) T.setRotation(btQuaternion(entry->m_driveAngular.normalized(), angle) * T.getRotation());
+		entry->m_body->setWorldTransform(T);
+	}
 }
 
 std::shared_ptr<PyFollowerEntry> PyWorldCore::addFollower(std::unique_ptr<btFemPathFollower> follower, std::shared_ptr<PyBodyEntry> robot)
