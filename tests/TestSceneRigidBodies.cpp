@@ -249,7 +249,22 @@ struct RigidSceneRun
 	std::string m_worst;        ///< which pair was deepest
 	double m_attachmentOffset = 0; ///< largest distance of an attached node from its point on its rigid body (m)
 	double m_hingeError = 0;    ///< largest distance of a hinged rigid body's pivot point from the world pivot (m)
+	double m_boxOverlap = 0;    ///< deepest surface sample of a dynamic box inside another dynamic box (m)
 };
+
+/// Deepest sample of box a's surface inside box b (0: none).
+double boxInBox(const btRigidBody& a, const btRigidBody& b)
+{
+	const btVector3 eb = static_cast<const btBoxShape*>(b.getCollisionShape())->getHalfExtentsWithMargin();
+	const btTransform toB = b.getCenterOfMassTransform().inverse() * a.getCenterOfMassTransform();
+	double deepest = 0;
+	for (const Eigen::Vector3d& s : sampleRigidSurface(*a.getCollisionShape(), 0.002))
+	{
+		const btVector3 p = toB * btVector3(btScalar(s.x()), btScalar(s.y()), btScalar(s.z()));
+		deepest = std::max(deepest, double(std::min({eb.x() - std::abs(p.x()), eb.y() - std::abs(p.y()), eb.z() - std::abs(p.z())})));
+	}
+	return deepest;
+}
 
 /// Steps a shipped scene for its duration (as femplan does: kinematic bodies placed before each
 /// step) and measures penetration both ways independently of the solver.
@@ -296,6 +311,16 @@ RigidSceneRun runRigidScene(const std::string& name)
 			for (const btFemAttachment& a : world.body(i).getAttachments())
 				r.m_attachmentOffset = std::max(r.m_attachmentOffset, double((a.m_rigidBody->getCenterOfMassTransform() * a.m_localPoint - world.body(i).getNodePosition(a.m_node)).length()));
 		for (int k = 0; k < world.getNumRigidBodies(); ++k)
+			for (int l = 0; l < world.getNumRigidBodies(); ++l)
+			{
+				const btRigidBody& a = world.rigidBody(k);
+				const btRigidBody& b = world.rigidBody(l);
+				if (k == l || a.isStaticOrKinematicObject() || b.isStaticOrKinematicObject() || a.getCollisionShape()->getShapeType() != BOX_SHAPE_PROXYTYPE ||
+					b.getCollisionShape()->getShapeType() != BOX_SHAPE_PROXYTYPE)
+					continue;
+				r.m_boxOverlap = std::max(r.m_boxOverlap, boxInBox(a, b));
+			}
+		for (int k = 0; k < world.getNumRigidBodies(); ++k)
 			if (world.rigidDescription(k).m_hinged)
 				r.m_hingeError = std::max(r.m_hingeError, double((world.rigidBody(k).getCenterOfMassTransform() * localPivot[size_t(k)] - world.rigidDescription(k).m_hingePivot).length()));
 	}
@@ -321,6 +346,8 @@ TEST(SceneRigidBodies, RigidBodiesDroppedOnTissueRestOnItWithoutSinking)
 {
 	const RigidSceneRun r = runRigidScene("rigid_on_tissue.json");
 	EXPECT_LT(r.m_depth, 1e-3 * r.m_smallestSize) << r.m_worst;
+	std::printf("deepest box in box %.3g m\n", r.m_boxOverlap);
+	EXPECT_LT(r.m_boxOverlap, 1e-3 * r.m_smallestSize) << "the stacked boxes";
 	EXPECT_GT(r.m_lowestRigid, 0.02);  // every body rests on the slab (top at y = 0; the lowest centre is 2.5 cm above it unloaded)
 	// Resting: the slab quiet; the ball may still roll to and fro across the 5 cm mesh (issue 32 notes it), so the speeds are bounded, not zero.
 	EXPECT_LT(r.m_finalNodeSpeed, 0.01);

@@ -81,6 +81,7 @@ struct btFemContactStats
 	double m_maxKinematicLag = 0;     ///< how far (m) a swept kinematic body ended from its prescribed pose in the solve (it is then put there)
 	int m_numAttachments = 0;         ///< attached nodes held in the solve (btFemBody::attachNodeToRigidBody)
 	double m_maxAttachmentOffset = 0; ///< largest distance (m) of an attached node from its point on the rigid body at the end of the solve
+	int m_numRigidRigid = 0;          ///< corner terms between two dynamic rigid bodies within dhat at the end (btFemRigidRigidTerm)
 	int m_numJointRows = 0;           ///< bilateral rows of Bullet joints solved with the FEM bodies (btFemJointTerm)
 	double m_maxJointError = 0;       ///< largest position error (m) of those rows' linear ones at the end of the solve
 	double m_seconds = 0;             ///< contact stages in all

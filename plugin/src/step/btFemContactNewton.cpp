@@ -8,6 +8,7 @@
 #include "btFemVolumeTerm.h"
 #include "btFemAttachmentTerm.h"
 #include "btFemJointTerm.h"
+#include "btFemRigidRigidTerm.h"
 #include "btFemConvert.h"
 #include "contact/btFemBarrier.h"
 
@@ -139,6 +140,7 @@ private:
 	btFemVolumeTerm m_volume;                    ///< the volume constraint in the potential (btFemVolumeTerm.h)
 	btFemAttachmentTerm m_attach;                ///< nodes tied to rigid bodies (btFemAttachmentTerm.h)
 	btFemJointTerm m_joints;                     ///< Bullet joints of the rigid bodies in the solve (btFemJointTerm.h)
+	btFemRigidRigidTerm m_rigidRigid;            ///< contacts between dynamic rigid bodies of the solve (btFemRigidRigidTerm.h)
 	Vectors m_grad, m_quad, m_dir, m_disp, m_r, m_z, m_p, m_q, m_tmp;
 	Vectors m_exactDir, m_stickGrad;             ///< the exact Newton direction and the stick model's gradient (predictSticking)
 	std::vector<Vectors> m_volumeResponse;       ///< P^-1 a_k of each active volume region (pcg's Woodbury correction)
@@ -380,6 +382,7 @@ void Newton::gradient(Vectors& g, Vectors& quadPart)
 	m_volume.addGradient(m_h, g);
 	m_attach.addGradient(m_h, g);
 	m_joints.addGradient(m_h, g);
+	m_rigidRigid.addGradient(m_ctx, m_h, g);
 	for (size_t b : m_group)
 	{
 		const std::vector<unsigned char>& fixed = *m_ctx.m_bodies[b].m_fixed;
@@ -438,6 +441,7 @@ void Newton::applyHessian(const Vectors& p, Vectors& out)
 	m_volume.applyHessian(m_h, p, out);
 	m_attach.applyHessian(m_h, p, out);
 	m_joints.applyHessian(m_h, p, out);
+	m_rigidRigid.applyHessian(m_ctx, m_h, p, out);
 	for (size_t b : m_group)
 	{
 		const std::vector<unsigned char>& fixed = *m_ctx.m_bodies[b].m_fixed;
@@ -535,6 +539,7 @@ void Newton::addContactTerms()
 		m_groupFactor.addTerms(terms, count, rigid, H);
 	});
 	m_joints.forEachBlock(m_h, [&](size_t a, size_t b, const Matrix6& H) { m_groupFactor.addRigidBlock(a, b, H); });
+	m_rigidRigid.forEachBlock(m_ctx, m_h, [&](size_t a, size_t b, const Matrix6& H) { m_groupFactor.addRigidBlock(a, b, H); });
 }
 
 void Newton::buildBodyPreconditioners()
@@ -616,6 +621,9 @@ void Newton::buildBodyPreconditioners()
 		addRigid(rigid, H);
 	});
 	m_joints.forEachBlock(m_h, [&](size_t a, size_t b, const Matrix6& H) {
+		if (a == b) rigidBlock[a - numBodies] += H;
+	});
+	m_rigidRigid.forEachBlock(m_ctx, m_h, [&](size_t a, size_t b, const Matrix6& H) {
 		if (a == b) rigidBlock[a - numBodies] += H;
 	});
 	m_inversion.forEachBlock(m_h, [&](int body, int a, int b, const Eigen::Matrix3d& H) {
@@ -776,6 +784,8 @@ void Newton::finish()
 	stats.m_maxAttachmentOffset = std::max(stats.m_maxAttachmentOffset, m_attach.maxOffset());
 	m_joints.evaluate(m_ctx, m_h);
 	stats.m_maxJointError = std::max(stats.m_maxJointError, m_joints.maxLinearError());
+	m_rigidRigid.evaluate(m_ctx);
+	stats.m_numRigidRigid = m_rigidRigid.numActive();
 	for (const btFemContactPrimitive& p : m_prims)
 		if (p.m_d < p.m_dhat) stats.m_minDistanceRatio = std::min(stats.m_minDistanceRatio, p.m_d / p.m_dhat);
 	for (int k : m_active)
@@ -1109,6 +1119,7 @@ void Newton::solve()
 	setUpRigids();
 	m_attach.begin(m_ctx, m_group, m_h);
 	m_joints.begin(m_ctx, m_h);
+	m_rigidRigid.begin(m_ctx, m_h, m_s.m_frictionVelocity, m_s.m_friction);
 	const auto start = Clock::now();
 	// A pair's dhat is the smaller of its bodies' (or its body's, against a rigid object), so the
 	// smallest over the group's bodies is the smallest over the pairs; a body solved only for the
@@ -1151,13 +1162,14 @@ void Newton::solve()
 		m_volume.evaluate(m_ctx);
 		m_attach.evaluate(m_ctx);
 		m_joints.evaluate(m_ctx, m_h);
+		m_rigidRigid.evaluate(m_ctx);
 		m_ctx.m_stats.m_numJointRows = std::max(m_ctx.m_stats.m_numJointRows, m_joints.numRows());
 		// A region still off its volume after a few Newton steps is held by too soft a penalty
 		// for this load (stiffenViolated(), and at convergence below): a solve that ends at its
 		// iteration cap never reaches that check (seed 344 converged only at iteration 46).
 		if (iteration >= kVolumeStiffenFrom) m_volume.stiffenViolated();  // C_r, g_r and the active set do not depend on k_r
 		stiffenClosingBarriers();
-		if (iteration == 0 && m_freeReached && m_active.empty() && !m_inversion.anyActive() && !m_volume.anyActive() && m_attach.empty() && m_joints.empty())
+		if (iteration == 0 && m_freeReached && m_active.empty() && !m_inversion.anyActive() && !m_volume.anyActive() && m_attach.empty() && m_joints.empty() && m_rigidRigid.numActive() == 0)
 		{
 			// Every body reached its own solution and no pair is within dhat there: the bodies'
 			// own solves are already the minimiser, nothing to couple.
@@ -1181,21 +1193,21 @@ void Newton::solve()
 		for (size_t b : m_unknowns) m_disp[b] = m_h * m_dir[b];
 		findCandidates(m_prims, m_cover);
 		stats.m_numCandidates = std::max(stats.m_numCandidates, int(m_prims.size()));
-		double alpha = std::min(stepBound(m_prims, m_disp), m_inversion.stepBound(m_ctx, m_disp, m_s.m_ccdKeep));
+		double alpha = std::min({stepBound(m_prims, m_disp), m_inversion.stepBound(m_ctx, m_disp, m_s.m_ccdKeep), m_rigidRigid.stepBound(m_disp, m_s.m_ccdKeep)});
 		// Phi along the direction: the quadratic part exactly, the contact part by evaluation.
 		resize(m_tmp, false);
 		for (size_t b : m_group) m_ctx.m_bodies[b].m_matrix->multiplyDot(m_dir[b], m_tmp[b], *m_ctx.m_bodies[b].m_fixed);
 		for (size_t k : m_rigidGroup) m_tmp[k] = rigidMass(k) * m_dir[k];
 		const double slopeQuad = dot(m_quad, m_dir), curvature = dot(m_dir, m_tmp), slope = dot(m_grad, m_dir);
 		double contact0 = contactEnergy(m_prims, m_disp, 0) + frictionEnergy(m_dir, 0) + m_inversion.energy(m_ctx, &m_disp, 0) + m_volume.energy(m_ctx, m_disp, 0) +
-						  m_attach.energy(m_ctx, m_disp, 0) + m_joints.energy(m_disp, 0);
+						  m_attach.energy(m_ctx, m_disp, 0) + m_joints.energy(m_disp, 0) + m_rigidRigid.energy(m_ctx, m_disp, m_dir, 0);
 		for (size_t b : m_group) contact0 += nonlinearGap(b, 0);
 		bool descended = false;
 		for (int halving = 0; halving < 40; ++halving, alpha *= 0.5)
 		{
 			double change = alpha * slopeQuad + 0.5 * alpha * alpha * curvature + contactEnergy(m_prims, m_disp, alpha) + frictionEnergy(m_dir, alpha) +
 							m_inversion.energy(m_ctx, &m_disp, alpha) + m_volume.energy(m_ctx, m_disp, alpha) + m_attach.energy(m_ctx, m_disp, alpha) +
-							m_joints.energy(m_disp, alpha) - contact0;
+							m_joints.energy(m_disp, alpha) + m_rigidRigid.energy(m_ctx, m_disp, m_dir, alpha) - contact0;
 			for (size_t b : m_group) change += nonlinearGap(b, alpha);
 			descended = change <= 1e-4 * alpha * slope || !(slope < 0);
 			if (descended) break;

@@ -25,7 +25,9 @@
 #include <BulletCollision/NarrowPhaseCollision/btPersistentManifold.h>
 #include <BulletDynamics/Dynamics/btDiscreteDynamicsWorld.h>
 #include <algorithm>
+#include <cmath>
 #include <limits>
+#include <map>
 
 namespace
 {
@@ -42,9 +44,9 @@ bool solvable(const btFemStepContext& ctx, const btRigidBody& rb, const btCollis
 	return !other->getCollisionShape()->isCompound() && btFemHasSignedDistance(other->getCollisionShape());
 }
 
-/// The objects rb may touch: its broadphase overlaps (its box covers the solve's poses) and the
-/// contact manifolds Bullet made for it this substep, in world order.
-std::vector<const btCollisionObject*> neighbours(btDiscreteDynamicsWorld& world, const btRigidBody& rb)
+}  // namespace
+
+std::vector<const btCollisionObject*> btFemRigidNeighbours(btDiscreteDynamicsWorld& world, const btRigidBody& rb)
 {
 	std::vector<const btCollisionObject*> out;
 	btOverlappingPairCache* cache = world.getBroadphase()->getOverlappingPairCache();
@@ -68,6 +70,10 @@ std::vector<const btCollisionObject*> neighbours(btDiscreteDynamicsWorld& world,
 	out.erase(std::unique(out.begin(), out.end()), out.end());
 	return out;
 }
+
+namespace
+{
+std::vector<const btCollisionObject*> neighbours(btDiscreteDynamicsWorld& world, const btRigidBody& rb) { return btFemRigidNeighbours(world, rb); }
 
 /// The velocity change (linear, angular) Bullet's constraint solver gave rb this substep through
 /// its contact points with `other`: each point's normal and friction impulses (the solver writes
@@ -123,9 +129,87 @@ std::vector<btFemRigidCornerPoint> localCorners(const btCollisionShape* shape)
 }
 }  // namespace
 
+bool btFemDynamicPairSolvable(const btRigidBody& a, const btRigidBody& b)
+{
+	for (const btRigidBody* r : {&a, &b})
+		if (r->isStaticOrKinematicObject() || !(r->getInvMass() > 0) || !r->hasContactResponse() || !r->getCollisionShape() ||
+			r->getCollisionShape()->isCompound() || !btFemHasSignedDistance(r->getCollisionShape()))
+			return false;
+	if (&a == &b || !a.checkCollideWith(&b) || !b.checkCollideWith(&a)) return false;
+	return !localCorners(a.getCollisionShape()).empty() || !localCorners(b.getCollisionShape()).empty();
+}
+
+namespace
+{
+/// Takes Bullet's response between two dynamic bodies of a new btFemRigidRigidPair out of both
+/// bodies' velocities and poses, and starts both at their substep-start poses: Bullet's poses
+/// (its response taken back) may overlap, and the solve must start where the two are apart
+/// (the last solve's end). The inertial term still pulls each towards Bullet's pose.
+void takeOverDynamicPair(btFemStepContext& ctx, btRigidBody& a, btRigidBody& b)
+{
+	for (int side = 0; side < 2; ++side)
+	{
+		btRigidBody& rb = side == 0 ? a : b;
+		const btCollisionObject* other = side == 0 ? &b : &a;
+		btFemRigidPoses* poses = posesOf(ctx, &rb);
+		if (!poses || std::find(poses->m_takenOver.begin(), poses->m_takenOver.end(), other) != poses->m_takenOver.end()) continue;
+		// Only once a substep: a later round's call must not undo what a solve did.
+		const Vector6 change = bulletContactChange(*ctx.m_world, rb, other, poses->m_start);
+		poses->m_takenOver.push_back(other);
+		poses->m_linearVelocity -= toBullet(Eigen::Vector3d(change.head<3>()));
+		poses->m_angularVelocity -= toBullet(Eigen::Vector3d(change.tail<3>()));
+		poses->m_bullet = btFemDisplaceRigid(poses->m_bullet, Vector6(-ctx.m_h * change));
+		poses->m_fromStart = true;
+		poses->m_limited = poses->m_start;
+		rb.setWorldTransform(poses->m_limited);
+		rb.setInterpolationWorldTransform(poses->m_limited);
+		if (rb.getMotionState()) rb.getMotionState()->setWorldTransform(poses->m_limited);
+		rb.setLinearVelocity(poses->m_linearVelocity);
+		rb.setAngularVelocity(poses->m_angularVelocity);
+	}
+}
+
+/// Pairs of dynamic rigid bodies of ctx.m_rigids that touch (btFemRigidRigidPair), Bullet's
+/// response to each taken over. True when one is new this substep.
+bool takeOverDynamicPairs(btFemStepContext& ctx)
+{
+	ctx.m_rigidRigidPairs.clear();
+	double dhat = std::numeric_limits<double>::infinity();
+	for (const btFemStepPair& pair : ctx.m_pairs) dhat = std::min(dhat, pair.m_dhat);
+	if (!std::isfinite(dhat)) dhat = ctx.m_settings->m_distance > 0 ? ctx.m_settings->m_distance : 1e-3;
+	std::map<const btCollisionObject*, int> index;
+	for (size_t r = 0; r < ctx.m_rigids.size(); ++r) index[ctx.m_rigids[r].m_object] = int(r);
+	bool grew = false;
+	for (size_t r = 0; r < ctx.m_rigids.size(); ++r)
+	{
+		const btFemStepRigid& rigid = ctx.m_rigids[r];
+		if (!rigid.m_dynamic || !rigid.m_rigid) continue;
+		for (const btCollisionObject* other : neighbours(*ctx.m_world, *rigid.m_rigid))
+		{
+			auto at = index.find(other);
+			if (at == index.end() || at->second <= int(r)) continue;  // each pair once, from its lower index
+			const btFemStepRigid& o = ctx.m_rigids[size_t(at->second)];
+			if (!o.m_dynamic || !o.m_rigid || !btFemDynamicPairSolvable(*rigid.m_rigid, *o.m_rigid)) continue;
+			btFemRigidRigidPair pair;
+			pair.m_a = int(r);
+			pair.m_b = at->second;
+			pair.m_dhat = dhat;
+			pair.m_friction = std::min(10.0, double(rigid.m_rigid->getFriction()) * double(o.m_rigid->getFriction()));
+			ctx.m_rigidRigidPairs.push_back(pair);
+			btFemRigidPoses* pa = posesOf(ctx, rigid.m_object);
+			const bool isNew = !pa || std::find(pa->m_takenOver.begin(), pa->m_takenOver.end(), other) == pa->m_takenOver.end();
+			if (isNew) grew = true;
+			takeOverDynamicPair(ctx, *rigid.m_rigid, *o.m_rigid);
+		}
+	}
+	return grew;
+}
+}  // namespace
+
 bool btFemTakeOverRigidContacts(btFemStepContext& ctx)
 {
 	ctx.m_rigidPairs.clear();
+	ctx.m_rigidRigidPairs.clear();
 	if (!ctx.m_settings->m_rigidContact) return false;
 	bool grew = false;
 	for (size_t r = 0; r < ctx.m_rigids.size(); ++r)
@@ -162,13 +246,16 @@ bool btFemTakeOverRigidContacts(btFemStepContext& ctx)
 		poses->m_linearVelocity -= toBullet(Eigen::Vector3d(change.head<3>()));
 		poses->m_angularVelocity -= toBullet(Eigen::Vector3d(change.tail<3>()));
 		poses->m_bullet = btFemDisplaceRigid(poses->m_bullet, Vector6(-ctx.m_h * change));
-		poses->m_limited = btFemLimitRigidPose(ctx, rb, poses->m_start, poses->m_bullet);
+		poses->m_limited = poses->m_fromStart ? poses->m_start : btFemLimitRigidPose(ctx, rb, poses->m_start, poses->m_bullet);
 		rb.setWorldTransform(poses->m_limited);
 		rb.setInterpolationWorldTransform(poses->m_limited);
 		if (rb.getMotionState()) rb.getMotionState()->setWorldTransform(poses->m_limited);
 		rb.setLinearVelocity(poses->m_linearVelocity);
 		rb.setAngularVelocity(poses->m_angularVelocity);
 	}
+	// Last: a body of a dynamic pair starts the solve at its substep-start pose, whatever the
+	// static pairs above limited it to.
+	grew = takeOverDynamicPairs(ctx) || grew;
 	return grew;
 }
 

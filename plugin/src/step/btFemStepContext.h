@@ -81,6 +81,7 @@ struct btFemRigidPoses
 	btVector3 m_linearVelocity = btVector3(0, 0, 0);                      ///< Bullet's velocity at m_bullet (the solve changes it by u - c)
 	btVector3 m_angularVelocity = btVector3(0, 0, 0);                     ///< Bullet's angular velocity at m_bullet
 	std::vector<const btCollisionObject*> m_takenOver;                    ///< objects whose Bullet contact response was taken back this substep
+	bool m_fromStart = false;                                             ///< in a btFemRigidRigidPair: the solve starts it at m_start (m_limited = m_start)
 };
 
 /// A dynamic rigid body of the contact solve against a static or kinematic rigid object with a
@@ -91,6 +92,16 @@ struct btFemRigidPair
 	int m_rigid = -1;                         ///< stage rigid object (dynamic, moves with the solve)
 	const btCollisionObject* m_other = nullptr; ///< the static or kinematic object (fixed in the solve)
 	double m_dhat = 0;                        ///< barrier activation distance (the smallest of the body's FEM pairs)
+	double m_friction = 0;                    ///< Coulomb coefficient (product of the objects' getFriction())
+};
+
+/// Two dynamic rigid bodies of the contact solve that touch each other (a stack of boxes on a soft
+/// slab, a box pushed by the robot into another): their contact is a term of the solve
+/// (btFemRigidRigidTerm.h), Bullet's response to it taken back.
+struct btFemRigidRigidPair
+{
+	int m_a = -1, m_b = -1;                   ///< stage rigid objects (both dynamic, both unknowns of the solve), m_a < m_b
+	double m_dhat = 0;                        ///< barrier activation distance (m)
 	double m_friction = 0;                    ///< Coulomb coefficient (product of the objects' getFriction())
 };
 
@@ -127,6 +138,7 @@ struct btFemStepContext
 	btFemContactStats m_stats;                ///< what contact did
 	std::vector<btFemRigidPoses> m_rigidPoses; ///< every dynamic rigid body's poses (btFemLimitRigidMotion)
 	std::vector<btFemRigidPair> m_rigidPairs;  ///< contacts of the moving rigid bodies with static / kinematic objects
+	std::vector<btFemRigidRigidPair> m_rigidRigidPairs; ///< contacts between moving dynamic rigid bodies
 	std::vector<std::pair<const btCollisionObject*, btTransform>> m_kinematicStart; ///< each moving kinematic body's pose at the substep's start (its world transform is its end)
 	/// The start pose of a kinematic body that moves in this substep, or null.
 	const btTransform* kinematicStart(const btCollisionObject* o) const

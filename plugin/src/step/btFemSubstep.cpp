@@ -60,7 +60,8 @@ int rigidEntry(btCollisionObject* object, std::vector<btFemStepRigid>& rigids, s
 /// Attached bodies always take part in the coupled solve, with their rigid bodies (an attachment
 /// is a term of it, btFemAttachmentTerm.h); and every dynamic rigid body joined by a Bullet
 /// constraint to a dynamic rigid body of the solve joins it too, so that the joint is solved
-/// with the whole load it carries (btFemJointTerm.h). Returns the attachments, their m_rigid
+/// with the whole load it carries (btFemJointTerm.h), as does every dynamic rigid body touching
+/// one (their contact is a term of the solve, btFemRigidRigidTerm.h). Returns the attachments, their m_rigid
 /// indices into `rigids`.
 std::vector<btFemStepAttachment> addAttachedRigids(btFemStepContext& ctx, std::vector<btFemStepRigid>& rigids,
 												   std::map<const btCollisionObject*, int>& rigidIndex)
@@ -80,6 +81,19 @@ std::vector<btFemStepAttachment> addAttachedRigids(btFemStepContext& ctx, std::v
 	for (bool grew = true; grew;)
 	{
 		grew = false;
+		// Dynamic rigid bodies touching one of the solve join it (a stack, a box pushed into another).
+		if (ctx.m_settings->m_rigidContact)
+			for (size_t r = 0; r < rigids.size(); ++r)
+			{
+				if (!rigids[r].m_dynamic || !rigids[r].m_rigid) continue;
+				for (const btCollisionObject* o : btFemRigidNeighbours(*ctx.m_world, *rigids[r].m_rigid))
+				{
+					const btRigidBody* other = btRigidBody::upcast(o);
+					if (!other || rigidIndex.count(o) || btFemBody::upcast(o) || !btFemDynamicPairSolvable(*rigids[r].m_rigid, *other)) continue;
+					rigidEntry(const_cast<btCollisionObject*>(o), rigids, rigidIndex);
+					grew = true;
+				}
+			}
 		for (int c = 0; c < numConstraints; ++c)
 		{
 			btTypedConstraint* joint = ctx.m_world->getConstraint(c);

@@ -48,6 +48,12 @@ btTransform btFemLimitRigidPose(const btFemStepContext& ctx, const btRigidBody& 
 /// ctx.m_rigidPairs, and for each pair new this substep takes Bullet's contact impulses of that
 /// pair out of the body's velocity and pose and limits its motion again. True when a pair was added.
 bool btFemTakeOverRigidContacts(btFemStepContext& ctx);
+/// The objects rigid body rb may touch: its broadphase overlaps and the contact manifolds Bullet
+/// made for it this substep, in world order.
+std::vector<const btCollisionObject*> btFemRigidNeighbours(btDiscreteDynamicsWorld& world, const btRigidBody& rb);
+/// Whether the contact of two dynamic rigid bodies can be a term of the solve
+/// (btFemRigidRigidTerm.h): both collide, both have a convex signed distance, one has corner points.
+bool btFemDynamicPairSolvable(const btRigidBody& a, const btRigidBody& b);
 /// Smallest btFemRigidCornerMotionBound of rb's corners over its btFemRigidPairs; `normal` gets
 /// the other object's outward normal at the limiting corner (the way back for the body).
 double btFemRigidPairMotionBound(const btFemStepContext& ctx, const btRigidBody& rb, const btTransform& T0, const btTransform& T1, Eigen::Vector3d& normal);
