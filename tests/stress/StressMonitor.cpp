@@ -112,6 +112,7 @@ std::string StressMonitor::run()
 		std::vector<Eigen::Vector3d> before;
 		for (const StressNodeForce& f : m_scenario.nodeForces()) before.push_back(toEigen(f.m_body->getNodePosition(f.m_node)));
 		m_scenario.applyForces();
+		m_scenario.moveKinematicBodies(step);
 		try
 		{
 			m_scenario.world().stepSimulation(h, 1, h);
@@ -176,6 +177,8 @@ std::string StressMonitor::check(int step)
 			m_worst.m_energyJudgedFrom = step + 1;
 		}
 	}
+	else if (m_scenario.hasKinematicBodies())
+		;  // a tool the case moves does work that no force of it accounts for
 	else if (std::string energyFailure = checkEnergy(step); !energyFailure.empty())
 		return energyFailure;
 	return checkPenetration(step);
@@ -214,7 +217,10 @@ std::string StressMonitor::checkPenetration(int step)
 	m_worst.m_penetration = std::max(m_worst.m_penetration, depth);
 	if (depth > std::max(m_limits.m_penetrationFraction, m_penetration0))
 	{
-		out << "step " << step << ": penetration " << p.m_depth << " m (inside " << (p.m_other ? (btFemBody::upcast(p.m_other) ? std::string("an FEM body") : std::string("a rigid object, ") + p.m_other->getCollisionShape()->getName() + (p.m_other->isStaticObject() ? ", static" : "")) : std::string("?")) << ") of body '" << (p.m_body ? p.m_body->getName() : "?") << "' node " << p.m_node
+		const btFemBody* femOther = btFemBody::upcast(p.m_other);
+		out << "step " << step << ": penetration " << p.m_depth << " m (inside " << (p.m_other ? (femOther ? std::string("FEM body '") + femOther->getName() + "'" : std::string("a rigid object, ") + p.m_other->getCollisionShape()->getName() + (p.m_other->isStaticObject() ? ", static" : "")) : std::string("?")) << ") of "
+			<< (p.m_rigidInside ? std::string("a rigid ") + p.m_rigidInside->getCollisionShape()->getName() + (p.m_rigidInside->isStaticOrKinematicObject() ? " (static or kinematic)" : "")
+								: "body '" + std::string(p.m_body ? p.m_body->getName() : "?") + "' node " + std::to_string(p.m_node))
 			<< " = " << depth << " of the smallest body size (limit " << m_limits.m_penetrationFraction;
 		if (m_penetration0 > 0) out << "; " << m_penetration0 << " at the start";
 		out << ")";

@@ -159,12 +159,12 @@ void StressScenario::deform(Rng& rng, btFemBody& body, std::string& what)
 	}
 }
 
-btRigidBody* StressScenario::addRigid(btCollisionShape* shape, double mass, const btVector3& position)
+btRigidBody* StressScenario::addRigid(btCollisionShape* shape, double mass, const btVector3& position, const btQuaternion& rotation)
 {
 	m_shapes.emplace_back(shape);
 	btVector3 inertia(0, 0, 0);
 	if (mass > 0) shape->calculateLocalInertia(btScalar(mass), inertia);
-	m_motions.emplace_back(new btDefaultMotionState(btTransform(btQuaternion::getIdentity(), position)));
+	m_motions.emplace_back(new btDefaultMotionState(btTransform(rotation, position)));
 	m_rigidOwned.emplace_back(new btRigidBody(btRigidBody::btRigidBodyConstructionInfo(btScalar(mass), m_motions.back().get(), shape, inertia)));
 	btRigidBody* body = m_rigidOwned.back().get();
 	body->setActivationState(DISABLE_DEACTIVATION);  // sleeping would hide motion from the energy check
@@ -173,7 +173,140 @@ btRigidBody* StressScenario::addRigid(btCollisionShape* shape, double mass, cons
 	return body;
 }
 
-StressScenario::StressScenario(uint64_t seed, const std::string& meshDir) : m_meshDir(meshDir)
+btCollisionShape* StressScenario::randomShape(Rng& rng, double s, std::string& what)
+{
+	const btScalar r = btScalar(s);
+	switch (rng.integer(0, 6))
+	{
+		case 0: what += "box"; return new btBoxShape(btVector3(r, btScalar(rng.uniform(0.4, 1)) * r, btScalar(rng.uniform(0.4, 1)) * r));
+		case 1: what += "sphere"; return new btSphereShape(r);
+		case 2: what += "capsule"; return new btCapsuleShape(btScalar(0.5) * r, btScalar(rng.uniform(0.5, 2)) * r);
+		case 3: what += "cylinder"; return new btCylinderShape(btVector3(r, btScalar(rng.uniform(0.3, 1)) * r, r));
+		case 4: what += "cone"; return new btConeShape(r, btScalar(rng.uniform(1, 2)) * r);
+		case 5:
+		{
+			what += "hull";
+			btConvexHullShape* hull = new btConvexHullShape();
+			const int n = rng.integer(6, 14);
+			for (int i = 0; i < n; ++i) hull->addPoint(rng.direction() * r * btScalar(rng.uniform(0.6, 1)), false);
+			hull->recalcLocalAabb();
+			return hull;
+		}
+		default:
+		{
+			what += "compound";
+			btCompoundShape* compound = new btCompoundShape();
+			btBoxShape* a = new btBoxShape(btVector3(r, btScalar(0.4) * r, btScalar(0.4) * r));
+			btBoxShape* b = new btBoxShape(btVector3(btScalar(0.4) * r, r, btScalar(0.4) * r));
+			m_shapes.emplace_back(a);
+			m_shapes.emplace_back(b);
+			compound->addChildShape(btTransform(btQuaternion::getIdentity(), btVector3(0, -btScalar(0.6) * r, 0)), a);
+			compound->addChildShape(btTransform(btQuaternion::getIdentity(), btVector3(0, btScalar(0.2) * r, 0)), b);
+			return compound;
+		}
+	}
+}
+
+void StressScenario::addRigidMix(Rng& rng, btScalar y, bool gravity)
+{
+	// Everything is placed above what is already there (a cursor `y`), so no case starts with
+	// two bodies overlapping; the tool comes in from the side, below the drops.
+	btVector3 lo(0, 0, 0), hi(0, 0, 0);
+	if (!m_bodies.empty()) m_bodies.front()->getAabb(lo, hi);
+	for (const auto& body : m_bodies)
+	{
+		btVector3 l, h;
+		body->getAabb(l, h);
+		lo.setMin(l);
+		hi.setMax(h);
+	}
+	std::string what;
+	// Bottom of a shape's box at pose (q, origin 0): where to put its origin so it sits at y + gap.
+	auto dropAt = [&](btCollisionShape* shape, const btQuaternion& q, btScalar x, btScalar z, btScalar gap) {
+		btVector3 l, h;
+		shape->getAabb(btTransform(q, btVector3(0, 0, 0)), l, h);
+		const btVector3 p(x, y + gap - l.y(), z);
+		y = p.y() + h.y();
+		return p;
+	};
+	if (gravity && !m_bodies.empty() && rng.chance(0.3))
+	{
+		// The top FEM body hung by its top from a dynamic box hinged to the world (1:100..100:1).
+		btFemBody& body = *m_bodies.back();
+		btVector3 l, h;
+		body.getAabb(l, h);
+		const btVector3 half(0.5f * (h.x() - l.x()) + 0.01f, 0.02f, 0.5f * (h.z() - l.z()) + 0.01f);
+		const btScalar cut = h.y() - 0.1f * (h.y() - l.y());
+		const btVector3 centre(0.5f * (l.x() + h.x()), cut + half.y(), 0.5f * (l.z() + h.z()));
+		const double ratio = rng.logUniform(0.01, 100);
+		btRigidBody* holder = addRigid(new btBoxShape(half), double(body.getTotalMass()) * ratio, centre);
+		y = std::max(y, centre.y() + half.y() + 0.005f);
+		try
+		{
+			body.attachNodesInAabbToRigidBody(btVector3(l.x() - 1, cut, l.z() - 1), btVector3(h.x() + 1, h.y() + 1, h.z() + 1), holder);
+			m_joints.emplace_back(new btHingeConstraint(*holder, btVector3(0, half.y(), 0), btVector3(0, 0, 1)));
+			m_world->addConstraint(m_joints.back().get(), true);
+			std::ostringstream out;
+			out << " hung(1:" << ratio << ")";
+			what += out.str();
+		}
+		catch (const btFemError&)
+		{
+			what += " hung(no node)";
+		}
+	}
+	// Dynamic bodies of every shape, turned at random, dropped on the FEM bodies.
+	const int numRigid = rng.integer(1, 3);
+	for (int r = 0; r < numRigid; ++r)
+	{
+		const double s = rng.uniform(0.03, 0.1), mass = rng.logUniform(0.05, 20);
+		what += r ? "," : " rigid=";
+		btCollisionShape* shape = randomShape(rng, s, what);
+		const btQuaternion q(rng.direction(), btScalar(rng.uniform(0, M_PI)));
+		const btScalar x = btScalar(rng.uniform(-0.05, 0.05)), z = btScalar(rng.uniform(-0.05, 0.05));
+		addRigid(shape, mass, dropAt(shape, q, x, z, btScalar(rng.uniform(0.005, 0.03))), q);
+	}
+	if (rng.chance(0.35))
+	{
+		// Two boxes, one 5 mm above the other, dropped together.
+		const double a = rng.uniform(0.03, 0.06), b = rng.uniform(0.02, 0.05);
+		const btScalar x = btScalar(rng.uniform(-0.5, 0.5)) * (hi.x() - lo.x());
+		btBoxShape* lower = new btBoxShape(btVector3(btScalar(a), btScalar(0.7 * a), btScalar(a)));
+		btBoxShape* upper = new btBoxShape(btVector3(btScalar(b), btScalar(0.7 * b), btScalar(b)));
+		addRigid(lower, rng.logUniform(0.1, 5), dropAt(lower, btQuaternion::getIdentity(), x, 0, 0.01f));
+		addRigid(upper, rng.logUniform(0.1, 5), dropAt(upper, btQuaternion::getIdentity(), x + btScalar(rng.uniform(-0.3, 0.3) * a), 0, 0.005f));
+		what += " stack";
+	}
+	if (rng.chance(0.35))
+	{
+		// A kinematic tool sweeping through the FEM bodies along +x, a box or a capsule.
+		const double s = rng.uniform(0.02, 0.05), speed = rng.uniform(0.1, 0.6);
+		btCollisionShape* shape = rng.chance(0.5) ? static_cast<btCollisionShape*>(new btBoxShape(btVector3(btScalar(s), btScalar(s), btScalar(3 * s))))
+												  : new btCapsuleShape(btScalar(s), btScalar(4 * s));
+		const btQuaternion q = shape->getShapeType() == CAPSULE_SHAPE_PROXYTYPE ? btQuaternion(btVector3(1, 0, 0), btScalar(M_PI / 2)) : btQuaternion::getIdentity();
+		btVector3 l, h;
+		shape->getAabb(btTransform(q, btVector3(0, 0, 0)), l, h);
+		const btScalar height = lo.y() + btScalar(rng.uniform(0.3, 0.8)) * (hi.y() - lo.y());
+		const btVector3 p(lo.x() - h.x() - 0.01f, std::max(height, -l.y() + 0.002f), 0);
+		btRigidBody* tool = addRigid(shape, 0, p, q);
+		tool->setCollisionFlags(tool->getCollisionFlags() | btCollisionObject::CF_KINEMATIC_OBJECT);
+		m_kinematic.push_back({tool, btTransform(q, p), btVector3(btScalar(speed), 0, 0)});
+		what += " kinematic";
+	}
+	m_description += what;
+}
+
+void StressScenario::moveKinematicBodies(int step)
+{
+	for (const KinematicTool& t : m_kinematic)
+	{
+		btTransform T = t.m_start;
+		T.setOrigin(T.getOrigin() + t.m_velocity * btScalar((step + 1) * m_h));
+		t.m_body->setWorldTransform(T);
+	}
+}
+
+StressScenario::StressScenario(uint64_t seed, const std::string& meshDir, bool rigidMix) : m_meshDir(meshDir)
 {
 	Rng rng(seed);
 	m_world.reset(new btFemDynamicsWorld(&m_dispatcher, &m_broadphase, &m_solver, &m_configuration));
@@ -183,7 +316,7 @@ StressScenario::StressScenario(uint64_t seed, const std::string& meshDir) : m_me
 	const bool gravity = rng.chance(0.7);
 	m_world->setGravity(gravity ? btVector3(0, -9.81f, 0) : btVector3(0, 0, 0));
 	const char* kinds[] = {"single", "ground", "pair", "stack", "rigid"};
-	const int kind = rng.integer(0, 4);
+	const int kind = rigidMix ? 4 : rng.integer(0, 4);
 	std::ostringstream head;
 	head << kinds[kind] << " h=1/" << 1 / m_h << " steps=" << m_steps << (gravity ? " g" : " no-g");
 	m_description = head.str();
@@ -225,7 +358,9 @@ StressScenario::StressScenario(uint64_t seed, const std::string& meshDir) : m_me
 		m_world->addFemBody(body.get());
 		m_bodies.push_back(std::move(body));
 	}
-	if (kind == 4)
+	if (kind == 4 && rigidMix)
+		addRigidMix(rng, y, gravity);
+	else if (kind == 4)
 	{
 		// Rigid bodies dropped on (or placed beside) the FEM bodies.
 		const int numRigid = rng.integer(1, 3);
@@ -249,6 +384,9 @@ StressScenario::StressScenario(uint64_t seed, const std::string& meshDir) : m_me
 
 StressScenario::~StressScenario()
 {
+	for (auto& joint : m_joints) m_world->removeConstraint(joint.get());
+	for (auto& body : m_bodies)
+		for (auto& rigid : m_rigidOwned) body->detachFromRigidBody(rigid.get());
 	for (auto& body : m_rigidOwned) m_world->removeRigidBody(body.get());
 	for (auto& body : m_bodies) m_world->removeFemBody(body.get());
 }

@@ -23,8 +23,12 @@ struct StressNodeForce
 class StressScenario
 {
 public:
-	/// Builds case `seed`. `meshDir` holds the bullet3 meshes (data/meshes/bullet3).
-	StressScenario(uint64_t seed, const std::string& meshDir);
+	/// Builds case `seed`. `meshDir` holds the bullet3 meshes (data/meshes/bullet3). `rigidMix`
+	/// (femstress --rigid-mix, issue 32): every case has a ground and rigid bodies of every kind
+	/// the contact solve handles (boxes, spheres, capsules, cylinders, cones, hulls, compounds, a
+	/// stack of two boxes, a kinematic tool sweeping through, a soft body attached to a hinged
+	/// rigid body); without it the cases are the ones seeds 1..6000 were measured with.
+	StressScenario(uint64_t seed, const std::string& meshDir, bool rigidMix = false);
 	~StressScenario();
 
 	btFemDynamicsWorld& world() { return *m_world; }
@@ -42,11 +46,25 @@ public:
 
 	/// Applies this substep's constant node forces (the world clears them after each step).
 	void applyForces();
+	/// Puts the kinematic tools where their velocity takes them at the end of step `step`.
+	void moveKinematicBodies(int step);
+	/// A kinematic tool does work no force of the case accounts for: energy is not judged.
+	bool hasKinematicBodies() const { return !m_kinematic.empty(); }
 
 private:
 	struct Rng;
 	std::unique_ptr<btFemBody> makeBody(Rng& rng, const std::string& name, double size);
-	btRigidBody* addRigid(btCollisionShape* shape, double mass, const btVector3& position);
+	btRigidBody* addRigid(btCollisionShape* shape, double mass, const btVector3& position, const btQuaternion& rotation = btQuaternion::getIdentity());
+	btCollisionShape* randomShape(Rng& rng, double size, std::string& what);
+	void addRigidMix(Rng& rng, btScalar y, bool gravity);
+	struct KinematicTool
+	{
+		btRigidBody* m_body;
+		btTransform m_start;
+		btVector3 m_velocity;
+	};
+	std::vector<KinematicTool> m_kinematic;
+	std::vector<std::unique_ptr<btTypedConstraint>> m_joints;
 	void deform(Rng& rng, btFemBody& body, std::string& what);
 
 	std::string m_meshDir;
