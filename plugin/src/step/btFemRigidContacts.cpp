@@ -133,10 +133,12 @@ bool btFemDynamicPairSolvable(const btRigidBody& a, const btRigidBody& b)
 {
 	for (const btRigidBody* r : {&a, &b})
 		if (r->isStaticOrKinematicObject() || !(r->getInvMass() > 0) || !r->hasContactResponse() || !r->getCollisionShape() ||
-			r->getCollisionShape()->isCompound() || !btFemHasSignedDistance(r->getCollisionShape()))
+			!btFemHasSignedDistance(r->getCollisionShape()))
 			return false;
 	if (&a == &b || !a.checkCollideWith(&b) || !b.checkCollideWith(&a)) return false;
-	return !localCorners(a.getCollisionShape()).empty() || !localCorners(b.getCollisionShape()).empty();
+	// Both need points: a shape without (a cylinder, a cone) meets the other's faces with its
+	// rim or side, which the other's points alone would not hold; such pairs stay Bullet's.
+	return !localCorners(a.getCollisionShape()).empty() && !localCorners(b.getCollisionShape()).empty();
 }
 
 namespace

@@ -6,6 +6,7 @@
 #include "contact/btFemRigidDistance.h"
 
 #include <BulletCollision/CollisionShapes/btBoxShape.h>
+#include <BulletCollision/CollisionShapes/btCompoundShape.h>
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
@@ -45,6 +46,21 @@ double pointMass(const btFemStepRigid& r, const Eigen::Vector3d& arm)
 std::vector<btFemRigidCornerPoint> contactPoints(const btCollisionShape* shape)
 {
 	std::vector<btFemRigidCornerPoint> points;
+	if (shape->isCompound())
+	{
+		// Each child's points in the compound's frame.
+		const btCompoundShape* compound = static_cast<const btCompoundShape*>(shape);
+		for (int i = 0; i < compound->getNumChildShapes(); ++i)
+		{
+			const btTransform& T = compound->getChildTransform(i);
+			for (btFemRigidCornerPoint p : contactPoints(compound->getChildShape(i)))
+			{
+				p.m_local = toEigen(T * toBullet(p.m_local));
+				points.push_back(p);
+			}
+		}
+		return points;
+	}
 	btFemRigidCornerPoints(shape, points);
 	if (shape->getShapeType() != BOX_SHAPE_PROXYTYPE) return points;
 	const btVector3 e = static_cast<const btBoxShape*>(shape)->getHalfExtentsWithMargin();
