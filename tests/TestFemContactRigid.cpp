@@ -277,10 +277,12 @@ TEST(FemContactRigid, DynamicBoxStartingAHairInsideAnFemSlabSinksNoFurther)
 	box.setWorldTransform(btTransform(btQuaternion::getIdentity(), btVector3(0, btScalar(0.05 - start), 0)));
 	box.setActivationState(DISABLE_DEACTIVATION);
 	RigidInWorld boxInWorld(w.m_world, &box);
-	// Measured here: the slab's nodes inside the box (this test's seed-753 case). Open (session 19,
-	// issue 32): since the penetration measure also samples the box's surface, it shows the box's
-	// bottom face sinking about 2.3 mm into the slab between the nodes over the second; printed,
-	// not yet held (docs/robustness.md).
+	// Measured here: the slab's nodes inside the box (this test's seed-753 case) and, with the
+	// penetration measure's samples of the box's surface, the box inside the slab. Session 19:
+	// nodes 1.0e-5 m, but the box's corners, held by an unsigned distance on the wrong side of
+	// the faces, let its bottom sink 2.3 mm between the nodes. Session 20 (corners that start
+	// inside get a signed distance, btFemContactPrimitive::m_signed): 6e-5 m either way, the
+	// slab's own compression under the box's 49 N apart. The limit is the issue's: 1e-3 of the box.
 	double worst = 0, surface = 0;
 	const btVector3 half = boxShape.getHalfExtentsWithMargin();
 	for (int step = 0; step < 60; ++step)
@@ -296,5 +298,6 @@ TEST(FemContactRigid, DynamicBoxStartingAHairInsideAnFemSlabSinksNoFurther)
 	}
 	std::printf("box started %.1g m inside the slab: deepest node %.3g m, deepest of either kind %.3g m, box bottom %.6f m\n", start, worst, surface,
 				double(box.getCenterOfMassPosition().y()) - 0.05);
-	EXPECT_LT(worst, start + 1e-5);  // its start depth, plus float round-off of the poses
+	EXPECT_LT(worst, 1e-4);
+	EXPECT_LT(surface, 1e-4);
 }

@@ -94,6 +94,18 @@ void pointTriangle(const btFemStepContext& ctx, const btFemContactPrimitive& p, 
 	for (int j = 0; j < 3; ++j) tri[size_t(j)] = hasFace(p.m_kind) ? at.node(p.m_bodyB, p.m_face[size_t(j)]) : p.m_static[size_t(j)];
 }
 
+/// A signed CornerFace's distance: to the plane of the outward triangle, less the offset, with
+/// the weights of the point's closest point on the triangle (where the terms act).
+double signedCornerDistance(const Eigen::Vector3d& point, const std::array<Eigen::Vector3d, 3>& tri, double offset, std::array<double, 3>& w, Eigen::Vector3d& normal)
+{
+	w = btFemClosestTriangleWeights(point, tri[0], tri[1], tri[2]);
+	const Eigen::Vector3d n = (tri[1] - tri[0]).cross(tri[2] - tri[0]);
+	const double len = n.norm();
+	if (!(len > 0)) return -1e300;
+	normal = n / len;
+	return normal.dot(point - tri[0]) - offset;
+}
+
 /// Unsigned point-triangle distance (and the closest point's weights).
 double pointTriangleDistance(const Eigen::Vector3d& point, const std::array<Eigen::Vector3d, 3>& tri, std::array<double, 3>& w, Eigen::Vector3d& closest)
 {
@@ -251,6 +263,16 @@ bool btFemEvaluatePrimitive(const btFemStepContext& ctx, const btFemIterateView&
 	std::array<Eigen::Vector3d, 3> tri;
 	std::array<double, 3> w;
 	pointTriangle(ctx, p, at, point, tri);
+	if (p.m_signed)
+	{
+		p.m_d = signedCornerDistance(point, tri, p.m_offset, w, p.m_normal);
+		if (p.m_d <= -1e299) return false;
+		p.m_rigidPoint = point;
+		for (int j = 0; j < 3; ++j)
+			if (w[size_t(j)] != 0) p.m_terms[size_t(p.m_numTerms++)] = {p.m_bodyB, p.m_face[size_t(j)], -w[size_t(j)]};
+		setRigidSide(ctx, at, 1.0, p);
+		return true;
+	}
 	p.m_d = pointTriangleDistance(point, tri, w, closest);
 	if (!(p.m_d > 0))
 	{
@@ -453,6 +475,11 @@ double btFemPrimitiveStepBound(const btFemStepContext& ctx, const btFemIterateVi
 		std::array<Eigen::Vector3d, 3> tri;
 		std::array<double, 3> w;
 		pointTriangle(ctx, p, at, point, tri);
+		if (p.m_signed)
+		{
+			Eigen::Vector3d n;
+			return signedCornerDistance(point, tri, p.m_offset, w, n);
+		}
 		return pointTriangleDistance(point, tri, w, closest);
 	};
 	// A moving rigid side: its points move by at most |translation| + |rotation| r, r their
@@ -534,7 +561,7 @@ double btFemPrimitiveStepBound(const btFemStepContext& ctx, const btFemIterateVi
 	}
 	if (!capped) return 1.0;
 	// (The crossing time below assumes straight paths; a rotating corner's is not.)
-	if (p.m_kind == btFemPrimitiveKind::VertexShape || moving) return t;
+	if (p.m_kind == btFemPrimitiveKind::VertexShape || moving || p.m_signed) return t;
 	// The Lipschitz bound is blind to direction: a vertex sliding along a face at a tiny distance
 	// would advance by that distance per step. The exact crossing time of the coplanarity cubic
 	// allows 0.8 of it (IPC's scaling), checked against the separation the step must keep.

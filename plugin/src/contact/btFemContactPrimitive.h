@@ -67,7 +67,8 @@ struct btFemContactPrimitive
 	int m_rigidPair = -1;                ///< RigidCorner: its btFemRigidPair (ctx.m_rigidPairs)
 	int m_child = kFemWholeShape;        ///< ShapeFace: the convex child of a compound, or kFemWholeShape
 	std::array<Eigen::Vector3d, 3> m_static{{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()}}; ///< rigid geometry: the triangle, or the corner in [0] (world) and [1] (body frame)
-	double m_offset = 0;                 ///< VertexShape, RigidCorner, ShapeFace: a point that starts inside keeps d - offset > 0 (and is pushed out); RigidCorner: plus its radius
+	bool m_signed = false;               ///< CornerFace: the corner started on the inner side of the face (a round-off inside): its distance is signed, to the face's plane, less m_offset (< 0), so it may not go deeper and is pushed out
+	double m_offset = 0;                 ///< VertexShape, RigidCorner, ShapeFace, signed CornerFace: a point that starts inside keeps d - offset > 0 (and is pushed out); RigidCorner: plus its radius
 	double m_radius = 0;                 ///< RigidCorner: radius of a round corner (a sphere's centre, a capsule's segment end)
 	double m_dhat = 0;                   ///< barrier activation distance (m)
 	double m_kappa = 0;                  ///< barrier stiffness (N/m)

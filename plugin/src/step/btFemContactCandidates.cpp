@@ -152,7 +152,7 @@ void addShapeFace(btFemStepContext& ctx, int pairIndex, int child, const btTrans
 	else
 		found = btFemShapeTriangle(shape, startFrame, tri, start);
 	if (!found) return;
-	if (start.m_distance <= 0) p.m_offset = start.m_distance - 0.01 * pair.m_dhat;
+	if (start.m_distance <= 0) p.m_offset = std::min(-0.02 * pair.m_dhat, start.m_distance - 0.01 * pair.m_dhat);  // a fixed level for a round-off start (no creep)
 	out.push_back(p);
 }
 
@@ -189,7 +189,27 @@ void boxFeatures(btFemStepContext& ctx, int pairIndex, const btBoxShape* box, co
 			p.m_dhat = pair.m_dhat;
 			p.m_friction = pair.m_friction;
 			p.m_kappa = barrierStiffness(ctx, 0, faceMass(A, p.m_face));
-			if (p.m_kappa > 0) out.push_back(p);
+			if (!(p.m_kappa > 0)) continue;
+			// A corner that starts a round-off on the inner side of the face, over its inside (an
+			// earlier substep's float pose, a box placed touching): the unsigned distance would hold
+			// it on the wrong side and let it sink (2.3 mm in a second, FemContactRigid's hair-inside
+			// box). Its distance is then the signed one to the face's plane, kept above its start.
+			const Eigen::Vector3d s = toEigen(startFrame * toBullet(p.m_static[1]));
+			const std::array<Eigen::Vector3d, 3> st{{startPosition(A, t[0], ctx.m_h), startPosition(A, t[1], ctx.m_h), startPosition(A, t[2], ctx.m_h)}};
+			const Eigen::Vector3d n = (st[1] - st[0]).cross(st[2] - st[0]);
+			const std::array<double, 3> w = btFemClosestTriangleWeights(s, st[0], st[1], st[2]);
+			if (n.norm() > 0 && std::min({w[0], w[1], w[2]}) > 0)
+			{
+				const double side = n.normalized().dot(s - st[0]);
+				if (side <= 0 && side > -p.m_dhat)
+				{
+					// Held above a fixed level 2 % of dhat below the plane (an offset from each
+					// substep's own start would let a loaded corner sink by a little every substep).
+					p.m_signed = true;
+					p.m_offset = std::min(-0.02 * p.m_dhat, side - 0.01 * p.m_dhat);
+				}
+			}
+			out.push_back(p);
 		}
 	}
 	for (int i = 0; i < 8; ++i)
@@ -317,7 +337,9 @@ void rigidPair(btFemStepContext& ctx, int pairIndex, const btFemCandidateBounds&
 			btFemRigidDistance start;
 			const Eigen::Vector3d x0 = startPosition(A, node, ctx.m_h);
 			// It may not go deeper than it started (by 1 % of dhat at most); touching (d = 0) counts as inside.
-			if (btFemRigidSignedDistance(shape, startFrame, x0, start) && start.m_distance <= 0) p.m_offset = start.m_distance - 0.01 * dhat;
+			// A round-off start is held above a fixed level, 2 % of dhat inside: an offset from each
+			// substep's own start let a loaded node creep 1e-6 m deeper every substep.
+			if (btFemRigidSignedDistance(shape, startFrame, x0, start) && start.m_distance <= 0) p.m_offset = std::min(-0.02 * dhat, start.m_distance - 0.01 * dhat);
 			out.push_back(p);
 		}
 		const Eigen::Vector3d nlo = nodeLo(A, bounds, size_t(pair.m_a), node) - Eigen::Vector3d::Constant(dhat);
