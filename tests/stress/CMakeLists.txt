@@ -34,3 +34,15 @@ foreach(part RANGE 1 ${BULLETFEM_STRESS_PARTS})
 endforeach()
 # The long run is a command, not a test (it meets the open known failures beyond seed 200):
 #   ./build/tests/stress/femstress --seed 1 --cases 1000
+
+# Issue 32: the rigid mix (femstress --rigid-mix: every rigid shape, stacks, kinematic tools,
+# hinged attachments), 50 seeds in the Release pass (about 2 min), 5 under the sanitizers.
+# Seeds that fail for a documented reason are in known_failures_rigid_mix.txt (docs/robustness.md).
+if(BULLETFEM_SANITIZE)
+  set(BULLETFEM_RIGID_MIX_CASES 5)
+else()
+  set(BULLETFEM_RIGID_MIX_CASES 50)
+endif()
+add_test(NAME FemStress.RigidMix
+         COMMAND femstress --seed 20001 --cases ${BULLETFEM_RIGID_MIX_CASES} --rigid-mix --known ${CMAKE_CURRENT_SOURCE_DIR}/known_failures_rigid_mix.txt)
+set_tests_properties(FemStress.RigidMix PROPERTIES LABELS stress TIMEOUT 900 COST 900)
