@@ -25,7 +25,7 @@ target_link_libraries(BulletFEMScene PUBLIC BulletFEM::BulletFEM nlohmann_json::
 
 if(TARGET BulletFEM::Planner)
   # A scene run (femplan run / table1) and a scene's plan (femplan plan): planner, follower, metrics, frames, plots.
-  add_library(BulletFEMSceneRunner STATIC scene/SceneRunner.cpp scene/ScenePlanning.cpp scene/SceneOutputFolder.cpp scene/SceneBodyVolume.cpp
+  add_library(BulletFEMSceneRunner STATIC scene/SceneRunner.cpp scene/SceneProfile.cpp scene/ScenePlanning.cpp scene/SceneOutputFolder.cpp scene/SceneBodyVolume.cpp
               scene/SceneFrameRenderer.cpp scene/SceneStartCheck.cpp scene/SceneVtkOutput.cpp)
   target_link_libraries(BulletFEMSceneRunner PUBLIC BulletFEMScene BulletFEMRender BulletFEM::Planner)
 

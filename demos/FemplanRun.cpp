@@ -81,6 +81,9 @@ FemplanCommand addRunCommand(CLI::App& app)
 	command->add_option("--duration", arguments->m_duration, "simulated seconds at most, instead of the scene's duration")->check(femplanPositive("duration (s)"));
 	command->add_flag("--quiet", arguments->m_options.m_quiet, "no progress and no summary");
 	command->add_flag("--vtk", arguments->m_options.m_writeVtk, "also write DIR/vtk/series.pvd and one .vtu a frame (ParaView)");
+	command->add_flag("--profile", arguments->m_options.m_profile,
+					  "metrics.json gets simulation.stages: wall seconds per stage of the physics and the work behind them (Newton iterations, "
+					  "PCG iterations, line-search trials, CCD tests, factorisations, candidate searches)");
 	command->add_option("--threads", arguments->m_options.m_numThreads,
 						"solver threads of every body (0: all hardware threads; default: the bodies' own, 1); results are the same for any count")
 		->check(CLI::Range(0, 1024));

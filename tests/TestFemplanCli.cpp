@@ -449,3 +449,18 @@ TEST(FemplanCli, ThreadsOptionGivesTheSameResults)
 	EXPECT_EQ(bad.m_status, 2) << bad.m_output;
 	EXPECT_NE(bad.m_output.find("--threads"), std::string::npos) << bad.m_output;
 }
+
+// Issue 33: `femplan run --profile` adds simulation.stages to metrics.json (the stages'
+// consistency is TestSceneProfile's); without the flag there is none.
+TEST(FemplanCli, ProfileOptionWritesTheStages)
+{
+	ScratchFolder scratch;
+	const Result profiled = femplan("run parallel_plates --out profiled --no-render --quiet --duration 0.5 --profile", scratch.path());
+	ASSERT_EQ(profiled.m_status, 1) << profiled.m_output;  // 0.5 s: the goal is not reached yet
+	const json m = readJson(scratch.path() / "profiled" / "metrics.json");
+	ASSERT_TRUE(m["simulation"].contains("stages")) << m["simulation"].dump(1);
+	EXPECT_EQ(m["simulation"]["stages"]["substeps"].get<long>(), m["simulation"]["steps"].get<long>());
+	EXPECT_GT(m["simulation"]["stages"]["counts"]["newton_iterations"].get<long>(), 0);
+	const Result plain = femplan("run parallel_plates --out plain --no-render --quiet --duration 0.5", scratch.path());
+	EXPECT_FALSE(readJson(scratch.path() / "plain" / "metrics.json")["simulation"].contains("stages"));
+}

@@ -2,6 +2,7 @@
 #include "SceneRunner.h"
 #include "SceneBodyVolume.h"
 #include "SceneOutputFolder.h"
+#include "SceneProfile.h"
 #include "SceneFrameRenderer.h"
 #include "SceneStartCheck.h"
 #include "SceneVtkOutput.h"
@@ -405,6 +406,8 @@ private:
 			boundsMargin.push_back(0.5 * double((hi - lo).length()));
 		}
 		for (size_t k = 0; k < numRobots; ++k) robotStart.push_back(m_followers[k]->getRobot()->getNodePosition(m_followers[k]->getControlNode()));
+		world.resetProfile();
+		long ownCgIterations = 0;
 		for (; steps < maxSteps; ++steps)
 		{
 			applyHolds();
@@ -445,6 +448,7 @@ private:
 				btFemBody& b = m_world.body(i);
 				if (leftBoundsAt[size_t(i)] < 0 && !insideBounds(b.getCenterOfMass(), boundsMargin[size_t(i)])) leftBoundsAt[size_t(i)] = t;
 				maxCg = std::max(maxCg, b.getLastStepStats().m_cgIterations);
+				ownCgIterations += b.getLastStepStats().m_cgIterations;
 				cgNotConverged += b.getLastStepStats().m_cgConverged ? 0 : 1;
 				maxVolumeChange[size_t(i)] = std::max(maxVolumeChange[size_t(i)], std::abs(bodyVolumeRatio(b) - 1));
 			}
@@ -491,6 +495,7 @@ private:
 								 {"fem_solve_s", femSeconds},
 								 {"contact_s", contactSeconds},
 								 {"threads", numBodies > 0 ? m_world.body(0).getSolverSettings().m_numThreads : 1}};
+		if (m_options.m_profile) metrics["simulation"]["stages"] = sceneStageProfile(world, physicsSeconds, ownCgIterations);
 		if (numRobots > 0) robotMetrics(metrics, timeToGoal, robotTimeToGoal, peakForce, peakStrain);
 		metrics["contact"] = {{"max_penetration_m", maxPenetration}, {"max_contacts", maxContacts}, {"deepest", deepest}};
 		if (numRobots > 1) metrics["contact"]["robot_robot_max_penetration_m"] = robotPenetration;

@@ -19,6 +19,7 @@ struct SceneRunOptions
 	bool m_quiet = false;        ///< no progress output at all (tests)
 	int m_numThreads = -1;       ///< solver threads of every body (0: all hardware threads), < 0: the bodies' default
 	bool m_writeVtk = false;     ///< ParaView output: DIR/vtk/series.pvd and one .vtu a frame (docs/scene-format.md)
+	bool m_profile = false;      ///< metrics.json gets simulation.stages: seconds and counts per stage (SceneProfile.h)
 	/// When set, receives every body's final node positions (scene order), for determinism checks.
 	std::vector<Eigen::VectorXd>* m_finalPositions = nullptr;
 };

@@ -20,7 +20,7 @@ py::object toPython(const nlohmann::json& value)
 	return py::module_::import("json").attr("loads")(value.dump());
 }
 
-py::object runScenePy(py::object pathObject, py::object out, bool render, py::object duration, bool quiet, int threads)
+py::object runScenePy(py::object pathObject, py::object out, bool render, py::object duration, bool quiet, int threads, bool profile)
 {
 	const std::string path = toPath(pathObject);
 	SceneRunOptions options;
@@ -29,6 +29,7 @@ py::object runScenePy(py::object pathObject, py::object out, bool render, py::ob
 	options.m_quiet = quiet;
 	options.m_progress = !quiet;
 	options.m_numThreads = threads;
+	options.m_profile = profile;
 	if (!duration.is_none())
 	{
 		options.m_duration = duration.cast<double>();
@@ -77,7 +78,7 @@ py::object describeScene(py::object path)
 void bindScene(py::module_& m)
 {
 	m.def("run_scene", &runScenePy, py::arg("path"), py::arg("out") = py::none(), py::arg("render") = false, py::arg("duration") = py::none(),
-		  py::arg("quiet") = true, py::arg("threads") = -1,
+		  py::arg("quiet") = true, py::arg("threads") = -1, py::arg("profile") = false,
 		  R"doc(Runs a scene file exactly as `femplan run` does (the same C++ runner): plans the guide path,
 simulates with the path follower until the goal or the duration, checks the acceptance criteria.
 
@@ -85,7 +86,8 @@ path: a scene JSON file (docs/scene-format.md). out: an output folder; when give
 files `femplan run` writes there (metrics.json, series.csv, plots.png, and frames/ when render is
 True); the previous run's outputs there are deleted first. render: frames (needs out). duration:
 simulated seconds at most instead of the scene's (s). quiet: no progress output. threads: solver
-threads of every body (-1: the bodies' default, 0: all hardware threads).
+threads of every body (-1: the bodies' default, 0: all hardware threads). profile: the metrics'
+"simulation" gets "stages", where the physics time went (`femplan run --profile`).
 
 Returns metrics.json's content as a dict ("passed", "planning", "simulation", "outcome", ...).
 A bad scene raises bulletfem.Error with the loader's message (file and key path). Releases the

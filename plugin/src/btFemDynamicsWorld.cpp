@@ -287,7 +287,10 @@ void btFemDynamicsWorld::stepFemBodies(btScalar timeStep)
 		updateSingleAabb(body);
 	}
 	m_lastFemSolveSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-	m_contactStats.m_seconds = m_contactStats.m_detectSeconds + m_contactStats.m_solveSeconds;
+	m_contactStats.m_seconds = m_contactStats.m_pairSeconds + m_contactStats.m_solveSeconds;  // the solve's searches are in both detect and solve
+	m_contactStatsSum.accumulate(m_contactStats);
+	m_femSolveSecondsSum += m_lastFemSolveSeconds;
+	++m_profileSubsteps;
 	m_lastSubstep = timeStep;
 	++m_numSubsteps;
 }

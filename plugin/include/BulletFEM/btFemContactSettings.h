@@ -84,9 +84,57 @@ struct btFemContactStats
 	int m_numRigidRigid = 0;          ///< corner terms between two dynamic rigid bodies within dhat at the end (btFemRigidRigidTerm)
 	int m_numJointRows = 0;           ///< bilateral rows of Bullet joints solved with the FEM bodies (btFemJointTerm)
 	double m_maxJointError = 0;       ///< largest position error (m) of those rows' linear ones at the end of the solve
-	double m_seconds = 0;             ///< contact stages in all
+	double m_seconds = 0;             ///< contact stages in all: m_pairSeconds + m_solveSeconds
 	double m_detectSeconds = 0;       ///< broadphase and candidate search
-	double m_solveSeconds = 0;        ///< Newton
+	double m_solveSeconds = 0;        ///< Newton (its candidate searches included)
+
+	// Where the substep's time went (issue 33; femplan run --profile writes their sums over a run
+	// as metrics.json's simulation.stages). The stage seconds do not overlap: the Newton ones
+	// together are m_solveSeconds less its bookkeeping. Counts are over every round.
+	double m_predictSeconds = 0;         ///< the bodies' own implicit solves (what the contact solve starts from)
+	double m_pairSeconds = 0;            ///< broadphase pairs over the substep's motion
+	double m_candidateSeconds = 0;       ///< Newton: candidate searches (surface refits, tree queries, primitive tests)
+	double m_evaluateSeconds = 0;        ///< Newton: barrier, friction and constraint terms and the gradient
+	double m_preconditionerSeconds = 0;  ///< Newton: factorisations, their low-rank updates, block-Jacobi builds
+	double m_pcgSeconds = 0;             ///< Newton: PCG iterations
+	double m_lineSearchSeconds = 0;      ///< Newton: CCD step bounds and the energy trials along each direction
+	double m_relinearizeSeconds = 0;     ///< Newton: re-linearising bodies whose tets turned past m_maxRotationLag
+	double m_constraintSeconds = 0;      ///< after the solve: volume projection (and a user contact stage)
+	int m_newtonSolves = 0;              ///< coupled solves (one a round)
+	int m_totalNewtonIterations = 0;     ///< Newton iterations over every round (m_newtonIterations: the last round's)
+	int m_totalCgIterations = 0;         ///< PCG iterations over every round
+	int m_factorizations = 0;            ///< factorisations of a group's Newton matrix
+	int m_factorUpdates = 0;             ///< low-rank corrections of a kept factorisation (btFemLowRankUpdate)
+	int m_lineSearchTrials = 0;          ///< energy evaluations along the Newton directions
+	int m_ccdTests = 0;                  ///< primitive step bounds (CCD) computed
+	int m_totalCandidateSearches = 0;    ///< candidate searches over every round
+	int m_relinearizations = 0;          ///< bodies re-linearised inside Newton
+
+	/// Adds the stage seconds and counts of another substep (a run's profile is their sum).
+	void accumulate(const btFemContactStats& s)
+	{
+		m_seconds += s.m_seconds;
+		m_detectSeconds += s.m_detectSeconds;
+		m_solveSeconds += s.m_solveSeconds;
+		m_predictSeconds += s.m_predictSeconds;
+		m_pairSeconds += s.m_pairSeconds;
+		m_candidateSeconds += s.m_candidateSeconds;
+		m_evaluateSeconds += s.m_evaluateSeconds;
+		m_preconditionerSeconds += s.m_preconditionerSeconds;
+		m_pcgSeconds += s.m_pcgSeconds;
+		m_lineSearchSeconds += s.m_lineSearchSeconds;
+		m_relinearizeSeconds += s.m_relinearizeSeconds;
+		m_constraintSeconds += s.m_constraintSeconds;
+		m_newtonSolves += s.m_newtonSolves;
+		m_totalNewtonIterations += s.m_totalNewtonIterations;
+		m_totalCgIterations += s.m_totalCgIterations;
+		m_factorizations += s.m_factorizations;
+		m_factorUpdates += s.m_factorUpdates;
+		m_lineSearchTrials += s.m_lineSearchTrials;
+		m_ccdTests += s.m_ccdTests;
+		m_totalCandidateSearches += s.m_totalCandidateSearches;
+		m_relinearizations += s.m_relinearizations;
+	}
 };
 
 #endif

@@ -60,6 +60,19 @@ public:
 	const btFemContactStats& getContactStats() const { return m_contactStats; }
 	/// Wall time of the last substep's FEM step (all bodies, contact included, seconds).
 	double getLastFemSolveSeconds() const { return m_lastFemSolveSeconds; }
+	/// The contact stats' stage seconds and counts summed over every substep since the last
+	/// resetProfile() (or the world's creation): where a run's time went (femplan run --profile).
+	const btFemContactStats& getProfile() const { return m_contactStatsSum; }
+	/// The FEM steps' wall time over the same substeps (getLastFemSolveSeconds summed).
+	double getProfileFemSeconds() const { return m_femSolveSecondsSum; }
+	/// The number of substeps getProfile() sums.
+	long getProfileSubsteps() const { return m_profileSubsteps; }
+	void resetProfile()
+	{
+		m_contactStatsSum = btFemContactStats();
+		m_femSolveSecondsSum = 0;
+		m_profileSubsteps = 0;
+	}
 
 	/// Bullet's stepSimulation after checking its arguments: throws btFemError unless timeStep is
 	/// finite and > 0 and, when maxSubSteps > 0, fixedTimeStep is finite and > 0 (Bullet itself
@@ -117,6 +130,9 @@ private:
 	std::unordered_map<unsigned long, std::unique_ptr<btFemBodyContactCache>> m_surfaces;
 	std::unique_ptr<btFemGroupFactorization> m_groupFactor; ///< the contact solve's preconditioner, reused between substeps
 	double m_lastFemSolveSeconds = 0;    ///< for diagnostics
+	btFemContactStats m_contactStatsSum; ///< getProfile(): stage seconds and counts since resetProfile()
+	double m_femSolveSecondsSum = 0;     ///< getProfileFemSeconds()
+	long m_profileSubsteps = 0;          ///< getProfileSubsteps()
 	std::vector<std::pair<btRigidBody*, btTransform>> m_rigidStart; ///< dynamic rigid poses at the start of the substep
 	/// A kinematic rigid body's motion over one stepSimulation call: from the pose it had after the
 	/// last step (its interpolation transform) to the one the application set (its world transform

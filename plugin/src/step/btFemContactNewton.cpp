@@ -1,4 +1,5 @@
 #include "btFemContactNewton.h"
+#include "btFemStageTimer.h"
 #include "btFemBodyAccess.h"
 #include "btFemBlockMatrix.h"
 #include "btFemDirectSolve.h"
@@ -509,6 +510,7 @@ void Newton::rebuildPreconditioner()
 
 bool Newton::buildGroupPreconditioner()
 {
+	btFemStageTimer timer(m_ctx.m_stats.m_preconditionerSeconds);
 	int maxNodes = 0;
 	for (size_t b : m_group) maxNodes = std::max(maxNodes, m_ctx.m_bodies[b].m_body->getSolverSettings().m_directFallbackMaxNodes);
 	if (!m_groupFactor.begin(m_ctx.m_bodies, m_group, m_rigidGroup, maxNodes)) return false;
@@ -516,14 +518,18 @@ bool Newton::buildGroupPreconditioner()
 	for (size_t k : m_rigidGroup) m_groupFactor.addRigid(k, rigidMass(k));
 	m_groupFactor.beginTerms();
 	addContactTerms();
+	++m_ctx.m_stats.m_factorizations;
 	return m_groupFactor.factorize();
 }
 
 bool Newton::updateGroupPreconditioner()
 {
+	btFemStageTimer timer(m_ctx.m_stats.m_preconditionerSeconds);
 	m_groupFactor.beginUpdate();
 	addContactTerms();
-	return m_groupFactor.update();
+	const bool updated = m_groupFactor.update();
+	m_ctx.m_stats.m_factorUpdates += updated ? 1 : 0;
+	return updated;
 }
 
 void Newton::addContactTerms()
@@ -544,6 +550,7 @@ void Newton::addContactTerms()
 
 void Newton::buildBodyPreconditioners()
 {
+	btFemStageTimer timer(m_ctx.m_stats.m_preconditionerSeconds);
 	// Each body's own blocks of the Newton matrix: A plus the contact terms between its own
 	// nodes (rigid contacts, the face side of a vertex-face pair). A body with contact terms (and
 	// no more nodes than the direct fallback takes) is preconditioned by the exact factorisation
@@ -649,6 +656,7 @@ void Newton::buildBodyPreconditioners()
 
 int Newton::pcg(const Vectors& g, Vectors& x, int cap, bool* converged)
 {
+	btFemStageTimer timer(m_ctx.m_stats.m_pcgSeconds);
 	if (converged) *converged = true;
 	const int maxIterations = cap >= 0 ? std::min(cap, m_s.m_maxCgIterations) : m_s.m_maxCgIterations;
 	// Solves H x = -g from x = 0: with an SPD H every iterate is a descent direction of Phi.
@@ -932,6 +940,7 @@ void Newton::chooseFirstGuess()
 
 bool Newton::relineariseLagging()
 {
+	btFemStageTimer timer(m_ctx.m_stats.m_relinearizeSeconds);
 	bool any = false;
 	m_nonlinear.resize(m_ctx.m_bodies.size(), 0);
 	for (size_t b : m_group)
@@ -952,6 +961,7 @@ bool Newton::relineariseLagging()
 		std::set_union(set.begin(), set.end(), lagging.begin(), lagging.end(), std::back_inserter(merged));
 		set.swap(merged);
 		btFemBodyAccess::relinearise(*body.m_body, m_h, body.m_x);
+		++m_ctx.m_stats.m_relinearizations;
 		m_nonlinear[b] = 1;
 		any = true;
 	}
@@ -1067,6 +1077,8 @@ void Newton::coverTargets(const Vectors& start, const Vectors (&targets)[2], con
 void Newton::searchCover(std::vector<btFemContactPrimitive>& out, CandidateCover& cover, bool reusable)
 {
 	const auto begin = Clock::now();
+	btFemStageTimer timer(m_ctx.m_stats.m_candidateSeconds);
+	++m_ctx.m_stats.m_totalCandidateSearches;
 	btFemFindCandidates(m_ctx, cover.m_bounds, m_disp, out);
 	if (m_kappaScale != 1)
 		for (btFemContactPrimitive& p : out) p.m_kappa *= m_kappaScale;
@@ -1139,6 +1151,7 @@ void Newton::solve()
 	// load, and friction then held bodies that a push should slide.
 	m_friction.clear();
 	{
+		btFemStageTimer timer(stats.m_evaluateSeconds);
 		std::vector<int> startActive;
 		evaluate(m_startPrims, startActive);
 		freezeFriction(m_startPrims, startActive);
@@ -1155,8 +1168,10 @@ void Newton::solve()
 	resize(m_grad);
 	resize(m_quad);
 	stats.m_converged = false;
+	++stats.m_newtonSolves;
 	for (int iteration = 0; iteration < m_s.m_maxNewtonIterations; ++iteration)
 	{
+		auto evaluateStart = Clock::now();
 		evaluate(m_prims, m_active);
 		m_inversion.evaluate(m_ctx);
 		m_volume.evaluate(m_ctx);
@@ -1174,25 +1189,36 @@ void Newton::solve()
 			// Every body reached its own solution and no pair is within dhat there: the bodies'
 			// own solves are already the minimiser, nothing to couple.
 			stats.m_converged = true;
+			stats.m_evaluateSeconds += std::chrono::duration<double>(Clock::now() - evaluateStart).count();
 			break;
 		}
 		gradient(m_grad, m_quad);
+		stats.m_evaluateSeconds += std::chrono::duration<double>(Clock::now() - evaluateStart).count();
 		const int cap = buildPreconditioner();
 		bool converged = true;
 		m_lastCg = pcg(m_grad, m_dir, cap, &converged);
 		stats.m_cgIterations += m_lastCg;
+		stats.m_totalCgIterations += m_lastCg;
 		if (!converged && cap >= 0)
 		{
 			rebuildPreconditioner();
 			m_lastCg = pcg(m_grad, m_dir);
 			stats.m_cgIterations += m_lastCg;
+			stats.m_totalCgIterations += m_lastCg;
 		}
 		++stats.m_newtonIterations;
+		++stats.m_totalNewtonIterations;
 		const double stepSize = m_h * maxNorm(m_dir);
-		if (stepSize > tolerance && predictSticking()) stats.m_cgIterations += m_lastCg;
+		if (stepSize > tolerance && predictSticking())
+		{
+			stats.m_cgIterations += m_lastCg;
+			stats.m_totalCgIterations += m_lastCg;
+		}
 		for (size_t b : m_unknowns) m_disp[b] = m_h * m_dir[b];
 		findCandidates(m_prims, m_cover);
 		stats.m_numCandidates = std::max(stats.m_numCandidates, int(m_prims.size()));
+		const auto lineSearchStart = Clock::now();
+		stats.m_ccdTests += int(m_prims.size());
 		double alpha = std::min({stepBound(m_prims, m_disp), m_inversion.stepBound(m_ctx, m_disp, m_s.m_ccdKeep), m_rigidRigid.stepBound(m_disp, m_s.m_ccdKeep)});
 		// Phi along the direction: the quadratic part exactly, the contact part by evaluation.
 		resize(m_tmp, false);
@@ -1209,10 +1235,12 @@ void Newton::solve()
 							m_inversion.energy(m_ctx, &m_disp, alpha) + m_volume.energy(m_ctx, m_disp, alpha) + m_attach.energy(m_ctx, m_disp, alpha) +
 							m_joints.energy(m_disp, alpha) + m_rigidRigid.energy(m_ctx, m_disp, m_dir, alpha) - contact0;
 			for (size_t b : m_group) change += nonlinearGap(b, alpha);
+			++stats.m_lineSearchTrials;
 			descended = change <= 1e-4 * alpha * slope || !(slope < 0);
 			if (descended) break;
 			++stats.m_lineSearchCuts;
 		}
+		stats.m_lineSearchSeconds += std::chrono::duration<double>(Clock::now() - lineSearchStart).count();
 		if (!descended)
 		{
 			// No step along the direction lowers Phi: the iterate is as low as Newton's model

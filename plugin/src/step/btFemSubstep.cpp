@@ -4,6 +4,7 @@
 #include "btFemContactNewton.h"
 #include "btFemInversionBarrier.h"
 #include "btFemVolumeTerm.h"
+#include "btFemStageTimer.h"
 #include "btFemConvert.h"
 #include "contact/btFemConservativeAdvance.h"
 #include "contact/btFemConvexDistance.h"
@@ -157,6 +158,7 @@ bool ownSolutionIsOrdinary(const btFemStepBody& b, double h)
 
 void btFemPredict(btFemStepContext& ctx)
 {
+	btFemStageTimer timer(ctx.m_stats.m_predictSeconds);
 	const double h = ctx.m_h;
 	const bool contact = ctx.m_settings && ctx.m_settings->m_enabled && ctx.m_settings->m_startFromTrend;
 	for (btFemStepBody& b : ctx.m_bodies)
@@ -242,6 +244,7 @@ void keepEarlierPairs(const btFemStepContext& ctx, std::vector<btFemStepPair>& p
 bool btFemFindBodyPairs(btFemStepContext& ctx)
 {
 	const auto start = Clock::now();
+	btFemStageTimer timer(ctx.m_stats.m_pairSeconds);
 	const btFemContactSettings& s = *ctx.m_settings;
 	btBroadphaseInterface* broadphase = ctx.m_world->getBroadphase();
 	btDispatcher* dispatcher = ctx.m_world->getDispatcher();
@@ -537,6 +540,7 @@ namespace
 /// all; returns true if one was (its own motion may reach a body its trend did not).
 bool solveSeparatedBodies(btFemStepContext& ctx)
 {
+	btFemStageTimer timer(ctx.m_stats.m_predictSeconds);
 	bool solved = false;
 	for (btFemStepBody& b : ctx.m_bodies)
 	{
@@ -613,6 +617,7 @@ bool holdPrimitiveNodes(const btFemContactPrimitive& p, std::vector<std::vector<
 
 void btFemApplyConstraints(btFemStepContext& ctx)
 {
+	btFemStageTimer timer(ctx.m_stats.m_constraintSeconds);
 	// The volume projection moves every free node of a region, so near a contact it can push a
 	// vertex through a face. It holds the nodes in contact; if CCD finds that it would still bring a
 	// pair closer than the solve's line search allows, the nodes of those pairs are held too and it
