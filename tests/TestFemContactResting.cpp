@@ -100,3 +100,54 @@ TEST(FemContact, ThreeStackedSoftCubesStayStackedWithoutJitter)
 		EXPECT_LT(btVector3(above.x() - below.x(), 0, above.z() - below.z()).length(), 0.01f);
 	}
 }
+
+// A block of 1,331 nodes alone on a frictionless static ground is preconditioned in the contact
+// solve by its two-level preconditioner (block Jacobi plus the aggregates' rigid modes, built on
+// A plus the barrier terms) instead of an exact factorisation, which cost 1.5 ms a PCG iteration
+// on such a block (issue 33). The physics must not notice: resting on a frictionless support a
+// column carries its own weight in uniaxial stress, sigma_yy = -rho g (L - y), so it shortens by
+// rho g L^2 / (2 E), exactly representable by linear tets (the patch test's linear field).
+TEST(FemContact, LargeBlockRestingAloneShortensByItsSelfWeight)
+{
+	FemTestWorld w(btVector3(0, -9.81f, 0));
+	btBoxShape groundShape(btVector3(2, 0.5f, 2));
+	btRigidBody ground(0, nullptr, &groundShape);
+	ground.setWorldTransform(btTransform(btQuaternion::getIdentity(), btVector3(0, -0.5f, 0)));
+	ground.setFriction(0);
+	RigidInWorld groundInWorld(w.m_world, &ground);
+	const double E = 1e5, rho = 1000, g = 9.81, L = 0.2;
+	auto block = makeBox(btVector3(0.1f, 0.1f, 0.1f), {{10, 10, 10}}, btFemMaterial(btScalar(E), 0.3f, btScalar(rho), 4.0f), btVector3(0, 0.1005f, 0), "block");
+	block->setFriction(0);
+	ASSERT_GE(block->getNumNodes(), 1000);
+	w.m_world.addFemBody(block.get());
+	std::vector<int> top, bottom;
+	for (int i = 0; i < block->getNumNodes(); ++i)
+	{
+		if (block->getNodePosition(i).y() > 0.2005f - 1e-4f) top.push_back(i);
+		if (block->getNodePosition(i).y() < 0.0005f + 1e-4f) bottom.push_back(i);
+	}
+	double worst = 0;
+	w.m_world.resetProfile();
+	for (int step = 0; step < 240; ++step)
+	{
+		w.step(1, kH);
+		worst = std::max(worst, penetration(w.m_world));
+	}
+	auto meanY = [&](const std::vector<int>& nodes) {
+		double sum = 0;
+		for (int i : nodes) sum += double(block->getNodePosition(i).y());
+		return sum / double(nodes.size());
+	};
+	const double shortening = L - (meanY(top) - meanY(bottom)), expected = rho * g * L * L / (2 * E);
+	double fastest = 0;
+	for (int i = 0; i < block->getNumNodes(); ++i) fastest = std::max(fastest, double(block->getNodeVelocity(i).length()));
+	const btFemContactStats& profile = w.m_world.getProfile();
+	std::printf("block of %d nodes on a frictionless ground: shortening %.4g m (rho g L^2 / 2E = %.4g m), penetration %.3g m, fastest node %.3g m/s, "
+				"Newton iterations %d, PCG %d, factorisations %d\n",
+				block->getNumNodes(), shortening, expected, worst, fastest, profile.m_totalNewtonIterations, profile.m_totalCgIterations, profile.m_factorizations);
+	EXPECT_NEAR(shortening, expected, 0.03 * expected);
+	EXPECT_LT(worst, 1e-3 * L);
+	EXPECT_LT(fastest, 1e-4);
+	EXPECT_GT(profile.m_totalNewtonIterations, 0);  // in contact all along
+	EXPECT_EQ(profile.m_factorizations, 0);         // and preconditioned without a factorisation
+}

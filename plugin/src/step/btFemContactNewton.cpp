@@ -31,6 +31,10 @@ using Matrix6 = Eigen::Matrix<double, 6, 6>;
 constexpr int kMaxVolumeCorrection = 16;
 /// A swept kinematic body's mass in the solve over the total mass of the FEM bodies in it.
 constexpr double kKinematicMassRatio = 1e6;
+/// Nodes from which a body alone in its group (against static objects only) is preconditioned by
+/// its two-level preconditioner instead of an exact factorisation (Newton::twoLevelBody). Measured
+/// above it (1,331 and 2,197 nodes: 2-3x faster); below it the factorisation is kept, unmeasured.
+constexpr int kTwoLevelMinNodes = 1000;
 
 /// Friction of one pair, frozen for a Newton iteration.
 struct LaggedFriction
@@ -88,6 +92,8 @@ private:
 	int buildPreconditioner();
 	void rebuildPreconditioner();
 	bool buildGroupPreconditioner();
+	bool twoLevelBody(size_t b) const;
+	bool twoLevelGroup() const;
 	bool updateGroupPreconditioner();
 	void addContactTerms();
 	void buildBodyPreconditioners();
@@ -126,6 +132,7 @@ private:
 	std::vector<LaggedFriction> m_friction;      ///< this iteration's friction
 	std::vector<std::vector<Eigen::Matrix3d>> m_precond; ///< inverse 3x3 diagonal blocks per body (block Jacobi bodies)
 	std::vector<unsigned char> m_direct;         ///< per body: preconditioned by the exact factorisation of its own blocks
+	std::vector<unsigned char> m_twoLevel;       ///< per body: preconditioned by the two-level preconditioner of its own blocks (twoLevelBody)
 	btFemGroupFactorization m_ownFactor;         ///< used when the context brings none
 	btFemGroupFactorization& m_groupFactor;      ///< the whole group's Newton matrix, factorised (the preconditioner when valid)
 	bool m_useGroup = false;                     ///< precondition with m_groupFactor
@@ -481,7 +488,7 @@ int Newton::buildPreconditioner()
 	{
 		m_triedLastFactor = true;
 		m_lastCg = 0;
-		m_useGroup = m_groupFactor.bind(m_ctx.m_bodies, m_group, m_rigidGroup);  // an earlier substep's, for the same bodies
+		m_useGroup = !twoLevelGroup() && m_groupFactor.bind(m_ctx.m_bodies, m_group, m_rigidGroup);  // an earlier substep's, for the same bodies
 	}
 	// Kept, its PCG stops after two factorisations' worth of iterations (at least 8): where the
 	// matrix moved further than the last step said (the first Newton step of a substep, a gap
@@ -508,9 +515,36 @@ void Newton::rebuildPreconditioner()
 	if (!m_useGroup) buildBodyPreconditioners();
 }
 
+bool Newton::twoLevelBody(size_t b) const
+{
+	// A body too large for an exact factorisation would get block Jacobi, whose PCG needs
+	// O(length / element size) iterations on a stiff body (the 100k-tet cube on the ground: 271 ms
+	// a step, 134 ms with this). A body alone in its group with only static objects against it,
+	// from kTwoLevelMinNodes nodes on: its exact factorisation costs more per PCG iteration than
+	// the iterations it saves (a 2,197-node 1e7 Pa cube resting on the ground: 15.5 iterations a
+	// substep at 1.5 ms against 43 at 0.1 ms; 12.6 -> 40.9 frames/s). Both get the two-level
+	// preconditioner the body's own solve uses (block Jacobi plus an exact solve on the
+	// aggregates' rigid modes), built on A plus the contact terms, so that the coarse level holds
+	// the barrier's stiffness too. Several bodies, or a dynamic rigid body, keep the group's
+	// exact factorisation: it alone resolves their coupling.
+	const btFemStepBody& body = m_ctx.m_bodies[b];
+	const int nodes = int(body.m_x.size() / 3);
+	const btFemSolverSettings& settings = body.m_body->getSolverSettings();
+	if (nodes < 2 * settings.m_coarseAggregateSize) return false;  // the own solve uses block Jacobi there too
+	if (nodes > settings.m_directFallbackMaxNodes) return true;
+	return twoLevelGroup();
+}
+
+bool Newton::twoLevelGroup() const
+{
+	if (m_group.size() != 1 || !m_rigidGroup.empty()) return false;
+	return m_ctx.m_bodies[m_group[0]].m_x.size() / 3 >= kTwoLevelMinNodes;
+}
+
 bool Newton::buildGroupPreconditioner()
 {
 	btFemStageTimer timer(m_ctx.m_stats.m_preconditionerSeconds);
+	if (twoLevelGroup()) return false;
 	int maxNodes = 0;
 	for (size_t b : m_group) maxNodes = std::max(maxNodes, m_ctx.m_bodies[b].m_body->getSolverSettings().m_directFallbackMaxNodes);
 	if (!m_groupFactor.begin(m_ctx.m_bodies, m_group, m_rigidGroup, maxNodes)) return false;
@@ -560,6 +594,7 @@ void Newton::buildBodyPreconditioners()
 	const size_t numBodies = m_ctx.m_bodies.size();
 	m_precond.assign(numBodies, {});
 	m_direct.resize(numBodies, 0);
+	m_twoLevel.assign(numBodies, 0);
 	std::vector<unsigned char> hasTerms(numBodies, 0), factorNow(numBodies, 0);
 	for (int k : m_active)
 		for (int t = 0; t < m_prims[size_t(k)].m_numTerms; ++t) hasTerms[size_t(m_prims[size_t(k)].m_terms[size_t(t)].m_body)] = 1;
@@ -568,7 +603,8 @@ void Newton::buildBodyPreconditioners()
 	for (size_t b : m_group)
 	{
 		const btFemStepBody& body = m_ctx.m_bodies[b];
-		if (m_direct[b] || !hasTerms[b] || body.m_x.size() / 3 > body.m_body->getSolverSettings().m_directFallbackMaxNodes) continue;
+		m_twoLevel[b] = twoLevelBody(b) ? 1 : 0;
+		if (!m_twoLevel[b] && (m_direct[b] || !hasTerms[b] || body.m_x.size() / 3 > body.m_body->getSolverSettings().m_directFallbackMaxNodes)) continue;
 		btFemBlockMatrix& m = body.m_cache->m_matrix;
 		if (body.m_cache->m_matrixPattern != &body.m_matrix->pattern())
 		{
@@ -645,10 +681,19 @@ void Newton::buildBodyPreconditioners()
 	for (size_t b : m_group)
 	{
 		btFemStepBody& body = m_ctx.m_bodies[b];
-		// Not positive definite (inverted elements): block Jacobi.
-		if (factorNow[b]) m_direct[b] = btFemFactorizeDirect(body.m_cache->m_matrix, *body.m_fixed, body.m_cache->m_direct) ? 1 : 0;
-		if (m_direct[b]) continue;
 		const std::vector<unsigned char>& fixed = *body.m_fixed;
+		if (m_twoLevel[b])
+		{
+			// Rebuilt at every call: the coarse matrix P^T (A + terms) P is one pass over the
+			// blocks and a small factorisation. A coarse factorisation that fails: block Jacobi.
+			const btFemSolverSettings& settings = body.m_body->getSolverSettings();
+			m_twoLevel[b] = body.m_cache->m_twoLevel.update(body.m_cache->m_matrix, body.m_x, fixed, settings.m_coarseAggregateSize, settings.m_numThreads) ? 1 : 0;
+			m_direct[b] = 0;
+		}
+		// Not positive definite (inverted elements): block Jacobi.
+		else if (factorNow[b])
+			m_direct[b] = btFemFactorizeDirect(body.m_cache->m_matrix, fixed, body.m_cache->m_direct) ? 1 : 0;
+		if (m_direct[b]) continue;
 		m_precond[b].resize(diag[b].size());
 		for (size_t i = 0; i < diag[b].size(); ++i) m_precond[b][i] = fixed[i] ? Eigen::Matrix3d::Zero() : Eigen::Matrix3d(diag[b][i].inverse());
 	}
@@ -677,6 +722,11 @@ int Newton::pcg(const Vectors& g, Vectors& x, int cap, bool* converged)
 			if (m_direct[b])
 			{
 				btFemApplyDirect(m_ctx.m_bodies[b].m_cache->m_direct, r[b], z[b]);
+				continue;
+			}
+			if (m_twoLevel[b])
+			{
+				m_ctx.m_bodies[b].m_cache->m_twoLevel.apply(m_precond[b], r[b], z[b], m_ctx.m_bodies[b].m_body->getSolverSettings().m_numThreads);
 				continue;
 			}
 			for (size_t i = 0; i < m_precond[b].size(); ++i) z[b].segment<3>(3 * Eigen::Index(i)) = m_precond[b][i] * r[b].segment<3>(3 * Eigen::Index(i));

@@ -8,6 +8,7 @@
 #include "BulletFEM/btFemContactSettings.h"
 #include "btFemBlockMatrix.h"
 #include "btFemDirectSolve.h"
+#include "btFemTwoLevelPreconditioner.h"
 #include "contact/btFemSurface.h"
 
 #include <BulletDynamics/Dynamics/btRigidBody.h>
@@ -27,6 +28,7 @@ struct btFemBodyContactCache
 	btFemBlockMatrix m_matrix;                ///< A plus the body's own contact blocks (preconditioner)
 	const btFemSparsityPattern* m_matrixPattern = nullptr; ///< pattern m_matrix was reset to
 	btFemDirectSolveWorkspace m_direct;       ///< its factorisation (structure analysed once)
+	btFemTwoLevelPreconditioner m_twoLevel;   ///< or its two-level preconditioner (a large body: aggregates built once)
 	std::vector<double> m_inversionBand;      ///< per tet, the inversion barrier's band (0, w); 0: not held (btFemInversionBarrier.cpp, nextBand)
 	bool m_solvedInContact = false;           ///< the last substep solved it in the coupled contact solve
 };
