@@ -66,3 +66,15 @@ def test_run_scene_without_a_robot(scenes):
     assert "planning" not in m and "outcome" not in m
     assert max(m["motion"]["final_max_node_speed_m_s"].values()) < 0.01
     assert bf.describe_scene(str(scenes / "drop.json"))["robot"] is None
+
+
+def test_run_scene_profile(scenes):
+    """Issue 33: profile=True adds simulation.stages (the same as femplan run --profile); off by default."""
+    plain = bf.run_scene(str(scenes / "spheres.json"), duration=0.5)
+    profiled = bf.run_scene(str(scenes / "spheres.json"), duration=0.5, profile=True)
+    assert "stages" not in plain["simulation"]
+    stages = profiled["simulation"]["stages"]
+    assert stages["substeps"] == profiled["simulation"]["steps"]
+    assert stages["seconds"]["fem_step"] <= stages["seconds"]["physics"] * (1 + 1e-9)
+    assert stages["counts"]["newton_iterations"] > 0
+    assert plain["contact"] == profiled["contact"] and plain["outcome"] == profiled["outcome"]
