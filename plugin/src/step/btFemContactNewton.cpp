@@ -1127,14 +1127,15 @@ void Newton::coverTargets(const Vectors& start, const Vectors (&targets)[2], con
 void Newton::searchCover(std::vector<btFemContactPrimitive>& out, CandidateCover& cover, bool reusable)
 {
 	const auto begin = Clock::now();
-	btFemStageTimer timer(m_ctx.m_stats.m_candidateSeconds);
-	++m_ctx.m_stats.m_totalCandidateSearches;
 	btFemFindCandidates(m_ctx, cover.m_bounds, m_disp, out);
 	if (m_kappaScale != 1)
 		for (btFemContactPrimitive& p : out) p.m_kappa *= m_kappaScale;
 	cover.m_valid = reusable;
 	++m_ctx.m_stats.m_candidateSearches;
-	m_ctx.m_stats.m_detectSeconds += std::chrono::duration<double>(Clock::now() - begin).count();
+	++m_ctx.m_stats.m_totalCandidateSearches;
+	const double seconds = std::chrono::duration<double>(Clock::now() - begin).count();
+	m_ctx.m_stats.m_detectSeconds += seconds;     // detection, with the broadphase pairs
+	m_ctx.m_stats.m_candidateSeconds += seconds;  // the profile's Newton stage
 }
 
 void Newton::findCandidates(std::vector<btFemContactPrimitive>& out, CandidateCover& cover)

@@ -244,7 +244,6 @@ void keepEarlierPairs(const btFemStepContext& ctx, std::vector<btFemStepPair>& p
 bool btFemFindBodyPairs(btFemStepContext& ctx)
 {
 	const auto start = Clock::now();
-	btFemStageTimer timer(ctx.m_stats.m_pairSeconds);
 	const btFemContactSettings& s = *ctx.m_settings;
 	btBroadphaseInterface* broadphase = ctx.m_world->getBroadphase();
 	btDispatcher* dispatcher = ctx.m_world->getDispatcher();
@@ -363,7 +362,9 @@ bool btFemFindBodyPairs(btFemStepContext& ctx)
 	if (pairs.size() > ctx.m_pairs.size()) grew = true;  // the earlier pairs are kept: it can only grow
 	ctx.m_pairs = pairs;
 	ctx.m_stats.m_numBodyPairs = int(pairs.size());
-	ctx.m_stats.m_detectSeconds += std::chrono::duration<double>(Clock::now() - start).count();
+	const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
+	ctx.m_stats.m_detectSeconds += seconds;
+	ctx.m_stats.m_pairSeconds += seconds;
 	return grew;
 }
 
