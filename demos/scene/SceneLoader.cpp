@@ -83,6 +83,8 @@ btFemMaterial readMaterial(JsonReader r)
 	validateMaterialKey(r, "mass_damping", &btFemMaterial::m_massDamping, m.m_massDamping);
 	m.m_stiffnessDamping = btScalar(r.nonNegative("stiffness_damping", 0));
 	validateMaterialKey(r, "stiffness_damping", &btFemMaterial::m_stiffnessDamping, m.m_stiffnessDamping);
+	const std::string model = r.string("model", btFemMaterialModelName(m.m_model));
+	if (!btFemMaterialModelFromName(model, m.m_model)) r.fail("model", "\"" + model + "\" is not a material model (expected one of " + btFemMaterialModelNames() + ")");
 	r.finish();
 	m.validate(r.file() + ": " + r.path());  // and together (nothing today depends on two fields)
 	return m;

@@ -197,19 +197,26 @@ void bindBodyMeasures(py::class_<PyBody>& c)
 void bindMaterial(py::module_& m)
 {
 	py::class_<btFemMaterial>(m, "Material", R"doc(
-Isotropic linear-elastic material of an FEM body, with Rayleigh damping C = alpha M + beta K.
+Isotropic elastic material of an FEM body, with Rayleigh damping C = alpha M + beta K.
 
 youngs_modulus: E in pascals, > 0. poisson_ratio: nu in (-1, 0.5) (0.5 is incompressible and
 singular). density: rho in kg/m^3, > 0. mass_damping: alpha in 1/s, >= 0 (drag on absolute
-velocity). stiffness_damping: beta in seconds, >= 0 (damps the strain rate). Out-of-range or
-non-finite values raise bulletfem.Error naming the field.
+velocity). stiffness_damping: beta in seconds, >= 0 (damps the strain rate). model: the strain
+energy, "corotational" (the paper's, default), "stable_neo_hookean" or "fixed_corotated"; all
+three have the small-strain moduli E and nu. Out-of-range or non-finite values, or an unknown
+model, raise bulletfem.Error naming the field.
 )doc")
-		.def(py::init([](double e, double nu, double rho, double alpha, double beta) {
-				 const btFemMaterial material{btScalar(e), btScalar(nu), btScalar(rho), btScalar(alpha), btScalar(beta)};
+		.def(py::init([](double e, double nu, double rho, double alpha, double beta, const std::string& model) {
+				 btFemMaterial material{btScalar(e), btScalar(nu), btScalar(rho), btScalar(alpha), btScalar(beta)};
+				 if (!btFemMaterialModelFromName(model, material.m_model))
+					 throw btFemError("Material: model \"" + model + "\" is not a material model (expected one of " + btFemMaterialModelNames() + ")");
 				 material.validate("Material");
 				 return material;
 			 }),
-			 py::arg("youngs_modulus"), py::arg("poisson_ratio"), py::arg("density"), py::arg("mass_damping") = 0.0, py::arg("stiffness_damping") = 0.0)
+			 py::arg("youngs_modulus"), py::arg("poisson_ratio"), py::arg("density"), py::arg("mass_damping") = 0.0, py::arg("stiffness_damping") = 0.0,
+			 py::arg("model") = "corotational")
+		.def_property_readonly("model", [](const btFemMaterial& mat) { return std::string(btFemMaterialModelName(mat.m_model)); },
+							   "The strain energy: \"corotational\", \"stable_neo_hookean\" or \"fixed_corotated\".")
 		.def_property_readonly("youngs_modulus", [](const btFemMaterial& mat) { return double(mat.m_youngsModulus); }, "Young's modulus E (Pa).")
 		.def_property_readonly("poisson_ratio", [](const btFemMaterial& mat) { return double(mat.m_poissonRatio); }, "Poisson's ratio nu.")
 		.def_property_readonly("density", [](const btFemMaterial& mat) { return double(mat.m_density); }, "Density rho (kg/m^3).")
@@ -220,7 +227,7 @@ non-finite values raise bulletfem.Error naming the field.
 		.def("__repr__", [](const btFemMaterial& mat) {
 			return "bulletfem.Material(youngs_modulus=" + std::to_string(mat.m_youngsModulus) + ", poisson_ratio=" + std::to_string(mat.m_poissonRatio) +
 				   ", density=" + std::to_string(mat.m_density) + ", mass_damping=" + std::to_string(mat.m_massDamping) +
-				   ", stiffness_damping=" + std::to_string(mat.m_stiffnessDamping) + ")";
+				   ", stiffness_damping=" + std::to_string(mat.m_stiffnessDamping) + ", model=\"" + btFemMaterialModelName(mat.m_model) + "\")";
 		});
 }
 

@@ -337,7 +337,7 @@ void btFemBody::computeTetEnergies(std::vector<double>& energies) const
 	{
 		const btFemTetRestData& t = m_shared->m_tets[e];
 		const Eigen::Matrix3d F = btFemTetKernels::deformationGradient(t, m_positions);
-		energies[e] = btFemTetKernels::energy(t, btFemTetKernels::corotatedStrain(rotations[e], F));
+		energies[e] = btFemTetKernels::tetEnergy(t, rotations[e], F);
 	}
 }
 

@@ -6,6 +6,7 @@
 #include "btFemParallel.h"
 #include "btFemRotation.h"
 #include "btFemTetKernels.h"
+#include "material/btFemHyperelasticKernel.h"
 
 #include <atomic>
 
@@ -35,11 +36,58 @@ btFemElementAssembly::btFemElementAssembly(const btFemSharedSettings& shared) : 
 	for (size_t e = 0; e < shared.m_tets.size(); ++e)
 		for (int a = 0; a < 4; ++a) m_nodeTets[size_t(fill[size_t(shared.m_tets[e].m_nodes[size_t(a)])]++)] = int(4 * e) + a;
 	m_records.resize(shared.m_tets.size());
+	// Hyperelastic tets start linearised at rest (their K there is linear elasticity's).
+	int hyper = 0;
+	for (const btFemTetRestData& t : shared.m_tets) hyper += t.m_model != btFemMaterialModel::Corotational;
+	if (hyper == 0) return;
+	m_hyperSlot.assign(shared.m_tets.size(), -1);
+	m_hyper.resize(size_t(hyper));
+	Eigen::VectorXd rest(3 * Eigen::Index(numNodes));
+	for (size_t i = 0; i < numNodes; ++i) rest.segment<3>(3 * Eigen::Index(i)) = shared.m_restPositions[i];
+	for (size_t e = 0, slot = 0; e < shared.m_tets.size(); ++e)
+		if (shared.m_tets[e].m_model != btFemMaterialModel::Corotational)
+		{
+			m_hyperSlot[e] = int(slot++);
+			lineariseTet(e, rest);
+		}
+}
+
+void btFemElementAssembly::lineariseTet(size_t e, const Eigen::VectorXd& point)
+{
+	const btFemTetRestData& t = m_shared.m_tets[e];
+	HyperRecord& r = m_hyper[size_t(m_hyperSlot[e])];
+	for (int k = 0; k < 4; ++k) r.m_corners.col(k) = point.segment<3>(3 * t.m_nodes[size_t(k)]);
+	r.m_deformation.noalias() = r.m_corners * t.m_gradients.transpose();
+	btFemHyperelastic::Linearisation lin;
+	btFemHyperelastic::linearise(t.m_model, t.m_lambda, t.m_mu, r.m_deformation, t.m_gradients, t.m_volume, lin);
+	r.m_energy = t.m_volume * lin.m_energyDensity;
+	r.m_force.noalias() = -t.m_volume * lin.m_stress * t.m_gradients;
+	r.m_stiffness = lin.m_stiffness;
+}
+
+double btFemElementAssembly::linearisationLag(size_t tet, const Eigen::Matrix3d& F) const
+{
+	return (F - m_hyper[size_t(m_hyperSlot[tet])].m_deformation).cwiseAbs().maxCoeff();
+}
+
+double btFemElementAssembly::energyGap(size_t tet, const Eigen::VectorXd& x) const
+{
+	const btFemTetRestData& t = m_shared.m_tets[tet];
+	const HyperRecord& r = m_hyper[size_t(m_hyperSlot[tet])];
+	Eigen::Matrix<double, 3, 4> corners;
+	for (int k = 0; k < 4; ++k) corners.col(k) = x.segment<3>(3 * t.m_nodes[size_t(k)]);
+	const Eigen::Matrix<double, 3, 4> d = corners - r.m_corners;
+	const Eigen::Map<const Eigen::Matrix<double, 12, 1>> dx(d.data());
+	const Eigen::Map<const Eigen::Matrix<double, 12, 1>> f(r.m_force.data());
+	const double model = r.m_energy - f.dot(dx) + 0.5 * dx.dot(r.m_stiffness * dx);
+	const Eigen::Matrix3d F = corners * t.m_gradients.transpose();
+	return t.m_volume * btFemHyperelastic::energyDensity(t.m_model, t.m_lambda, t.m_mu, F) - model;
 }
 
 size_t btFemElementAssembly::memoryBytes() const
 {
-	return m_records.size() * sizeof(TetRecord) + (m_nodeTetStart.size() + m_nodeTets.size()) * sizeof(int);
+	return m_records.size() * sizeof(TetRecord) + (m_nodeTetStart.size() + m_nodeTets.size() + m_hyperSlot.size()) * sizeof(int) +
+		   m_hyper.size() * sizeof(HyperRecord);
 }
 
 namespace
@@ -62,10 +110,13 @@ Eigen::Matrix3d advanceBySpin(const Eigen::Matrix3d& R, const Eigen::Matrix3d& F
 }
 }  // namespace
 
-int btFemElementAssembly::elementPass(const Eigen::VectorXd* x, const Eigen::VectorXd* v, std::vector<Eigen::Matrix3d>& rotations,
-									  bool updateRotations, double stiffCoeff, double stiffDampingCoeff, double h, int threads,
-									  double spinAhead, double hold, int* turned)
+int btFemElementAssembly::elementPass(const btFemElementPassInput& in, std::vector<Eigen::Matrix3d>& rotations, int* turned)
 {
+	const Eigen::VectorXd* x = in.m_positions;
+	const Eigen::VectorXd* v = in.m_velocities;
+	const bool updateRotations = in.m_updateRotations;
+	const double stiffCoeff = in.m_stiffCoeff, stiffDampingCoeff = in.m_stiffDampingCoeff, h = in.m_h, spinAhead = in.m_spinAhead, hold = in.m_hold;
+	const int threads = in.m_threads;
 	const Eigen::Index numTets = Eigen::Index(m_shared.m_tets.size());
 	std::atomic<int> inverted{0};  // an integer count: the order of the additions does not matter
 	std::atomic<int> changed{0};
@@ -77,6 +128,11 @@ int btFemElementAssembly::elementPass(const Eigen::VectorXd* x, const Eigen::Vec
 			const btFemTetRestData& t = m_shared.m_tets[size_t(e)];
 			TetRecord& w = m_records[size_t(e)];
 			Eigen::Matrix3d& R = rotations[size_t(e)];
+			if (isHyperelastic(size_t(e)))
+			{
+				hyperelasticTet(size_t(e), in, count, turns);
+				continue;
+			}
 			const Eigen::Matrix<double, 3, 4>& g = t.m_gradients;
 			if (x)
 			{
@@ -119,6 +175,51 @@ int btFemElementAssembly::elementPass(const Eigen::VectorXd* x, const Eigen::Vec
 	return inverted;
 }
 
+void btFemElementAssembly::hyperelasticTet(size_t e, const btFemElementPassInput& in, int& inverted, int& turned)
+{
+	const btFemTetRestData& t = m_shared.m_tets[e];
+	TetRecord& w = m_records[e];
+	HyperRecord& r = m_hyper[size_t(m_hyperSlot[e])];
+	const Eigen::VectorXd* point = in.m_linearisationPoint ? in.m_linearisationPoint : in.m_positions;
+	if (in.m_linearise && point)
+	{
+		// As a rotation within m_hold is kept, so is a linearisation within m_hold of F (the
+		// step matrix, and its factorisation, may then be the last substep's).
+		Eigen::Matrix3d F = Eigen::Matrix3d::Zero();
+		for (int k = 0; k < 4; ++k) F.noalias() += point->segment<3>(3 * t.m_nodes[size_t(k)]) * t.m_gradients.col(k).transpose();
+		if ((F - r.m_deformation).cwiseAbs().maxCoeff() > in.m_hold || !F.allFinite())
+		{
+			lineariseTet(e, *point);
+			++turned;
+		}
+	}
+	if (const Eigen::VectorXd* x = in.m_positions)
+	{
+		Eigen::Matrix<double, 3, 4> corners;
+		for (int k = 0; k < 4; ++k) corners.col(k) = x->segment<3>(3 * t.m_nodes[size_t(k)]);
+		const Eigen::Matrix3d F = corners * t.m_gradients.transpose();
+		if (in.m_updateRotations && F.determinant() <= 0) ++inverted;
+		if (in.m_linearise)
+		{
+			// The quadratic model's force at x: f(X) - K (x - X), x's own where x is X.
+			const Eigen::Matrix<double, 3, 4> d = corners - r.m_corners;
+			const Eigen::Map<const Eigen::Matrix<double, 12, 1>> dx(d.data());
+			Eigen::Map<Eigen::Matrix<double, 12, 1>> f(w.m_elasticForce.data());
+			f.noalias() = Eigen::Map<const Eigen::Matrix<double, 12, 1>>(r.m_force.data()) - r.m_stiffness * dx;
+		}
+		else
+			w.m_elasticForce.noalias() = -t.m_volume * btFemHyperelastic::firstPiolaStress(t.m_model, t.m_lambda, t.m_mu, F) * t.m_gradients;
+	}
+	if (const Eigen::VectorXd* v = in.m_velocities)
+	{
+		Eigen::Matrix<double, 12, 1> vt;
+		for (int k = 0; k < 4; ++k) vt.segment<3>(3 * k) = v->segment<3>(3 * t.m_nodes[size_t(k)]);
+		Eigen::Map<Eigen::Matrix<double, 12, 1>> d(w.m_dampingForce.data());
+		d.noalias() = (t.m_stiffnessDamping + in.m_h) * (r.m_stiffness * vt);
+	}
+	w.m_hyperScale = in.m_stiffCoeff + in.m_stiffDampingCoeff * t.m_stiffnessDamping;
+}
+
 void btFemElementAssembly::gatherRows(double massCoeff, double massDampingCoeff, btFemBlockMatrix* matrix, Eigen::VectorXd* elasticForces,
 									  Eigen::VectorXd* dampingForce, int threads) const
 {
@@ -148,7 +249,13 @@ void btFemElementAssembly::gatherRows(double massCoeff, double massDampingCoeff,
 				}
 				const int e = m_nodeTets[size_t(p)] >> 2, a = m_nodeTets[size_t(p)] & 3;
 				const TetRecord& w = m_records[size_t(e)];
-				if (blocks)
+				if (blocks && isHyperelastic(size_t(e)))
+				{
+					const Eigen::Matrix<double, 12, 12>& K = m_hyper[size_t(m_hyperSlot[size_t(e)])].m_stiffness;
+					const int* slots = pattern.m_tetSlots[size_t(e)].data() + 4 * a;
+					for (int b = 0; b < 4; ++b) blocks[slots[b]] += w.m_hyperScale * K.block<3, 3>(3 * a, 3 * b);
+				}
+				else if (blocks)
 				{
 					const int* slots = pattern.m_tetSlots[size_t(e)].data() + 4 * a;
 					const Eigen::Vector3d ra = w.m_rotatedGradients.col(a);

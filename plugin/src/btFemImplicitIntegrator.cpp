@@ -2,6 +2,7 @@
 
 #include "btFemRotation.h"
 #include "btFemTetKernels.h"
+#include "material/btFemHyperelasticKernel.h"
 
 #include "btFemParallel.h"
 
@@ -53,16 +54,31 @@ int btFemImplicitIntegrator::updateRotations(const Eigen::VectorXd& x, std::vect
 
 void btFemImplicitIntegrator::elasticForces(const Eigen::VectorXd& x, std::vector<Eigen::Matrix3d>& rotations, Eigen::VectorXd& forces, int threads)
 {
-	m_elements.elementPass(&x, nullptr, rotations, false, 0.0, 0.0, 0.0, threads);
+	btFemElementPassInput in;
+	in.m_positions = &x;
+	in.m_threads = threads;
+	m_elements.elementPass(in, rotations);
 	m_elements.gatherRows(0.0, 0.0, nullptr, &forces, nullptr, threads);
 }
 
-void btFemImplicitIntegrator::assemble(std::vector<Eigen::Matrix3d>& rotations, double massCoeff, double massDampingCoeff, double stiffCoeff,
-									   double stiffDampingCoeff, const Eigen::VectorXd* velocities, double h, Eigen::VectorXd* dampingForce,
-									   int threads)
+void btFemImplicitIntegrator::assemble(const Eigen::VectorXd& x, std::vector<Eigen::Matrix3d>& rotations, double massCoeff, double massDampingCoeff,
+									   double stiffCoeff, double stiffDampingCoeff, const Eigen::VectorXd* velocities, double h,
+									   Eigen::VectorXd* dampingForce, int threads)
 {
-	const Eigen::VectorXd* v = dampingForce ? velocities : nullptr;
-	m_elements.elementPass(nullptr, v, rotations, false, stiffCoeff, stiffDampingCoeff, h, threads);
+	btFemElementPassInput in;
+	in.m_velocities = dampingForce ? velocities : nullptr;
+	// Hyperelastic tets are linearised at x (their K depends on it); corotational ones read `rotations`.
+	if (m_elements.hasHyperelasticTets())
+	{
+		in.m_linearisationPoint = &x;
+		in.m_linearise = true;
+	}
+	in.m_stiffCoeff = stiffCoeff;
+	in.m_stiffDampingCoeff = stiffDampingCoeff;
+	in.m_h = h;
+	in.m_threads = threads;
+	const Eigen::VectorXd* v = in.m_velocities;
+	m_elements.elementPass(in, rotations);
 	m_elements.gatherRows(massCoeff, massDampingCoeff, &m_matrix, nullptr, v ? dampingForce : nullptr, threads);
 	++m_matrixVersion;
 	m_assembledStep = -1;
@@ -77,7 +93,7 @@ void btFemImplicitIntegrator::step(btFemBodyStateView state, double h, const Eig
 }
 
 void btFemImplicitIntegrator::prepare(btFemBodyStateView state, double h, const Eigen::Vector3d& gravity, const btFemSolverSettings& settings,
-									  btFemStepStats& stats, bool updateRotations)
+									  btFemStepStats& stats, bool updateRotations, const Eigen::VectorXd* linearisationPoint)
 {
 	const Eigen::Index numNodes = Eigen::Index(m_shared.m_nodeMass.size());
 	const Eigen::VectorXd& x = state.m_positions;
@@ -94,10 +110,22 @@ void btFemImplicitIntegrator::prepare(btFemBodyStateView state, double h, const 
 	// excess of a fast-spinning sphere (stress seed 158) 20 % -> 0 at m_maxRotationLag = 0.05.
 	// (The polar rotation of the predicted x0 + h v0 did the same for spins, but a body springing
 	// back from a flattened start predicts inverted tets there: seeds 83 and 94 gained 8-21x.)
-	const double spinAhead = h;
+	btFemElementPassInput in;
+	in.m_positions = &x;
+	in.m_velocities = &v;
+	in.m_updateRotations = updateRotations;
+	// Hyperelastic tets: linearised at x at the start of a substep, at x1 when re-linearised
+	// there; the system's forces are then the quadratic model's at x (see btFemElementAssembly).
+	in.m_linearise = updateRotations || linearisationPoint;
+	in.m_linearisationPoint = linearisationPoint;
+	in.m_stiffCoeff = h * h;
+	in.m_stiffDampingCoeff = h;
+	in.m_h = h;
+	in.m_threads = threads;
+	in.m_spinAhead = h;
+	in.m_hold = updateRotations ? settings.m_rotationHold : 0.0;
 	int turned = 0;
-	const int inverted = m_elements.elementPass(&x, &v, state.m_rotations, updateRotations, h * h, h, h, threads, spinAhead,
-												updateRotations ? settings.m_rotationHold : 0.0, &turned);
+	const int inverted = m_elements.elementPass(in, state.m_rotations, &turned);
 	if (updateRotations) stats.m_numInvertedTets = inverted;  // a re-linearisation keeps the start's count
 	stats.m_rotationSeconds = secondsSince(start);
 
@@ -219,7 +247,7 @@ void btFemImplicitIntegrator::relinearise(btFemBodyStateView state, const Eigen:
 										  const btFemSolverSettings& settings, btFemStepStats& stats)
 {
 	updateRotations(x1, state.m_rotations, settings.m_numThreads);
-	prepare(state, h, gravity, settings, stats, false);
+	prepare(state, h, gravity, settings, stats, false, &x1);
 }
 
 double btFemImplicitIntegrator::stepQuadratic(const Eigen::VectorXd& deltaV, const std::vector<unsigned char>& fixed)
@@ -289,6 +317,12 @@ double tetRotationLag(const Eigen::Matrix3d& R, const Eigen::Matrix3d& F)
 }
 }  // namespace
 
+double btFemImplicitIntegrator::tetLag(size_t e, const Eigen::VectorXd& x, const std::vector<Eigen::Matrix3d>& rotations) const
+{
+	const Eigen::Matrix3d F = btFemTetKernels::deformationGradient(m_shared.m_tets[e], x);
+	return m_elements.isHyperelastic(e) ? m_elements.linearisationLag(e, F) : tetRotationLag(rotations[e], F);
+}
+
 double btFemImplicitIntegrator::rotationLag(const Eigen::VectorXd& x, const std::vector<Eigen::Matrix3d>& rotations, int threads) const
 {
 	const Eigen::Index numTets = Eigen::Index(m_shared.m_tets.size());
@@ -301,7 +335,7 @@ double btFemImplicitIntegrator::rotationLag(const Eigen::VectorXd& x, const std:
 		{
 			// R^T F is symmetric when R is F's polar rotation; its skew part is the rotation
 			// still to come.
-			worst = std::max(worst, tetRotationLag(rotations[size_t(e)], btFemTetKernels::deformationGradient(m_shared.m_tets[size_t(e)], x)));
+			worst = std::max(worst, tetLag(size_t(e), x, rotations));
 		}
 		std::lock_guard<std::mutex> lock(guard);
 		lag = std::max(lag, worst);
@@ -313,7 +347,7 @@ void btFemImplicitIntegrator::laggingTets(const Eigen::VectorXd& x, const std::v
 {
 	tets.clear();
 	for (size_t e = 0; e < m_shared.m_tets.size(); ++e)
-		if (tetRotationLag(rotations[e], btFemTetKernels::deformationGradient(m_shared.m_tets[e], x)) > threshold) tets.push_back(int(e));
+		if (tetLag(e, x, rotations) > threshold) tets.push_back(int(e));
 }
 
 double btFemImplicitIntegrator::nonlinearEnergyGap(const Eigen::VectorXd& x, const std::vector<Eigen::Matrix3d>& rotations, const std::vector<int>* tets) const
@@ -323,6 +357,11 @@ double btFemImplicitIntegrator::nonlinearEnergyGap(const Eigen::VectorXd& x, con
 	for (size_t k = 0; k < count; ++k)
 	{
 		const size_t e = tets ? size_t((*tets)[k]) : k;
+		if (m_elements.isHyperelastic(e))
+		{
+			sum += m_elements.energyGap(e, x);
+			continue;
+		}
 		const btFemTetRestData& t = m_shared.m_tets[e];
 		const Eigen::Matrix3d F = btFemTetKernels::deformationGradient(t, x);
 		const Eigen::Matrix3d own = btFemPolarRotation(F, rotations[e]);
@@ -377,10 +416,7 @@ double btFemImplicitIntegrator::elasticEnergy(const Eigen::VectorXd& x, const st
 {
 	double sum = 0;
 	for (size_t e = 0; e < m_shared.m_tets.size(); ++e)
-	{
-		const btFemTetRestData& t = m_shared.m_tets[e];
-		sum += btFemTetKernels::energy(t, btFemTetKernels::corotatedStrain(rotations[e], btFemTetKernels::deformationGradient(t, x)));
-	}
+		sum += btFemTetKernels::tetEnergy(m_shared.m_tets[e], rotations[e], btFemTetKernels::deformationGradient(m_shared.m_tets[e], x));
 	return sum;
 }
 
@@ -426,7 +462,7 @@ btFemStaticResult btFemImplicitIntegrator::solveStatic(btFemBodyStateView state,
 			// Quasi-Newton direction from the warped stiffness (SPD, so a descent direction of the
 			// potential), then backtracking: the warped stiffness omits the rotation's derivative,
 			// so full steps can overshoot at large rotations.
-			assemble(state.m_rotations, 0.0, 0.0, 1.0, 0.0, nullptr, 0.0, nullptr, threads);
+			assemble(state.m_positions, state.m_rotations, 0.0, 0.0, 1.0, 0.0, nullptr, 0.0, nullptr, threads);
 			dx.setZero(m_rhs.size());
 			btFemCgOptions options;
 			options.m_maxIterations = settings.m_maxCgIterations;

@@ -39,8 +39,10 @@ public:
 
 	/// Rotations, forces and the step system A dv = b of this substep at the current state
 	/// (the contact solve reads getMatrix() and getRhs()).
+	/// A re-linearisation passes updateRotations false and its point x1 (hyperelastic tets are
+	/// linearised there; corotational ones keep the rotations set from x1).
 	void prepare(btFemBodyStateView state, double h, const Eigen::Vector3d& gravity, const btFemSolverSettings& settings, btFemStepStats& stats,
-				 bool updateRotations = true);
+				 bool updateRotations = true, const Eigen::VectorXd* linearisationPoint = nullptr);
 	/// Solves A dv = b for the body alone (warm-started CG, direct fallback) into getDeltaV().
 	void solveUnconstrained(const btFemBodyStateView& state, double h, const btFemSolverSettings& settings, btFemStepStats& stats);
 	/// Its two parts: the warm start (the extrapolated trend of the last solutions) into
@@ -58,12 +60,15 @@ public:
 	/// Returns the number of re-linearisations.
 	int refineNonlinear(btFemBodyStateView state, double h, const Eigen::Vector3d& gravity, const btFemSolverSettings& settings,
 						btFemStepStats& stats);
-	/// Largest angle (rad, as its sine) between a tet's rotation in `rotations` and the rotation
-	/// of its deformation at x: |axial part of R^T F|. Zero when the linearisation's rotations are x's own.
+	/// How far x is from where the step was linearised, the largest over the tets: for a
+	/// corotational tet the angle (rad, as its sine) between its rotation in `rotations` and the
+	/// rotation of its deformation at x, |axial part of R^T F|; for a hyperelastic tet the largest
+	/// entry of F(x) - F at its linearisation. Zero when the linearisation is x's own.
 	double rotationLag(const Eigen::VectorXd& x, const std::vector<Eigen::Matrix3d>& rotations, int threads = 1) const;
 	/// Psi(x) - Psi_R(x): the corotated energy at x with x's own rotations, less the energy of the
-	/// linearised model (rotations held at `rotations`). The incremental potential of the substep is
-	/// the step system's quadratic plus this (up to a constant); summed in tet order (deterministic).
+	/// linearised model (rotations held at `rotations`); for a hyperelastic tet, its energy at x
+	/// less its quadratic model's. The incremental potential of the substep is the step system's
+	/// quadratic plus this (up to a constant); summed in tet order (deterministic).
 	double nonlinearEnergyGap(const Eigen::VectorXd& x, const std::vector<Eigen::Matrix3d>& rotations, const std::vector<int>* tets = nullptr) const;
 	/// The tets whose rotation lag (as in rotationLag) exceeds `threshold`: the only ones whose
 	/// energy gap a line search needs (the others' is of the order of the threshold squared).
@@ -99,7 +104,7 @@ public:
 	/// (the step's own force path). `rotations` are read, not changed; the element records are
 	/// scratch, so this may run between steps.
 	void elasticForces(const Eigen::VectorXd& x, std::vector<Eigen::Matrix3d>& rotations, Eigen::VectorXd& forces, int threads = 1);
-	/// Total corotated strain energy.
+	/// Total strain energy (each tet's own model; corotational tets with `rotations`).
 	double elasticEnergy(const Eigen::VectorXd& x, const std::vector<Eigen::Matrix3d>& rotations) const;
 
 	size_t memoryBytes() const;
@@ -112,11 +117,13 @@ private:
 	bool solveDirect(const std::vector<unsigned char>& fixed, double referenceNorm, const btFemSolverSettings& settings, btFemCgResult& cg);
 	/// After a converged CG solve of `iterations`: whether the direct solve would have cost less.
 	void chooseSolver(int iterations, const std::vector<unsigned char>& fixed);
+	/// One tet's part of rotationLag.
+	double tetLag(size_t tet, const Eigen::VectorXd& x, const std::vector<Eigen::Matrix3d>& rotations) const;
 	/// Smallest diagonal mass entry of the step matrix, min_i m_i (1 + h alpha_i): bounds A from below.
 	double minStepMass(double h) const;
 	/// A = massCoeff * M + massDampingCoeff * alpha M + sum_t (stiffCoeff + dampCoeff beta_t) K'_t; also
 	/// accumulates kv = sum_t (dampCoeffRhs beta_t + h) K'_t v when v is given.
-	void assemble(std::vector<Eigen::Matrix3d>& rotations, double massCoeff, double massDampingCoeff, double stiffCoeff,
+	void assemble(const Eigen::VectorXd& x, std::vector<Eigen::Matrix3d>& rotations, double massCoeff, double massDampingCoeff, double stiffCoeff,
 				  double stiffDampingCoeff, const Eigen::VectorXd* velocities, double h, Eigen::VectorXd* dampingForce, int threads);
 
 	const btFemSharedSettings& m_shared;  ///< rest data

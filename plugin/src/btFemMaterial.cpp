@@ -24,6 +24,8 @@ void btFemMaterial::validate(const std::string& where) const
 	require(std::isfinite(double(m_massDamping)) && m_massDamping >= 0, where, "mass damping", m_massDamping, "a finite value >= 0");
 	require(std::isfinite(double(m_stiffnessDamping)) && m_stiffnessDamping >= 0, where, "stiffness damping", m_stiffnessDamping,
 			"a finite value >= 0");
+	if (std::string(btFemMaterialModelName(m_model)) == "unknown")
+		throw btFemError(where + ": model " + std::to_string(int(m_model)) + " is not a btFemMaterialModel (expected one of " + btFemMaterialModelNames() + ")");
 }
 
 double btFemMaterial::lameLambda() const
@@ -35,4 +37,41 @@ double btFemMaterial::lameLambda() const
 double btFemMaterial::lameMu() const
 {
 	return double(m_youngsModulus) / (2 * (1 + double(m_poissonRatio)));
+}
+
+namespace
+{
+struct ModelName
+{
+	btFemMaterialModel m_model;
+	const char* m_name;
+};
+const ModelName kModelNames[] = {{btFemMaterialModel::Corotational, "corotational"},
+								 {btFemMaterialModel::StableNeoHookean, "stable_neo_hookean"},
+								 {btFemMaterialModel::FixedCorotated, "fixed_corotated"}};
+}  // namespace
+
+const char* btFemMaterialModelName(btFemMaterialModel model)
+{
+	for (const ModelName& m : kModelNames)
+		if (m.m_model == model) return m.m_name;
+	return "unknown";
+}
+
+bool btFemMaterialModelFromName(const std::string& name, btFemMaterialModel& model)
+{
+	for (const ModelName& m : kModelNames)
+		if (name == m.m_name)
+		{
+			model = m.m_model;
+			return true;
+		}
+	return false;
+}
+
+std::string btFemMaterialModelNames()
+{
+	std::string names;
+	for (const ModelName& m : kModelNames) names += (names.empty() ? "" : ", ") + std::string(m.m_name);
+	return names;
 }

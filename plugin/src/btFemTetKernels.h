@@ -7,6 +7,7 @@
 // from eps and the rotated gradients R b_k, without storing a 12x12 matrix per tet.
 
 #include "BulletFEM/btFemSharedSettings.h"
+#include "material/btFemHyperelasticKernel.h"
 
 #include <Eigen/Core>
 #include <Eigen/LU>
@@ -58,6 +59,13 @@ inline void warpedStiffness(const btFemTetRestData& t, const Eigen::Matrix3d& R,
 		for (int b = 0; b < 4; ++b)
 			blocks[a * 4 + b] = t.m_volume * (t.m_lambda * r.col(a) * r.col(b).transpose() + t.m_mu * r.col(b) * r.col(a).transpose() +
 											  t.m_mu * dots(a, b) * Eigen::Matrix3d::Identity());
+}
+/// A tet's strain energy V Psi(F) under its own model: the corotated one with rotation R, or
+/// its hyperelastic energy (R unused).
+inline double tetEnergy(const btFemTetRestData& t, const Eigen::Matrix3d& R, const Eigen::Matrix3d& F)
+{
+	if (t.m_model == btFemMaterialModel::Corotational) return energy(t, corotatedStrain(R, F));
+	return t.m_volume * btFemHyperelastic::energyDensity(t.m_model, t.m_lambda, t.m_mu, F);
 }
 }  // namespace btFemTetKernels
 

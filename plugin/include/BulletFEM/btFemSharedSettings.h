@@ -8,8 +8,8 @@
 #include <memory>
 #include <vector>
 
-/// Rest data of one tet, precomputed once: everything the corotational kernel needs that does
-/// not change while the body moves.
+/// Rest data of one tet, precomputed once: everything its material kernel needs that does not
+/// change while the body moves.
 struct btFemTetRestData
 {
 	std::array<int, 4> m_nodes;            ///< node indices (positive orientation)
@@ -18,6 +18,7 @@ struct btFemTetRestData
 	double m_lambda = 0;                   ///< Lame lambda of this tet's material (Pa)
 	double m_mu = 0;                       ///< shear modulus of this tet's material (Pa)
 	double m_stiffnessDamping = 0;         ///< Rayleigh beta of this tet's material (s)
+	btFemMaterialModel m_model = btFemMaterialModel::Corotational;  ///< strain energy of this tet's material
 };
 
 /// Block-sparse (3x3 blocks) pattern of a body's assembled system matrix, built from node
