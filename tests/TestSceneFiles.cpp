@@ -74,6 +74,17 @@ TEST(SceneFiles, OutOfRangeNumbersAndMaterialErrorsNameTheKey)
 	expectError(kMinimal, "\"density\": 1000", "\"density\": 1000, \"mass_damping\": 1e39", "bodies[0].material.mass_damping: ");
 }
 
+TEST(SceneFiles, MaterialModelIsReadAndAnUnknownOneNamesTheKey)
+{
+	EXPECT_EQ(parseScene(kMinimal, "mini.json").robot().m_material.m_model, btFemMaterialModel::Corotational);
+	std::string text = kMinimal;
+	text.replace(text.find("\"density\": 1000"), 0, "\"model\": \"stable_neo_hookean\", ");
+	EXPECT_EQ(parseScene(text, "mini.json").robot().m_material.m_model, btFemMaterialModel::StableNeoHookean);
+	expectError(kMinimal, "\"density\": 1000", "\"density\": 1000, \"model\": \"mooney_rivlin\"",
+				"bodies[0].material.model: \"mooney_rivlin\" is not a material model (expected one of corotational, stable_neo_hookean, fixed_corotated)");
+	expectError(kMinimal, "\"density\": 1000", "\"density\": 1000, \"model\": 3", "bodies[0].material.model");
+}
+
 TEST(SceneFiles, AFixedRegionWithoutNodesIsAnError)
 {
 	std::string text = kMinimal;

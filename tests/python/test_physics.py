@@ -109,6 +109,31 @@ def test_volume_constraint_preserves_volume():
     assert abs(free - 1) > 5 * abs(held - 1)
 
 
+def test_material_model_changes_only_large_strain():
+    """Material(model=...): a cube pressed by a small load sinks the same in every model (they share
+    linear elasticity's small-strain limit); pressed hard (nu = 0.45, ~30 % strain) without a
+    volume term, the stable neo-Hookean cube keeps its volume far better than the corotational."""
+    def pressed(model, load):
+        world = bf.World(gravity=(0, 0, 0))
+        material = bf.Material(2e4, 0.45, 1000, 4.0, model=model)
+        assert material.model == model
+        body = world.add_body(bf.TetMesh.box((0.1, 0.1, 0.1), 4), material, volume_constraint=False)
+        body.fix_nodes_in_aabb((-1, -1, -0.101), (1, 1, -0.099))
+        top = np.flatnonzero(body.positions[:, 2] > 0.099)
+        for _ in range(120):
+            for i in top:
+                body.add_node_force(int(i), (0, 0, -load / len(top)))
+            world.step(H)
+        return body.positions[top, 2].mean() - 0.1, body.volume / body.rest_volume
+
+    small = {m: pressed(m, 0.4)[0] for m in ("corotational", "stable_neo_hookean", "fixed_corotated")}
+    for m in ("stable_neo_hookean", "fixed_corotated"):
+        assert small[m] == pytest.approx(small["corotational"], rel=0.01), small
+    _, corotational = pressed("corotational", 200.0)
+    _, neo_hookean = pressed("stable_neo_hookean", 200.0)
+    assert abs(neo_hookean - 1) < 0.5 * abs(corotational - 1), (neo_hookean, corotational)
+
+
 def test_ball_rests_on_a_plane_without_penetrating():
     world = bf.World(gravity=(0, 0, -9.81))
     world.add_static_plane((0, 0, 1), 0)
