@@ -2,6 +2,7 @@
 
 #include <BulletFEM/btFemBody.h>
 #include <BulletFEM/btFemError.h>
+#include "btFemTetKernels.h"
 
 
 #include <Eigen/Cholesky>
@@ -35,30 +36,31 @@ std::mutex g_cacheMutex;
 std::vector<CacheEntry> g_cache;
 int g_hits = 0, g_misses = 0;
 
-/// Linear rest stiffness of the free dofs: K_ab = V [mu (g_a.g_b) I + mu g_b g_a^T + lambda g_a g_b^T].
+/// Linear rest stiffness of the free dofs, each tet's from its material kernel at rest
+/// (btFemTetKernels::restStiffness: linear elasticity's for every model).
 Eigen::SparseMatrix<double> restStiffness(const btFemSharedSettings& shared, const std::vector<int>& dof, int numDofs)
 {
 	std::vector<Eigen::Triplet<double>> entries;
 	entries.reserve(shared.m_tets.size() * 144);
 	double diagonal = 0;
+	Eigen::Matrix3d blocks[16];
 	for (const btFemTetRestData& tet : shared.m_tets)
+	{
+		btFemTetKernels::restStiffness(tet, blocks);
 		for (int a = 0; a < 4; ++a)
 		{
 			const int da = dof[size_t(tet.m_nodes[size_t(a)])];
-			const Eigen::Vector3d ga = tet.m_gradients.col(a);
-			diagonal += tet.m_volume * (2 * tet.m_mu + tet.m_lambda) * ga.squaredNorm();
+			diagonal += tet.m_volume * (2 * tet.m_mu + tet.m_lambda) * tet.m_gradients.col(a).squaredNorm();
 			if (da < 0) continue;
 			for (int b = 0; b < 4; ++b)
 			{
 				const int db = dof[size_t(tet.m_nodes[size_t(b)])];
 				if (db < 0) continue;
-				const Eigen::Vector3d gb = tet.m_gradients.col(b);
-				const Eigen::Matrix3d block = tet.m_volume * (tet.m_mu * ga.dot(gb) * Eigen::Matrix3d::Identity() + tet.m_mu * gb * ga.transpose() +
-															  tet.m_lambda * ga * gb.transpose());
 				for (int r = 0; r < 3; ++r)
-					for (int c = 0; c < 3; ++c) entries.emplace_back(da + r, db + c, block(r, c));
+					for (int c = 0; c < 3; ++c) entries.emplace_back(da + r, db + c, blocks[a * 4 + b](r, c));
 			}
 		}
+	}
 	// A body without fixed nodes is free to move as a whole: a tiny spring to the rest pose keeps
 	// K invertible, and the prescribed nodes then carry it along at (almost) no energy.
 	const double spring = 1e-6 * diagonal / std::max(1, numDofs);

@@ -271,6 +271,22 @@ int btFemImplicitIntegrator::refineNonlinear(btFemBodyStateView state, double h,
 	};
 	int made = 0;
 	Eigen::VectorXd current = m_deltaV, x1 = positionsOf(current);
+	const bool hyperelastic = m_elements.hasHyperelasticTets();
+	if (hyperelastic && rotationLag(x1, state.m_rotations, settings.m_numThreads) > settings.m_maxRotationLag)
+	{
+		// The linear step is the energy's second-order model at the substep's start: where the
+		// energy stiffens away from there (a hyperelastic body far from rest) it can overshoot
+		// by far (stress seed 30019: a box at twice its volume sprang to 1,086 m/s where its
+		// energy allows ~200, and the re-linearisations from there diverged). Backtrack it on
+		// the true potential first.
+		laggingTets(x1, state.m_rotations, kGapLagFraction * settings.m_maxRotationLag, m_gapTets);
+		const Eigen::VectorXd zero = Eigen::VectorXd::Zero(current.size());
+		double slope = 0;
+		for (Eigen::Index i = 0; i < current.size() / 3; ++i)
+			if (!state.m_fixed[size_t(i)]) slope -= m_rhs.segment<3>(3 * i).dot(current.segment<3>(3 * i));
+		current = backtrack(state, zero, current, nonlinearEnergyGap(positionsOf(zero), state.m_rotations, &m_gapTets), slope, positionsOf);
+		x1 = positionsOf(current);
+	}
 	for (; made < settings.m_maxRelinearisations; ++made)
 	{
 		if (rotationLag(x1, state.m_rotations, settings.m_numThreads) <= settings.m_maxRotationLag) break;
@@ -278,7 +294,8 @@ int btFemImplicitIntegrator::refineNonlinear(btFemBodyStateView state, double h,
 		// Euler residual (the warped force is the corotated energy's gradient), and A stays SPD:
 		// its solution is a descent direction of the incremental potential
 		//   Phi(dv) = 1/2 dv^T A dv - b^T dv + Psi(x(dv)) - Psi_R(x(dv)),
-		// whose exact minimiser is the nonlinear backward Euler step.
+		// whose exact minimiser is the nonlinear backward Euler step. (A hyperelastic tet's
+		// model is re-centred at x1 the same way: its Psi - Psi_R is its energy less its model's.)
 		laggingTets(x1, state.m_rotations, kGapLagFraction * settings.m_maxRotationLag, m_gapTets);
 		relinearise(state, x1, h, gravity, settings, stats);
 		const double phi0 = stepQuadratic(current, state.m_fixed) + nonlinearEnergyGap(x1, state.m_rotations, &m_gapTets);
@@ -291,6 +308,12 @@ int btFemImplicitIntegrator::refineNonlinear(btFemBodyStateView state, double h,
 			if (state.m_fixed[size_t(i)]) direction.segment<3>(3 * i).setZero();
 		const double slope = gradient.dot(direction);
 		if (!(slope < 0)) break;  // already at the minimiser (to the solver's tolerance)
+		if (hyperelastic)
+		{
+			current = backtrack(state, current, current + direction, phi0, slope, positionsOf);
+			x1 = positionsOf(current);
+			continue;
+		}
 		double alpha = 1;
 		Eigen::VectorXd trial;
 		for (int halving = 0; halving < 20; ++halving, alpha *= 0.5)
@@ -305,6 +328,28 @@ int btFemImplicitIntegrator::refineNonlinear(btFemBodyStateView state, double h,
 	m_deltaV = current;
 	stats.m_relinearisations += made;
 	return made;
+}
+
+template <class PositionsOf>
+Eigen::VectorXd btFemImplicitIntegrator::backtrack(const btFemBodyStateView& state, const Eigen::VectorXd& from, const Eigen::VectorXd& to, double phiFrom,
+												   double slope, const PositionsOf& positionsOf)
+{
+	// Armijo on the step from `from` to `to`; where no halving passes (the model's slope is not the
+	// potential's away from the linearisation), the lowest trial, or `from` if none is lower.
+	Eigen::VectorXd best = from, trial;
+	double bestPhi = phiFrom, alpha = 1;
+	for (int halving = 0; halving < 20; ++halving, alpha *= 0.5)
+	{
+		trial = from + alpha * (to - from);
+		const double phi = stepQuadratic(trial, state.m_fixed) + nonlinearEnergyGap(positionsOf(trial), state.m_rotations, &m_gapTets);
+		if (phi <= phiFrom + 1e-4 * alpha * slope) return trial;
+		if (phi < bestPhi)
+		{
+			bestPhi = phi;
+			best = trial;
+		}
+	}
+	return best;
 }
 
 namespace
@@ -347,7 +392,7 @@ void btFemImplicitIntegrator::laggingTets(const Eigen::VectorXd& x, const std::v
 {
 	tets.clear();
 	for (size_t e = 0; e < m_shared.m_tets.size(); ++e)
-		if (tetLag(e, x, rotations) > threshold) tets.push_back(int(e));
+		if (m_elements.isHyperelastic(e) || tetLag(e, x, rotations) > threshold) tets.push_back(int(e));
 }
 
 double btFemImplicitIntegrator::nonlinearEnergyGap(const Eigen::VectorXd& x, const std::vector<Eigen::Matrix3d>& rotations, const std::vector<int>* tets) const

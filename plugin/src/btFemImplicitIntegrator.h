@@ -70,8 +70,10 @@ public:
 	/// less its quadratic model's. The incremental potential of the substep is the step system's
 	/// quadratic plus this (up to a constant); summed in tet order (deterministic).
 	double nonlinearEnergyGap(const Eigen::VectorXd& x, const std::vector<Eigen::Matrix3d>& rotations, const std::vector<int>* tets = nullptr) const;
-	/// The tets whose rotation lag (as in rotationLag) exceeds `threshold`: the only ones whose
-	/// energy gap a line search needs (the others' is of the order of the threshold squared).
+	/// The tets whose energy gap a line search needs: the corotational ones whose rotation lag (as
+	/// in rotationLag) exceeds `threshold` (the others' gap is of the order of the threshold
+	/// squared), and every hyperelastic tet (its model's error grows with the cube of its
+	/// distance from the linearisation, which a line search may take far).
 	void laggingTets(const Eigen::VectorXd& x, const std::vector<Eigen::Matrix3d>& rotations, double threshold, std::vector<int>& tets) const;
 	/// 1/2 dv^T A dv - b^T dv over the free nodes (the step system's quadratic at dv).
 	double stepQuadratic(const Eigen::VectorXd& deltaV, const std::vector<unsigned char>& fixed);
@@ -91,6 +93,8 @@ public:
 	double ownSolutionBound(double h) const { return m_rhs.norm() / minStepMass(h); }
 	/// Whether the warm start extrapolates a trend (two or more converged solves in a row).
 	bool hasTrend() const { return m_lastSolvesConverged >= 2; }
+	/// Whether any tet has a hyperelastic model (btFemElementAssembly::hasHyperelasticTets).
+	bool hasHyperelasticTets() const { return m_elements.hasHyperelasticTets(); }
 	/// |b| scale of the last prepare: CG tolerances are relative to it.
 	double getForceScale() const { return m_forceScale; }
 
@@ -117,6 +121,11 @@ private:
 	bool solveDirect(const std::vector<unsigned char>& fixed, double referenceNorm, const btFemSolverSettings& settings, btFemCgResult& cg);
 	/// After a converged CG solve of `iterations`: whether the direct solve would have cost less.
 	void chooseSolver(int iterations, const std::vector<unsigned char>& fixed);
+	/// The step from `from` towards `to` (dv values) that a backtracking line search on the
+	/// potential (the quadratic plus the gap over m_gapTets) takes, `slope` its derivative at `from`.
+	template <class PositionsOf>
+	Eigen::VectorXd backtrack(const btFemBodyStateView& state, const Eigen::VectorXd& from, const Eigen::VectorXd& to, double phiFrom, double slope,
+							  const PositionsOf& positionsOf);
 	/// One tet's part of rotationLag.
 	double tetLag(size_t tet, const Eigen::VectorXd& x, const std::vector<Eigen::Matrix3d>& rotations) const;
 	/// Smallest diagonal mass entry of the step matrix, min_i m_i (1 + h alpha_i): bounds A from below.

@@ -67,6 +67,26 @@ inline double tetEnergy(const btFemTetRestData& t, const Eigen::Matrix3d& R, con
 	if (t.m_model == btFemMaterialModel::Corotational) return energy(t, corotatedStrain(R, F));
 	return t.m_volume * btFemHyperelastic::energyDensity(t.m_model, t.m_lambda, t.m_mu, F);
 }
+/// The 16 blocks of a tet's stiffness at rest under its own model (what the planner's linear
+/// probes use): the warped stiffness with R = I, or the hyperelastic Hessian at F = I. Every
+/// model has linear elasticity's there, so all give the same blocks to rounding.
+inline void restStiffness(const btFemTetRestData& t, Eigen::Matrix3d blocks[16])
+{
+	if (t.m_model == btFemMaterialModel::Corotational)
+	{
+		for (int a = 0; a < 4; ++a)
+			for (int b = 0; b < 4; ++b)
+			{
+				const Eigen::Vector3d ga = t.m_gradients.col(a), gb = t.m_gradients.col(b);
+				blocks[a * 4 + b] = t.m_volume * (t.m_mu * ga.dot(gb) * Eigen::Matrix3d::Identity() + t.m_mu * gb * ga.transpose() + t.m_lambda * ga * gb.transpose());
+			}
+		return;
+	}
+	btFemHyperelastic::Linearisation lin;
+	btFemHyperelastic::linearise(t.m_model, t.m_lambda, t.m_mu, Eigen::Matrix3d::Identity(), t.m_gradients, t.m_volume, lin);
+	for (int a = 0; a < 4; ++a)
+		for (int b = 0; b < 4; ++b) blocks[a * 4 + b] = lin.m_stiffness.block<3, 3>(3 * a, 3 * b);
+}
 }  // namespace btFemTetKernels
 
 #endif

@@ -1,5 +1,7 @@
 // Step time of one FEM cantilever (E = 1e7 Pa, nu = 0.3, rho = 1000, mass damping 2 /s,
-// h = 1/60 s, gravity) in a btFemDynamicsWorld, at ~400, ~1,750 and ~10,000 tets.
+// h = 1/60 s, gravity) in a btFemDynamicsWorld, at ~400, ~1,750 and ~10,000 tets, for each
+// material model side by side (third argument: 0 corotational, 1 stable neo-Hookean, 2 fixed
+// corotated; issue 35 asks the neo-Hookean step for at most 1.5x the corotational one).
 #include <BulletFEM/BulletFEM.h>
 #include <btBulletDynamicsCommon.h>
 #include <benchmark/benchmark.h>
@@ -17,12 +19,12 @@ struct Scene
 	btFemDynamicsWorld m_world{&m_dispatcher, &m_broadphase, &m_solver, &m_configuration};
 	std::unique_ptr<btFemBody> m_beam;
 
-	Scene(int nx, int nyz)
+	Scene(int nx, int nyz, btFemMaterialModel model)
 	{
 		m_world.setGravity(btVector3(0, -9.81f, 0));
 		btFemTetMesh mesh = btFemTetMesh::box(btVector3(0.5f, 0.05f, 0.05f), nx, nyz, nyz);
 		mesh.translate(btVector3(0.5f, 0, 0));
-		m_beam.reset(new btFemBody(mesh, btFemMaterial(1e7f, 0.3f, 1000, 2.0f)));
+		m_beam.reset(new btFemBody(mesh, btFemMaterial(1e7f, 0.3f, 1000, 2.0f, 0, model)));
 		m_beam->fixNodesInAabb(btVector3(-1e-4f, -1, -1), btVector3(1e-4f, 1, 1));
 		m_world.addFemBody(m_beam.get());
 	}
@@ -30,7 +32,10 @@ struct Scene
 
 void BM_CantileverStep(benchmark::State& state)
 {
-	Scene scene(int(state.range(0)), int(state.range(1)));
+	const btFemMaterialModel models[] = {btFemMaterialModel::Corotational, btFemMaterialModel::StableNeoHookean, btFemMaterialModel::FixedCorotated};
+	const btFemMaterialModel model = models[state.range(2)];
+	Scene scene(int(state.range(0)), int(state.range(1)), model);
+	state.SetLabel(btFemMaterialModelName(model));
 	// Let the first transient pass so the timing is of a typical, vibrating step.
 	for (int i = 0; i < 30; ++i) scene.m_world.stepSimulation(btScalar(1.0 / 60), 1, btScalar(1.0 / 60));
 	long iterations = 0;
@@ -45,5 +50,10 @@ void BM_CantileverStep(benchmark::State& state)
 }  // namespace
 
 // 10x2x3 cells: 360 tets; 20x3x5 ~ 1,800 ... use square sections: (nx, nyz) with 6 nx nyz^2 tets.
-BENCHMARK(BM_CantileverStep)->Args({17, 2})->Args({18, 4})->Args({42, 6})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_CantileverStep)
+	->ArgsProduct({{17}, {2}, {0, 1, 2}})
+	->ArgsProduct({{18}, {4}, {0, 1, 2}})
+	->ArgsProduct({{42}, {6}, {0, 1, 2}})
+	->ArgNames({"nx", "nyz", "model"})
+	->Unit(benchmark::kMillisecond);
 BENCHMARK_MAIN();

@@ -46,3 +46,14 @@ endif()
 add_test(NAME FemStress.RigidMix
          COMMAND femstress --seed 20001 --cases ${BULLETFEM_RIGID_MIX_CASES} --rigid-mix --known ${CMAKE_CURRENT_SOURCE_DIR}/known_failures_rigid_mix.txt)
 set_tests_properties(FemStress.RigidMix PROPERTIES LABELS stress TIMEOUT 900 COST 900)
+
+# Issue 35: the model mix (femstress --model-mix: each FEM body's material model drawn from the
+# corotational, stable neo-Hookean and fixed corotated ones), 50 seeds from 30001 in the Release
+# pass, 5 under the sanitizers. 1,000 seeds (30001..31000) are measured in docs/robustness.md.
+if(BULLETFEM_SANITIZE)
+  set(BULLETFEM_MODEL_MIX_CASES 5)
+else()
+  set(BULLETFEM_MODEL_MIX_CASES 50)
+endif()
+add_test(NAME FemStress.ModelMix COMMAND femstress --seed 30001 --cases ${BULLETFEM_MODEL_MIX_CASES} --model-mix)
+set_tests_properties(FemStress.ModelMix PROPERTIES LABELS stress TIMEOUT 900 COST 900)

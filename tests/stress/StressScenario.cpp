@@ -79,9 +79,16 @@ std::unique_ptr<btFemBody> StressScenario::makeBody(Rng& rng, const std::string&
 	}
 	btFemMaterial material(btScalar(rng.logUniform(1e3, 1e8)), btScalar(rng.uniform(0, 0.49)), btScalar(rng.uniform(100, 3000)),
 						   btScalar(rng.chance(0.5) ? rng.uniform(0, 2) : 0), btScalar(rng.chance(0.5) ? rng.logUniform(1e-5, 1e-2) : 0));
+	if (m_modelMix)
+	{
+		// Drawn only in the model mix, so that the other cases keep their random streams.
+		const btFemMaterialModel models[] = {btFemMaterialModel::Corotational, btFemMaterialModel::StableNeoHookean, btFemMaterialModel::FixedCorotated};
+		material.m_model = models[rng.integer(0, 2)];
+	}
 	std::unique_ptr<btFemBody> body(new btFemBody(mesh, material));
 	body->setName(name);
 	what << " E=" << material.m_youngsModulus << " nu=" << material.m_poissonRatio << " rho=" << material.m_density;
+	if (m_modelMix) what << " " << btFemMaterialModelName(material.m_model);
 	if (material.m_massDamping > 0 || material.m_stiffnessDamping > 0) what << " alpha=" << material.m_massDamping << " beta=" << material.m_stiffnessDamping;
 	std::string deformation;
 	deform(rng, *body, deformation);
@@ -306,7 +313,7 @@ void StressScenario::moveKinematicBodies(int step)
 	}
 }
 
-StressScenario::StressScenario(uint64_t seed, const std::string& meshDir, bool rigidMix) : m_meshDir(meshDir)
+StressScenario::StressScenario(uint64_t seed, const std::string& meshDir, bool rigidMix, bool modelMix) : m_meshDir(meshDir), m_modelMix(modelMix)
 {
 	Rng rng(seed);
 	m_world.reset(new btFemDynamicsWorld(&m_dispatcher, &m_broadphase, &m_solver, &m_configuration));

@@ -28,7 +28,10 @@ public:
 	/// the contact solve handles (boxes, spheres, capsules, cylinders, cones, hulls, compounds, a
 	/// stack of two boxes, a kinematic tool sweeping through, a soft body attached to a hinged
 	/// rigid body); without it the cases are the ones seeds 1..6000 were measured with.
-	StressScenario(uint64_t seed, const std::string& meshDir, bool rigidMix = false);
+	/// `modelMix` (femstress --model-mix, issue 35): each FEM body's material model is drawn from
+	/// the three (btFemMaterialModel) after everything else of it; without it every body is
+	/// corotational and the cases are the ones measured before the models existed.
+	StressScenario(uint64_t seed, const std::string& meshDir, bool rigidMix = false, bool modelMix = false);
 	~StressScenario();
 
 	btFemDynamicsWorld& world() { return *m_world; }
@@ -68,6 +71,7 @@ private:
 	void deform(Rng& rng, btFemBody& body, std::string& what);
 
 	std::string m_meshDir;
+	bool m_modelMix = false;  ///< draw each body's material model
 	btDefaultCollisionConfiguration m_configuration;
 	btCollisionDispatcher m_dispatcher{&m_configuration};
 	btDbvtBroadphase m_broadphase;

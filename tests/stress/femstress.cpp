@@ -1,5 +1,5 @@
 // femstress: randomized robustness cases (issue 8, docs/robustness.md).
-//   femstress --seed S --cases N [--mesh-dir DIR] [--known FILE] [--energy-tol X] [--penetration X] [--trend-start] [--max-relinearisations N] [--rigid-mix] [--verbose]
+//   femstress --seed S --cases N [--mesh-dir DIR] [--known FILE] [--energy-tol X] [--penetration X] [--trend-start] [--max-relinearisations N] [--rigid-mix] [--model-mix] [--verbose]
 // Case i uses seed S + i, so a failing case is reproduced alone with --seed (S + i) --cases 1.
 // Seeds listed in --known FILE (one per line, '#' comments) are skipped and counted.
 // Exit status: 0 when every case that ran kept every invariant.
@@ -34,7 +34,7 @@ std::set<uint64_t> readKnown(const std::string& path)
 
 [[noreturn]] void usage(const char* argv0)
 {
-	std::fprintf(stderr, "usage: %s --seed S --cases N [--mesh-dir DIR] [--known FILE] [--energy-tol X] [--penetration X] [--trend-start] [--max-relinearisations N] [--rigid-mix] [--verbose]\n", argv0);
+	std::fprintf(stderr, "usage: %s --seed S --cases N [--mesh-dir DIR] [--known FILE] [--energy-tol X] [--penetration X] [--trend-start] [--max-relinearisations N] [--rigid-mix] [--model-mix] [--verbose]\n", argv0);
 	std::exit(2);
 }
 }  // namespace
@@ -47,6 +47,7 @@ int main(int argc, char** argv)
 	StressLimits limits;
 	bool verbose = false;
 	bool trendStart = false;  // btFemContactSettings::m_startFromTrend (on by default since session 14): kept for old command lines
+	bool modelMix = false;    // issue 35: each FEM body's material model drawn from the three
 	bool rigidMix = false;    // issue 32: rigid shapes of every kind, stacks, kinematic tools and hinged attachments in every case
 	int maxRelinearisations = -1;  // btFemSolverSettings::m_maxRelinearisations for every FEM body, to measure it (-1: the default)
 	for (int i = 1; i < argc; ++i)
@@ -61,6 +62,7 @@ int main(int argc, char** argv)
 		else if (!std::strcmp(argv[i], "--verbose")) verbose = true;
 		else if (!std::strcmp(argv[i], "--trend-start")) trendStart = true;
 		else if (!std::strcmp(argv[i], "--rigid-mix")) rigidMix = true;
+		else if (!std::strcmp(argv[i], "--model-mix")) modelMix = true;
 		else if (!std::strcmp(argv[i], "--max-relinearisations")) maxRelinearisations = std::atoi(value());
 		else usage(argv[0]);
 	}
@@ -81,7 +83,7 @@ int main(int argc, char** argv)
 		const auto caseStart = std::chrono::steady_clock::now();
 		try
 		{
-			StressScenario scenario(s, meshDir, rigidMix);
+			StressScenario scenario(s, meshDir, rigidMix, modelMix);
 			description = scenario.description();
 			if (trendStart) scenario.world().getContactSettings().m_startFromTrend = true;
 			if (maxRelinearisations >= 0)
