@@ -9,6 +9,7 @@
 #include "material/btFemHyperelasticKernel.h"
 
 #include <atomic>
+#include <limits>
 
 namespace
 {
@@ -48,21 +49,26 @@ btFemElementAssembly::btFemElementAssembly(const btFemSharedSettings& shared) : 
 		if (shared.m_tets[e].m_model != btFemMaterialModel::Corotational)
 		{
 			m_hyperSlot[e] = int(slot++);
-			lineariseTet(e, rest);
+			m_hyper[size_t(m_hyperSlot[e])].m_stiffnessDeformation.setConstant(std::numeric_limits<double>::quiet_NaN());
+			lineariseTet(e, rest, 0);
 		}
 }
 
-void btFemElementAssembly::lineariseTet(size_t e, const Eigen::VectorXd& point)
+bool btFemElementAssembly::lineariseTet(size_t e, const Eigen::VectorXd& point, double stiffnessHold)
 {
 	const btFemTetRestData& t = m_shared.m_tets[e];
 	HyperRecord& r = m_hyper[size_t(m_hyperSlot[e])];
 	for (int k = 0; k < 4; ++k) r.m_corners.col(k) = point.segment<3>(3 * t.m_nodes[size_t(k)]);
 	r.m_deformation.noalias() = r.m_corners * t.m_gradients.transpose();
-	btFemHyperelastic::Linearisation lin;
-	btFemHyperelastic::linearise(t.m_model, t.m_lambda, t.m_mu, r.m_deformation, t.m_gradients, t.m_volume, lin);
-	r.m_energy = t.m_volume * lin.m_energyDensity;
-	r.m_force.noalias() = -t.m_volume * lin.m_stress * t.m_gradients;
-	r.m_stiffness = lin.m_stiffness;
+	r.m_energy = t.m_volume * btFemHyperelastic::energyDensity(t.m_model, t.m_lambda, t.m_mu, r.m_deformation);
+	r.m_force.noalias() = -t.m_volume * btFemHyperelastic::firstPiolaStress(t.m_model, t.m_lambda, t.m_mu, r.m_deformation) * t.m_gradients;
+	// The model keeps the energy and gradient of the point exactly; its curvature may be that of
+	// a deformation within stiffnessHold (a modified Newton step), which spares the SVD and the
+	// eigensystem, and lets an unchanged step matrix keep its factorisation.
+	if ((r.m_deformation - r.m_stiffnessDeformation).cwiseAbs().maxCoeff() <= stiffnessHold && r.m_stiffnessDeformation.allFinite()) return false;
+	btFemHyperelastic::projectedStiffness(t.m_model, t.m_lambda, t.m_mu, r.m_deformation, t.m_gradients, t.m_volume, r.m_stiffness, &r.m_frame);
+	r.m_stiffnessDeformation = r.m_deformation;
+	return true;
 }
 
 double btFemElementAssembly::linearisationLag(size_t tet, const Eigen::Matrix3d& F) const
@@ -181,18 +187,7 @@ void btFemElementAssembly::hyperelasticTet(size_t e, const btFemElementPassInput
 	TetRecord& w = m_records[e];
 	HyperRecord& r = m_hyper[size_t(m_hyperSlot[e])];
 	const Eigen::VectorXd* point = in.m_linearisationPoint ? in.m_linearisationPoint : in.m_positions;
-	if (in.m_linearise && point)
-	{
-		// As a rotation within m_hold is kept, so is a linearisation within m_hold of F (the
-		// step matrix, and its factorisation, may then be the last substep's).
-		Eigen::Matrix3d F = Eigen::Matrix3d::Zero();
-		for (int k = 0; k < 4; ++k) F.noalias() += point->segment<3>(3 * t.m_nodes[size_t(k)]) * t.m_gradients.col(k).transpose();
-		if ((F - r.m_deformation).cwiseAbs().maxCoeff() > in.m_hold || !F.allFinite())
-		{
-			lineariseTet(e, *point);
-			++turned;
-		}
-	}
+	if (in.m_linearise && point && lineariseTet(e, *point, in.m_stiffnessHold)) ++turned;
 	if (const Eigen::VectorXd* x = in.m_positions)
 	{
 		Eigen::Matrix<double, 3, 4> corners;

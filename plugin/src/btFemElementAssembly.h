@@ -35,6 +35,7 @@ struct btFemElementPassInput
 	int m_threads = 1;
 	double m_spinAhead = 0;          ///< advance each new rotation by the tet's spin over this time (s)
 	double m_hold = 0;               ///< keep a tet's rotation when the new one is within this
+	double m_stiffnessHold = 0;      ///< a hyperelastic tet keeps its stiffness while F is within this of where it was taken
 };
 
 class btFemElementAssembly
@@ -52,7 +53,8 @@ public:
 	/// taken.
 	/// Hyperelastic tets. With m_linearise: a new linearisation at m_linearisationPoint (or x),
 	/// and the corner forces of that quadratic model at x (x's exact forces when x is the
-	/// point); without, x's exact forces and the last linearisation's K. With v: (beta + h) K v_t.
+	/// point; its K is kept while F stays within m_stiffnessHold of K's own); without, x's exact
+	/// forces and the last linearisation's K. With v: (beta + h) K v_t.
 	/// Returns the number of inverted tets (0 without x); `turned`, when given, gets the number of
 	/// tets whose rotation or linearisation changed.
 	int elementPass(const btFemElementPassInput& in, std::vector<Eigen::Matrix3d>& rotations, int* turned = nullptr);
@@ -91,13 +93,16 @@ private:
 	{
 		Eigen::Matrix<double, 3, 4> m_corners;         ///< X: the tet's node positions there
 		Eigen::Matrix3d m_deformation;                 ///< F(X)
+		Eigen::Matrix3d m_stiffnessDeformation;        ///< the F that m_stiffness was computed at (within m_stiffnessHold of F(X))
+		Eigen::Matrix3d m_frame = Eigen::Matrix3d::Identity();  ///< its right singular frame V (the next SVD's warm start)
 		Eigen::Matrix<double, 3, 4> m_force;           ///< -V P(F(X)) b_a of each corner
 		double m_energy = 0;                           ///< V Psi(F(X))
-		Eigen::Matrix<double, 12, 12> m_stiffness;     ///< V B^T [dP/dF]_+ B at X
+		Eigen::Matrix<double, 12, 12> m_stiffness;     ///< V B^T [dP/dF]_+ B at m_stiffnessDeformation
 	};
 
-	/// Linearises hyperelastic tet `e` at the corners of `point`.
-	void lineariseTet(size_t e, const Eigen::VectorXd& point);
+	/// Linearises hyperelastic tet `e` at the corners of `point`: energy and force there, and the
+	/// stiffness anew unless F is within `stiffnessHold` of the stiffness's own. True if it was.
+	bool lineariseTet(size_t e, const Eigen::VectorXd& point, double stiffnessHold);
 	/// elementPass's work on hyperelastic tet `e`; adds to the pass's inverted and turned counts.
 	void hyperelasticTet(size_t e, const btFemElementPassInput& in, int& inverted, int& turned);
 

@@ -124,6 +124,7 @@ void btFemImplicitIntegrator::prepare(btFemBodyStateView state, double h, const 
 	in.m_threads = threads;
 	in.m_spinAhead = h;
 	in.m_hold = updateRotations ? settings.m_rotationHold : 0.0;
+	in.m_stiffnessHold = settings.m_stiffnessHold;
 	int turned = 0;
 	const int inverted = m_elements.elementPass(in, state.m_rotations, &turned);
 	if (updateRotations) stats.m_numInvertedTets = inverted;  // a re-linearisation keeps the start's count

@@ -56,6 +56,11 @@ struct btFemSolverSettings
 	/// bitwise equal reuses its matrix. 1e-7 saved another 3-4 % on the paper scenes, but stress
 	/// seed 74 (a noisy start on the edge of the energy bound) then failed.
 	double m_rotationHold = 0;
+	/// A hyperelastic tet (btFemMaterialModel other than Corotational) keeps the stiffness of its
+	/// last linearisation while its F stays within this of where it was taken (largest entry);
+	/// its energy and forces are always its own. A modified Newton step: the stiffness is what
+	/// costs (an SVD and the eigensystem a tet), and an unchanged matrix keeps its factorisation.
+	double m_stiffnessHold = 5e-3;
 	/// Threads of the solver stages (0: all hardware threads). Any count gives bit-identical
 	/// results; meshes under ~2,000 nodes always run on one thread.
 	int m_numThreads = 1;

@@ -1,6 +1,7 @@
 #include "btFemHyperelasticKernel.h"
 
 #include "btFemIsotropicEnergy.h"
+#include "btFemRotation.h"
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
@@ -38,6 +39,82 @@ void signedSvd(const Eigen::Matrix3d& F, Eigen::Matrix3d& U, Eigen::Vector3d& s,
 		V.col(2) *= -1;
 		s[2] *= -1;
 	}
+}
+
+namespace
+{
+/// Cyclic Jacobi on the symmetric A (in the frame V), rotating V along: V^T C V -> diagonal.
+/// Converged when the off-diagonal part is below 1e-12 of A's norm: the singular values then
+/// carry a relative error of about 1e-12 and U's columns are orthogonal to that.
+bool jacobiDiagonalise(Eigen::Matrix3d& A, Eigen::Matrix3d& V)
+{
+	static const int kPairs[3][2] = {{0, 1}, {0, 2}, {1, 2}};
+	for (int sweep = 0; sweep < 8; ++sweep)
+	{
+		const double off = A(0, 1) * A(0, 1) + A(0, 2) * A(0, 2) + A(1, 2) * A(1, 2);
+		if (off <= 1e-24 * A.squaredNorm()) return true;
+		for (const auto& pair : kPairs)
+		{
+			const int p = pair[0], q = pair[1];
+			if (A(p, q) == 0) continue;
+			// Numerical Recipes' rotation: theta = (a_qq - a_pp) / (2 a_pq), the smaller root t.
+			const double theta = (A(q, q) - A(p, p)) / (2 * A(p, q));
+			const double t = (theta >= 0 ? 1.0 : -1.0) / (std::abs(theta) + std::sqrt(theta * theta + 1));
+			const double c = 1 / std::sqrt(t * t + 1), sn = t * c;
+			// A <- J^T A J and V <- V J for the rotation J (J_pp = J_qq = c, J_pq = -J_qp = sn),
+			// touching only rows and columns p and q.
+			const int r = 3 - p - q;
+			const double arp = A(r, p), arq = A(r, q);
+			A(p, p) -= t * A(p, q);
+			A(q, q) += t * A(p, q);
+			A(p, q) = A(q, p) = 0;
+			A(r, p) = A(p, r) = c * arp - sn * arq;
+			A(r, q) = A(q, r) = sn * arp + c * arq;
+			for (int k = 0; k < 3; ++k)
+			{
+				const double vp = V(k, p), vq = V(k, q);
+				V(k, p) = c * vp - sn * vq;
+				V(k, q) = sn * vp + c * vq;
+			}
+		}
+	}
+	return false;
+}
+
+/// Gram-Schmidt on V's columns, the third the cross product of the first two: a proper rotation
+/// again after the rounding of many warm starts.
+void orthonormalise(Eigen::Matrix3d& V)
+{
+	V.col(0).normalize();
+	V.col(1) -= V.col(0).dot(V.col(1)) * V.col(0);
+	V.col(1).normalize();
+	V.col(2) = V.col(0).cross(V.col(1));
+}
+}  // namespace
+
+void warmStartedSvd(const Eigen::Matrix3d& F, Eigen::Matrix3d& U, Eigen::Vector3d& s, Eigen::Matrix3d& V)
+{
+	const double det = F.determinant(), scale = F.squaredNorm();
+	// det F against |F|^3: a flat or inverted tet (or a non-finite F) takes the full SVD.
+	if (!(det > 1e-3 * scale * std::sqrt(scale)) || !std::isfinite(scale))
+	{
+		signedSvd(F, U, s, V);
+		return;
+	}
+	if (!(std::abs(V.determinant() - 1) < 1e-6)) V.setIdentity();
+	Eigen::Matrix3d A = V.transpose() * (F.transpose() * F) * V;
+	if (!jacobiDiagonalise(A, V))
+	{
+		signedSvd(F, U, s, V);
+		return;
+	}
+	orthonormalise(V);
+	for (int k = 0; k < 3; ++k) s[k] = std::sqrt(std::max(A(k, k), 0.0));
+	// U = F V diag(1/s): orthonormal to the Jacobi tolerance (F v_i . F v_j is A's off-diagonal
+	// entry), a proper rotation since det F > 0; orthonormalised against rounding.
+	U = F * V;
+	for (int k = 0; k < 3; ++k) U.col(k) /= s[k];
+	orthonormalise(U);
 }
 
 namespace
@@ -80,27 +157,48 @@ void modes(const Energy& energy, const Eigen::Vector3d& s, Mode out[9])
 }
 
 template <class Energy>
-void lineariseWith(const Energy& energy, const Eigen::Matrix3d& F, const Eigen::Matrix<double, 3, 4>& gradients, double volume, Linearisation& out)
+void stiffnessWith(const Energy& energy, const Eigen::Matrix3d& F, const Eigen::Matrix<double, 3, 4>& gradients, double volume,
+				   Eigen::Matrix<double, 12, 12>& stiffness, Eigen::Matrix3d* frame)
 {
 	Eigen::Matrix3d U, V;
 	Eigen::Vector3d s;
-	signedSvd(F, U, s, V);
-	out.m_energyDensity = energy.energy(s);
-	out.m_stress = U * energy.gradient(s).asDiagonal() * V.transpose();
+	if (frame)
+	{
+		V = *frame;
+		warmStartedSvd(F, U, s, V);
+		*frame = V;
+	}
+	else
+		signedSvd(F, U, s, V);
 	// K = V sum_m max(value_m, 0) w_m w_m^T, w_m's corner a = (U M_m V^T) b_a: the tet's part of
-	// the Hessian, mode by mode, with the modes that would make it indefinite left out.
+	// the Hessian, mode by mode, with the modes that would make it indefinite left out; as one
+	// product W W^T of the columns sqrt(V value_m) w_m.
 	Mode all[9];
 	modes(energy, s, all);
 	const Eigen::Matrix<double, 3, 4> c = V.transpose() * gradients;
-	out.m_stiffness.setZero();
-	for (const Mode& m : all)
+	Eigen::Matrix<double, 12, 9> W;
+	for (int k = 0; k < 9; ++k)
 	{
-		if (!(m.m_value > 0)) continue;
-		Eigen::Matrix<double, 3, 4> w = U * (m.m_frame * c);
-		const Eigen::Map<const Eigen::Matrix<double, 12, 1>> column(w.data());
-		out.m_stiffness.selfadjointView<Eigen::Lower>().rankUpdate(column, volume * m.m_value);
+		const Mode& m = all[k];
+		if (!(m.m_value > 0))
+		{
+			W.col(k).setZero();
+			continue;
+		}
+		const Eigen::Matrix<double, 3, 4> w = std::sqrt(volume * m.m_value) * (U * (m.m_frame * c));
+		W.col(k) = Eigen::Map<const Eigen::Matrix<double, 12, 1>>(w.data());
 	}
-	out.m_stiffness.triangularView<Eigen::StrictlyUpper>() = out.m_stiffness.transpose();
+	stiffness.noalias() = W.lazyProduct(W.transpose());  // coefficient-wise: fixed 12x9, not a GEMM
+}
+
+/// cof F = dJ/dF.
+Eigen::Matrix3d cofactor(const Eigen::Matrix3d& F)
+{
+	Eigen::Matrix3d C;
+	C.col(0) = F.col(1).cross(F.col(2));
+	C.col(1) = F.col(2).cross(F.col(0));
+	C.col(2) = F.col(0).cross(F.col(1));
+	return C;
 }
 
 template <class Energy>
@@ -133,29 +231,37 @@ Result withEnergy(btFemMaterialModel model, double lambda, double mu, Call call)
 double energyDensity(btFemMaterialModel model, double lambda, double mu, const Eigen::Matrix3d& F)
 {
 	if (model == btFemMaterialModel::StableNeoHookean) return btFemStableNeoHookeanEnergy(lambda, mu).energyOfF(F);
-	Eigen::Matrix3d U, V;
-	Eigen::Vector3d s;
-	signedSvd(F, U, s, V);
-	return btFemFixedCorotatedEnergy(lambda, mu).energy(s);
+	// mu sum (s_i - 1)^2 = mu |F - R|^2 with R the proper rotation nearest F (the signed SVD's U V^T).
+	const double J = F.determinant();
+	return mu * (F - btFemPolarRotation(F, Eigen::Matrix3d::Identity())).squaredNorm() + 0.5 * lambda * (J - 1) * (J - 1);
 }
 
 Eigen::Matrix3d firstPiolaStress(btFemMaterialModel model, double lambda, double mu, const Eigen::Matrix3d& F)
 {
-	Eigen::Matrix3d U, V;
-	Eigen::Vector3d s;
-	signedSvd(F, U, s, V);
-	return withEnergy<Eigen::Matrix3d>(model, lambda, mu, [&](const auto& energy) -> Eigen::Matrix3d {
-		return U * energy.gradient(s).asDiagonal() * V.transpose();
+	const double J = F.determinant();
+	if (model == btFemMaterialModel::StableNeoHookean)
+	{
+		const btFemStableNeoHookeanEnergy e(lambda, mu);
+		return e.m_mu * (1 - 1 / (F.squaredNorm() + 1)) * F + e.m_lambda * (J - e.m_alpha) * cofactor(F);
+	}
+	return 2 * mu * (F - btFemPolarRotation(F, Eigen::Matrix3d::Identity())) + lambda * (J - 1) * cofactor(F);
+}
+
+void projectedStiffness(btFemMaterialModel model, double lambda, double mu, const Eigen::Matrix3d& F, const Eigen::Matrix<double, 3, 4>& gradients,
+						double volume, Eigen::Matrix<double, 12, 12>& stiffness, Eigen::Matrix3d* frame)
+{
+	withEnergy<int>(model, lambda, mu, [&](const auto& energy) {
+		stiffnessWith(energy, F, gradients, volume, stiffness, frame);
+		return 0;
 	});
 }
 
 void linearise(btFemMaterialModel model, double lambda, double mu, const Eigen::Matrix3d& F, const Eigen::Matrix<double, 3, 4>& gradients,
-			   double volume, Linearisation& out)
+			   double volume, Linearisation& out, Eigen::Matrix3d* frame)
 {
-	withEnergy<int>(model, lambda, mu, [&](const auto& energy) {
-		lineariseWith(energy, F, gradients, volume, out);
-		return 0;
-	});
+	out.m_energyDensity = energyDensity(model, lambda, mu, F);
+	out.m_stress = firstPiolaStress(model, lambda, mu, F);
+	projectedStiffness(model, lambda, mu, F, gradients, volume, out.m_stiffness, frame);
 }
 
 Eigen::Matrix<double, 9, 9> stressDerivative(btFemMaterialModel model, double lambda, double mu, const Eigen::Matrix3d& F, bool project)
