@@ -5,7 +5,9 @@
 #include <BulletFEM/BulletFEM.h>
 #include <btBulletDynamicsCommon.h>
 
+#include <cmath>
 #include <memory>
+#include <vector>
 
 struct FemTestWorld
 {
@@ -34,6 +36,17 @@ private:
 	btDynamicsWorld& m_world;
 	btRigidBody* m_body;
 };
+
+/// Three large rigid motions (rotations of 2.5 rad, 0.999 pi and 0.7 rad about skew axes, and a
+/// translation) that the rotation-invariance tests apply to a body's rest shape.
+inline std::vector<btTransform> largeRigidMotions()
+{
+	const btVector3 axes[3] = {btVector3(1, 2, 3).normalized(), btVector3(0, 0, 1), btVector3(-1, 0.2f, 0.1f).normalized()};
+	const btScalar angles[3] = {btScalar(2.5), btScalar(M_PI * 0.999), btScalar(0.7)};
+	std::vector<btTransform> motions;
+	for (int k = 0; k < 3; ++k) motions.emplace_back(btQuaternion(axes[k], angles[k]), btVector3(3, -2, 7));
+	return motions;
+}
 
 /// The node of a body whose rest position is nearest `p`.
 inline int nearestRestNode(const btFemBody& body, const btVector3& p)

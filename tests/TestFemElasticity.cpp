@@ -50,12 +50,11 @@ TEST(FemElasticity, RigidMotionGivesZeroForce)
 	const double scale = referenceForce(body);
 	ASSERT_GT(scale, 0);
 	// Several large rotations, applied in turn (each from the rest shape).
-	const btVector3 axes[3] = {btVector3(1, 2, 3).normalized(), btVector3(0, 0, 1), btVector3(-1, 0.2f, 0.1f).normalized()};
-	const btScalar angles[3] = {btScalar(2.5), btScalar(M_PI * 0.999), btScalar(0.7)};
-	for (int k = 0; k < 3; ++k)
+	const std::vector<btTransform> motions = largeRigidMotions();
+	for (size_t k = 0; k < motions.size(); ++k)
 	{
 		btFemBody moved(body.getSharedSettingsPtr());
-		moved.transform(btTransform(btQuaternion(axes[k], angles[k]), btVector3(3, -2, 7)));
+		moved.transform(motions[k]);
 		Eigen::VectorXd f;
 		moved.computeElasticForces(f);
 		EXPECT_LT(f.norm() / scale, 1e-9) << "rotation " << k;

@@ -4,6 +4,7 @@
 // vibration never gains energy, an inverted body recovers, and a nearly incompressible stable
 // neo-Hookean block keeps its volume under 30 % compression with no volume term.
 #include "FemTestUtil.h"
+#include "FemHyperelasticTheory.h"
 
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
@@ -49,12 +50,11 @@ TEST(FemHyperelasticBody, RigidMotionGivesZeroForceAndEnergy)
 		Eigen::VectorXd reference;
 		body.computeElasticForces(reference);
 		ASSERT_GT(reference.norm(), 0);
-		const btVector3 axes[3] = {btVector3(1, 2, 3).normalized(), btVector3(0, 0, 1), btVector3(-1, 0.2f, 0.1f).normalized()};
-		const btScalar angles[3] = {btScalar(2.5), btScalar(M_PI * 0.999), btScalar(0.7)};
-		for (int k = 0; k < 3; ++k)
+		const std::vector<btTransform> motions = largeRigidMotions();
+		for (size_t k = 0; k < motions.size(); ++k)
 		{
 			btFemBody moved(body.getSharedSettingsPtr());
-			moved.transform(btTransform(btQuaternion(axes[k], angles[k]), btVector3(3, -2, 7)));
+			moved.transform(motions[k]);
 			Eigen::VectorXd f;
 			moved.computeElasticForces(f);
 			EXPECT_LT(f.norm() / reference.norm(), 1e-9) << btFemMaterialModelName(model) << " rotation " << k;
@@ -93,37 +93,7 @@ TEST(FemHyperelasticBody, PatchTestHoldsAtLargeStrain)
 
 namespace
 {
-/// Nominal stress of uniaxial stretch l for each model's energy, written out (lateral stretch a
-/// from P_xx(diag(a, a, l)) = 0 by bisection); the corotational model's is E (l - 1).
-double uniaxialStress(btFemMaterialModel model, const btFemMaterial& m, double l)
-{
-	const double lambda = m.lameLambda(), mu = m.lameMu();
-	if (model == btFemMaterialModel::Corotational) return m.m_youngsModulus * (l - 1);
-	auto stresses = [&](double a, double& pxx, double& pzz) {
-		const double J = a * a * l;
-		if (model == btFemMaterialModel::StableNeoHookean)
-		{
-			const double mm = 4.0 / 3.0 * mu, L = lambda + 5.0 / 6.0 * mu, alpha = 1 + 0.75 * mm / L, ic = 2 * a * a + l * l;
-			const double shear = mm * (1 - 1 / (ic + 1));
-			pxx = shear * a + L * (J - alpha) * a * l;
-			pzz = shear * l + L * (J - alpha) * a * a;
-		}
-		else
-		{
-			pxx = 2 * mu * (a - 1) + lambda * (J - 1) * a * l;
-			pzz = 2 * mu * (l - 1) + lambda * (J - 1) * a * a;
-		}
-	};
-	double lo = 0.2, hi = 2.0, pxx = 0, pzz = 0;
-	for (int k = 0; k < 200; ++k)
-	{
-		const double mid = 0.5 * (lo + hi);
-		stresses(mid, pxx, pzz);
-		(pxx > 0 ? hi : lo) = mid;
-	}
-	stresses(0.5 * (lo + hi), pxx, pzz);
-	return pzz;
-}
+double uniaxialStress(btFemMaterialModel model, const btFemMaterial& m, double l) { return uniaxialNominalStress(model, m.lameLambda(), m.lameMu(), l); }
 }  // namespace
 
 TEST(FemHyperelasticBody, StretchedBarReachesTheClosedFormStretchThroughSolveStatic)

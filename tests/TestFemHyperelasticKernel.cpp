@@ -3,6 +3,7 @@
 // stiffness is positive semi-definite, the rest response is linear elasticity's, and a bar in
 // uniaxial stretch and compression to 50 % carries each model's closed-form nominal stress.
 #include "FemTestUtil.h"
+#include "FemHyperelasticTheory.h"
 
 #include "material/btFemHyperelasticKernel.h"
 
@@ -117,37 +118,6 @@ TEST(FemHyperelasticKernel, RestResponseIsLinearElasticity)
 
 namespace
 {
-/// Nominal (first Piola-Kirchhoff) axial stress of uniaxial stretch l, lateral faces free, from
-/// each model's energy written out here: P = dPsi/dF at F = diag(a, a, l), with the lateral
-/// stretch a the root of P_xx(a) = 0 (bisection).
-double uniaxialStress(btFemMaterialModel model, double lambda, double mu, double l)
-{
-	auto stresses = [&](double a, double& pxx, double& pzz) {
-		const double J = a * a * l;
-		if (model == btFemMaterialModel::StableNeoHookean)
-		{
-			const double m = 4.0 / 3.0 * mu, L = lambda + 5.0 / 6.0 * mu, alpha = 1 + 0.75 * m / L, ic = 2 * a * a + l * l;
-			const double shear = m * (1 - 1 / (ic + 1));
-			pxx = shear * a + L * (J - alpha) * a * l;
-			pzz = shear * l + L * (J - alpha) * a * a;
-		}
-		else
-		{
-			pxx = 2 * mu * (a - 1) + lambda * (J - 1) * a * l;
-			pzz = 2 * mu * (l - 1) + lambda * (J - 1) * a * a;
-		}
-	};
-	double lo = 0.2, hi = 2.0, pxx = 0, pzz = 0;
-	for (int k = 0; k < 200; ++k)
-	{
-		const double mid = 0.5 * (lo + hi);
-		stresses(mid, pxx, pzz);
-		(pxx > 0 ? hi : lo) = mid;
-	}
-	stresses(0.5 * (lo + hi), pxx, pzz);
-	return pzz;
-}
-
 /// A 1 x 1 x 5 bar along z between rollers: the end faces' nodes held in z at 0 and 5 l, free
 /// in x and y (two nodes of the z = 0 face pinned laterally against rigid motion). Newton on
 /// the kernels' forces and exact (unprojected) derivatives, in 10 increments of l. Returns the
@@ -245,7 +215,7 @@ TEST(FemHyperelasticKernel, UniaxialBarCarriesTheClosedFormNominalStress)
 		{
 			double lateral = 0;
 			const double measured = barNominalStress(model, l, lateral);
-			const double theory = uniaxialStress(model, material.lameLambda(), material.lameMu(), l);
+			const double theory = uniaxialNominalStress(model, material.lameLambda(), material.lameMu(), l);
 			std::printf("%-18s stretch %.2f: nominal stress %.6g Pa, closed form %.6g Pa, lateral stretch %.4f\n", btFemMaterialModelName(model), l,
 						measured, theory, lateral);
 			EXPECT_NEAR(measured, theory, 0.01 * std::abs(theory)) << btFemMaterialModelName(model) << " at stretch " << l;

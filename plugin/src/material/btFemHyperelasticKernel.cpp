@@ -1,6 +1,7 @@
 #include "btFemHyperelasticKernel.h"
 
 #include "btFemIsotropicEnergy.h"
+#include "btFemCofactor.h"
 #include "btFemRotation.h"
 
 #include <Eigen/Eigenvalues>
@@ -191,16 +192,6 @@ void stiffnessWith(const Energy& energy, const Eigen::Matrix3d& F, const Eigen::
 	stiffness.noalias() = W.lazyProduct(W.transpose());  // coefficient-wise: fixed 12x9, not a GEMM
 }
 
-/// cof F = dJ/dF.
-Eigen::Matrix3d cofactor(const Eigen::Matrix3d& F)
-{
-	Eigen::Matrix3d C;
-	C.col(0) = F.col(1).cross(F.col(2));
-	C.col(1) = F.col(2).cross(F.col(0));
-	C.col(2) = F.col(0).cross(F.col(1));
-	return C;
-}
-
 template <class Energy>
 Eigen::Matrix<double, 9, 9> derivativeWith(const Energy& energy, const Eigen::Matrix3d& F, bool project)
 {
@@ -242,9 +233,9 @@ Eigen::Matrix3d firstPiolaStress(btFemMaterialModel model, double lambda, double
 	if (model == btFemMaterialModel::StableNeoHookean)
 	{
 		const btFemStableNeoHookeanEnergy e(lambda, mu);
-		return e.m_mu * (1 - 1 / (F.squaredNorm() + 1)) * F + e.m_lambda * (J - e.m_alpha) * cofactor(F);
+		return e.m_mu * (1 - 1 / (F.squaredNorm() + 1)) * F + e.m_lambda * (J - e.m_alpha) * btFemCofactor(F);
 	}
-	return 2 * mu * (F - btFemPolarRotation(F, Eigen::Matrix3d::Identity())) + lambda * (J - 1) * cofactor(F);
+	return 2 * mu * (F - btFemPolarRotation(F, Eigen::Matrix3d::Identity())) + lambda * (J - 1) * btFemCofactor(F);
 }
 
 void projectedStiffness(btFemMaterialModel model, double lambda, double mu, const Eigen::Matrix3d& F, const Eigen::Matrix<double, 3, 4>& gradients,

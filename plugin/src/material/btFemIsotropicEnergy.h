@@ -15,6 +15,15 @@
 #include <Eigen/Core>
 #include <cmath>
 
+/// H_ij += p d2J/ds_i ds_j (= p s_k for i != j, 0 on the diagonal): the second-derivative part of
+/// a volume term f(J) with f'(J) = p, J = s_0 s_1 s_2.
+inline void btFemAddVolumeCurvature(Eigen::Matrix3d& H, double p, const Eigen::Vector3d& s)
+{
+	for (int i = 0; i < 3; ++i)
+		for (int j = 0; j < 3; ++j)
+			if (i != j) H(i, j) += p * s[3 - i - j];
+}
+
 /// Stable neo-Hookean (Smith, de Goes and Kim 2018, eq. 14):
 ///   Psi = mu'/2 (I_C - 3) + lambda'/2 (J - alpha)^2 - mu'/2 log(I_C + 1) - Psi(I),
 /// I_C = |F|^2, J = det F, with mu' = 4/3 mu, lambda' = lambda + 5/6 mu (its rest Hessian is
@@ -49,12 +58,7 @@ struct btFemStableNeoHookeanEnergy
 		Eigen::Matrix3d H = (2 * m_mu / (q * q)) * s * s.transpose() + m_lambda * dJ * dJ.transpose();
 		H.diagonal().array() += m_mu * (1 - 1 / q);
 		const double p = m_lambda * (J - m_alpha);
-		H(0, 1) += p * s[2];
-		H(1, 0) += p * s[2];
-		H(0, 2) += p * s[1];
-		H(2, 0) += p * s[1];
-		H(1, 2) += p * s[0];
-		H(2, 1) += p * s[0];
+		btFemAddVolumeCurvature(H, p, s);
 		return H;
 	}
 	/// Pair (i, j) with k the third index.
@@ -95,12 +99,7 @@ struct btFemFixedCorotatedEnergy
 		Eigen::Matrix3d H = m_lambda * dJ * dJ.transpose();
 		H.diagonal().array() += 2 * m_mu;
 		const double p = m_lambda * (s.prod() - 1);
-		H(0, 1) += p * s[2];
-		H(1, 0) += p * s[2];
-		H(0, 2) += p * s[1];
-		H(2, 0) += p * s[1];
-		H(1, 2) += p * s[0];
-		H(2, 1) += p * s[0];
+		btFemAddVolumeCurvature(H, p, s);
 		return H;
 	}
 	/// 2 mu (1 - 2 / (s_i + s_j)) + lambda (J - 1) s_k: unbounded below as s_i + s_j -> 0 (a

@@ -1,4 +1,5 @@
 #include "btFemInversionBarrier.h"
+#include "btFemCofactor.h"
 #include "btFemGroupFactorization.h"
 #include "contact/btFemBarrier.h"
 #include "contact/btFemContactGeometry.h"
@@ -32,16 +33,6 @@ Eigen::Matrix3d gradientChange(const btFemTetRestData& tet, const Eigen::VectorX
 	return D;
 }
 
-/// Cofactor matrix of F: d det F / dF.
-Eigen::Matrix3d cofactor(const Eigen::Matrix3d& F)
-{
-	Eigen::Matrix3d C;
-	C.col(0) = F.col(1).cross(F.col(2));
-	C.col(1) = F.col(2).cross(F.col(0));
-	C.col(2) = F.col(0).cross(F.col(1));
-	return C;
-}
-
 /// A bound on |det(F + t D) - det F| over t in [0, 1] from the Frobenius norms f = |F|, e = |D|:
 /// f^2 e / sqrt 3 + f e^2 / sqrt 3 + e^3 / (3 sqrt 3) (the cofactor's singular values are products
 /// of two of the matrix's, so |cof X| <= |X|^2 / sqrt 3, and |det X| <= |X|^3 / (3 sqrt 3)).
@@ -50,7 +41,7 @@ double determinantReach(double f, double e) { return e * (f * f + f * e + e * e 
 /// det(F + alpha D) = c0 + c1 alpha + c2 alpha^2 + c3 alpha^3.
 std::array<double, 4> determinantCubic(const Eigen::Matrix3d& F, const Eigen::Matrix3d& D)
 {
-	return {F.determinant(), cofactor(F).cwiseProduct(D).sum(), cofactor(D).cwiseProduct(F).sum(), D.determinant()};
+	return {F.determinant(), btFemCofactor(F).cwiseProduct(D).sum(), btFemCofactor(D).cwiseProduct(F).sum(), D.determinant()};
 }
 
 double evalCubic(const std::array<double, 4>& c, double t) { return ((c[3] * t + c[2]) * t + c[1]) * t + c[0]; }
@@ -163,7 +154,7 @@ int btFemInversionBarrier::evaluate(const btFemStepContext& ctx)
 		a.m_nodes = tet.m_nodes;
 		a.m_slope = g.m_stiffness * btFemBarrier::first(J, g.m_band);
 		a.m_curvature = g.m_stiffness * btFemBarrier::second(J, g.m_band);
-		a.m_gradient = cofactor(g.m_F) * tet.m_gradients;
+		a.m_gradient = btFemCofactor(g.m_F) * tet.m_gradients;
 		m_active.push_back(a);
 	}
 	return int(m_active.size());
