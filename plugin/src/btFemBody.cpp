@@ -412,6 +412,65 @@ void btFemBody::setVolumeConstraint(bool enabled, int numRegions, double toleran
 		m_volumeConstraint.reset();
 	else
 		m_volumeConstraint.reset(new btFemVolumeConstraint(*m_shared, numRegions, tolerance));
+	m_volumeRegions = numRegions;
+	m_volumeTolerance = tolerance;
+}
+
+bool btFemBody::canFracture() const
+{
+	for (const btFemTetRestData& t : m_shared->m_tets)
+		if (t.m_toughness > 0) return true;
+	return false;
+}
+
+namespace
+{
+/// `a` (3 a node) grown to `total` nodes: copies take their source's values, or zero.
+void growNodeVector(Eigen::VectorXd& a, int numNodes, const std::vector<int>& copiedFrom, bool copyValues)
+{
+	a.conservativeResize(3 * (numNodes + Eigen::Index(copiedFrom.size())));
+	for (size_t k = 0; k < copiedFrom.size(); ++k)
+	{
+		const Eigen::Index to = 3 * (numNodes + Eigen::Index(k));
+		if (copyValues)
+			a.segment<3>(to) = a.segment<3>(3 * copiedFrom[k]);
+		else
+			a.segment<3>(to).setZero();
+	}
+}
+}  // namespace
+
+void btFemBody::replaceTopology(const std::vector<btFemTetMesh::Tet>& tets, const std::vector<int>& copiedFrom)
+{
+	const int n = getNumNodes();
+	std::vector<btVector3> nodes = getMesh().getNodes();
+	for (int source : copiedFrom) nodes.push_back(nodes[size_t(source)]);
+	const btFemTetMesh mesh = btFemTetMesh::fromArrays(nodes, tets, getMesh().getSource());
+	m_shared = btFemSharedSettings::create(mesh, m_shared->m_materials, m_shared->m_tetMaterial);
+	growNodeVector(m_positions, n, copiedFrom, true);
+	growNodeVector(m_velocities, n, copiedFrom, true);
+	growNodeVector(m_persistentForces, n, copiedFrom, false);
+	growNodeVector(m_substepForces, n, copiedFrom, false);
+	if (m_stepForces.size() == 3 * n) growNodeVector(m_stepForces, n, copiedFrom, false);
+	const size_t numAttachments = m_attachments.size();
+	for (size_t k = 0; k < copiedFrom.size(); ++k)
+	{
+		m_fixed.push_back(m_fixed[size_t(copiedFrom[k])]);
+		for (size_t a = 0; a < numAttachments; ++a)
+			if (m_attachments[a].m_node == copiedFrom[k])
+			{
+				btFemAttachment copy = m_attachments[a];
+				copy.m_node = n + int(k);
+				m_attachments.push_back(copy);
+			}
+	}
+	// The saved state is the one a fault goes back to: the split has happened, so it is this one.
+	m_savedPositions = m_positions;
+	m_savedVelocities = m_velocities;
+	m_savedRotations = m_rotations;
+	m_integrator.reset(new btFemImplicitIntegrator(*m_shared));
+	if (m_volumeConstraint) m_volumeConstraint.reset(new btFemVolumeConstraint(*m_shared, m_volumeRegions, m_volumeTolerance));
+	updateAabb();
 }
 
 void btFemBody::stepDynamics(double h, const btVector3& gravity)

@@ -25,6 +25,9 @@ struct btFemBodyAccess
 	static const btFemImplicitIntegrator& integrator(const btFemBody& b) { return *b.m_integrator; }
 	static const btFemVolumeConstraint* volumeConstraint(const btFemBody& b) { return b.m_volumeConstraint.get(); }
 	static btFemStepStats& stats(btFemBody& b) { return b.m_stats; }
+	static void replaceTopology(btFemBody& b, const std::vector<btFemTetMesh::Tet>& tets, const std::vector<int>& copiedFrom) { b.replaceTopology(tets, copiedFrom); }
+	static std::set<std::pair<int, int>>& cutFaces(btFemBody& b) { return b.m_cutFaces; }
+	static void recordFracture(btFemBody& b, int components) { ++b.m_numFractures; b.m_numComponents = components; }
 	/// Writes positions and velocities directly (no AABB update, no fixed-node checks).
 	static Eigen::VectorXd& positions(btFemBody& b) { return b.m_positions; }
 	static Eigen::VectorXd& velocities(btFemBody& b) { return b.m_velocities; }

@@ -2,6 +2,7 @@
 #include "BulletFEM/btFemError.h"
 #include "btFemBodyAccess.h"
 #include "contact/btFemConservativeAdvance.h"
+#include "step/btFemFractureStage.h"
 #include "step/btFemGroupFactorization.h"
 #include "step/btFemStepContext.h"
 #include "step/btFemSubstep.h"
@@ -281,6 +282,17 @@ void btFemDynamicsWorld::stepFemBodies(btScalar timeStep)
 	btFemApplyConstraints(ctx);
 	m_contactStats = ctx.m_stats;
 	checkActiveStates("state after contact and the volume constraint");
+	m_femTime += double(timeStep);
+	const size_t firstEvent = m_fractureEvents.size();
+	for (btFemBody* body : btFemFractureBodies(m_active, m_femTime, m_numSubsteps + 1, m_fractureEvents))
+		m_surfaces.erase(body->getId());  // its boundary trees and matrix caches were of the old mesh
+	if (m_fractureCallback)
+		for (size_t k = firstEvent; k < m_fractureEvents.size(); ++k)
+		{
+			const btFemFractureEvent event = m_fractureEvents[k];
+			for (btFemBody* body : m_femBodies)
+				if (body->getId() == event.m_bodyId) m_fractureCallback(*this, *body, event);
+		}
 	for (btFemBody* body : m_femBodies)
 	{
 		btFemBodyAccess::updateAabb(*body);

@@ -24,6 +24,7 @@ void btFemMaterial::validate(const std::string& where) const
 	require(std::isfinite(double(m_massDamping)) && m_massDamping >= 0, where, "mass damping", m_massDamping, "a finite value >= 0");
 	require(std::isfinite(double(m_stiffnessDamping)) && m_stiffnessDamping >= 0, where, "stiffness damping", m_stiffnessDamping,
 			"a finite value >= 0");
+	require(std::isfinite(double(m_toughness)) && m_toughness >= 0, where, "toughness", m_toughness, "a finite value >= 0 Pa (0: never breaks)");
 	if (std::string(btFemMaterialModelName(m_model)) == "unknown")
 		throw btFemError(where + ": model " + std::to_string(int(m_model)) + " is not a btFemMaterialModel (expected one of " + btFemMaterialModelNames() + ")");
 }

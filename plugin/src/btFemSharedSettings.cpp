@@ -98,6 +98,7 @@ std::shared_ptr<const btFemSharedSettings> btFemSharedSettings::create(const btF
 		t.m_mu = mat.lameMu();
 		t.m_stiffnessDamping = mat.m_stiffnessDamping;
 		t.m_model = mat.m_model;
+		t.m_toughness = mat.m_toughness;
 		const double quarterMass = mat.m_density * t.m_volume / 4;
 		for (int a = 0; a < 4; ++a)
 		{

@@ -11,7 +11,9 @@
 #include <LinearMath/btTransform.h>
 #include <Eigen/Core>
 #include <memory>
+#include <set>
 #include <string>
+#include <utility>
 #include <vector>
 
 class btFemCollisionShape;
@@ -145,6 +147,17 @@ public:
 	/// Static equilibrium under gravity plus the persistent node forces (fixed nodes held).
 	btFemStaticResult solveStatic(const btVector3& gravity, const btFemStaticSettings& settings = btFemStaticSettings());
 
+	// ---- fracture (issue 36, btFemFracture.h) ----
+	/// Whether some tet's material has a toughness (> 0): the world checks this body for fracture.
+	bool canFracture() const;
+	/// Separations this body has had (each a btFemFractureEvent in its world's list).
+	int getNumFractures() const { return m_numFractures; }
+	/// Its connected pieces (1 until a crack goes right through). The pieces stay one body: one
+	/// mesh, one set of nodes; contact, metrics and rendering see every piece's boundary.
+	int getNumComponents() const { return m_numComponents; }
+	/// The pairs of tets (lower index first) whose shared face has been cut so far.
+	const std::set<std::pair<int, int>>& getCutFaces() const { return m_cutFaces; }
+
 	void setName(const std::string& name) { m_name = name; }
 	const std::string& getName() const { return m_name; }
 
@@ -192,6 +205,13 @@ private:
 	/// Goes back to the saved state and restarts the solver's warm start. btFemError if none saved.
 	void restoreSavedState();
 
+	/// After a fracture: the same tets over nodes some of which were split (node n + k of the new
+	/// numbering copies node copiedFrom[k]). Rebuilds the rest data for this body alone (other
+	/// bodies sharing the old one keep it) and carries every per-node state over to the copies: same
+	/// position and velocity (momentum is kept), same fixed flag and attachment; forces stay on the
+	/// original node, so their sums do not change.
+	void replaceTopology(const std::vector<btFemTetMesh::Tet>& tets, const std::vector<int>& copiedFrom);
+
 	void checkNode(int node, const char* what) const;
 	void initState();
 
@@ -216,6 +236,11 @@ private:
 	std::string m_name;                   ///< for messages
 	btFemDynamicsWorld* m_world = nullptr; ///< world holding the body, for the destructor to leave it
 	unsigned long m_id = 0;               ///< stable id (creation order)
+	int m_volumeRegions = 1;              ///< setVolumeConstraint's regions (rebuilt after a fracture)
+	double m_volumeTolerance = 1e-3;      ///< and its tolerance
+	std::set<std::pair<int, int>> m_cutFaces; ///< faces cut by fracture, as tet pairs
+	int m_numFractures = 0;               ///< separations so far
+	int m_numComponents = 1;              ///< connected pieces
 };
 
 #endif

@@ -4,6 +4,7 @@
 #include "btFemBody.h"
 #include "btFemContactSettings.h"
 #include "btFemFault.h"
+#include "btFemFracture.h"
 
 #include <BulletDynamics/Dynamics/btDiscreteDynamicsWorld.h>
 #include <functional>
@@ -93,6 +94,18 @@ public:
 	/// Such a step is still used (and is finite); the count says how often accuracy was lost.
 	long getNumCgNotConverged() const { return m_numCgNotConverged; }
 
+	// ---- fracture (issue 36, btFemFracture.h) ----
+	/// Called for every separation, in order, at the end of the substep that made it (after the
+	/// body's rest data, boundary and contact data were rebuilt). Empty: none.
+	using FractureCallback = std::function<void(btFemDynamicsWorld& world, btFemBody& body, const btFemFractureEvent& event)>;
+	void setFractureCallback(FractureCallback callback) { m_fractureCallback = std::move(callback); }
+	/// Every separation since construction (or clearFractureEvents), oldest first: read it after
+	/// stepSimulation.
+	const std::vector<btFemFractureEvent>& getFractureEvents() const { return m_fractureEvents; }
+	void clearFractureEvents() { m_fractureEvents.clear(); }
+	/// Simulated time of the FEM substeps taken so far (s): the time fracture events carry.
+	double getFemTime() const { return m_femTime; }
+
 	/// An FEM body must come in through addFemBody (it would never be stepped): btFemError.
 	void addCollisionObject(btCollisionObject* object, int collisionFilterGroup = btBroadphaseProxy::DefaultFilter,
 							int collisionFilterMask = btBroadphaseProxy::AllFilter) override;
@@ -154,6 +167,9 @@ private:
 	std::vector<const btFemBody*> m_isolated; ///< bodies isolated after a fault
 	std::vector<btFemBody*> m_active;    ///< this substep's stepped bodies (not isolated, not faulted)
 	long m_numCgNotConverged = 0;        ///< solves that hit the CG cap
+	std::vector<btFemFractureEvent> m_fractureEvents; ///< every separation since construction
+	FractureCallback m_fractureCallback; ///< called per separation
+	double m_femTime = 0;                ///< sum of the substeps taken
 };
 
 #endif

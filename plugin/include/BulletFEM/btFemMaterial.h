@@ -31,6 +31,9 @@ struct btFemMaterial
 	btScalar m_massDamping = btScalar(0);      ///< alpha in 1/s, >= 0 (drag on absolute velocity)
 	btScalar m_stiffnessDamping = btScalar(0); ///< beta in s, >= 0 (damps strain rate)
 	btFemMaterialModel m_model = btFemMaterialModel::Corotational;  ///< strain energy
+	/// Fracture (issue 36): a tet whose largest principal (Cauchy) stress reaches this separates
+	/// from its neighbours along its face most nearly normal to that stress (Pa, >= 0; 0: never breaks).
+	btScalar m_toughness = btScalar(0);
 
 	btFemMaterial() = default;
 	btFemMaterial(btScalar youngsModulus, btScalar poissonRatio, btScalar density,

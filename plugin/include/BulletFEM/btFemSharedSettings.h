@@ -19,6 +19,7 @@ struct btFemTetRestData
 	double m_mu = 0;                       ///< shear modulus of this tet's material (Pa)
 	double m_stiffnessDamping = 0;         ///< Rayleigh beta of this tet's material (s)
 	btFemMaterialModel m_model = btFemMaterialModel::Corotational;  ///< strain energy of this tet's material
+	double m_toughness = 0;                ///< principal stress at which it fractures (Pa); 0: never
 };
 
 /// Block-sparse (3x3 blocks) pattern of a body's assembled system matrix, built from node

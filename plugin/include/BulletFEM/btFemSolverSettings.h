@@ -45,6 +45,17 @@ struct btFemSolverSettings
 	/// 650, 759, 774, 782, 906 after inverted or folded starts pass from a cap of 10 up; 4 was the
 	/// cap until the volume projection could no longer throw a body, btFemVolumeConstraint.cpp).
 	int m_maxRelinearisations = 30;
+	/// Fracture (btFemFracture.h): separations per substep at most, the most overstressed tets
+	/// first, none next to another of the same substep (their stress was computed before it
+	/// moved). 1: a crack runs one face a substep and the stress it sheds is felt before the
+	/// next; a uniform bar then breaks in one place, not at every tet that reached the toughness.
+	int m_maxFracturesPerSubstep = 1;
+	/// Fracture: the least |cos| between an overstressed tet's principal direction and the normal
+	/// of the interior face it would separate along. A tet none of whose interior faces is within
+	/// that (45 degrees) waits for a neighbour to crack: the crack follows the principal plane
+	/// instead of tearing slanted chips off (a pulled bar's end tets, whose faces across the bar
+	/// are its loaded end, chipped off at 0.44 before this).
+	double m_minFractureFaceAlignment = 0.7;
 	/// A tet whose rotation at the start of a substep differs from the one its step matrix was
 	/// built with by no more than this (rad, largest entry of the difference) keeps that one.
 	/// When no tet of a body turned further, its step matrix is the last substep's: neither
