@@ -67,6 +67,7 @@ PullResult pullBar(int cellsAcross, double rate, double hold, double duration, b
 	w.m_world.addFemBody(&body);
 	const std::vector<double> share = endLoadShares(body);  // node indices of the original mesh stay
 	PullResult out;
+	const double mass0 = body.getSharedSettings().m_totalMass, volume0 = body.getSharedSettings().m_restVolume;
 	const int substeps = int(std::lround(duration / double(kH)));
 	for (int s = 0; s < substeps; ++s)
 	{
@@ -78,8 +79,8 @@ PullResult pullBar(int cellsAcross, double rate, double hold, double duration, b
 		if (stopAtSeparation && body.getNumComponents() > 1) break;
 	}
 	const btFemSharedSettings& rest = body.getSharedSettings();
-	out.m_massChange = std::abs(rest.m_totalMass / (1000 * 0.1 * 0.1 * 1.0) - 1);
-	out.m_restVolumeChange = std::abs(rest.m_restVolume / (0.1 * 0.1 * 1.0) - 1);
+	out.m_massChange = std::abs(rest.m_totalMass / mass0 - 1);
+	out.m_restVolumeChange = std::abs(rest.m_restVolume / volume0 - 1);
 	for (int e = 0; e < body.getNumTets(); ++e)
 	{
 		const double J = btFemTetKernels::deformationGradient(rest.m_tets[size_t(e)], body.getPositions()).determinant();
