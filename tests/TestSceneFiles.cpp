@@ -85,6 +85,15 @@ TEST(SceneFiles, MaterialModelIsReadAndAnUnknownOneNamesTheKey)
 	expectError(kMinimal, "\"density\": 1000", "\"density\": 1000, \"model\": 3", "bodies[0].material.model");
 }
 
+TEST(SceneFiles, ToughnessIsReadAndANegativeOneNamesTheKey)
+{
+	EXPECT_EQ(parseScene(kMinimal, "mini.json").robot().m_material.m_toughness, 0);
+	std::string text = kMinimal;
+	text.replace(text.find("\"density\": 1000"), 0, "\"toughness\": 2500, ");
+	EXPECT_EQ(parseScene(text, "mini.json").robot().m_material.m_toughness, btScalar(2500));
+	expectError(kMinimal, "\"density\": 1000", "\"density\": 1000, \"toughness\": -1", "bodies[0].material.toughness");
+}
+
 TEST(SceneFiles, AFixedRegionWithoutNodesIsAnError)
 {
 	std::string text = kMinimal;

@@ -83,6 +83,8 @@ btFemMaterial readMaterial(JsonReader r)
 	validateMaterialKey(r, "mass_damping", &btFemMaterial::m_massDamping, m.m_massDamping);
 	m.m_stiffnessDamping = btScalar(r.nonNegative("stiffness_damping", 0));
 	validateMaterialKey(r, "stiffness_damping", &btFemMaterial::m_stiffnessDamping, m.m_stiffnessDamping);
+	m.m_toughness = btScalar(r.nonNegative("toughness", 0));
+	validateMaterialKey(r, "toughness", &btFemMaterial::m_toughness, m.m_toughness);
 	const std::string model = r.string("model", btFemMaterialModelName(m.m_model));
 	if (!btFemMaterialModelFromName(model, m.m_model)) r.fail("model", "\"" + model + "\" is not a material model (expected one of " + btFemMaterialModelNames() + ")");
 	r.finish();

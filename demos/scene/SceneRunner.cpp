@@ -261,6 +261,71 @@ private:
 		m_world.world().addAction(m_followers.front().get());
 	}
 
+	/// Issue 36: a fracture of an obstacle changes what the robot can pass through, so the path is
+	/// planned again among the obstacles as they are now (planning.paths[i].reason says which
+	/// body), at most once per kTopologyReplanGap of simulated time while a crack runs, so that a
+	/// tear of many separations costs a few plans, not one per substep.
+	void checkTopology(double t)
+	{
+		const std::vector<btFemFractureEvent>& events = m_world.world().getFractureEvents();
+		const btFemBody& robot = m_world.robot();
+		for (; m_seenFractures < events.size(); ++m_seenFractures)
+			if (events[m_seenFractures].m_bodyId != robot.getId())
+			{
+				m_topologyChanged.insert(events[m_seenFractures].m_bodyName);
+				++m_pendingFractures;
+			}
+		if (m_topologyChanged.empty() || !replanningEnabled() || m_followers.front()->goalReached()) return;
+		if (m_topologyReplans > 0 && t - m_lastTopologyReplan < kTopologyReplanGap) return;
+		std::string bodies;
+		for (const std::string& b : m_topologyChanged) bodies += (bodies.empty() ? "'" : ", '") + b + "'";
+		char reason[256];
+		std::snprintf(reason, sizeof reason, "topology of %s changed (%d separations since the last plan)", bodies.c_str(), m_pendingFractures);
+		m_topologyChanged.clear();
+		m_pendingFractures = 0;
+		++m_topologyReplans;
+		m_lastTopologyReplan = t;
+		const btFemPathFollower& old = *m_followers.front();
+		const btVector3 start = m_world.robot().getNodePosition(old.getControlNode());
+		const btFemGuidePathResult plan = m_planner->plan(start, m_scene.goalOf(m_world.robotIndex()));
+		m_plannedPaths.push_back(scenePlannedPathJson(t, start, plan, reason));
+		if (!plan.found) return;  // keep the old path
+		m_world.world().removeAction(m_followers.front().get());
+		m_paths.front() = plan.path;
+		m_path = plan.path;
+		m_followers.front() = makeFollower(0, {});
+		m_world.world().addAction(m_followers.front().get());
+	}
+
+	/// metrics.json "fracture" (issue 36): every separation, and the new surface per body.
+	json fractureMetrics()
+	{
+		json events = json::array(), area = json::object(), count = json::object(), pieces = json::object();
+		for (const btFemFractureEvent& e : m_world.world().getFractureEvents())
+		{
+			events.push_back({{"time_s", e.m_time},
+							  {"body", e.m_bodyName},
+							  {"tet", e.m_tet},
+							  {"position", {e.m_position.x(), e.m_position.y(), e.m_position.z()}},
+							  {"normal", {e.m_normal.x(), e.m_normal.y(), e.m_normal.z()}},
+							  {"stress_Pa", e.m_stress},
+							  {"toughness_Pa", e.m_toughness},
+							  {"new_nodes", e.m_newNodes},
+							  {"new_surface_area_m2", e.m_newSurfaceArea},
+							  {"components", e.m_components}});
+			area[e.m_bodyName] = (area.contains(e.m_bodyName) ? area[e.m_bodyName].get<double>() : 0.0) + e.m_newSurfaceArea;
+		}
+		for (int i = 0; i < m_world.getNumBodies(); ++i)
+		{
+			const btFemBody& b = m_world.body(i);
+			if (!b.canFracture()) continue;
+			count[b.getName()] = b.getNumFractures();
+			pieces[b.getName()] = b.getNumComponents();
+			if (!area.contains(b.getName())) area[b.getName()] = 0.0;
+		}
+		return {{"events", events}, {"separations", count}, {"components", pieces}, {"new_surface_area_m2", area}, {"topology_replans", m_topologyReplans}};
+	}
+
 	bool anyStalled() const
 	{
 		for (const auto& f : m_followers)
@@ -466,6 +531,7 @@ private:
 				if (m_firstStall < 0 && m_followers[k]->isStalled()) m_firstStall = t;
 			}
 			if (numRobots == 1) checkStall(t);
+			if (numRobots == 1) checkTopology(t);
 			if (t + 1e-9 >= nextFrame)
 			{
 				recordFrame(t);
@@ -500,6 +566,7 @@ private:
 		metrics["contact"] = {{"max_penetration_m", maxPenetration}, {"max_contacts", maxContacts}, {"deepest", deepest}};
 		if (numRobots > 1) metrics["contact"]["robot_robot_max_penetration_m"] = robotPenetration;
 		metrics["rigid_bodies"] = rigidBodyMetrics();
+		metrics["fracture"] = fractureMetrics();
 		// Issue 34: whether the bodies came to rest (the fastest node of each at the end).
 		json finalSpeed = json::object();
 		for (int i = 0; i < numBodies; ++i)
@@ -759,6 +826,12 @@ private:
 	std::unique_ptr<btFemGuidePathPlanner> m_planner;            ///< one robot: kept for re-planning
 	json m_plannedPaths = json::array();                         ///< planning.paths: every plan, in order
 	int m_replans = 0;                                           ///< re-plans after stalls (found or not)
+	static constexpr double kTopologyReplanGap = 0.25;           ///< s between re-plans after fractures
+	size_t m_seenFractures = 0;                                  ///< world fracture events looked at
+	std::set<std::string> m_topologyChanged;                     ///< obstacles split since the last plan
+	int m_pendingFractures = 0;                                  ///< their separations
+	int m_topologyReplans = 0;                                   ///< re-plans after fractures
+	double m_lastTopologyReplan = 0;                             ///< sim time of the last one (s)
 	double m_lastReplan = 0;                                     ///< sim time of the last re-plan (s)
 	double m_firstStall = -1;                                    ///< sim time of the first stall (s), -1: none
 	double m_robotRadius = 0;                                    ///< one robot: farthest node from its control node at the start (m)

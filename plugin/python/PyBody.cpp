@@ -173,6 +173,10 @@ void bindBodyMeasures(py::class_<PyBody>& c)
 		.def_property_readonly("mass", [](const PyBody& b) { return double(b.get("Body.mass").getTotalMass()); }, "Total mass (kg).")
 		.def_property_readonly("num_nodes", [](const PyBody& b) { return b.get("Body.num_nodes").getNumNodes(); }, "Number of nodes.")
 		.def_property_readonly("num_tets", [](const PyBody& b) { return b.get("Body.num_tets").getNumTets(); }, "Number of tetrahedra.")
+		.def_property_readonly("num_fractures", [](const PyBody& b) { return b.get("Body.num_fractures").getNumFractures(); },
+							   "Separations this body has had (fracture, Material(toughness=...)).")
+		.def_property_readonly("num_components", [](const PyBody& b) { return b.get("Body.num_components").getNumComponents(); },
+							   "Connected pieces of this body (1 until a crack goes right through).")
 		.def_property_readonly("rest_positions", [](const PyBody& b) { return rowsFromVectors(b.get("Body.rest_positions").getMesh().getNodes()); },
 							   "Rest node positions of the mesh the body was built from, (N, 3) float64 (m), a copy.")
 		.def_property_readonly("mesh", [](const PyBody& b) { return b.get("Body.mesh").getMesh(); }, "A copy of the body's rest TetMesh.")
@@ -203,18 +207,23 @@ youngs_modulus: E in pascals, > 0. poisson_ratio: nu in (-1, 0.5) (0.5 is incomp
 singular). density: rho in kg/m^3, > 0. mass_damping: alpha in 1/s, >= 0 (drag on absolute
 velocity). stiffness_damping: beta in seconds, >= 0 (damps the strain rate). model: the strain
 energy, "corotational" (the paper's, default), "stable_neo_hookean" or "fixed_corotated"; all
-three have the small-strain moduli E and nu. Out-of-range or non-finite values, or an unknown
+three have the small-strain moduli E and nu. toughness: the largest principal stress (Pa) at
+which a tet separates from its neighbours along a face (fracture, docs/fracture.md); 0, the
+default, never breaks. Out-of-range or non-finite values, or an unknown
 model, raise bulletfem.Error naming the field.
 )doc")
-		.def(py::init([](double e, double nu, double rho, double alpha, double beta, const std::string& model) {
+		.def(py::init([](double e, double nu, double rho, double alpha, double beta, const std::string& model, double toughness) {
 				 btFemMaterial material{btScalar(e), btScalar(nu), btScalar(rho), btScalar(alpha), btScalar(beta)};
+				 material.m_toughness = btScalar(toughness);
 				 if (!btFemMaterialModelFromName(model, material.m_model))
 					 throw btFemError("Material: model \"" + model + "\" is not a material model (expected one of " + btFemMaterialModelNames() + ")");
 				 material.validate("Material");
 				 return material;
 			 }),
 			 py::arg("youngs_modulus"), py::arg("poisson_ratio"), py::arg("density"), py::arg("mass_damping") = 0.0, py::arg("stiffness_damping") = 0.0,
-			 py::arg("model") = "corotational")
+			 py::arg("model") = "corotational", py::arg("toughness") = 0.0)
+		.def_property_readonly("toughness", [](const btFemMaterial& mat) { return double(mat.m_toughness); },
+							   "Principal stress at which a tet fractures (Pa); 0: never.")
 		.def_property_readonly("model", [](const btFemMaterial& mat) { return std::string(btFemMaterialModelName(mat.m_model)); },
 							   "The strain energy: \"corotational\", \"stable_neo_hookean\" or \"fixed_corotated\".")
 		.def_property_readonly("youngs_modulus", [](const btFemMaterial& mat) { return double(mat.m_youngsModulus); }, "Young's modulus E (Pa).")
@@ -227,7 +236,7 @@ model, raise bulletfem.Error naming the field.
 		.def("__repr__", [](const btFemMaterial& mat) {
 			return "bulletfem.Material(youngs_modulus=" + std::to_string(mat.m_youngsModulus) + ", poisson_ratio=" + std::to_string(mat.m_poissonRatio) +
 				   ", density=" + std::to_string(mat.m_density) + ", mass_damping=" + std::to_string(mat.m_massDamping) +
-				   ", stiffness_damping=" + std::to_string(mat.m_stiffnessDamping) + ", model=\"" + btFemMaterialModelName(mat.m_model) + "\")";
+				   ", stiffness_damping=" + std::to_string(mat.m_stiffnessDamping) + ", model=\"" + btFemMaterialModelName(mat.m_model) + "\", toughness=" + std::to_string(mat.m_toughness) + ")";
 		});
 }
 

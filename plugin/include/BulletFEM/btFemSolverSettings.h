@@ -56,6 +56,11 @@ struct btFemSolverSettings
 	/// instead of tearing slanted chips off (a pulled bar's end tets, whose faces across the bar
 	/// are its loaded end, chipped off at 0.44 before this).
 	double m_minFractureFaceAlignment = 0.7;
+	/// Fracture: a separation that would leave a piece of fewer tets than this is not made (the tet
+	/// waits for a neighbour). A piece of a tet or two is below what the mesh resolves, and its
+	/// edges, loose among the crack faces, let a rigid edge through between its nodes (the cut
+	/// scene's blade, before this: 13 to 30 chips and 6-10 mm of the blade inside them).
+	int m_minFractureFragmentTets = 6;
 	/// A tet whose rotation at the start of a substep differs from the one its step matrix was
 	/// built with by no more than this (rad, largest entry of the difference) keeps that one.
 	/// When no tet of a body turned further, its step matrix is the last substep's: neither

@@ -191,3 +191,17 @@ int btFemCountComponents(const std::vector<Tet>& tets, int numNodes)
 	const int count = int(std::unique(roots.begin(), roots.end()) - roots.begin());
 	return count;
 }
+
+int btFemSmallestComponentTets(const std::vector<Tet>& tets, int numNodes)
+{
+	std::vector<int> parent(static_cast<size_t>(numNodes));
+	std::iota(parent.begin(), parent.end(), 0);
+	for (const Tet& t : tets)
+		for (int k = 1; k < 4; ++k) unite(parent, t[0], t[size_t(k)]);
+	std::vector<int> size(static_cast<size_t>(numNodes), 0);
+	for (const Tet& t : tets) ++size[size_t(findRoot(parent, t[0]))];
+	int smallest = int(tets.size());
+	for (int s : size)
+		if (s > 0) smallest = std::min(smallest, s);
+	return smallest;
+}

@@ -94,7 +94,17 @@ std::vector<btFemFractureEvent> fractureBody(btFemBody& body, double time, long 
 		for (int k = 0; k < 4; ++k)
 			if (k != face)
 				for (int e : stars[size_t(state.m_tets[size_t(o.m_tet)][size_t(k)])]) nearSplit[size_t(e)] = 1;
+		const btFemCrackState before = state;
+		const btFemCutFaces cutsBefore = cuts;
+		const int smallestBefore = btFemSmallestComponentTets(state.m_tets, state.totalNodes());
 		const btFemCrackResult cut = btFemCutAlongFace(state, cuts, o.m_tet, face, body.getMesh().getNodes());
+		const int smallestAfter = btFemSmallestComponentTets(state.m_tets, state.totalNodes());
+		if (smallestAfter < smallestBefore && smallestAfter < body.getSolverSettings().m_minFractureFragmentTets)
+		{
+			state = before;  // it would chip off a piece the mesh does not resolve
+			cuts = cutsBefore;
+			continue;
+		}
 		btFemFractureEvent ev;
 		ev.m_time = time;
 		ev.m_substep = substep;
