@@ -30,6 +30,11 @@ def test_incompressible_poisson_ratio(nu):
         bf.Material(1e5, nu, 1000)
 
 
+def test_negative_toughness_names_the_field():
+    with pytest.raises(bf.Error, match="toughness"):
+        bf.Material(1e5, 0.3, 1000, toughness=-1.0)
+
+
 def test_unknown_material_model_names_the_choices():
     with pytest.raises(bf.Error, match="mooney_rivlin.*corotational, stable_neo_hookean, fixed_corotated"):
         bf.Material(1e5, 0.3, 1000, model="mooney_rivlin")

@@ -178,3 +178,38 @@ def test_surface_file_is_filled_with_tets(scratch):
     mesh = bf.TetMesh.from_surface_file(str(path), 0.25)
     assert mesh.num_tets > 50
     assert mesh.volume() == pytest.approx(1.0, rel=0.05)
+
+
+def test_pulled_bar_breaks_near_its_toughness_and_not_without_one():
+    """Material(toughness=...) (issue 36): a free bar pulled apart by end tractions growing at
+    toughness per second separates into two pieces once the traction is near its toughness
+    (the loads are lumped on a grid, so within 20 %), and comes apart in two; with toughness 0 it
+    only stretches."""
+    def pull(toughness):
+        world = bf.World(gravity=(0, 0, 0))
+        material = bf.Material(1e6, 0.3, 1000, 2.0, toughness=toughness)
+        assert material.toughness == toughness
+        body = world.add_body(bf.TetMesh.box((0.05, 0.05, 0.5), (2, 2, 10)), material, volume_constraint=False)
+        z = body.positions[:, 2]
+        ends = np.flatnonzero(np.abs(np.abs(z) - 0.5) < 1e-6)
+        # Each end node's share of the 0.1 x 0.1 end face on the 2 x 2 grid: corners 1/16, edges 1/8, centre 1/4.
+        on_edge = lambda c: abs(abs(c) - 0.05) < 1e-6
+        share = {int(i): 0.01 * (0.25 if not on_edge(body.positions[i, 0]) and not on_edge(body.positions[i, 1])
+                                 else 0.0625 if on_edge(body.positions[i, 0]) and on_edge(body.positions[i, 1]) else 0.125) for i in ends}
+        broke_at = None
+        h = 1.0 / 240
+        for step in range(int(1.5 / h)):
+            traction = 1e4 * (step + 1) * h
+            for i, a in share.items():
+                body.add_node_force(i, (0, 0, np.sign(body.positions[i, 2]) * traction * a))
+            world.step(h, 1, h)
+            if broke_at is None and body.num_fractures > 0:
+                broke_at = traction
+            if body.num_components > 1:
+                break  # each piece is then pulled by one end alone, and would break again
+        return broke_at, body.num_components
+
+    broke_at, pieces = pull(1e4)
+    assert broke_at is not None and 0.8e4 <= broke_at <= 1.2e4, broke_at
+    assert pieces == 2
+    assert pull(0.0) == (None, 1)
