@@ -1,6 +1,6 @@
 // Fracture in the shipped scenes (issue 36): tear.json's ball goes through the membrane it tears,
 // and stalls against the same membrane without a toughness; the guide path is planned again when
-// the membrane's topology changes. cut.json's blade separates the block.
+// the membrane's topology changes. cut.json's blade cuts a taut strip in two.
 #include "scene/SceneRunner.h"
 #include "scene/SceneWorld.h"
 
@@ -55,14 +55,21 @@ TEST(SceneFracture, BallTearsThroughTheMembraneAndStallsWithoutToughness)
 	EXPECT_LE(whole["contact"]["max_penetration_m"].get<double>(), whole["checks"]["penetration_limit_m"].get<double>());
 }
 
-TEST(SceneFracture, BladeSeparatesTheBlock)
+TEST(SceneFracture, BladeCutsTheTautStripInTwo)
 {
 	const nlohmann::json m = run(sceneJson("cut"));
 	const nlohmann::json& f = m["fracture"];
-	std::printf("cut: %d separations, %d pieces, %.4f m^2 new surface, penetration %.3g m (limit %.3g)\n", f["separations"]["block"].get<int>(),
-				f["components"]["block"].get<int>(), f["new_surface_area_m2"]["block"].get<double>(), m["contact"]["max_penetration_m"].get<double>(),
+	const std::vector<int> pieces = f["piece_tets"]["block"].get<std::vector<int>>();
+	std::printf("cut: %d separations, pieces of %s tets, %.4f m^2 new surface, penetration %.3g m (limit %.3g)\n", f["separations"]["block"].get<int>(),
+				f["piece_tets"]["block"].dump().c_str(), f["new_surface_area_m2"]["block"].get<double>(), m["contact"]["max_penetration_m"].get<double>(),
 				m["checks"]["penetration_limit_m"].get<double>());
-	EXPECT_GE(f["components"]["block"].get<int>(), 2);
+	ASSERT_GE(pieces.size(), 2u);
+	int total = 0;
+	for (int n : pieces) total += n;
+	// In two, not chipped: each of the two largest pieces holds over a third of the strip.
+	EXPECT_GT(pieces[0], total / 3);
+	EXPECT_GT(pieces[1], total / 3);
+	EXPECT_TRUE(m["passed"].get<bool>()) << m["failures"].dump();
+	EXPECT_LE(m["contact"]["max_penetration_m"].get<double>(), m["checks"]["penetration_limit_m"].get<double>());
 	EXPECT_FALSE(m["stability"]["nan"].get<bool>());
-	EXPECT_LT(m["volume"]["max_relative_change"]["block"].get<double>(), 0.05);
 }

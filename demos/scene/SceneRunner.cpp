@@ -300,7 +300,7 @@ private:
 	/// metrics.json "fracture" (issue 36): every separation, and the new surface per body.
 	json fractureMetrics()
 	{
-		json events = json::array(), area = json::object(), count = json::object(), pieces = json::object();
+		json events = json::array(), area = json::object(), count = json::object(), pieces = json::object(), pieceTets = json::object();
 		for (const btFemFractureEvent& e : m_world.world().getFractureEvents())
 		{
 			events.push_back({{"time_s", e.m_time},
@@ -321,9 +321,10 @@ private:
 			if (!b.canFracture()) continue;
 			count[b.getName()] = b.getNumFractures();
 			pieces[b.getName()] = b.getNumComponents();
+			pieceTets[b.getName()] = b.computePieceTetCounts();
 			if (!area.contains(b.getName())) area[b.getName()] = 0.0;
 		}
-		return {{"events", events}, {"separations", count}, {"components", pieces}, {"new_surface_area_m2", area}, {"topology_replans", m_topologyReplans}};
+		return {{"events", events}, {"separations", count}, {"components", pieces}, {"piece_tets", pieceTets}, {"new_surface_area_m2", area}, {"topology_replans", m_topologyReplans}};
 	}
 
 	bool anyStalled() const

@@ -6,6 +6,7 @@
 #include "btFemImplicitIntegrator.h"
 #include "btFemTetKernels.h"
 #include "btFemVolumeConstraint.h"
+#include "fracture/btFemCrack.h"
 
 #include <BulletDynamics/Dynamics/btRigidBody.h>
 
@@ -415,6 +416,8 @@ void btFemBody::setVolumeConstraint(bool enabled, int numRegions, double toleran
 	m_volumeRegions = numRegions;
 	m_volumeTolerance = tolerance;
 }
+
+std::vector<int> btFemBody::computePieceTetCounts() const { return btFemComponentTetCounts(getMesh().getTets(), getNumNodes()); }
 
 bool btFemBody::canFracture() const
 {

@@ -155,6 +155,8 @@ public:
 	/// Its connected pieces (1 until a crack goes right through). The pieces stay one body: one
 	/// mesh, one set of nodes; contact, metrics and rendering see every piece's boundary.
 	int getNumComponents() const { return m_numComponents; }
+	/// The number of tets of each piece, largest first (one entry until a crack goes through).
+	std::vector<int> computePieceTetCounts() const;
 	/// The pairs of tets (lower index first) whose shared face has been cut so far.
 	const std::set<std::pair<int, int>>& getCutFaces() const { return m_cutFaces; }
 

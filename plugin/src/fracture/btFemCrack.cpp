@@ -192,7 +192,7 @@ int btFemCountComponents(const std::vector<Tet>& tets, int numNodes)
 	return count;
 }
 
-int btFemSmallestComponentTets(const std::vector<Tet>& tets, int numNodes)
+std::vector<int> btFemComponentTetCounts(const std::vector<Tet>& tets, int numNodes)
 {
 	std::vector<int> parent(static_cast<size_t>(numNodes));
 	std::iota(parent.begin(), parent.end(), 0);
@@ -200,8 +200,15 @@ int btFemSmallestComponentTets(const std::vector<Tet>& tets, int numNodes)
 		for (int k = 1; k < 4; ++k) unite(parent, t[0], t[size_t(k)]);
 	std::vector<int> size(static_cast<size_t>(numNodes), 0);
 	for (const Tet& t : tets) ++size[size_t(findRoot(parent, t[0]))];
-	int smallest = int(tets.size());
+	std::vector<int> out;
 	for (int s : size)
-		if (s > 0) smallest = std::min(smallest, s);
-	return smallest;
+		if (s > 0) out.push_back(s);
+	std::sort(out.rbegin(), out.rend());
+	return out;
+}
+
+int btFemSmallestComponentTets(const std::vector<Tet>& tets, int numNodes)
+{
+	const std::vector<int> sizes = btFemComponentTetCounts(tets, numNodes);
+	return sizes.empty() ? 0 : sizes.back();
 }

@@ -53,6 +53,8 @@ btFemCrackResult btFemCutAlongFace(btFemCrackState& state, btFemCutFaces& cuts, 
 
 /// Connected pieces of a tet mesh (tets joined through a shared node).
 int btFemCountComponents(const std::vector<btFemTetMesh::Tet>& tets, int numNodes);
+/// The number of tets of each piece, largest first.
+std::vector<int> btFemComponentTetCounts(const std::vector<btFemTetMesh::Tet>& tets, int numNodes);
 /// The number of tets of the smallest piece (as btFemCountComponents counts them).
 int btFemSmallestComponentTets(const std::vector<btFemTetMesh::Tet>& tets, int numNodes);
 
