@@ -57,3 +57,14 @@ else()
 endif()
 add_test(NAME FemStress.ModelMix COMMAND femstress --seed 30001 --cases ${BULLETFEM_MODEL_MIX_CASES} --model-mix)
 set_tests_properties(FemStress.ModelMix PROPERTIES LABELS stress TIMEOUT 900 COST 900)
+
+# Issue 36: the toughness mix (femstress --model-mix --toughness-mix: half the FEM bodies can
+# fracture, toughness 1e-3 to 0.3 E), 50 seeds from 40001 in the Release pass, 5 under the
+# sanitizers. 1,000 seeds (40001..41000) are measured in docs/robustness.md.
+if(BULLETFEM_SANITIZE)
+  set(BULLETFEM_TOUGHNESS_MIX_CASES 5)
+else()
+  set(BULLETFEM_TOUGHNESS_MIX_CASES 50)
+endif()
+add_test(NAME FemStress.ToughnessMix COMMAND femstress --seed 40001 --cases ${BULLETFEM_TOUGHNESS_MIX_CASES} --model-mix --toughness-mix)
+set_tests_properties(FemStress.ToughnessMix PROPERTIES LABELS stress TIMEOUT 900 COST 900)

@@ -85,10 +85,13 @@ std::unique_ptr<btFemBody> StressScenario::makeBody(Rng& rng, const std::string&
 		const btFemMaterialModel models[] = {btFemMaterialModel::Corotational, btFemMaterialModel::StableNeoHookean, btFemMaterialModel::FixedCorotated};
 		material.m_model = models[rng.integer(0, 2)];
 	}
+	// Drawn only in the toughness mix, after the model, so that the other mixes keep their streams.
+	if (m_toughnessMix && rng.chance(0.5)) material.m_toughness = btScalar(double(material.m_youngsModulus) * rng.logUniform(1e-3, 0.3));
 	std::unique_ptr<btFemBody> body(new btFemBody(mesh, material));
 	body->setName(name);
 	what << " E=" << material.m_youngsModulus << " nu=" << material.m_poissonRatio << " rho=" << material.m_density;
 	if (m_modelMix) what << " " << btFemMaterialModelName(material.m_model);
+	if (material.m_toughness > 0) what << " toughness=" << material.m_toughness;
 	if (material.m_massDamping > 0 || material.m_stiffnessDamping > 0) what << " alpha=" << material.m_massDamping << " beta=" << material.m_stiffnessDamping;
 	std::string deformation;
 	deform(rng, *body, deformation);
@@ -313,7 +316,8 @@ void StressScenario::moveKinematicBodies(int step)
 	}
 }
 
-StressScenario::StressScenario(uint64_t seed, const std::string& meshDir, bool rigidMix, bool modelMix) : m_meshDir(meshDir), m_modelMix(modelMix)
+StressScenario::StressScenario(uint64_t seed, const std::string& meshDir, bool rigidMix, bool modelMix, bool toughnessMix)
+	: m_meshDir(meshDir), m_modelMix(modelMix), m_toughnessMix(toughnessMix)
 {
 	Rng rng(seed);
 	m_world.reset(new btFemDynamicsWorld(&m_dispatcher, &m_broadphase, &m_solver, &m_configuration));

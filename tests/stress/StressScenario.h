@@ -31,7 +31,10 @@ public:
 	/// `modelMix` (femstress --model-mix, issue 35): each FEM body's material model is drawn from
 	/// the three (btFemMaterialModel) after everything else of it; without it every body is
 	/// corotational and the cases are the ones measured before the models existed.
-	StressScenario(uint64_t seed, const std::string& meshDir, bool rigidMix = false, bool modelMix = false);
+	/// `toughnessMix` (femstress --toughness-mix, issue 36): half the FEM bodies get a toughness of
+	/// 1e-3 to 0.3 times their Young's modulus (drawn after everything else of them), so that
+	/// their deformed starts, contacts and loads break them while every invariant is checked.
+	StressScenario(uint64_t seed, const std::string& meshDir, bool rigidMix = false, bool modelMix = false, bool toughnessMix = false);
 	~StressScenario();
 
 	btFemDynamicsWorld& world() { return *m_world; }
@@ -72,6 +75,7 @@ private:
 
 	std::string m_meshDir;
 	bool m_modelMix = false;  ///< draw each body's material model
+	bool m_toughnessMix = false; ///< draw each body's toughness
 	btDefaultCollisionConfiguration m_configuration;
 	btCollisionDispatcher m_dispatcher{&m_configuration};
 	btDbvtBroadphase m_broadphase;

@@ -1,5 +1,5 @@
 // femstress: randomized robustness cases (issue 8, docs/robustness.md).
-//   femstress --seed S --cases N [--mesh-dir DIR] [--known FILE] [--energy-tol X] [--penetration X] [--trend-start] [--max-relinearisations N] [--rigid-mix] [--model-mix] [--verbose]
+//   femstress --seed S --cases N [--mesh-dir DIR] [--known FILE] [--energy-tol X] [--penetration X] [--trend-start] [--max-relinearisations N] [--rigid-mix] [--model-mix] [--toughness-mix] [--verbose]
 // Case i uses seed S + i, so a failing case is reproduced alone with --seed (S + i) --cases 1.
 // Seeds listed in --known FILE (one per line, '#' comments) are skipped and counted.
 // Exit status: 0 when every case that ran kept every invariant.
@@ -34,7 +34,7 @@ std::set<uint64_t> readKnown(const std::string& path)
 
 [[noreturn]] void usage(const char* argv0)
 {
-	std::fprintf(stderr, "usage: %s --seed S --cases N [--mesh-dir DIR] [--known FILE] [--energy-tol X] [--penetration X] [--trend-start] [--max-relinearisations N] [--rigid-mix] [--model-mix] [--verbose]\n", argv0);
+	std::fprintf(stderr, "usage: %s --seed S --cases N [--mesh-dir DIR] [--known FILE] [--energy-tol X] [--penetration X] [--trend-start] [--max-relinearisations N] [--rigid-mix] [--model-mix] [--toughness-mix] [--verbose]\n", argv0);
 	std::exit(2);
 }
 }  // namespace
@@ -48,6 +48,7 @@ int main(int argc, char** argv)
 	bool verbose = false;
 	bool trendStart = false;  // btFemContactSettings::m_startFromTrend (on by default since session 14): kept for old command lines
 	bool modelMix = false;    // issue 35: each FEM body's material model drawn from the three
+	bool toughnessMix = false; // issue 36: half the FEM bodies can fracture
 	bool rigidMix = false;    // issue 32: rigid shapes of every kind, stacks, kinematic tools and hinged attachments in every case
 	int maxRelinearisations = -1;  // btFemSolverSettings::m_maxRelinearisations for every FEM body, to measure it (-1: the default)
 	for (int i = 1; i < argc; ++i)
@@ -63,6 +64,7 @@ int main(int argc, char** argv)
 		else if (!std::strcmp(argv[i], "--trend-start")) trendStart = true;
 		else if (!std::strcmp(argv[i], "--rigid-mix")) rigidMix = true;
 		else if (!std::strcmp(argv[i], "--model-mix")) modelMix = true;
+		else if (!std::strcmp(argv[i], "--toughness-mix")) toughnessMix = true;
 		else if (!std::strcmp(argv[i], "--max-relinearisations")) maxRelinearisations = std::atoi(value());
 		else usage(argv[0]);
 	}
@@ -70,6 +72,7 @@ int main(int argc, char** argv)
 	const auto start = std::chrono::steady_clock::now();
 	StressWorst worst;
 	long failed = 0, skipped = 0;
+	long separations = 0, fracturedCases = 0;  // fracture events (the toughness mix)
 	for (long c = 0; c < cases; ++c)
 	{
 		const uint64_t s = seed + uint64_t(c);
@@ -83,7 +86,7 @@ int main(int argc, char** argv)
 		const auto caseStart = std::chrono::steady_clock::now();
 		try
 		{
-			StressScenario scenario(s, meshDir, rigidMix, modelMix);
+			StressScenario scenario(s, meshDir, rigidMix, modelMix, toughnessMix);
 			description = scenario.description();
 			if (trendStart) scenario.world().getContactSettings().m_startFromTrend = true;
 			if (maxRelinearisations >= 0)
@@ -91,6 +94,9 @@ int main(int argc, char** argv)
 			StressMonitor monitor(scenario, limits);
 			failure = monitor.run();
 			caseWorst = monitor.worst();
+			const long made = long(scenario.world().getFractureEvents().size());
+			separations += made;
+			fracturedCases += made > 0;
 		}
 		catch (const std::exception& e)
 		{
@@ -105,8 +111,9 @@ int main(int argc, char** argv)
 		if (!failure.empty())
 		{
 			++failed;
-			std::printf("FAIL seed %llu:%s\n  %s\n  reproduce: %s --seed %llu --cases 1 --mesh-dir %s --verbose\n", (unsigned long long)s, description.c_str(),
-						failure.c_str(), argv[0], (unsigned long long)s, meshDir.c_str());
+			std::printf("FAIL seed %llu:%s\n  %s\n  reproduce: %s --seed %llu --cases 1 --mesh-dir %s%s%s%s --verbose\n", (unsigned long long)s, description.c_str(),
+						failure.c_str(), argv[0], (unsigned long long)s, meshDir.c_str(), rigidMix ? " --rigid-mix" : "", modelMix ? " --model-mix" : "",
+						toughnessMix ? " --toughness-mix" : "");
 		}
 		std::fflush(stdout);
 	}
@@ -117,5 +124,6 @@ int main(int argc, char** argv)
 				"volume error %.3g, max CG iterations %d, CG-capped solves %ld; %ld cases started off their constraints (energy judged from the first possible state)\n",
 				worst.m_energyExcess, limits.m_energyTolerance, worst.m_penetration, limits.m_penetrationFraction, worst.m_volumeError, worst.m_maxCgIterations,
 				worst.m_cgNotConverged, worst.m_impossibleStarts);
+	if (toughnessMix) std::printf("femstress: %ld separations (fracture) in %ld of the cases\n", separations, fracturedCases);
 	return failed == 0 ? 0 : 1;
 }
