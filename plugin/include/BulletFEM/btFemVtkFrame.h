@@ -18,7 +18,8 @@ struct btFemVtuData;
 ///
 /// Point fields: `velocity` (m/s), `displacement` (x - X for FEM nodes, 0 elsewhere), `fixed`
 /// (1 for a clamped FEM node). Cell fields: `part`, `strain_energy_density` (J/m^3, rest volume),
-/// `strain_energy` (J), `volume_ratio` (current / rest volume); 0, 0 and 1 on triangles and lines;
+/// `strain_energy` (J), `volume_ratio` (current / rest volume), `cut_faces` (faces of the tet cut by
+/// fracture, docs/fracture.md); 0, 0, 1 and 0 on triangles and lines;
 /// and any added with addCellField.
 class btFemVtkFrame
 {

@@ -19,7 +19,8 @@ enum CellField
 	kPart,
 	kEnergyDensity,
 	kEnergy,
-	kVolumeRatio
+	kVolumeRatio,
+	kCutFaces
 };
 
 double tetVolume(const Eigen::VectorXd& x, const btFemTetMesh::Tet& t)
@@ -32,7 +33,7 @@ double tetVolume(const Eigen::VectorXd& x, const btFemTetMesh::Tet& t)
 btFemVtkFrame::btFemVtkFrame() : m_data(new btFemVtuData)
 {
 	m_data->m_pointFields = {{"velocity", 3, {}}, {"displacement", 3, {}}, {"fixed", 1, {}}};
-	m_data->m_cellFields = {{"part", 1, {}}, {"strain_energy_density", 1, {}}, {"strain_energy", 1, {}}, {"volume_ratio", 1, {}}};
+	m_data->m_cellFields = {{"part", 1, {}}, {"strain_energy_density", 1, {}}, {"strain_energy", 1, {}}, {"volume_ratio", 1, {}}, {"cut_faces", 1, {}}};
 	m_data->m_comment = "BulletFEM scene frame.";
 }
 
@@ -62,6 +63,7 @@ void btFemVtkFrame::addCellValues(int part, double energyDensity, double energy,
 	m_data->m_cellFields[kEnergyDensity].m_values.push_back(energyDensity);
 	m_data->m_cellFields[kEnergy].m_values.push_back(energy);
 	m_data->m_cellFields[kVolumeRatio].m_values.push_back(volumeRatio);
+	m_data->m_cellFields[kCutFaces].m_values.push_back(0);
 }
 
 int btFemVtkFrame::addBody(const btFemBody& body)
@@ -83,6 +85,14 @@ int btFemVtkFrame::addBody(const btFemBody& body)
 		for (int& n : tet) n += first;
 		m_data->m_tets.push_back(tet);
 		addCellValues(part, energies[size_t(t)] / restVolume, energies[size_t(t)], ratio);
+	}
+	// Fracture (docs/fracture.md): how many of each tet's faces are cut, to find the cracks.
+	std::vector<double>& cut = m_data->m_cellFields[kCutFaces].m_values;
+	const size_t firstCell = cut.size() - size_t(mesh.getNumTets());
+	for (const std::pair<int, int>& pair : body.getCutFaces())
+	{
+		cut[firstCell + size_t(pair.first)] += 1;
+		cut[firstCell + size_t(pair.second)] += 1;
 	}
 	return part;
 }
