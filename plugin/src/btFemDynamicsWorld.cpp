@@ -285,7 +285,15 @@ void btFemDynamicsWorld::stepFemBodies(btScalar timeStep)
 	m_femTime += double(timeStep);
 	const size_t firstEvent = m_fractureEvents.size();
 	for (btFemBody* body : btFemFractureBodies(m_active, m_femTime, m_numSubsteps + 1, m_fractureEvents))
-		m_surfaces.erase(body->getId());  // its boundary trees and matrix caches were of the old mesh
+	{
+		// Its boundary trees and matrix caches were of the old mesh; the inversion barrier's band is
+		// per tet, and tets keep their indices and shapes, so it carries over.
+		std::unique_ptr<btFemBodyContactCache>& cache = m_surfaces[body->getId()];
+		std::vector<double> band = cache ? std::move(cache->m_inversionBand) : std::vector<double>();
+		cache.reset(new btFemBodyContactCache);
+		cache->m_surface.reset(new btFemSurface(body->getMesh()));
+		cache->m_inversionBand = std::move(band);
+	}
 	if (m_fractureCallback)
 		for (size_t k = firstEvent; k < m_fractureEvents.size(); ++k)
 		{

@@ -1,5 +1,5 @@
 // femstress: randomized robustness cases (issue 8, docs/robustness.md).
-//   femstress --seed S --cases N [--mesh-dir DIR] [--known FILE] [--energy-tol X] [--penetration X] [--trend-start] [--max-relinearisations N] [--rigid-mix] [--model-mix] [--toughness-mix] [--verbose]
+//   femstress --seed S --cases N [--mesh-dir DIR] [--known FILE] [--energy-tol X] [--penetration X] [--trend-start] [--max-relinearisations N] [--rigid-mix] [--model-mix] [--toughness-mix] [--no-fracture] [--verbose]
 // Case i uses seed S + i, so a failing case is reproduced alone with --seed (S + i) --cases 1.
 // Seeds listed in --known FILE (one per line, '#' comments) are skipped and counted.
 // Exit status: 0 when every case that ran kept every invariant.
@@ -34,7 +34,7 @@ std::set<uint64_t> readKnown(const std::string& path)
 
 [[noreturn]] void usage(const char* argv0)
 {
-	std::fprintf(stderr, "usage: %s --seed S --cases N [--mesh-dir DIR] [--known FILE] [--energy-tol X] [--penetration X] [--trend-start] [--max-relinearisations N] [--rigid-mix] [--model-mix] [--toughness-mix] [--verbose]\n", argv0);
+	std::fprintf(stderr, "usage: %s --seed S --cases N [--mesh-dir DIR] [--known FILE] [--energy-tol X] [--penetration X] [--trend-start] [--max-relinearisations N] [--rigid-mix] [--model-mix] [--toughness-mix] [--no-fracture] [--verbose]\n", argv0);
 	std::exit(2);
 }
 }  // namespace
@@ -49,6 +49,7 @@ int main(int argc, char** argv)
 	bool trendStart = false;  // btFemContactSettings::m_startFromTrend (on by default since session 14): kept for old command lines
 	bool modelMix = false;    // issue 35: each FEM body's material model drawn from the three
 	bool toughnessMix = false; // issue 36: half the FEM bodies can fracture
+	bool noFracture = false;   // the same cases with fracture off (m_maxFracturesPerSubstep = 0), to tell its part in a failure
 	bool rigidMix = false;    // issue 32: rigid shapes of every kind, stacks, kinematic tools and hinged attachments in every case
 	int maxRelinearisations = -1;  // btFemSolverSettings::m_maxRelinearisations for every FEM body, to measure it (-1: the default)
 	for (int i = 1; i < argc; ++i)
@@ -65,6 +66,7 @@ int main(int argc, char** argv)
 		else if (!std::strcmp(argv[i], "--rigid-mix")) rigidMix = true;
 		else if (!std::strcmp(argv[i], "--model-mix")) modelMix = true;
 		else if (!std::strcmp(argv[i], "--toughness-mix")) toughnessMix = true;
+		else if (!std::strcmp(argv[i], "--no-fracture")) noFracture = true;
 		else if (!std::strcmp(argv[i], "--max-relinearisations")) maxRelinearisations = std::atoi(value());
 		else usage(argv[0]);
 	}
@@ -89,6 +91,8 @@ int main(int argc, char** argv)
 			StressScenario scenario(s, meshDir, rigidMix, modelMix, toughnessMix);
 			description = scenario.description();
 			if (trendStart) scenario.world().getContactSettings().m_startFromTrend = true;
+			if (noFracture)
+				for (const auto& body : scenario.femBodies()) body->getSolverSettings().m_maxFracturesPerSubstep = 0;
 			if (maxRelinearisations >= 0)
 				for (const auto& body : scenario.femBodies()) body->getSolverSettings().m_maxRelinearisations = maxRelinearisations;
 			StressMonitor monitor(scenario, limits);

@@ -80,7 +80,9 @@ std::vector<btFemFractureEvent> fractureBody(btFemBody& body, double time, long 
 	state.m_numNodes = body.getNumNodes();
 	state.m_positions = body.getPositions();
 	btFemCutFaces& cuts = btFemBodyAccess::cutFaces(body);
-	std::vector<unsigned char> nearSplit(state.m_tets.size(), 0);
+	std::vector<unsigned char> nearSplit(state.m_tets.size(), 0), inverted(state.m_tets.size(), 0);
+	for (size_t e = 0; e < state.m_tets.size(); ++e)
+		inverted[e] = !(btFemTetKernels::deformationGradient(body.getSharedSettings().m_tets[e], body.getPositions()).determinant() > 0);
 	const int maxSplits = std::max(0, body.getSolverSettings().m_maxFracturesPerSubstep);
 	for (const Overstressed& o : overstressed)
 	{
@@ -90,10 +92,19 @@ std::vector<btFemFractureEvent> fractureBody(btFemBody& body, double time, long 
 		Eigen::Vector3d normal, centre;
 		const int face = chooseFace(state, stars, o.m_tet, o.m_stress.m_direction, body.getSolverSettings().m_minFractureFaceAlignment, normal, centre);
 		if (face < 0) continue;  // no interior face across the stress: a neighbour cracks first
-		// The tets about the face's nodes had their stress from before this split.
+		// The tets about the face's nodes had their stress from before this split. If one of them
+		// is inverted the material there is folded over itself: its stresses are not the
+		// material's, and a split would expose nodes of the fold (inside another body, where the
+		// fold reaches into one: stress seed 40770). It waits until the fold has come undone.
+		bool nearInverted = false;
 		for (int k = 0; k < 4; ++k)
 			if (k != face)
-				for (int e : stars[size_t(state.m_tets[size_t(o.m_tet)][size_t(k)])]) nearSplit[size_t(e)] = 1;
+				for (int e : stars[size_t(state.m_tets[size_t(o.m_tet)][size_t(k)])])
+				{
+					nearSplit[size_t(e)] = 1;
+					nearInverted = nearInverted || inverted[size_t(e)];
+				}
+		if (nearInverted) continue;
 		const btFemCrackState before = state;
 		const btFemCutFaces cutsBefore = cuts;
 		const int smallestBefore = btFemSmallestComponentTets(state.m_tets, state.totalNodes());
