@@ -1,4 +1,7 @@
 #include "StressMonitor.h"
+
+#include <cstdio>
+#include <cstdlib>
 #include "btFemBodyAccess.h"
 #include "btFemTetKernels.h"
 
@@ -138,6 +141,15 @@ std::string StressMonitor::check(int step)
 {
 	std::ostringstream out;
 	out.precision(4);
+	// FEMSTRESS_TRACE=1: every body's kinetic and elastic energy and fractures after each step.
+	if (std::getenv("FEMSTRESS_TRACE"))
+	{
+		std::printf("step %d judging %d:", step, int(m_judgingEnergy));
+		for (const auto& body : m_scenario.femBodies())
+			std::printf(" %s K %.4g U %.4g nodes %d fractures %d;", body->getName().c_str(), double(body->getKineticEnergy()), double(body->getElasticEnergy()),
+						body->getNumNodes(), body->getNumFractures());
+		std::printf("\n");
+	}
 	for (const auto& body : m_scenario.femBodies())
 	{
 		const int node = btFemBodyAccess::findNonFiniteStateNode(*body);
