@@ -225,3 +225,33 @@ TEST(FemFracture, SplitKeepsMassMomentumVolumesAndEveryTet)
 	}
 	EXPECT_NEAR(left / after.m_restVolume, 0.5, 1e-9);
 }
+
+TEST(FemFracture, CallbackSeesEveryEventAfterTheRebuild)
+{
+	FemTestWorld w;
+	btFemBody body(barMesh(2), barMaterial());
+	w.m_world.addFemBody(&body);
+	int calls = 0, lastNodes = body.getNumNodes();
+	w.m_world.setFractureCallback([&](btFemDynamicsWorld&, btFemBody& b, const btFemFractureEvent& e) {
+		++calls;
+		EXPECT_EQ(b.getId(), e.m_bodyId);
+		EXPECT_EQ(&b, &body);
+		// The body is rebuilt before the callback: its nodes include this event's copies.
+		EXPECT_GE(b.getNumNodes(), lastNodes + e.m_newNodes);
+		lastNodes = b.getNumNodes();
+		EXPECT_GE(e.m_stress, e.m_toughness);
+		EXPECT_GT(e.m_newSurfaceArea, 0);
+		EXPECT_NEAR(double(e.m_normal.length()), 1.0, 1e-6);
+	});
+	const std::vector<double> share = endLoadShares(body);
+	for (int s = 0; s < 300 && body.getNumComponents() == 1; ++s)
+	{
+		const double traction = kToughness * (s + 1) * double(kH);
+		for (size_t n = 0; n < share.size(); ++n)
+			if (share[n] != 0) body.addNodeForceForSubstep(int(n), btVector3(0, 0, btScalar(traction * share[n])));
+		w.step(1, kH);
+	}
+	EXPECT_GT(calls, 0);
+	EXPECT_EQ(calls, int(w.m_world.getFractureEvents().size()));
+	EXPECT_EQ(calls, body.getNumFractures());
+}
