@@ -89,7 +89,7 @@ std::vector<btFemFractureEvent> fractureBody(btFemBody& body, double time, long 
 		if (int(events.size()) >= maxSplits) break;
 		if (nearSplit[size_t(o.m_tet)]) continue;
 		const std::vector<std::vector<int>> stars = btFemNodeStars(state.m_tets, state.totalNodes());
-		Eigen::Vector3d normal, centre;
+		Eigen::Vector3d normal = Eigen::Vector3d::Zero(), centre = Eigen::Vector3d::Zero();
 		const int face = chooseFace(state, stars, o.m_tet, o.m_stress.m_direction, body.getSolverSettings().m_minFractureFaceAlignment, normal, centre);
 		if (face < 0) continue;  // no interior face across the stress: a neighbour cracks first
 		// The tets about the face's nodes had their stress from before this split. If one of them
