@@ -179,19 +179,6 @@ btFemCrackResult btFemCutAlongFace(btFemCrackState& s, btFemCutFaces& cuts, int 
 	return result;
 }
 
-int btFemCountComponents(const std::vector<Tet>& tets, int numNodes)
-{
-	std::vector<int> parent(static_cast<size_t>(numNodes));
-	std::iota(parent.begin(), parent.end(), 0);
-	for (const Tet& t : tets)
-		for (int k = 1; k < 4; ++k) unite(parent, t[0], t[size_t(k)]);
-	std::vector<int> roots;
-	for (const Tet& t : tets) roots.push_back(findRoot(parent, t[0]));
-	std::sort(roots.begin(), roots.end());
-	const int count = int(std::unique(roots.begin(), roots.end()) - roots.begin());
-	return count;
-}
-
 std::vector<int> btFemComponentTetCounts(const std::vector<Tet>& tets, int numNodes)
 {
 	std::vector<int> parent(static_cast<size_t>(numNodes));
@@ -212,3 +199,5 @@ int btFemSmallestComponentTets(const std::vector<Tet>& tets, int numNodes)
 	const std::vector<int> sizes = btFemComponentTetCounts(tets, numNodes);
 	return sizes.empty() ? 0 : sizes.back();
 }
+
+int btFemCountComponents(const std::vector<Tet>& tets, int numNodes) { return int(btFemComponentTetCounts(tets, numNodes).size()); }
