@@ -69,6 +69,8 @@ TEST(SceneFracture, BladeCutsTheTautStripInTwo)
 	// In two, not chipped: each of the two largest pieces holds over a third of the strip.
 	EXPECT_GT(pieces[0], total / 3);
 	EXPECT_GT(pieces[1], total / 3);
+	// No chip below what the mesh resolves (btFemSolverSettings::m_minFractureFragmentTets, 6).
+	EXPECT_GE(pieces.back(), 6) << f["piece_tets"].dump();
 	EXPECT_TRUE(m["passed"].get<bool>()) << m["failures"].dump();
 	EXPECT_LE(m["contact"]["max_penetration_m"].get<double>(), m["checks"]["penetration_limit_m"].get<double>());
 	EXPECT_FALSE(m["stability"]["nan"].get<bool>());
